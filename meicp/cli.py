@@ -1,0 +1,153 @@
+"""The `meicp` command.
+
+    meicp demo [--out DIR]            the seed's 16-point scene solved by every method, figures
+    meicp plot SCENE [--out DIR]      the seed's figures for a scene
+    meicp solve SCENE [--method M]    solve one scene and print the solution
+    meicp scenes                      list the scenes and their parameters
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import scenes
+from .problem import MEiCPError
+
+
+def _scene_params(pairs):
+    """KEY=VALUE pairs → dict, values parsed as JSON where possible (numbers, booleans, lists)."""
+    out = {}
+    for p in pairs or []:
+        if "=" not in p:
+            raise MEiCPError(f"scene parameters are KEY=VALUE, got {p!r}.")
+        k, v = p.split("=", 1)
+        try:
+            out[k] = json.loads(v)
+        except json.JSONDecodeError:
+            out[k] = v
+    return out
+
+
+def table(rows, columns) -> str:
+    """A Markdown table of dict rows."""
+    def fmt(v):
+        if isinstance(v, float):
+            return f"{v:.3e}" if (v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e5)) else f"{v:.6g}"
+        return str(v).replace("|", "\\|")
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(fmt(r.get(c, "")) for c in columns) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def write_figures(scene, out: Path, solution=None) -> list[Path]:
+    from . import plot
+    stem = scene.name
+    paths = [plot.figure1(scene, out / f"{stem}-figure1.png"), plot.spy(scene, out / f"{stem}-adjacency-spy.png")]
+    if scene.interface_bonds().any():
+        paths.append(plot.figure2(scene, out / f"{stem}-figure2.png"))
+    if solution is not None:
+        paths.append(plot.mode(scene, solution.x, out / f"{stem}-mode.png",
+                               title=f"{scene.name}: largest λ = {solution.lam:.6g} ({solution.method}), "
+                                     f"residual {solution.residual:.1e}"))
+    return paths
+
+
+def cmd_demo(args):
+    from .solve import methods, solve
+    scene = scenes.build("seed-16")
+    problem = scene.problem()
+    print(f"{scene}\n{problem}\n")
+    rows, best = [], None
+    for name in methods():
+        t = time.perf_counter()
+        try:
+            sol = solve(problem, method=name, tol=args.tol, seed=0)
+        except MEiCPError as exc:
+            rows.append(dict(method=name, message=f"not applicable: {exc}"))
+            continue
+        rows.append(dict(method=name, **{"λ": sol.lam}, residual=sol.residual, success=sol.success,
+                         iterations=sol.nit, seconds=time.perf_counter() - t))
+        if sol.success and (best is None or sol.lam > best.lam):
+            best = sol
+    print(table(rows, ["method", "λ", "residual", "success", "iterations", "seconds", "message"]))
+    out = Path(args.out)
+    paths = write_figures(scene, out, best)
+    paths += write_figures(scenes.build("two-layer"), out)
+    print(f"\nfigures written to {out.resolve()}:")
+    for p in paths:
+        print(f"  {p}")
+    return 0
+
+
+def cmd_plot(args):
+    scene = scenes.build(args.scene, **_scene_params(args.param))
+    out = Path(args.out)
+    for p in write_figures(scene, out):
+        print(p)
+    return 0
+
+
+def cmd_solve(args):
+    from .solve import solve
+    scene = scenes.build(args.scene, **_scene_params(args.param))
+    problem = scene.problem()
+    sol = solve(problem, method=args.method, tol=args.tol, starts=args.starts, seed=args.seed)
+    print(problem)
+    print(sol)
+    rate = scene.growth_rate(sol)
+    print(f"growth rate: {rate:.6g}" if np.isfinite(rate) else "growth rate: none (stable)")
+    if args.out:
+        from . import plot
+        print(plot.mode(scene, sol.x, Path(args.out) / f"{scene.name}-mode.png"))
+    return 0 if sol.success else 1
+
+
+def cmd_scenes(args):
+    for name in scenes.names():
+        print(scenes.describe(name), end="\n\n")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="meicp", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("demo", help="the seed's 16-point scene, every method, one table, figures")
+    p.add_argument("--out", default="meicp-out", help="folder for the figures (default: meicp-out)")
+    p.add_argument("--tol", type=float, default=1e-10)
+    p.set_defaults(func=cmd_demo)
+    p = sub.add_parser("plot", help="the seed's figures for a scene")
+    p.add_argument("scene", choices=scenes.names())
+    p.add_argument("--param", nargs="*", metavar="KEY=VALUE", help="scene parameters")
+    p.add_argument("--out", default="meicp-out")
+    p.set_defaults(func=cmd_plot)
+    p = sub.add_parser("solve", help="solve one scene")
+    p.add_argument("scene", choices=scenes.names())
+    p.add_argument("--param", nargs="*", metavar="KEY=VALUE", help="scene parameters")
+    p.add_argument("--method", default="auto")
+    p.add_argument("--tol", type=float, default=1e-10)
+    p.add_argument("--starts", type=int, default=1)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default=None, help="also draw the mode into this folder")
+    p.set_defaults(func=cmd_solve)
+    p = sub.add_parser("scenes", help="list the scenes and their parameters")
+    p.set_defaults(func=cmd_scenes)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except MEiCPError as exc:
+        print(f"meicp: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,150 @@
+"""Spectral projected gradient (SPG) on the Rayleigh quotient over the cone {x : x_C ≥ 0}.
+
+For symmetric A and symmetric positive definite B the MEiCP solutions are the stationary points
+of R(x) = xᵀAx / xᵀBx on the cone, and λ = R(x): with xᵀBx = 1 the gradient is
+∇R = 2(Ax − λBx) = −2w, so the cone's KKT conditions are exactly w_F = 0, 0 ≤ x_C ⟂ w_C ≥ 0.
+SPG (Birgin, Martínez, Raydan 2000; for the EiCP Júdice, Raydan, Rosa, Santos 2008) ascends
+R along d = P(x + α∇R) − x with Barzilai–Borwein α and a nonmonotone (Grippo–Lampariello–Lucidi)
+line search. R along x + td is a ratio of two quadratics in t whose six coefficients come from
+the two products Ad and Bd, so the line search never multiplies again: two sparse
+matrix–vector products and O(n) work per iteration. See formulations/spg.md.
+"""
+from __future__ import annotations
+
+import time
+from collections import deque
+
+import numpy as np
+
+from ..linalg import largest_eigpair
+from ..problem import MEiCP, MEiCPError
+from ..registry import Raw, register
+
+STARTS = ("eig", "ones")
+
+
+def _check(problem: MEiCP) -> None:
+    problem.require_symmetric_spd("spg")
+
+
+def _project(problem: MEiCP, x):
+    y = np.array(x, dtype=np.float64)
+    c = problem.comp_idx
+    y[c] = np.maximum(y[c], 0.0)
+    return y
+
+
+def _rayleigh(problem, x):
+    bx = problem.B @ x
+    q = x @ bx
+    return (x @ (problem.A @ x)) / q if q > 0 else -np.inf
+
+
+def initial_point(problem: MEiCP, x0=None, start: str = "eig"):
+    """The start on the cone: x0 projected, else the projected top eigenvector of (A, B)
+    ("eig", the better of ±v) or x_C = 1, x_F = 0 ("ones")."""
+    if x0 is not None:
+        x = _project(problem, x0)
+        if np.any(x):
+            return x, "x0"
+    if start == "eig":
+        _, v, _ = largest_eigpair(problem.A, problem.B)
+        cands = [c for c in (_project(problem, v), _project(problem, -v)) if np.any(c)]
+        if cands:
+            return max(cands, key=lambda c: _rayleigh(problem, c)), "projected top eigenvector"
+    x = np.zeros(problem.n)
+    x[problem.comp_idx] = 1.0
+    if not np.any(x):
+        x[problem.free_idx] = 1.0
+    return x, "ones"
+
+
+def _best_step(lam, a1, a2, b1, b2, R):
+    """argmax of R on (0, 1] from the stationarity quadratic, with t = 1 as a candidate."""
+    roots = np.roots([a2 * b1 - a1 * b2, a2 - lam * b2, a1 - lam * b1])
+    cands = [1.0] + [float(r.real) for r in roots if abs(r.imag) < 1e-12 and 0.0 < r.real <= 1.0]
+    values = [R(t) for t in cands]
+    k = int(np.argmax(values))
+    return cands[k], values[k]
+
+
+@register("spg", check=_check,
+          accepts="symmetric A, symmetric positive definite B, any free set",
+          cost="2 sparse mat-vecs + O(n) per iteration; the default start costs one eigensolve",
+          accuracy="linear convergence to ~1e-6, then face polish to ~1e-15",
+          coarse_tol=1e-6)
+def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
+        start: str = "eig", memory: int = 10, gamma: float = 1e-4, refresh: int = 50):
+    if start not in STARTS:
+        raise MEiCPError(f"spg start must be one of {STARTS}, got {start!r}.")
+    t0 = time.perf_counter()
+    A, B = problem.A, problem.B
+    F, C = problem.free_idx, problem.comp_idx
+    scale_A, scale_B = problem.norm_A, problem.norm_B
+    maxiter = 20000 if maxiter is None else int(maxiter)
+
+    x, how = initial_point(problem, x0, start)
+
+    def fresh(x):  # x normalised to xᵀBx = 1 with its products recomputed (no drift)
+        bx = B @ x
+        s = 1.0 / np.sqrt(x @ bx)
+        return x * s, (A @ x) * s, bx * s
+
+    x, ax, bx = fresh(x)
+    lam = float(x @ ax)
+    g = 2.0 * (ax - lam * bx)
+    alpha = 1.0 / max(np.abs(g).max(), 1e-300)
+    recent = deque([lam], maxlen=memory)
+    res = np.inf
+    it = 0
+    status = "iteration limit"
+    for it in range(maxiter + 1):
+        nx = np.linalg.norm(x)
+        w = -0.5 * g / nx                                # ŵ = λBx̂ − Ax̂
+        r_f = np.abs(w[F]).max(initial=0.0)
+        r_c = np.abs(np.minimum(x[C] / nx, w[C])).max(initial=0.0)
+        res = max(r_f, r_c) / (scale_A + abs(lam) * scale_B)
+        if res <= tol:
+            status = "converged"
+            break
+        if it == maxiter:
+            break
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            status = "time limit"
+            break
+        y = x + alpha * g
+        y[C] = np.maximum(y[C], 0.0)
+        d = y - x
+        ad, bd = A @ d, B @ d
+        a1, a2 = d @ ax, d @ ad
+        b1, b2 = d @ bx, d @ bd
+        slope = g @ d                                     # dR/dt at t = 0, >= 0
+
+        def R(t):
+            return (lam + 2 * t * a1 + t * t * a2) / (1 + 2 * t * b1 + t * t * b2)
+
+        t, rt = 1.0, R(1.0)
+        if rt < min(recent) + gamma * slope:
+            # the nonmonotone test fails at t = 1: take the exact maximiser of R on (0, 1], the
+            # root of (a2·b1 − a1·b2)t² + (a2 − λ·b2)t + (a1 − λ·b1) = 0 (dR/dt = 0)
+            t, rt = _best_step(lam, a1, a2, b1, b2, R)
+        x_new = x + t * d
+        q = 1 + 2 * t * b1 + t * t * b2
+        if (it + 1) % refresh == 0:
+            x_new, ax_new, bx_new = fresh(x_new)
+            lam_new = float(x_new @ ax_new)
+        else:
+            s = 1.0 / np.sqrt(q)
+            x_new, ax_new, bx_new = x_new * s, (ax + t * ad) * s, (bx + t * bd) * s
+            lam_new = float(rt)
+        g_new = 2.0 * (ax_new - lam_new * bx_new)
+        step = x_new - x
+        curvature = -(step @ (g_new - g))
+        alpha = (step @ step) / curvature if curvature > 0 else 1e30
+        alpha = min(max(alpha, 1e-30), 1e30)
+        x, ax, bx, lam, g = x_new, ax_new, bx_new, lam_new, g_new
+        recent.append(lam)
+        if verbose and it % 100 == 0:
+            print(f"spg {it:6d}  λ = {lam:.12g}  residual = {res:.2e}  α = {alpha:.2e}")
+    return Raw(lam, x, it, f"spg {status} after {it} iterations (start: {how})",
+               dict(spg_residual=float(res), start=how))

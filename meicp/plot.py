@@ -1,0 +1,113 @@
+"""Figures (matplotlib, Agg): the seed's Figures 1A/1B and 2A, a block spy plot of the adjacency
+matrix, and eigenmodes drawn over the mesh."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+
+from .assembly import MATERIAL_A  # noqa: E402
+
+
+def _segments(points, pairs):
+    return np.stack([points[pairs[:, 0]], points[pairs[:, 1]]], axis=1)
+
+
+def _draw_points(ax, scene, numbers: bool):
+    pts, lab = scene.points, scene.labels
+    a = lab == MATERIAL_A
+    ax.scatter(pts[a, 0], pts[a, 1], s=30, marker="o", c="tab:red", zorder=3, label="material A")
+    if (~a).any():
+        ax.scatter(pts[~a, 0], pts[~a, 1], s=30, marker="s", c="tab:blue", zorder=3, label="material B")
+    if numbers and len(pts) <= 60:
+        for k, (x, y) in enumerate(pts):
+            ax.annotate(str(k + 1), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax.set_aspect("equal")
+
+
+def figure1(scene, path):
+    """Seed Figure 1: (A) every pair within range, (B) the bonds after the reduction to <= 8."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.8))
+    deg_range = np.bincount(scene.in_range_pairs.ravel(), minlength=scene.n_points)
+    deg = np.bincount(scene.bonds.ravel(), minlength=scene.n_points)
+    for ax, pairs, title, d in ((axes[0], scene.in_range_pairs, "(A) all pairs within range", deg_range),
+                                (axes[1], scene.bonds, f"(B) reduced to <= {scene.max_bonds} bonds", deg)):
+        ax.add_collection(LineCollection(_segments(scene.points, pairs), colors="0.4", linewidths=0.8))
+        _draw_points(ax, scene, numbers=True)
+        ax.set_title(f"{title}: {len(pairs)} links, max degree {d.max()}")
+    fig.suptitle(f"{scene.name}: {scene.n_points} material points")
+    return _save(fig, path)
+
+
+def figure2(scene, path):
+    """Seed Figure 2A: two materials in contact; interface bonds (A–B) in black, others dashed."""
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    inter = scene.interface_bonds()
+    seg = _segments(scene.points, scene.bonds)
+    ax.add_collection(LineCollection(seg[~inter], colors="0.6", linewidths=0.7, linestyles="dashed"))
+    ax.add_collection(LineCollection(seg[inter], colors="k", linewidths=1.4, label="A–B interface bonds"))
+    _draw_points(ax, scene, numbers=False)
+    _draw_boundary(ax, scene)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(f"{scene.name}: {inter.sum()} interface bonds of {len(inter)}")
+    return _save(fig, path)
+
+
+def _draw_boundary(ax, scene):
+    b = scene.boundary
+    fixed_pts = np.unique(b.fixed // 2)
+    contact_pts = np.unique(b.contact // 2)
+    pts = scene.points
+    if fixed_pts.size:
+        ax.scatter(pts[fixed_pts, 0], pts[fixed_pts, 1], s=90, marker="x", c="k", zorder=4, label="fixed dof")
+    if contact_pts.size:
+        ax.scatter(pts[contact_pts, 0], pts[contact_pts, 1], s=90, marker="^", facecolors="none",
+                   edgecolors="tab:green", zorder=4, label="contact dof")
+
+
+def spy(scene, path, matrix=None, title=None):
+    """Spy plot of the adjacency matrix (or ``matrix``) with its 2×2 node blocks outlined."""
+    M = scene.adjacency if matrix is None else matrix
+    n = M.shape[0]
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    ax.spy(M, markersize=max(0.5, 120 / n), precision=0)
+    if n <= 80:
+        for k in range(0, n + 1, 2):
+            ax.axhline(k - 0.5, color="0.85", lw=0.4)
+            ax.axvline(k - 0.5, color="0.85", lw=0.4)
+    ax.set_title(title or f"adjacency matrix of {scene.name}: {n}×{n}, nnz {M.nnz}", fontsize=9)
+    return _save(fig, path)
+
+
+def mode(scene, x, path, title=None, amplitude=None):
+    """An eigenmode over the mesh: arrows at the points and the deformed bonds."""
+    u = scene.expand(x).reshape(-1, 2)
+    pts = scene.points
+    span = max(np.ptp(pts[:, 0]), np.ptp(pts[:, 1]), 1e-12)
+    peak = np.abs(u).max()
+    amp = amplitude if amplitude is not None else (0.08 * span / peak if peak > 0 else 0.0)
+    fig, ax = plt.subplots(figsize=(9, 4.8))
+    ax.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.85", linewidths=0.6))
+    ax.add_collection(LineCollection(_segments(pts + amp * u, scene.bonds), colors="tab:purple",
+                                     linewidths=0.9))
+    ax.quiver(pts[:, 0], pts[:, 1], u[:, 0], u[:, 1], angles="xy", scale_units="xy", scale=1 / amp if amp else 1,
+              width=0.003, color="tab:orange", zorder=3)
+    _draw_boundary(ax, scene)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_title(title or f"{scene.name}: mode (grey: rest, purple: deformed ×{amp:.3g})", fontsize=9)
+    return _save(fig, path)
+
+
+def _save(fig, path):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path

@@ -1,0 +1,63 @@
+"""Face polishing: from an approximate solution to one exact to working precision.
+
+A solution with support S ⊆ C is an eigenpair of the face pencil (A_JJ, B_JJ), J = F ∪ S, with
+x_S > 0 and w_{C∖S} ≥ 0. From an approximate (λ, x):
+  1. guess S = {i ∈ C : x̂_i·s > ŵ_i}, s = ‖A‖₁ + |λ|‖B‖₁ (the larger of the two, in one unit);
+  2. solve the face eigenproblem for the eigenpair nearest λ that x points at (dense LAPACK for
+     small faces, shift-invert at λ for large ones: about the cost of one eigsh);
+  3. if some x_S < 0, drop those indices; if some w_{C∖S} < 0, add them; repeat from 2.
+The best pair found is kept if it lowers the residual. Finding the support is the hard part of
+the MEiCP; once it is known, this costs one eigensolve.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .linalg import eigpair_near
+from .problem import MEiCP, normalise, residual
+
+
+def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 6, target: float = 1e-15):
+    """Polished (λ, x, info) if it lowers the residual of (λ, x), else None."""
+    x = normalise(problem, x)
+    best_res = residual(problem, lam, x)
+    if not np.isfinite(best_res) or best_res <= target:
+        return None
+    symmetric = problem.is_symmetric and problem.B_is_spd
+    C = problem.comp_idx
+    w = problem.w(lam, x)
+    scale = problem.norm_A + abs(lam) * problem.norm_B
+    support = C[x[C] * scale > w[C]]
+    seen = set()
+    best = None
+    lam_cur, x_cur = float(lam), x
+    for rounds in range(1, max_rounds + 1):
+        key = support.tobytes()
+        if key in seen:
+            break
+        seen.add(key)
+        AJ, BJ, J = problem.face(support)
+        if J.size == 0:
+            break
+        pair = eigpair_near(AJ, BJ, lam_cur, x_cur[J], symmetric=symmetric)
+        if pair is None:
+            break
+        lam_new, xJ = pair
+        x_new = np.zeros(problem.n)
+        x_new[J] = xJ
+        if support.size == 0 and x_new @ x_cur < 0:
+            x_new = -x_new
+        x_new = normalise(problem, x_new)
+        res = residual(problem, lam_new, x_new)
+        if res < best_res:
+            best_res, best = res, (lam_new, x_new, dict(polish_rounds=rounds, support=int(support.size)))
+        w_new = problem.w(lam_new, x_new)
+        tiny = 1e-15
+        negative = support[x_new[support] < -tiny]
+        rest = np.setdiff1d(C, support, assume_unique=True)
+        violated = rest[w_new[rest] < -tiny * scale]
+        if negative.size == 0 and violated.size == 0:
+            break
+        support = np.union1d(np.setdiff1d(support, negative, assume_unique=True), violated)
+        lam_cur, x_cur = lam_new, x_new
+    return best

@@ -1,0 +1,303 @@
+"""Named, reproducible set-ups: points, materials, bonds, boundary conditions and a regime.
+
+    scene = meicp.scenes.build("layer-in-matrix", shortening=0.02)
+    problem = scene.problem()        # the canonical MEiCP of the scene's regime, fixed dofs gone
+    sol = meicp.solve(problem)
+    u = scene.expand(sol.x)          # back to all 2n dofs, in the seed's order (u1x, u1y, ...)
+
+A scene assembles a matrix only when first asked, and only the ones its regime needs
+(the elastic regime never builds the viscosity matrix; the viscous one never builds the mass).
+"""
+from __future__ import annotations
+
+import inspect
+from functools import cached_property
+
+import numpy as np
+
+from .assembly import (MATERIAL_A, MATERIAL_B, REGIMES, BondGraph, Boundary, bonds, canonical_problem,
+                       dof, in_range_pairs, lattice, layer_in_matrix, mass_matrix, pair_constants,
+                       point_masses, random_points, two_layers)
+from .problem import MEiCP, MEiCPError, Solution
+
+
+def pure_shear(shortening: float) -> np.ndarray:
+    """Layer-parallel shortening s as a small strain: ε = [[−s, 0], [0, s]] (area preserving)."""
+    return np.array([[-shortening, 0.0], [0.0, shortening]])
+
+
+class Scene:
+    """A point model with materials, bonds, boundary conditions and a regime.
+
+    Material constants are per material pair: ``stiffness`` and ``viscosity`` as (A–A, B–B),
+    the A–B interface value being their series combination; ``density`` as (A, B).
+    ``strain`` is the imposed far-field small strain (2×2) that pre-stresses the bonds.
+    """
+
+    def __init__(self, name: str, points, labels, radius: float, *, fixed=(), contact=(),
+                 contact_sign=None, regime: str = "elastic", stiffness=(1.0, 1.0), viscosity=(1.0, 1.0),
+                 density=(1.0, 1.0), strain=None, max_bonds: int = 8, params: dict | None = None):
+        if regime not in REGIMES:
+            raise MEiCPError(f"unknown regime {regime!r}: choose one of {', '.join(REGIMES)}.")
+        self.name = name
+        self.params = dict(params or {})
+        self.points = np.asarray(points, dtype=np.float64)
+        self.labels = np.asarray(labels, dtype=np.int64)
+        self.radius = float(radius)
+        self.max_bonds = int(max_bonds)
+        self.bonds = bonds(self.points, self.radius, self.max_bonds)
+        self.boundary = Boundary(len(self.points), fixed, contact, contact_sign)
+        self.regime = regime
+        self.stiffness_constants = tuple(map(float, stiffness))
+        self.viscosity_constants = tuple(map(float, viscosity))
+        self.density = tuple(map(float, density))
+        self.strain = None if strain is None else np.asarray(strain, dtype=np.float64)
+
+    def __repr__(self) -> str:
+        return (f"Scene({self.name!r}, points={len(self.points)}, bonds={len(self.bonds)}, "
+                f"regime={self.regime!r}, {self.boundary})")
+
+    # -- the model -------------------------------------------------------------------------
+    @property
+    def n_points(self) -> int:
+        return len(self.points)
+
+    @cached_property
+    def graph(self) -> BondGraph:
+        return BondGraph(self.points, self.bonds)
+
+    @cached_property
+    def in_range_pairs(self) -> np.ndarray:
+        """All pairs within range before the reduction (seed Figure 1A)."""
+        return in_range_pairs(self.points, self.radius)
+
+    @cached_property
+    def bond_stiffness(self) -> np.ndarray:
+        return pair_constants(self.labels, self.bonds, *self.stiffness_constants)
+
+    @cached_property
+    def bond_viscosity(self) -> np.ndarray:
+        return pair_constants(self.labels, self.bonds, *self.viscosity_constants)
+
+    @cached_property
+    def bond_forces(self) -> np.ndarray:
+        """Axial pre-stress force per bond (tension > 0) from the imposed strain."""
+        if self.strain is None:
+            return np.zeros(len(self.bonds))
+        g = self.graph
+        # g stores bonds in the scene's (lexicographic) order: g.order is None
+        return self.bond_stiffness * g.length * g.axial_strain(self.strain)
+
+    @cached_property
+    def masses(self) -> np.ndarray:
+        return point_masses(self.points, self.labels, self.density)
+
+    # -- matrices, each built on first use ------------------------------------------------
+    @cached_property
+    def adjacency(self):
+        return self.graph.adjacency()
+
+    @cached_property
+    def elastic_stiffness(self):
+        return self.graph.stiffness(self.bond_stiffness)
+
+    @cached_property
+    def geometric_stiffness(self):
+        return self.graph.geometric(self.bond_forces)
+
+    @cached_property
+    def stiffness(self):
+        """Total stiffness: elastic plus geometric (pre-stress), when there is a strain."""
+        if self.strain is None or not np.any(self.bond_forces):
+            return self.elastic_stiffness
+        return self.elastic_stiffness + self.geometric_stiffness
+
+    @cached_property
+    def mass(self):
+        return mass_matrix(self.masses)
+
+    @cached_property
+    def viscosity(self):
+        return self.graph.viscosity(self.bond_viscosity)
+
+    # -- the canonical problem --------------------------------------------------------------
+    def problem(self, regime: str | None = None) -> MEiCP:
+        """The canonical MEiCP of the scene's regime (or of ``regime``), fixed dofs eliminated."""
+        regime = regime or self.regime
+        key = f"_problem_{regime}"
+        if key not in self.__dict__:
+            needs_mass = regime in ("elastic", "visco-elastic")
+            needs_visc = regime in ("viscous", "visco-elastic")
+            self.__dict__[key] = canonical_problem(
+                regime, self.boundary, self.stiffness,
+                mass=self.mass if needs_mass else None,
+                viscosity=self.viscosity if needs_visc else None,
+                name=f"{self.name} ({regime})")
+        return self.__dict__[key]
+
+    def expand(self, x) -> np.ndarray:
+        """A solution vector of ``problem()`` mapped back to all 2n dofs (zeros at fixed dofs).
+
+        For the 2n visco-elastic form z = (v, λv) the displacement part v is returned.
+        """
+        x = np.asarray(x, dtype=np.float64).ravel()
+        nk = self.boundary.n_kept
+        if x.size == 2 * nk:
+            x = x[:nk]
+        return self.boundary.expand(x)
+
+    def growth_rate(self, solution: Solution | float, regime: str | None = None) -> float:
+        """The physical growth rate of a solution's eigenvalue: √μ in the elastic regime (μ = λ²),
+        λ otherwise; NaN where there is no growth (μ < 0 or λ < 0)."""
+        lam = solution.lam if isinstance(solution, Solution) else float(solution)
+        regime = regime or self.regime
+        if regime == "elastic":
+            return float(np.sqrt(lam)) if lam >= 0 else float("nan")
+        return float(lam) if lam >= 0 else float("nan")
+
+    def interface_bonds(self) -> np.ndarray:
+        """Mask of bonds joining material A to material B."""
+        return self.labels[self.bonds[:, 0]] != self.labels[self.bonds[:, 1]]
+
+
+# -- the named scenes --------------------------------------------------------------------------
+_SCENES: dict[str, callable] = {}
+
+
+def _scene(name):
+    def register(fn):
+        _SCENES[name] = fn
+        return fn
+    return register
+
+
+def names() -> list[str]:
+    """Names of the built-in scenes."""
+    return list(_SCENES)
+
+
+def build(name: str, **params) -> Scene:
+    """Build the named scene; ``params`` override its defaults (see ``describe(name)``)."""
+    if name not in _SCENES:
+        raise MEiCPError(f"unknown scene {name!r}: choose one of {', '.join(_SCENES)}.")
+    fn = _SCENES[name]
+    accepted = inspect.signature(fn).parameters
+    unknown = sorted(set(params) - set(accepted))
+    if unknown:
+        raise MEiCPError(f"scene {name!r} has no parameter {', '.join(unknown)}: "
+                         f"it accepts {', '.join(accepted)}.")
+    return fn(**params)
+
+
+def describe(name: str) -> str:
+    """The scene's docstring and its parameters with their defaults."""
+    if name not in _SCENES:
+        raise MEiCPError(f"unknown scene {name!r}: choose one of {', '.join(_SCENES)}.")
+    fn = _SCENES[name]
+    return f"{name}{inspect.signature(fn)}\n{inspect.getdoc(fn)}"
+
+
+def _walls_and_base(nx: int, ny: int, lid: bool = False) -> dict:
+    """Boundary of a lattice numbered row by row (x fastest): clamped side walls (both dofs of
+    the first and last column fixed), a rigid frictionless base under the bottom row
+    (u_y >= 0, contact dofs) and, with ``lid``, a rigid lid on the top row (u_y <= 0)."""
+    ix, iy = np.arange(nx * ny) % nx, np.arange(nx * ny) // nx
+    inner = (ix > 0) & (ix < nx - 1)
+    walls = np.flatnonzero(~inner)
+    base = np.flatnonzero(inner & (iy == 0))
+    top = np.flatnonzero(inner & (iy == ny - 1)) if lid and ny > 1 else np.array([], dtype=np.int64)
+    return dict(fixed=np.concatenate([dof(walls, "x"), dof(walls, "y")]),
+                contact=np.concatenate([dof(base, "y"), dof(top, "y")]),
+                contact_sign=np.concatenate([np.ones(base.size), -np.ones(top.size)]))
+
+
+@_scene("seed-quad4")
+def _seed_quad4(regime: str = "elastic", stiffness=(1.0, 1.0), viscosity=(1.0, 1.0),
+                density=(1.0, 1.0), shortening: float = 0.0):
+    """The seed's 4-node cell (Figures 2B and 3): a quadrilateral with its 6 bonds
+    α (1–2), β (2–3), γ (1–3), θ (2–4), φ (3–4), δ (1–4). Nodes 1, 2 are material B (below the
+    interface), 3, 4 material A. Node 1 is pinned; node 2 runs on a guide (x fixed) and rests on
+    the base (u_y ≥ 0, a contact dof)."""
+    pts = np.array([[0.0, 0.0], [1.0, 0.15], [1.1, 1.05], [-0.05, 0.9]])
+    labels = np.array([MATERIAL_B, MATERIAL_B, MATERIAL_A, MATERIAL_A])
+    return Scene("seed-quad4", pts, labels, radius=2.0, fixed=[0, 1, 2], contact=[3],
+                 regime=regime, stiffness=stiffness, viscosity=viscosity, density=density,
+                 strain=pure_shear(shortening) if shortening else None,
+                 params=dict(regime=regime, shortening=shortening))
+
+
+@_scene("seed-16")
+def _seed_16(seed: int = 7, radius: float = 0.6, regime: str = "elastic", stiffness=(1.0, 1.0),
+             viscosity=(1.0, 1.0), density=(1.0, 1.0), shortening: float = 0.0):
+    """16 random points in the unit square (seed Figure 1), at least 0.12 apart, bonded within
+    ``radius`` and reduced to at most 8 bonds per node. One material (A). The lowest-left point is
+    pinned, the lowest-right point runs on a vertical guide (x fixed), the four lowest other
+    points rest on a rigid base (u_y >= 0) and the three highest touch a rigid lid (u_y <= 0)."""
+    pts = random_points(16, (1.0, 1.0), min_spacing=0.12, seed=seed)
+    labels = np.full(16, MATERIAL_A)
+    by_height = np.argsort(pts[:, 1])
+    low = by_height[:6]
+    pin = low[np.argmin(pts[low, 0])]
+    guide = low[np.argmax(pts[low, 0])]
+    resting = [p for p in by_height if p != pin][:4]
+    lidded = by_height[-3:]
+    fixed = [2 * pin, 2 * pin + 1, 2 * guide]
+    contact = [2 * p + 1 for p in resting] + [2 * p + 1 for p in lidded]
+    sign = [1.0] * len(resting) + [-1.0] * len(lidded)
+    return Scene("seed-16", pts, labels, radius=radius, fixed=fixed, contact=contact, contact_sign=sign,
+                 regime=regime, stiffness=stiffness, viscosity=viscosity, density=density,
+                 strain=pure_shear(shortening) if shortening else None,
+                 params=dict(seed=seed, radius=radius, regime=regime, shortening=shortening))
+
+
+@_scene("two-layer")
+def _two_layer(nx: int = 12, rows_a: int = 3, rows_b: int = 3, jitter: float = 0.1, seed: int = 0,
+               regime: str = "elastic", stiffness=(10.0, 1.0), viscosity=(10.0, 1.0),
+               density=(1.0, 1.0), shortening: float = 0.0):
+    """Seed Figure 2A: material A (rows_a rows, stiffer by default) over material B, on a
+    jittered square lattice bonded to its 8 nearest neighbours. Side walls clamped, the bottom
+    row rests on a rigid base (u_y ≥ 0)."""
+    pts, labels = two_layers(nx, rows_a, rows_b, 1.0, jitter, seed)
+    return Scene("two-layer", pts, labels, radius=1.5, **_walls_and_base(nx, rows_a + rows_b),
+                 regime=regime,
+                 stiffness=stiffness, viscosity=viscosity, density=density,
+                 strain=pure_shear(shortening) if shortening else None,
+                 params=dict(nx=nx, rows_a=rows_a, rows_b=rows_b, jitter=jitter, seed=seed,
+                             regime=regime, shortening=shortening))
+
+
+@_scene("layer-in-matrix")
+def _layer_in_matrix(shortening: float = 0.0, nx: int = 24, rows_below: int = 3, rows_layer: int = 2,
+                     rows_above: int = 3, stiffness_contrast: float = 10.0,
+                     viscosity_contrast: float = 100.0, regime: str = "viscous", jitter: float = 0.0,
+                     seed: int = 0, density=(1.0, 1.0)):
+    """A stiff, viscous layer (material A) embedded in a soft matrix (material B) under
+    layer-parallel shortening s (pure shear ε = [[−s, 0], [0, s]] pre-stressing every bond).
+    Side walls clamped, the bottom row on a rigid base (u_y ≥ 0). Default regime: viscous
+    (the geological limit, (λC_v + K)v = w)."""
+    if shortening < 0:
+        raise MEiCPError(f"shortening must be >= 0 (a shortening strain), got {shortening}.")
+    pts, labels = layer_in_matrix(nx, rows_below, rows_layer, rows_above, 1.0, jitter, seed)
+    return Scene("layer-in-matrix", pts, labels, radius=1.5,
+                 **_walls_and_base(nx, rows_below + rows_layer + rows_above), regime=regime, stiffness=(stiffness_contrast, 1.0),
+                 viscosity=(viscosity_contrast, 1.0), density=density,
+                 strain=pure_shear(shortening) if shortening else None,
+                 params=dict(shortening=shortening, nx=nx, rows_below=rows_below,
+                             rows_layer=rows_layer, rows_above=rows_above,
+                             stiffness_contrast=stiffness_contrast,
+                             viscosity_contrast=viscosity_contrast, regime=regime))
+
+
+@_scene("lattice")
+def _lattice(nx: int = 20, ny: int = 10, regime: str = "elastic", shortening: float = 0.0,
+             lid: bool = True, stiffness: float = 1.0, viscosity: float = 1.0, density: float = 1.0):
+    """A regular nx × ny square lattice (8 bonds per interior node), one material, for
+    benchmarks: 2·nx·ny dofs before the side walls are clamped; the bottom row on a rigid base
+    and, with ``lid``, the top row under a rigid lid, so that the lowest unilateral mode can
+    neither bow up nor down as a whole and the contact set matters."""
+    pts = lattice(nx, ny)
+    return Scene("lattice", pts, np.zeros(len(pts), dtype=np.int64), radius=1.5,
+                 **_walls_and_base(nx, ny, lid), regime=regime, stiffness=(stiffness, stiffness),
+                 viscosity=(viscosity, viscosity), density=(density, density),
+                 strain=pure_shear(shortening) if shortening else None,
+                 params=dict(nx=nx, ny=ny, regime=regime, shortening=shortening, lid=lid))

@@ -1,0 +1,168 @@
+"""solve(problem, method=...): one problem in, one Solution out, for every method.
+
+Every result is polished (meicp.polish) unless ``polish=False`` and judged by the one residual
+(meicp.problem.residual); ``success`` means residual <= tol, whatever the back-end said.
+With ``starts=k`` the method runs from k starting points (x0 first, then random points of the
+cone drawn from ``seed``) and the largest valid λ, the most unstable mode, is returned.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from . import registry
+from .polish import polish as polish_pair
+from .problem import MEiCP, MEiCPError, Solution, judge, residual
+
+#: `auto` sends problems up to these sizes to exact enumeration
+AUTO_ENUMERATE_MAX_C = 10
+AUTO_ENUMERATE_MAX_N = 60
+
+
+def methods() -> list[str]:
+    """Names of the registered methods."""
+    return list(registry.all_methods())
+
+
+def choose(problem: MEiCP) -> tuple[str, str]:
+    """The method `auto` picks for this problem, and why."""
+    avail = registry.all_methods()
+    nc = problem.comp_idx.size
+    if nc == 0:
+        return "eig", "no complementarity dofs: a generalized eigenproblem"
+    if nc <= AUTO_ENUMERATE_MAX_C and problem.n <= AUTO_ENUMERATE_MAX_N:
+        return "enumerate", f"small (n = {problem.n}, |C| = {nc}): exact enumeration of the 2^{nc} faces"
+    if problem.is_symmetric and problem.B_is_spd:
+        return "spg", "symmetric A, B positive definite: spectral projected gradient + face polish"
+    if "ipopt" in avail:
+        return "ipopt", "nonsymmetric or B not positive definite: the NLP formulation"
+    if nc <= 16:
+        return "enumerate", "nonsymmetric and no NLP back-end registered: exact enumeration"
+    raise MEiCPError("no registered method accepts this nonsymmetric problem with |C| > 16; "
+                     "the 'ipopt' formulation would.")
+
+
+def _check_args(problem, tol, x0, maxiter, time_limit, starts):
+    if not isinstance(problem, MEiCP):
+        raise MEiCPError(f"solve() takes an MEiCP, got {type(problem).__name__}: "
+                         "build one with meicp.MEiCP(A, B, free) or scene.problem().")
+    if not (np.isfinite(tol) and tol > 0):
+        raise MEiCPError(f"tol must be a positive number, got {tol}.")
+    if int(starts) != starts or starts < 1:
+        raise MEiCPError(f"starts must be a positive integer, got {starts}.")
+    if maxiter is not None and (int(maxiter) != maxiter or maxiter < 1):
+        raise MEiCPError(f"maxiter must be a positive integer or None, got {maxiter}.")
+    if time_limit is not None and not (time_limit > 0):
+        raise MEiCPError(f"time_limit must be positive seconds or None, got {time_limit}.")
+    if x0 is not None:
+        x0 = np.asarray(x0, dtype=np.float64).ravel()
+        if x0.size != problem.n:
+            raise MEiCPError(f"x0 must have length n = {problem.n}, got {x0.size}.")
+        if not np.all(np.isfinite(x0)) or not np.any(x0):
+            raise MEiCPError("x0 must be finite and nonzero.")
+    return x0
+
+
+def random_start(problem: MEiCP, rng: np.random.Generator) -> np.ndarray:
+    """A random point of the cone {x_C >= 0}: uniform on C, normal on F."""
+    x = rng.standard_normal(problem.n)
+    x[problem.comp_idx] = rng.random(problem.comp_idx.size)
+    return x
+
+
+def _better(a: Solution, b: Solution | None) -> bool:
+    """Valid beats invalid; among valid the larger λ; among invalid the smaller residual."""
+    if b is None:
+        return True
+    if a.success != b.success:
+        return a.success
+    return a.lam > b.lam if a.success else a.residual < b.residual
+
+
+def solve(problem: MEiCP, method: str = "auto", tol: float = 1e-10, x0=None, maxiter=None,
+          time_limit=None, starts: int = 1, seed=None, polish: bool = True, verbose: bool = False,
+          **options) -> Solution:
+    """Solve the MEiCP with ``method`` (see ``methods()``; "auto" picks one and says why)."""
+    x0 = _check_args(problem, tol, x0, maxiter, time_limit, starts)
+    avail = registry.all_methods()
+    why = ""
+    if method == "auto":
+        method, why = choose(problem)
+    if method not in avail:
+        raise MEiCPError(f"unknown method {method!r}: choose one of {', '.join(avail)} or 'auto'.")
+    m = avail[method]
+    m.check(problem)
+    rng = np.random.default_rng(seed)
+    t_start = time.perf_counter()
+    deadline = None if time_limit is None else t_start + time_limit
+    best: Solution | None = None
+    found = []
+    nit_total = 0
+    n_runs = int(starts) if m.uses_start else 1
+    for k in range(n_runs):
+        if deadline is not None and time.perf_counter() >= deadline and best is not None:
+            break
+        start = x0 if k == 0 else random_start(problem, rng)
+        lam, x, nit, message, info = _run_one(m, problem, start, tol, polish, deadline, rng,
+                                              maxiter, verbose, options)
+        nit_total += nit
+        sol = judge(problem, lam, x, tol=tol, method=method, nit=nit, message=message, info=info)
+        found.append((sol.lam, sol.residual))
+        if _better(sol, best):
+            best = sol
+    best.time = time.perf_counter() - t_start
+    best.nit = nit_total
+    best.info["starts"] = found
+    if why:
+        best.message = f"auto chose {method!r}: {why}; {best.message}"
+    if n_runs > 1:
+        n_ok = sum(r <= tol for _, r in found)
+        best.message += f"; {n_ok}/{len(found)} starts valid, largest valid λ kept"
+    return best
+
+
+def _left(deadline):
+    return None if deadline is None else max(deadline - time.perf_counter(), 1e-3)
+
+
+def _polished(problem, lam, x, message, info):
+    if not (np.all(np.isfinite(x)) and np.any(x)):
+        return lam, x, message, info
+    result = polish_pair(problem, lam, x)
+    if result is None:
+        return lam, x, message, info
+    lam, x, pinfo = result
+    return lam, x, f"{message}; polished ({pinfo['polish_rounds']} face solves)", {**info, **pinfo}
+
+
+def _run_one(m, problem, start, tol, polish, deadline, rng, maxiter, verbose, options):
+    """One start: run (to the method's coarse tolerance when it has one), polish, and refine with
+    the method itself only if the polished pair still misses tol."""
+    run_tol = tol if (m.coarse_tol is None or not polish) else max(tol, m.coarse_tol)
+    raw = m.run(problem, tol=run_tol, x0=start, maxiter=maxiter, time_limit=_left(deadline),
+                seed=int(rng.integers(2**31)), verbose=verbose, **options)
+    lam, x, nit, message, info = raw.lam, raw.x, raw.nit, raw.message, dict(raw.info)
+    if polish:
+        lam, x, message, info = _polished(problem, lam, x, message, info)
+    late = deadline is not None and time.perf_counter() >= deadline
+    if run_tol > tol and not late and residual(problem, lam, x) > tol:
+        raw2 = m.run(problem, tol=tol, x0=x, maxiter=maxiter, time_limit=_left(deadline),
+                     seed=int(rng.integers(2**31)), verbose=verbose, **options)
+        nit += raw2.nit
+        lam2, x2, msg2, info2 = _polished(problem, raw2.lam, raw2.x,
+                                          raw2.message + "; refined after polish", dict(raw2.info))
+        if residual(problem, lam2, x2) < residual(problem, lam, x):
+            lam, x, message, info = lam2, x2, msg2, info2
+    return lam, x, nit, message, info
+
+
+def spectrum(problem: MEiCP, tol: float = 1e-9) -> list[Solution]:
+    """Every solution (exact enumeration of the faces), sorted by λ ascending."""
+    from .formulations.enumerate import all_solutions
+    t = time.perf_counter()
+    pairs = all_solutions(problem)
+    elapsed = time.perf_counter() - t
+    sols = [judge(problem, lam, x, tol=tol, method="enumerate", time=elapsed,
+                  message="exact face enumeration") for lam, x in pairs]
+    return sorted(sols, key=lambda s: s.lam)
