@@ -1,7 +1,7 @@
 """meicp: the mixed eigenvalue complementarity problem for visco-elastic point models."""
-from .problem import MEiCP, MEiCPError, Solution, residual
+from .problem import MEiCP, MEiCPError, QuadraticMEiCP, Solution, residual
 
-__all__ = ["MEiCP", "MEiCPError", "Solution", "residual"]
+__all__ = ["MEiCP", "MEiCPError", "QuadraticMEiCP", "Solution", "residual"]
 __version__ = "0.1.0"
 from .solve import methods, solve, spectrum  # noqa: E402
 

@@ -163,12 +163,70 @@ class MEiCP:
         return AJ, BJ, J
 
 
+class QuadraticMEiCP:
+    """The quadratic (visco-elastic) problem (λ²M + λC + K)v = w, w_F = 0, 0 ≤ v_C ⟂ w_C ≥ 0.
+
+    It is judged on its 2n linearization of DESIGN.md §1, z = (v, λv):
+    Ã = [[−K, 0], [0, I]], B̃ = [[C, M], [I, 0]], complementarity on v_C only. A method that
+    takes the quadratic form natively (flag ``quadratic`` in the registry) gets this object; every
+    other method gets ``linearized()``. Solutions carry z (length 2n); ``v = z[:n]``.
+    """
+
+    def __init__(self, M, C, K, free=None, name: str | None = None):
+        self.M = _as_matrix(M, "M")
+        self.C = _as_matrix(C, "C (damping/viscosity)")
+        self.K = _as_matrix(K, "K")
+        if not (self.M.shape == self.C.shape == self.K.shape):
+            raise MEiCPError(f"M, C and K must have the same shape, got {self.M.shape}, "
+                             f"{self.C.shape} and {self.K.shape}.")
+        self.n = self.M.shape[0]
+        self.free = _free_mask(free, self.n)
+        self.free_idx = np.flatnonzero(self.free)
+        self.comp_idx = np.flatnonzero(~self.free)
+        self.name = name or f"QuadraticMEiCP(n={self.n}, |F|={self.free_idx.size})"
+
+    def __repr__(self) -> str:
+        return (f"QuadraticMEiCP(n={self.n}, |F|={self.free_idx.size}, |C|={self.comp_idx.size}, "
+                f"name={self.name!r})")
+
+    @cached_property
+    def linear(self) -> MEiCP:
+        n = self.n
+        if any(sp.issparse(M) for M in (self.M, self.C, self.K)):
+            eye = sp.identity(n, format="csr")
+            A2 = sp.block_array([[-sp.csr_matrix(self.K), None], [None, eye]], format="csr")
+            B2 = sp.block_array([[sp.csr_matrix(self.C), sp.csr_matrix(self.M)], [eye, None]], format="csr")
+        else:
+            Z, eye = np.zeros((n, n)), np.eye(n)
+            A2 = np.block([[-self.K, Z], [Z, eye]])
+            B2 = np.block([[self.C, self.M], [eye, Z]])
+        free2 = np.concatenate([self.free, np.ones(n, dtype=bool)])
+        return MEiCP(A2, B2, free2, name=f"{self.name} (2n linearization)")
+
+    def linearized(self) -> MEiCP:
+        """The 2n MEiCP(Ã, B̃, F ∪ {n, …, 2n−1}) of DESIGN.md §1."""
+        return self.linear
+
+    def lift(self, lam: float, v) -> np.ndarray:
+        """z = (v, λv) from a displacement vector v (length n); a length-2n z passes through."""
+        v = np.asarray(v, dtype=np.float64).ravel()
+        if v.size == 2 * self.n:
+            return v
+        if v.size != self.n:
+            raise MEiCPError(f"v must have length n = {self.n} (or 2n for z), got {v.size}.")
+        return np.concatenate([v, lam * v])
+
+
 def residual(problem: MEiCP, lam: float, x) -> float:
     """The one accuracy figure of DESIGN.md §1, from (λ, x) alone.
 
     x̂ = x/‖x‖₂, ŵ = λBx̂ − Ax̂, residual = max(‖ŵ_F‖∞, ‖min(x̂_C, ŵ_C)‖∞) / (‖A‖₁ + |λ|·‖B‖₁).
-    Returns inf for x = 0 or non-finite input.
+    Returns inf for x = 0 or non-finite input. A QuadraticMEiCP is judged on its linearization
+    (x may then be v, length n, or z = (v, λv), length 2n).
     """
+    if isinstance(problem, QuadraticMEiCP):
+        x = problem.lift(lam, x) if np.isfinite(lam) else np.full(2 * problem.n, np.nan)
+        problem = problem.linearized()
     x = np.asarray(x, dtype=np.float64).ravel()
     if x.shape != (problem.n,):
         raise MEiCPError(f"x must have length n = {problem.n}, got {x.shape[0]}.")

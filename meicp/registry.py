@@ -1,7 +1,8 @@
 """The method registry: each module of meicp/formulations/ registers one method here.
 
 A method is a function ``run(problem, *, tol, x0, maxiter, time_limit, seed, verbose, **options)``
-returning a :class:`Raw` pair (λ, x) with its report. It never judges itself: ``solve`` polishes
+returning a :class:`Raw` pair (λ, x) with its report. A method registered with
+``quadratic=True`` also receives QuadraticMEiCP problems and returns x = z = (v, λv) (length 2n). It never judges itself: ``solve`` polishes
 and judges every result with the one residual. ``check(problem)`` raises MEiCPError, naming the
 methods to use instead, when the method cannot take the problem.
 """
@@ -33,16 +34,18 @@ class Method:
     accuracy: str                    # what the residual typically is, in words
     uses_start: bool = True          # runs from x0 (so `starts` > 1 means anything)
     coarse_tol: float | None = None  # run to this, polish, and only refine further if needed
+    quadratic: bool = False          # takes a QuadraticMEiCP natively (else gets its linearization)
 
 
 _METHODS: dict[str, Method] = {}
 
 
 def register(name: str, *, check, accepts: str, cost: str, accuracy: str, uses_start: bool = True,
-             coarse_tol: float | None = None):
+             coarse_tol: float | None = None, quadratic: bool = False):
     """Decorator registering ``run`` as method ``name``."""
     def wrap(run):
-        _METHODS[name] = Method(name, run, check, accepts, cost, accuracy, uses_start, coarse_tol)
+        _METHODS[name] = Method(name, run, check, accepts, cost, accuracy, uses_start, coarse_tol,
+                                quadratic)
         return run
     return wrap
 

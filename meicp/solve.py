@@ -13,7 +13,7 @@ import numpy as np
 
 from . import registry
 from .polish import polish as polish_pair
-from .problem import MEiCP, MEiCPError, Solution, judge, residual
+from .problem import MEiCP, MEiCPError, QuadraticMEiCP, Solution, judge, residual
 
 #: `auto` sends problems up to these sizes to exact enumeration
 AUTO_ENUMERATE_MAX_C = 10
@@ -25,10 +25,12 @@ def methods() -> list[str]:
     return list(registry.all_methods())
 
 
-def choose(problem: MEiCP) -> tuple[str, str]:
+def choose(problem: MEiCP, quadratic: bool = False) -> tuple[str, str]:
     """The method `auto` picks for this problem, and why."""
     avail = registry.all_methods()
     nc = problem.comp_idx.size
+    if quadratic and "ipopt" in avail:
+        return "ipopt", "a quadratic problem: the NLP formulation takes it directly"
     if nc == 0:
         return "eig", "no complementarity dofs: a generalized eigenproblem"
     if nc <= AUTO_ENUMERATE_MAX_C and problem.n <= AUTO_ENUMERATE_MAX_N:
@@ -45,7 +47,7 @@ def choose(problem: MEiCP) -> tuple[str, str]:
 
 def _check_args(problem, tol, x0, maxiter, time_limit, starts):
     if not isinstance(problem, MEiCP):
-        raise MEiCPError(f"solve() takes an MEiCP, got {type(problem).__name__}: "
+        raise MEiCPError(f"solve() takes an MEiCP or a QuadraticMEiCP, got {type(problem).__name__}: "
                          "build one with meicp.MEiCP(A, B, free) or scene.problem().")
     if not (np.isfinite(tol) and tol > 0):
         raise MEiCPError(f"tol must be a positive number, got {tol}.")
@@ -83,16 +85,26 @@ def _better(a: Solution, b: Solution | None) -> bool:
 def solve(problem: MEiCP, method: str = "auto", tol: float = 1e-10, x0=None, maxiter=None,
           time_limit=None, starts: int = 1, seed=None, polish: bool = True, verbose: bool = False,
           **options) -> Solution:
-    """Solve the MEiCP with ``method`` (see ``methods()``; "auto" picks one and says why)."""
-    x0 = _check_args(problem, tol, x0, maxiter, time_limit, starts)
+    """Solve the MEiCP with ``method`` (see ``methods()``; "auto" picks one and says why).
+
+    A QuadraticMEiCP goes natively to methods that take it ("ipopt") and as its 2n
+    linearization to the others; either way it is judged on the linearization and the
+    Solution's x is z = (v, λv)."""
+    quadratic = problem if isinstance(problem, QuadraticMEiCP) else None
+    linear = quadratic.linearized() if quadratic is not None else problem
+    if quadratic is not None and x0 is not None:
+        x0 = quadratic.lift(0.0, x0) if np.asarray(x0).size == quadratic.n else x0
+    x0 = _check_args(linear, tol, x0, maxiter, time_limit, starts)
     avail = registry.all_methods()
     why = ""
     if method == "auto":
-        method, why = choose(problem)
+        method, why = choose(linear, quadratic is not None)
     if method not in avail:
         raise MEiCPError(f"unknown method {method!r}: choose one of {', '.join(avail)} or 'auto'.")
     m = avail[method]
-    m.check(problem)
+    given = quadratic if (quadratic is not None and m.quadratic) else linear
+    m.check(given)
+    problem = linear
     rng = np.random.default_rng(seed)
     t_start = time.perf_counter()
     deadline = None if time_limit is None else t_start + time_limit
@@ -104,7 +116,7 @@ def solve(problem: MEiCP, method: str = "auto", tol: float = 1e-10, x0=None, max
         if deadline is not None and time.perf_counter() >= deadline and best is not None:
             break
         start = x0 if k == 0 else random_start(problem, rng)
-        lam, x, nit, message, info = _run_one(m, problem, start, tol, polish, deadline, rng,
+        lam, x, nit, message, info = _run_one(m, problem, given, start, tol, polish, deadline, rng,
                                               maxiter, verbose, options)
         nit_total += nit
         sol = judge(problem, lam, x, tol=tol, method=method, nit=nit, message=message, info=info)
@@ -136,18 +148,19 @@ def _polished(problem, lam, x, message, info):
     return lam, x, f"{message}; polished ({pinfo['polish_rounds']} face solves)", {**info, **pinfo}
 
 
-def _run_one(m, problem, start, tol, polish, deadline, rng, maxiter, verbose, options):
+def _run_one(m, problem, given, start, tol, polish, deadline, rng, maxiter, verbose, options):
     """One start: run (to the method's coarse tolerance when it has one), polish, and refine with
-    the method itself only if the polished pair still misses tol."""
+    the method itself only if the polished pair still misses tol. ``problem`` is the MEiCP that
+    judges; ``given`` is what the method receives (the same, or the QuadraticMEiCP)."""
     run_tol = tol if (m.coarse_tol is None or not polish) else max(tol, m.coarse_tol)
-    raw = m.run(problem, tol=run_tol, x0=start, maxiter=maxiter, time_limit=_left(deadline),
+    raw = m.run(given, tol=run_tol, x0=start, maxiter=maxiter, time_limit=_left(deadline),
                 seed=int(rng.integers(2**31)), verbose=verbose, **options)
     lam, x, nit, message, info = raw.lam, raw.x, raw.nit, raw.message, dict(raw.info)
     if polish:
         lam, x, message, info = _polished(problem, lam, x, message, info)
     late = deadline is not None and time.perf_counter() >= deadline
     if run_tol > tol and not late and residual(problem, lam, x) > tol:
-        raw2 = m.run(problem, tol=tol, x0=x, maxiter=maxiter, time_limit=_left(deadline),
+        raw2 = m.run(given, tol=tol, x0=x, maxiter=maxiter, time_limit=_left(deadline),
                      seed=int(rng.integers(2**31)), verbose=verbose, **options)
         nit += raw2.nit
         lam2, x2, msg2, info2 = _polished(problem, raw2.lam, raw2.x,

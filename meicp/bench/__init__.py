@@ -1,0 +1,1 @@
+"""Benchmarks: run time against error, measured side by side in one run."""
