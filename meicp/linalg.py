@@ -137,10 +137,11 @@ def largest_eigpair(A, B, *, sigma_hint: float | None = None):
     raise np.linalg.LinAlgError("could not place a shift above the largest eigenvalue")
 
 
-def eigpair_near(A, B, sigma: float, x_ref=None, *, symmetric: bool = True, k: int = 3):
-    """The eigenpair of (A, B) nearest σ; among the k nearest, the one most aligned with x_ref
-    when it is given (near-degenerate eigenvalues). Real eigenpairs only for nonsymmetric
-    pencils. Returns (λ, x) or None."""
+def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3):
+    """The (up to) k eigenpairs of (A, B) nearest σ, nearest first, as [(λ, unit x), ...].
+
+    Dense LAPACK for small pencils, shift-invert at σ (eigsh, or eigs when nonsymmetric) for large
+    sparse ones. Real eigenpairs only for nonsymmetric pencils."""
     n = A.shape[0]
     if not (sp.issparse(A) and sp.issparse(B) and n > DENSE_MAX):
         Ad, Bd = dense(A), dense(B)
@@ -150,10 +151,6 @@ def eigpair_near(A, B, sigma: float, x_ref=None, *, symmetric: bool = True, k: i
             vals, vecs = sla.eig(Ad, Bd)
             real = np.isfinite(vals) & (np.abs(vals.imag) <= 1e-9 * np.maximum(1.0, np.abs(vals)))
             vals, vecs = vals[real].real, vecs[:, real].real
-        if vals.size == 0:
-            return None
-        order = np.argsort(np.abs(vals - sigma))[:k]
-        vals, vecs = vals[order], vecs[:, order]
     else:
         A, B = sp.csc_matrix(A), sp.csc_matrix(B)
         kk = min(k, n - 2)
@@ -171,12 +168,6 @@ def eigpair_near(A, B, sigma: float, x_ref=None, *, symmetric: bool = True, k: i
             except RuntimeError:  # σ exactly an eigenvalue: the factorisation is singular
                 shift += 1e-10 * 10 ** attempt * max(abs(shift), scale)
         else:
-            return None
-        if vals.size == 0:
-            return None
-    if x_ref is not None:
-        cos = np.abs(unit(x_ref) @ vecs) / np.linalg.norm(vecs, axis=0)
-        i = int(np.argmax(cos))
-    else:
-        i = int(np.argmin(np.abs(vals - sigma)))
-    return float(vals[i]), unit(vecs[:, i])
+            return []
+    order = np.argsort(np.abs(vals - sigma))[:k]
+    return [(float(vals[i]), unit(vecs[:, i])) for i in order]

@@ -3,8 +3,9 @@
 A solution with support S ⊆ C is an eigenpair of the face pencil (A_JJ, B_JJ), J = F ∪ S, with
 x_S > 0 and w_{C∖S} ≥ 0. From an approximate (λ, x):
   1. guess S = {i ∈ C : x̂_i·s > ŵ_i}, s = ‖A‖₁ + |λ|‖B‖₁ (the larger of the two, in one unit);
-  2. solve the face eigenproblem for the eigenpair nearest λ that x points at (dense LAPACK for
-     small faces, shift-invert at λ for large ones: about the cost of one eigsh);
+  2. solve the face eigenproblem for the few eigenpairs nearest the input λ and take the nearest
+     exact one (residual < EXACT) if there is one, else the nearest (dense LAPACK for small faces, shift-invert at λ for large ones: about the
+     cost of one eigsh);
   3. if some x_S < 0, drop those indices; if some w_{C∖S} < 0, add them; repeat from 2.
 The best pair found is kept if it lowers the residual. Finding the support is the hard part of
 the MEiCP; once it is known, this costs one eigensolve.
@@ -13,8 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .linalg import eigpair_near
+from .linalg import eigpairs_near
 from .problem import MEiCP, normalise, residual
+
+#: a face eigenpair with a residual below this is taken as the solution
+EXACT = 1e-13
 
 
 def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 6, target: float = 1e-15):
@@ -30,7 +34,7 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 6, target: float 
     support = C[x[C] * scale > w[C]]
     seen = set()
     best = None
-    lam_cur, x_cur = float(lam), x
+    lam0, x_cur = float(lam), x  # every face is solved near the input λ: no drift
     for rounds in range(1, max_rounds + 1):
         key = support.tobytes()
         if key in seen:
@@ -39,16 +43,20 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 6, target: float 
         AJ, BJ, J = problem.face(support)
         if J.size == 0:
             break
-        pair = eigpair_near(AJ, BJ, lam_cur, x_cur[J], symmetric=symmetric)
-        if pair is None:
+        # the few face eigenpairs nearest λ: the nearest exact one if any (a wrong support or a
+        # near-degenerate λ can put it second), else the nearest, to update the support from
+        cands = []
+        for lam_c, xJ in eigpairs_near(AJ, BJ, lam0, symmetric=symmetric):
+            x_c = np.zeros(problem.n)
+            x_c[J] = xJ
+            if support.size == 0 and x_c @ x_cur < 0:
+                x_c = -x_c
+            x_c = normalise(problem, x_c)
+            cands.append((residual(problem, lam_c, x_c), lam_c, x_c))
+        if not cands:
             break
-        lam_new, xJ = pair
-        x_new = np.zeros(problem.n)
-        x_new[J] = xJ
-        if support.size == 0 and x_new @ x_cur < 0:
-            x_new = -x_new
-        x_new = normalise(problem, x_new)
-        res = residual(problem, lam_new, x_new)
+        exact = [c for c in cands if c[0] <= EXACT]
+        res, lam_new, x_new = exact[0] if exact else cands[0]
         if res < best_res:
             best_res, best = res, (lam_new, x_new, dict(polish_rounds=rounds, support=int(support.size)))
         w_new = problem.w(lam_new, x_new)
@@ -59,5 +67,5 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 6, target: float 
         if negative.size == 0 and violated.size == 0:
             break
         support = np.union1d(np.setdiff1d(support, negative, assume_unique=True), violated)
-        lam_cur, x_cur = lam_new, x_new
+        x_cur = x_new
     return best
