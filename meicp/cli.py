@@ -3,6 +3,7 @@
     meicp demo [--out DIR]            the seed's 16-point scene solved by every method, figures
     meicp plot SCENE [--out DIR]      the seed's figures for a scene
     meicp solve SCENE [--method M]    solve one scene and print the solution
+    meicp methods                     the methods: what each accepts, its cost, its accuracy
     meicp scenes                      list the scenes and their parameters
 """
 from __future__ import annotations
@@ -107,6 +108,19 @@ def cmd_solve(args):
     return 0 if sol.success else 1
 
 
+def methods_table() -> str:
+    """The registry's own description of every method, as a Markdown table."""
+    from .registry import all_methods
+    rows = [dict(method=f"`{m.name}`", accepts=m.accepts, cost=m.cost, accuracy=m.accuracy)
+            for m in all_methods().values()]
+    return table(rows, ["method", "accepts", "cost", "accuracy"])
+
+
+def cmd_methods(args):
+    print(methods_table())
+    return 0
+
+
 def cmd_scenes(args):
     for name in scenes.names():
         print(scenes.describe(name), end="\n\n")
@@ -135,6 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=None, help="also draw the mode into this folder")
     p.set_defaults(func=cmd_solve)
+    p = sub.add_parser("methods", help="the registered methods: what each accepts, its cost, its accuracy")
+    p.set_defaults(func=cmd_methods)
     p = sub.add_parser("scenes", help="list the scenes and their parameters")
     p.set_defaults(func=cmd_scenes)
     return ap

@@ -1,0 +1,42 @@
+"""Reproduce the seed paper's figures and print the first 8×8 block of its adjacency matrix.
+
+    python examples/seed_figures.py [OUT_DIR]
+
+Figure 1A/1B: 16 random points, every pair within range, then the reduction to <= 8 bonds.
+Figure 2A: two layers of materials A (dots) over B (squares), interface bonds in black.
+Equation (4): the first 8×8 block of the 32×32 adjacency matrix A of the 16 points: diagonal
+blocks P, Q, R, S whose traces are the numbers of bonds, zero blocks for unconnected pairs.
+"""
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from meicp import plot, scenes
+from meicp.assembly import degrees
+
+out = Path(sys.argv[1] if len(sys.argv) > 1 else "meicp-out")
+cell = scenes.build("seed-quad4")
+sixteen = scenes.build("seed-16")
+layers = scenes.build("two-layer")
+
+print("The 4-node cell (seed Figures 2B, 3): bonds (1-based)", (cell.bonds + 1).tolist())
+np.set_printoptions(precision=4, suppress=True, linewidth=120)
+print("its adjacency matrix A (8×8):\n", cell.adjacency.toarray())
+
+A = sixteen.adjacency.toarray()
+print(f"\n16 points: {len(sixteen.in_range_pairs)} pairs in range, {len(sixteen.bonds)} bonds after the "
+      f"reduction; degrees {degrees(16, sixteen.bonds).tolist()}")
+print("first 8×8 block of the 32×32 adjacency matrix (seed equation (4)):\n", A[:8, :8])
+for i in range(4):
+    for j in range(i + 1, 4):
+        if not A[2 * i:2 * i + 2, 2 * j:2 * j + 2].any():
+            print(f"nodes {i + 1} and {j + 1} are not bonded: their 2×2 block is zero")
+traces = [A[2 * i, 2 * i] + A[2 * i + 1, 2 * i + 1] for i in range(4)]
+print("traces of the diagonal blocks P, Q, R, S:", np.round(traces, 12).tolist(),
+      "= numbers of bonds", degrees(16, sixteen.bonds)[:4].tolist())
+
+for path in (plot.figure1(sixteen, out / "seed-16-figure1.png"),
+             plot.figure2(layers, out / "two-layer-figure2.png"),
+             plot.spy(sixteen, out / "seed-16-adjacency-spy.png")):
+    print("wrote", path)
