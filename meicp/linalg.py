@@ -145,8 +145,10 @@ def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3):
     n = A.shape[0]
     if not (sp.issparse(A) and sp.issparse(B) and n > DENSE_MAX):
         Ad, Bd = dense(A), dense(B)
-        if symmetric:
-            vals, vecs = sla.eigh(Ad, Bd)
+        if symmetric:  # all eigenvalues, then eigenvectors only for the k nearest σ
+            allvals = sla.eigvalsh(Ad, Bd)
+            near = np.sort(np.argsort(np.abs(allvals - sigma))[:k])
+            vals, vecs = sla.eigh(Ad, Bd, subset_by_index=[int(near[0]), int(near[-1])])
         else:
             vals, vecs = sla.eig(Ad, Bd)
             real = np.isfinite(vals) & (np.abs(vals.imag) <= 1e-9 * np.maximum(1.0, np.abs(vals)))

@@ -7,6 +7,8 @@ x_S > 0 and w_{C∖S} ≥ 0. From an approximate (λ, x):
      exact one (residual < EXACT) if there is one, else the nearest (dense LAPACK for small faces, shift-invert at λ for large ones: about the
      cost of one eigsh);
   3. if some x_S < 0, drop those indices; if some w_{C∖S} < 0, add them; repeat from 2.
+For a multiple eigenvalue the projection of x onto its eigenspace is a candidate too (LAPACK's
+basis of the eigenspace need not contain the nonnegative eigenvector x approximates).
 The best pair found is kept if it lowers the residual. Finding the support is the hard part of
 the MEiCP; once it is known, this costs one eigensolve.
 """
@@ -19,9 +21,11 @@ from .problem import MEiCP, normalise, residual
 
 #: a face eigenpair with a residual below this is taken as the solution
 EXACT = 1e-13
+#: relative size of a sign violation that changes the support
+SIGN_TOL = 1e-14
 
 
-def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 6, target: float = 1e-15):
+def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, target: float = 1e-15):
     """Polished (λ, x, info) if it lowers the residual of (λ, x), else None."""
     x = normalise(problem, x)
     best_res = residual(problem, lam, x)
@@ -34,6 +38,7 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 6, target: float 
     support = C[x[C] * scale > w[C]]
     seen = set()
     best = None
+    stalled = 0
     lam0, x_cur = float(lam), x  # every face is solved near the input λ: no drift
     for rounds in range(1, max_rounds + 1):
         key = support.tobytes()
@@ -45,8 +50,9 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 6, target: float 
             break
         # the few face eigenpairs nearest λ: the nearest exact one if any (a wrong support or a
         # near-degenerate λ can put it second), else the nearest, to update the support from
+        pairs = eigpairs_near(AJ, BJ, lam0, symmetric=symmetric, k=6)
         cands = []
-        for lam_c, xJ in eigpairs_near(AJ, BJ, lam0, symmetric=symmetric):
+        for lam_c, xJ in pairs + _cluster_projection(pairs, BJ, x_cur[J], problem):
             x_c = np.zeros(problem.n)
             x_c[J] = xJ
             if support.size == 0 and x_c @ x_cur < 0:
@@ -59,13 +65,41 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 6, target: float 
         res, lam_new, x_new = exact[0] if exact else cands[0]
         if res < best_res:
             best_res, best = res, (lam_new, x_new, dict(polish_rounds=rounds, support=int(support.size)))
+            stalled = 0
+        else:
+            stalled += 1
+            if stalled >= 3:  # three faces without progress: the support is not converging
+                break
         w_new = problem.w(lam_new, x_new)
-        tiny = 1e-15
-        negative = support[x_new[support] < -tiny]
+        # sign violations below SIGN_TOL do not move the support: on degenerate problems (x_i and
+        # w_i both ~0) they are round-off, and chasing them makes the active set cycle
+        negative = support[x_new[support] < -SIGN_TOL]
         rest = np.setdiff1d(C, support, assume_unique=True)
-        violated = rest[w_new[rest] < -tiny * scale]
+        violated = rest[w_new[rest] < -SIGN_TOL * scale]
         if negative.size == 0 and violated.size == 0:
             break
         support = np.union1d(np.setdiff1d(support, negative, assume_unique=True), violated)
         x_cur = x_new
     return best
+
+
+def _cluster_projection(pairs, BJ, xJ, problem):
+    """For a multiple (or tightly clustered) eigenvalue nearest λ, the B-orthogonal projection of
+    x onto its eigenspace: a basis returned by LAPACK need not contain the nonnegative vector
+    that x approximates, but the projection of x does."""
+    if len(pairs) < 2:
+        return []
+    lam1 = pairs[0][0]
+    tol = 1e-8 * (problem.norm_A / problem.norm_B + abs(lam1))
+    cluster = [v for lam_c, v in pairs if abs(lam_c - lam1) <= tol]
+    if len(cluster) < 2:
+        return []
+    V = np.column_stack(cluster)
+    BV = BJ @ V
+    coef = np.linalg.lstsq(V.T @ BV, BV.T @ xJ, rcond=None)[0]
+    x = V @ coef
+    q = x @ (BJ @ x)
+    if not q > 0:
+        return []
+    lam = float(np.mean([lam_c for lam_c, _ in pairs if abs(lam_c - lam1) <= tol]))
+    return [(lam, x)]

@@ -150,7 +150,7 @@ def _polished(problem, lam, x, message, info):
 
 def _run_one(m, problem, given, start, tol, polish, deadline, rng, maxiter, verbose, options):
     """One start: run (to the method's coarse tolerance when it has one), polish, and refine with
-    the method itself only if the polished pair still misses tol. ``problem`` is the MEiCP that
+    the method itself, tenfold tighter per stage, only while the polished pair still misses tol. ``problem`` is the MEiCP that
     judges; ``given`` is what the method receives (the same, or the QuadraticMEiCP)."""
     run_tol = tol if (m.coarse_tol is None or not polish) else max(tol, m.coarse_tol)
     raw = m.run(given, tol=run_tol, x0=start, maxiter=maxiter, time_limit=_left(deadline),
@@ -158,13 +158,18 @@ def _run_one(m, problem, given, start, tol, polish, deadline, rng, maxiter, verb
     lam, x, nit, message, info = raw.lam, raw.x, raw.nit, raw.message, dict(raw.info)
     if polish:
         lam, x, message, info = _polished(problem, lam, x, message, info)
-    late = deadline is not None and time.perf_counter() >= deadline
-    if run_tol > tol and not late and residual(problem, lam, x) > tol:
-        raw2 = m.run(given, tol=tol, x0=x, maxiter=maxiter, time_limit=_left(deadline),
+    # the coarse run plus polish fell short: tighten tenfold at a time from where it stopped,
+    # polishing after each stage (a support read off a tighter iterate is more often right)
+    stage = run_tol
+    while stage > tol and residual(problem, lam, x) > tol:
+        if deadline is not None and time.perf_counter() >= deadline:
+            break
+        stage = max(stage / 10.0, tol)
+        raw2 = m.run(given, tol=stage, x0=x, maxiter=maxiter, time_limit=_left(deadline),
                      seed=int(rng.integers(2**31)), verbose=verbose, **options)
         nit += raw2.nit
         lam2, x2, msg2, info2 = _polished(problem, raw2.lam, raw2.x,
-                                          raw2.message + "; refined after polish", dict(raw2.info))
+                                          f"{raw2.message}; refined to {stage:.0e}", dict(raw2.info))
         if residual(problem, lam2, x2) < residual(problem, lam, x):
             lam, x, message, info = lam2, x2, msg2, info2
     return lam, x, nit, message, info
