@@ -15,6 +15,7 @@ import time
 from collections import deque
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..linalg import largest_eigpair
 from ..problem import MEiCP, MEiCPError
@@ -77,13 +78,23 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
         start: str = "eig", memory: int = 10, gamma: float = 1e-4, refresh: int = 50):
     if start not in STARTS:
         raise MEiCPError(f"spg start must be one of {STARTS}, got {start!r}.")
-    t0 = time.perf_counter()
+    deadline = None if time_limit is None else time.perf_counter() + time_limit
+    x, how = initial_point(problem, x0, start)
+    # the loop's BLAS calls are dots and axpys, where threads only cost: on a loaded 2-core
+    # machine each dot of 5·10⁴ entries ran ~100× slower with OpenBLAS threads than without
+    with threadpool_limits(limits=1, user_api="blas"):
+        lam, x, it, status, res = _ascend(problem, x, tol=tol, deadline=deadline, verbose=verbose,
+                                          maxiter=20000 if maxiter is None else int(maxiter),
+                                          memory=memory, gamma=gamma, refresh=refresh)
+    return Raw(lam, x, it, f"spg {status} after {it} iterations (start: {how})",
+               dict(spg_residual=float(res), start=how))
+
+
+def _ascend(problem, x, *, tol, deadline, verbose, maxiter, memory, gamma, refresh):
+    """The SPG iteration from x ∈ K; returns (λ, x, iterations, status, residual)."""
     A, B = problem.A, problem.B
     F, C = problem.free_idx, problem.comp_idx
     scale_A, scale_B = problem.norm_A, problem.norm_B
-    maxiter = 20000 if maxiter is None else int(maxiter)
-
-    x, how = initial_point(problem, x0, start)
 
     def fresh(x):  # x normalised to xᵀBx = 1 with its products recomputed (no drift)
         bx = B @ x
@@ -109,7 +120,7 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
             break
         if it == maxiter:
             break
-        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+        if deadline is not None and time.perf_counter() > deadline:
             status = "time limit"
             break
         y = x + alpha * g
@@ -146,5 +157,4 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
         recent.append(lam)
         if verbose and it % 100 == 0:
             print(f"spg {it:6d}  λ = {lam:.12g}  residual = {res:.2e}  α = {alpha:.2e}")
-    return Raw(lam, x, it, f"spg {status} after {it} iterations (start: {how})",
-               dict(spg_residual=float(res), start=how))
+    return lam, x, it, status, res
