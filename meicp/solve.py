@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from . import registry
 from .polish import polish as polish_pair
@@ -84,12 +85,17 @@ def _better(a: Solution, b: Solution | None) -> bool:
 
 def solve(problem: MEiCP, method: str = "auto", tol: float = 1e-10, x0=None, maxiter=None,
           time_limit=None, starts: int = 1, seed=None, polish: bool = True, verbose: bool = False,
-          **options) -> Solution:
+          blas_threads: int | None = 1, **options) -> Solution:
     """Solve the MEiCP with ``method`` (see ``methods()``; "auto" picks one and says why).
 
     A QuadraticMEiCP goes natively to methods that take it ("ipopt") and as its 2n
     linearization to the others; either way it is judged on the linearization and the
-    Solution's x is z = (v, λv)."""
+    Solution's x is z = (v, λv).
+
+    ``blas_threads`` caps the BLAS threads during the solve (None: leave them as they are). The
+    default is 1: the work is sparse products, vector operations and small dense eigensolves,
+    where threads gain little, and on a shared machine OpenBLAS threads made them 10–100× slower.
+    """
     quadratic = problem if isinstance(problem, QuadraticMEiCP) else None
     linear = quadratic.linearized() if quadratic is not None else problem
     if quadratic is not None and x0 is not None:
@@ -105,6 +111,13 @@ def solve(problem: MEiCP, method: str = "auto", tol: float = 1e-10, x0=None, max
     given = quadratic if (quadratic is not None and m.quadratic) else linear
     m.check(given)
     problem = linear
+    with threadpool_limits(limits=blas_threads, user_api="blas"):
+        return _solve(m, method, why, problem, given, x0, tol, maxiter, time_limit, starts, seed,
+                      polish, verbose, options)
+
+
+def _solve(m, method, why, problem, given, x0, tol, maxiter, time_limit, starts, seed, polish,
+           verbose, options):
     rng = np.random.default_rng(seed)
     t_start = time.perf_counter()
     deadline = None if time_limit is None else t_start + time_limit
@@ -179,7 +192,8 @@ def spectrum(problem: MEiCP, tol: float = 1e-9) -> list[Solution]:
     """Every solution (exact enumeration of the faces), sorted by λ ascending."""
     from .formulations.enumerate import all_solutions
     t = time.perf_counter()
-    pairs = all_solutions(problem)
+    with threadpool_limits(limits=1, user_api="blas"):  # many small dense eigensolves
+        pairs = all_solutions(problem)
     elapsed = time.perf_counter() - t
     sols = [judge(problem, lam, x, tol=tol, method="enumerate", time=elapsed,
                   message="exact face enumeration") for lam, x in pairs]

@@ -13,7 +13,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..linalg import dense
-from ..problem import MEiCP, MEiCPError, normalise, residual
+from ..problem import MEiCP, MEiCPError, normalise
 from ..registry import Raw, register
 
 MAX_C = 16
@@ -31,11 +31,19 @@ def _check(problem: MEiCP) -> None:
 
 
 def all_solutions(problem: MEiCP, accept: float = 1e-9):
-    """Every solution (λ, x), ‖x‖ = 1, found face by face; residual <= ``accept`` each."""
+    """Every solution (λ, x), ‖x‖ = 1, found face by face; residual <= ``accept`` each.
+
+    All eigenpairs of a face are screened at once (dense products, no per-pair Python work)."""
     _check(problem)
+    return _unique(_faces(problem, accept))
+
+
+def _faces(problem: MEiCP, accept: float):
     A, B = dense(problem.A), dense(problem.B)
+    n = problem.n
     F, C = problem.free_idx, problem.comp_idx
     symmetric = problem.is_symmetric and problem.B_is_spd
+    norm_A, norm_B = problem.norm_A, problem.norm_B
     out = []
     for size in range(C.size + 1):
         for S in itertools.combinations(C.tolist(), size):
@@ -50,30 +58,39 @@ def all_solutions(problem: MEiCP, accept: float = 1e-9):
                 vals, vecs = sla.eig(AJ, BJ)
                 real = np.isfinite(vals) & (np.abs(vals.imag) <= 1e-9 * np.maximum(1.0, np.abs(vals)))
                 vals, vecs = vals[real].real, vecs[:, real].real
+            if vals.size == 0:
+                continue
+            V = vecs / np.linalg.norm(vecs, axis=0)          # unit columns
             pos_S = np.searchsorted(J, S)
-            for lam, v in zip(vals, vecs.T):
-                v = v / np.abs(v).max()
-                if S.size:
-                    if v[pos_S].sum() < 0:
-                        v = -v
-                    if v[pos_S].min() <= 1e-12:  # not strictly inside this face
-                        continue
-                x = np.zeros(problem.n)
-                x[J] = v
-                x = normalise(problem, x)
-                if residual(problem, lam, x) <= accept:
-                    out.append((float(lam), x))
-    return _unique(out)
+            if S.size:
+                V = V * np.where(V[pos_S].sum(axis=0) < 0, -1.0, 1.0)
+                inside = V[pos_S].min(axis=0) > 1e-12 * np.abs(V).max(axis=0)  # strictly in the face
+                vals, V = vals[inside], V[:, inside]
+                if vals.size == 0:
+                    continue
+            X = np.zeros((n, vals.size))
+            X[J] = V
+            W = (B @ X) * vals - A @ X                        # ŵ for every candidate
+            r_free = np.abs(W[F]).max(axis=0, initial=0.0)
+            r_comp = np.abs(np.minimum(X[C], W[C])).max(axis=0, initial=0.0)
+            res = np.maximum(r_free, r_comp) / (norm_A + np.abs(vals) * norm_B)
+            for k in np.flatnonzero(res <= accept):
+                out.append((float(vals[k]), normalise(problem, X[:, k])))
+    return out
 
 
 def _unique(pairs):
-    """Drop repeats (the same pair from round-off on two faces)."""
-    kept = []
-    for lam, x in sorted(pairs, key=lambda p: p[0]):
-        if not any(abs(lam - l2) <= 1e-9 * max(1.0, abs(lam)) and np.abs(x - x2).max() <= 1e-7
-                   for l2, x2 in kept):
-            kept.append((lam, x))
-    return kept
+    """Drop repeats: the same pair found on two faces through a vanishing component. Pairs are
+    keyed by λ to 8 and x to 6 significant decimals (vectorised; no pairwise loop)."""
+    if not pairs:
+        return []
+    lams = np.array([p[0] for p in pairs])
+    X = np.array([p[1] for p in pairs])
+    scale = max(1.0, float(np.abs(lams).max()))
+    keys = np.column_stack([np.round(lams / scale, 8), np.round(X, 6)]) + 0.0  # + 0.0: no −0
+    _, first = np.unique(keys, axis=0, return_index=True)
+    first = first[np.argsort(lams[first], kind="stable")]
+    return [pairs[i] for i in first]
 
 
 @register("enumerate", check=_check,

@@ -15,7 +15,6 @@ import time
 from collections import deque
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from ..linalg import largest_eigpair
 from ..problem import MEiCP, MEiCPError
@@ -80,12 +79,9 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
         raise MEiCPError(f"spg start must be one of {STARTS}, got {start!r}.")
     deadline = None if time_limit is None else time.perf_counter() + time_limit
     x, how = initial_point(problem, x0, start)
-    # the loop's BLAS calls are dots and axpys, where threads only cost: on a loaded 2-core
-    # machine each dot of 5·10⁴ entries ran ~100× slower with OpenBLAS threads than without
-    with threadpool_limits(limits=1, user_api="blas"):
-        lam, x, it, status, res = _ascend(problem, x, tol=tol, deadline=deadline, verbose=verbose,
-                                          maxiter=20000 if maxiter is None else int(maxiter),
-                                          memory=memory, gamma=gamma, refresh=refresh)
+    lam, x, it, status, res = _ascend(problem, x, tol=tol, deadline=deadline, verbose=verbose,
+                                      maxiter=20000 if maxiter is None else int(maxiter),
+                                      memory=memory, gamma=gamma, refresh=refresh)
     return Raw(lam, x, it, f"spg {status} after {it} iterations (start: {how})",
                dict(spg_residual=float(res), start=how))
 
