@@ -35,8 +35,8 @@ def is_spd(M) -> bool:
     if sp.issparse(M):
         M = sp.csr_matrix(M)
         coo = M.tocoo()
-        if np.all((coo.row == coo.col) | (coo.data == 0)):  # diagonal
-            return bool(np.all(M.diagonal() > tiny))
+        if np.all((coo.row == coo.col) | (coo.data == 0)):  # diagonal: exact, at any spread
+            return bool(np.all(M.diagonal() > 0))
         if n > DENSE_MAX:
             try:
                 factor = SymmetricFactor(M)

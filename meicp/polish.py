@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .linalg import eigpairs_near
+from .linalg import DENSE_MAX, eigpairs_near
 from .problem import MEiCP, normalise, residual
 
 #: a face eigenpair with a residual below this is taken as the solution
@@ -26,20 +26,42 @@ SIGN_TOL = 1e-14
 
 
 def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, target: float = 1e-15):
-    """Polished (λ, x, info) if it lowers the residual of (λ, x), else None."""
+    """Polished (λ, x, info) if it lowers the residual of (λ, x), else None.
+
+    The active-set rounds start from the support guess S = {x̂_i·s > ŵ_i}; when they do not end
+    exact, they restart from the supports {x̂_i > t·max x̂_C} (t = 1e-3, 1e-6, 1e-9) and
+    {ŵ_i < 1e-3·max ŵ_C}, read off the same iterate (on small faces only: each try costs a few
+    eigensolves)."""
     x = normalise(problem, x)
     best_res = residual(problem, lam, x)
     if not np.isfinite(best_res) or best_res <= target:
         return None
-    symmetric = problem.is_symmetric and problem.B_is_spd
     C = problem.comp_idx
     w = problem.w(lam, x)
     scale = problem.norm_A + abs(lam) * problem.norm_B
-    support = C[x[C] * scale > w[C]]
-    seen = set()
-    best = None
-    stalled = 0
-    lam0, x_cur = float(lam), x  # every face is solved near the input λ: no drift
+    guesses = [C[x[C] * scale > w[C]]]
+    if problem.n <= DENSE_MAX and C.size:
+        xc, wc = x[C], w[C]
+        guesses += [C[xc > t * xc.max()] for t in (1e-3, 1e-6, 1e-9)]
+        guesses.append(C[wc < 1e-3 * max(wc.max(), 0.0)])
+    best, tried = None, set()
+    for support in guesses:
+        if support.tobytes() in tried:
+            continue
+        found = _active_set(problem, float(lam), x, support, scale, max_rounds, tried)
+        if found is not None and found[0] < best_res:
+            best_res, best = found[0], found[1:]
+        if best_res <= EXACT:
+            break
+    return best
+
+
+def _active_set(problem, lam0, x, support, scale, max_rounds, seen):
+    """Active-set rounds from one support guess: (residual, λ, x, info) of the best face pair."""
+    symmetric = problem.is_symmetric and problem.B_is_spd
+    C = problem.comp_idx
+    best, best_res, stalled = None, np.inf, 0
+    x_cur = x  # every face is solved near the input λ: no drift
     for rounds in range(1, max_rounds + 1):
         key = support.tobytes()
         if key in seen:
@@ -64,12 +86,14 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, target: float
         exact = [c for c in cands if c[0] <= EXACT]
         res, lam_new, x_new = exact[0] if exact else cands[0]
         if res < best_res:
-            best_res, best = res, (lam_new, x_new, dict(polish_rounds=rounds, support=int(support.size)))
+            best_res, best = res, (res, lam_new, x_new, dict(polish_rounds=rounds, support=int(support.size)))
             stalled = 0
         else:
             stalled += 1
             if stalled >= 3:  # three faces without progress: the support is not converging
                 break
+        if res <= EXACT:
+            break
         w_new = problem.w(lam_new, x_new)
         # sign violations below SIGN_TOL do not move the support: on degenerate problems (x_i and
         # w_i both ~0) they are round-off, and chasing them makes the active set cycle

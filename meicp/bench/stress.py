@@ -127,7 +127,7 @@ def run(methods, cases=None, seeds=(0, 1, 2), tol=1e-10, quick=False):
                 results = []
                 for p in problems:
                     try:
-                        sol = solve(p, method=m, tol=tol, starts=3, seed=0)
+                        sol = solve(p, method=m, tol=tol, seed=0)
                     except MEiCPError as exc:
                         results = str(exc)
                         break
