@@ -63,11 +63,14 @@ Solving it. The QP is set up once in Clarabel (CSC upper triangle of S, the boun
 −E_C z + s = 0, s ≥ 0) and each step only changes the linear term (``solver.update(q=...)``,
 presolve off; DESIGN §5). The QP is positively homogeneous in b, so b is scaled to unit size
 before Clarabel sees it (its absolute tolerances would otherwise swamp a 1e-6 perturbation).
-Clarabel's answer gives the active set; a direct solve of S_JJ z_J = b_J on the inactive dofs J
-(a sparse LU cached per active set) then gives the exact minimiser, accepted only if the KKT
-conditions hold (z_C ≥ 0 on J, y ≥ 0 on the active set; sufficient for a convex QP). The next
-step first tries the last active set in the same way and calls Clarabel only when it fails, that
-is, when a contact opens or closes. Without contact dofs every step is one cached solve.
+Clarabel's interior-point answer (accurate to about 1e-10) gives the active set; a direct solve
+of S_JJ z_J = b_J on the inactive dofs J (a sparse LU cached per active set) then gives the exact
+minimiser, accepted only if the KKT conditions hold (z_C ≥ 0 on J, y ≥ 0 on the active set;
+sufficient for a convex QP). Where they fail by a dof of nearly degenerate complementarity
+(z and y both tiny), a few primal-dual active-set corrections fix the guess. The next step first
+tries the last active set in the same way and calls Clarabel only when that fails, that is, when
+a contact opens or closes. Without contact dofs every step is one cached solve. So the reported
+trajectory is exact to round-off, not to an interior-point tolerance.
 
 Why the constraint is on displacements, not velocities
 ------------------------------------------------------
@@ -122,6 +125,9 @@ class Trajectory:
     no step ends at t₀); it is zero off the contact dofs (reactions at fixed dofs are not computed).
     ``v`` is None in the viscous regime (a first-order system has no velocity state).
     Energies exclude the work of external loads; ``kinetic`` is None in the viscous regime.
+    ``contact``/``contact_sign``: the contact dofs (global numbers) and their obstacle signs;
+    ``steps``: steps taken (every ``save_every``-th is stored); ``qp_solves``: steps that needed
+    Clarabel (the others reused the last active set).
     """
     t: np.ndarray
     u: np.ndarray
@@ -508,26 +514,37 @@ def _magnification(scene, U, magnify):
     return magnify if magnify is not None else (0.15 * span / peak if peak > 0 else 1.0)
 
 
-def plot_growth(curves, path, title=None):
-    """|amplitude| against time on a log axis beside the predicted ε·e^{λt}.
-
-    ``curves``: list of dicts with keys t, amplitude, label and optionally rate (the predicted λ)
-    and eps (its amplitude at t = 0; default the curve's first value).
-    """
+def plot_growth(curves, path, rate=None, eps=None, deviation: bool = True, title=None):
+    """|amplitude| against time on a log axis beside the predicted ε·e^{λt} (``rate`` = λ,
+    ``eps`` = ε, default the first curve's a(0)); with ``deviation`` a second panel shows
+    a(t)/(ε·e^{λt}) − 1 for every curve, where the differences between time steps show.
+    ``curves``: dicts with keys t, amplitude and label."""
     from .plot import _save, plt
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    panels = 2 if (deviation and rate is not None) else 1
+    fig, axes = plt.subplots(panels, 1, figsize=(7, 4.5 if panels == 1 else 6.5), sharex=True,
+                             squeeze=False, height_ratios=[2, 1][:panels])
+    ax = axes[0, 0]
+    if eps is None and rate is not None:
+        eps = abs(float(np.asarray(curves[0]["amplitude"])[0]))
+    t_max = max(np.asarray(c["t"])[-1] for c in curves)
     for c in curves:
-        t, a = np.asarray(c["t"]), np.abs(np.asarray(c["amplitude"]))
-        line, = ax.semilogy(t, a, lw=1.6, label=c["label"])
-        if c.get("rate") is not None:
-            eps = c.get("eps", a[0])
-            ax.semilogy(t, eps * np.exp(c["rate"] * t), ls="--", color=line.get_color(), lw=1,
-                        label=f"predicted ε·e^(λt), λ = {c['rate']:.5g}")
-    ax.set_xlabel("t")
+        t, a = np.asarray(c["t"]), np.asarray(c["amplitude"])
+        line, = ax.semilogy(t, np.abs(a), lw=1.6, label=c["label"])
+        if panels == 2:
+            axes[1, 0].plot(t, a / (eps * np.exp(rate * t)) - 1.0, lw=1.2, color=line.get_color(),
+                            label=c["label"])
+    if rate is not None:
+        t = np.linspace(0.0, t_max, 200)
+        ax.semilogy(t, eps * np.exp(rate * t), ls="--", color="k", lw=1,
+                    label=f"predicted ε·e^(λt), λ = {rate:.6g}")
     ax.set_ylabel("|mode amplitude|")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title or "growth of a perturbation", fontsize=10)
+    if panels == 2:
+        axes[1, 0].set_ylabel("a(t) / (ε·e^(λt)) − 1")
+        axes[1, 0].grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel("t")
     return _save(fig, path)
 
 
@@ -541,14 +558,18 @@ def plot_frames(scene, traj: Trajectory, path, frames: int = 6, magnify: float |
     idx = np.unique(np.linspace(0, traj.t.size - 1, max(int(frames), 1)).round().astype(int))
     pts = scene.points
     mag = _magnification(scene, traj.u[idx], magnify)
+    span = max(np.ptp(pts[:, 0]), np.ptp(pts[:, 1]), 1e-12)
+    shapes = pts + mag * traj.u[idx].reshape(len(idx), -1, 2)
+    lo = np.minimum(shapes.min(axis=(0, 1)), pts.min(axis=0)) - 0.05 * span
+    hi = np.maximum(shapes.max(axis=(0, 1)), pts.max(axis=0)) + 0.05 * span
     fig, axes = plt.subplots(len(idx), 1, figsize=(8, 1.2 + 1.6 * len(idx)), squeeze=False)
-    for ax, k in zip(axes[:, 0], idx):
+    for ax, k, shape in zip(axes[:, 0], idx, shapes):
         ax.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.85", linewidths=0.5))
-        ax.add_collection(LineCollection(_segments(pts + mag * traj.u[k].reshape(-1, 2), scene.bonds),
-                                         colors="tab:purple", linewidths=0.8))
+        ax.add_collection(LineCollection(_segments(shape, scene.bonds), colors="tab:purple", linewidths=0.8))
         _draw_boundary(ax, scene)
         ax.set_aspect("equal")
-        ax.autoscale_view()
+        ax.set_xlim(lo[0], hi[0])                 # one frame for all: growth shows as growth
+        ax.set_ylim(lo[1], hi[1])
         ax.set_title(f"t = {traj.t[k]:.3g}", fontsize=8)
         ax.tick_params(labelsize=6)
     fig.suptitle(title or f"{scene.name}: deformed mesh (displacements ×{mag:.3g})", fontsize=10)

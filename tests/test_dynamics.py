@@ -310,7 +310,7 @@ def mode_start(name, params):
 def test_growth_rate_matches_lambda(name, params, lam_dts):
     """From ε·(mode) the amplitude grows as e^{λt}: exactly at the scheme's discrete rate, hence
     within 1 % of λ for a fine enough dt, converging at the scheme's order."""
-    scene, sol, lam, x = mode_start(name, params)
+    scene, _, lam, x = mode_start(name, params)
     viscous = scene.regime == "viscous"
     eps = 1e-6
     W = scene.viscosity if viscous else scene.mass
@@ -342,7 +342,7 @@ def test_mode_reactions_are_the_meicp_w():
 
 def test_growth_from_rest_and_mode_only():
     """u0 = ε·v, v0 = 0 (cosh, not a pure mode): the late growth rate is still λ within 1 %."""
-    scene, sol, lam, x = mode_start(*UNSTABLE[0][:2])
+    scene, _, lam, x = mode_start(*UNSTABLE[0][:2])
     tr = dyn.simulate(scene, 1e-6 * x, None, 12.0 / lam, 0.1 / lam)
     rate = dyn.measured_growth_rate(tr.t, dyn.mode_amplitude(tr, x, scene.mass), t_from=6.0 / lam)
     assert abs(rate - lam) / lam < 0.01
@@ -362,3 +362,14 @@ def test_stable_scene_perturbation_does_not_grow(regime):
     assert tr.gap().min() >= 0
     if regime != "elastic":
         assert knorm[-1] < 1e-2 * knorm[0]
+
+
+def test_figures_are_written(tmp_path):
+    scene, _, lam, x = mode_start(*UNSTABLE[0][:2])
+    tr = dyn.simulate(scene, 1e-6 * x, 1e-6 * lam * x, 10.0, 1.0)
+    a = dyn.mode_amplitude(tr, x, scene.mass)
+    paths = [dyn.plot_growth([dict(t=tr.t, amplitude=a, label="dt = 1")], tmp_path / "g.png", rate=lam),
+             dyn.plot_frames(scene, tr, tmp_path / "f.png", frames=3),
+             dyn.animate(scene, tr, tmp_path / "m.gif", frames=3)]
+    for p in paths:
+        assert p.exists() and p.stat().st_size > 1000
