@@ -66,11 +66,13 @@ before Clarabel sees it (its absolute tolerances would otherwise swamp a 1e-6 pe
 Clarabel's interior-point answer (accurate to about 1e-10) gives the active set; a direct solve
 of S_JJ z_J = b_J on the inactive dofs J (a sparse LU cached per active set) then gives the exact
 minimiser, accepted only if the KKT conditions hold (z_C ≥ 0 on J, y ≥ 0 on the active set;
-sufficient for a convex QP). Where they fail by a dof of nearly degenerate complementarity
-(z and y both tiny), a few primal-dual active-set corrections fix the guess. The next step first
-tries the last active set in the same way and calls Clarabel only when that fails, that is, when
-a contact opens or closes. Without contact dofs every step is one cached solve. So the reported
-trajectory is exact to round-off, not to an interior-point tolerance.
+sufficient for a convex QP); where they fail (a dof with z and y both tiny), primal-dual
+active-set corrections (release held dofs with y < 0, hold free ones with z < 0) fix the guess.
+Each step first runs those corrections from the last step's active set, which is usually right or
+one correction away, and calls Clarabel only when a few rounds do not reach the KKT conditions.
+Without contact dofs every step is one solve with the LU of S, which the positive-definiteness
+check (its inertia) computed. So the trajectory is exact to round-off, not to an interior-point
+tolerance; ``reuse_active_set=False`` sends every step to Clarabel first (a check: same answer).
 
 Why the constraint is on displacements, not velocities
 ------------------------------------------------------
@@ -127,7 +129,7 @@ class Trajectory:
     Energies exclude the work of external loads; ``kinetic`` is None in the viscous regime.
     ``contact``/``contact_sign``: the contact dofs (global numbers) and their obstacle signs;
     ``steps``: steps taken (every ``save_every``-th is stored); ``qp_solves``: steps that needed
-    Clarabel (the others reused the last active set).
+    Clarabel (the others were settled by the active-set iteration from the last step's set).
     """
     t: np.ndarray
     u: np.ndarray
@@ -169,7 +171,7 @@ class ContactQP:
     ``solve(b)`` returns (z, y, used_clarabel) with S z − b = E_Cᵀ y, 0 ≤ z_C ⟂ y ≥ 0.
     """
 
-    def __init__(self, S, contact, reuse_active_set: bool = True):
+    def __init__(self, S, contact, reuse_active_set: bool = True, lu=None):
         self.S = sp.csc_matrix(S)
         self.n = self.S.shape[0]
         self.contact = np.asarray(contact, dtype=np.int64)
@@ -178,6 +180,8 @@ class ContactQP:
         self.diag = self.S.diagonal()[self.contact]                 # y_i ≈ S_ii·z_i per dof
         self.active = np.zeros(self.contact.size, dtype=bool)      # last active set (on C)
         self._factors: OrderedDict[bytes, tuple] = OrderedDict()
+        if lu is not None:                                          # S itself: no dof held
+            self._factors[self.active.tobytes()] = (np.arange(self.n), lu)
         self._clarabel = None
 
     def _factor(self, active):
@@ -241,6 +245,19 @@ class ContactQP:
         y = np.asarray(sol.z) * size
         return z, y
 
+    def _active_set(self, b, active):
+        """Primal-dual active-set iteration from the guess ``active``: solve on the face, then
+        release held dofs with y < 0 and hold free ones with z < 0, until the KKT conditions
+        hold (returns (z, y)) or ACTIVE_SET_ROUNDS faces were tried (returns None)."""
+        tol = KKT_TOL * np.abs(b).max()
+        for _ in range(ACTIVE_SET_ROUNDS):
+            z, y, kkt = self._on_face(b, active)
+            if kkt:
+                self.active = active
+                return z, y
+            active = np.where(active, y >= -tol, z[self.contact] < 0)
+        return None
+
     def solve(self, b):
         b = np.asarray(b, dtype=np.float64)
         if self.contact.size == 0:
@@ -248,22 +265,16 @@ class ContactQP:
         if not np.any(b):
             self.active[:] = True
             return np.zeros(self.n), np.zeros(self.contact.size), False
-        if self.reuse:
-            z, y, kkt = self._on_face(b, self.active)
-            if kkt:
-                return z, y, False
+        if self.reuse:  # the last step's active set is usually right, or a few corrections away
+            hit = self._active_set(b, self.active)
+            if hit is not None:
+                return hit[0], hit[1], False
         zq, yq = self._qp(b)
-        # Clarabel's answer is interior (both z_C and y a little > 0): call a dof active where y
-        # is the larger in the units of its diagonal, then correct the guess where the exact
-        # face solution says so (a primal-dual active-set step) until the KKT conditions hold
-        active = yq > zq[self.contact] * self.diag
-        for _ in range(ACTIVE_SET_ROUNDS):
-            z, y, kkt = self._on_face(b, active)
-            if kkt:
-                self.active = active
-                return z, y, True
-            tol = KKT_TOL * np.abs(b).max()
-            active = np.where(active, y >= -tol, z[self.contact] < 0)
+        # Clarabel's answer is interior (both z_C and y a little > 0): call a dof held where y is
+        # the larger in the units of its diagonal, and make that exact by the active-set iteration
+        hit = self._active_set(b, yq > zq[self.contact] * self.diag)
+        if hit is not None:
+            return hit[0], hit[1], True
         # degenerate or ill-conditioned: keep the interior point answer, projected on the cone
         zq[self.contact] = np.maximum(zq[self.contact], 0.0)
         self.active = yq > zq[self.contact] * self.diag
@@ -332,12 +343,19 @@ def _is_symmetric(S) -> bool:
     return (abs(D).max() if D.nnz else 0.0) <= 1e-12 * abs(S).max()
 
 
-def _require_spd(S, regime, dt, theta):
-    from .linalg import is_spd
+def _spd_factor(S, regime, dt, theta):
+    """The LU of S (symmetric pivoting) after checking that S is symmetric positive definite:
+    its inertia says so for the cost of the factorisation the first step needs anyway."""
+    from .linalg import SymmetricFactor, is_spd
     if not _is_symmetric(S):
         raise MEiCPError("the step matrix is not symmetric (a nonsymmetric K, e.g. friction): the step "
                          "is then no convex QP and simulate does not handle it.")
-    if not is_spd(S):
+    try:
+        factor = SymmetricFactor(S)
+    except RuntimeError:                       # exactly singular
+        factor = None
+    spd = factor is not None and (factor.inertia[1:] == (0, 0) if factor.inertia is not None else is_spd(S))
+    if not spd:
         what = "M/dt² + θC/dt + θ²K" if regime != "viscous" else "C/dt + θK"
         rate = "s² the largest eigenvalue of (−K, M)" if regime != "viscous" else \
             "s the largest eigenvalue of (−K, C)"
@@ -346,6 +364,7 @@ def _require_spd(S, regime, dt, theta):
             f"dofs, so the contact step is no convex QP. K is unstable and the step is too long: "
             f"reduce dt until θ·s·dt < 1 ({rate}, contact ignored); or the model is a mechanism "
             "(fix more dofs).")
+    return factor.lu
 
 
 # -- the integrator ------------------------------------------------------------------------------
@@ -422,8 +441,8 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
         S = sp.csr_matrix(S)
         G = (S - theta * K).tocsr()                           # b = G z + (M/dt) ż + θ f̄
         Mdt = (M / dt).tocsr()
-    _require_spd(S, regime, dt, theta)
-    qp = ContactQP(S, contact, reuse_active_set)
+    lu = _spd_factor(S, regime, dt, theta)
+    qp = ContactQP(S, contact, reuse_active_set, lu)
 
     Z = np.empty((stored, boundary.n_kept))
     Zd = None if viscous else np.empty_like(Z)

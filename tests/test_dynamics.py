@@ -133,7 +133,7 @@ def test_missing_clarabel_is_a_clear_error(small, monkeypatch):
     v0 = np.zeros(20)
     v0[3] = -1.0                                   # drive a base dof into the obstacle
     with pytest.raises(MEiCPError, match="clarabel"):
-        dyn.simulate(small, np.zeros(20), v0, 1.0, 0.1)
+        dyn.simulate(small, np.zeros(20), v0, 1.0, 0.1, reuse_active_set=False)
 
 
 # -- the result's layout --------------------------------------------------------------------------
@@ -229,11 +229,12 @@ def test_contact_never_penetrates_nor_pulls():
     gap, react = tr.gap(), tr.normal_reaction()
     assert gap.min() >= -1e-14 and react.min() >= 0.0
     assert np.abs(gap[1:] * react[1:]).max() <= 1e-12 * react.max()       # complementarity
-    assert react.max() > 0.0 and (gap[1:] == 0).mean() > 0.05                # contact happened
-    assert tr.qp_solves > 5                                                  # and changed
-    on = tr.gap() == 0                                                       # inelastic impacts:
-    assert not np.any(tr.v[:, tr.contact][on])                               # at rest when on it
-    # every step through Clarabel gives the same trajectory as reusing the last active set
+    on = gap == 0
+    assert react.max() > 0.0 and on[1:].mean() > 0.05                        # contact happened
+    assert np.any(on[1:] != on[:-1], axis=1).sum() > 20                      # and changed often
+    assert not np.any(tr.v[:, tr.contact][on])                 # inelastic impacts: at rest on it
+    # Clarabel first at every step gives the same trajectory as the active-set iteration from the
+    # last step's set
     ref = dyn.simulate(scene, 1e-3 * u0, v0, 30.0, 0.05, reuse_active_set=False)
     assert ref.qp_solves == ref.steps
     assert np.abs(ref.u - tr.u).max() <= 1e-8 * np.abs(tr.u).max()
@@ -258,6 +259,33 @@ def test_a_step_is_the_documented_qp_solved_independently():
     tr = dyn.simulate(scene, u0, v0, dt, dt)
     assert np.abs(tr.u[1, b.kept] * b.sign - z.value).max() <= 1e-7 * np.abs(z.value).max()
     assert tr.normal_reaction()[1].max() > 0 and (tr.gap()[1] == 0).any()
+
+
+@pytest.mark.parametrize("rounds", [1, dyn.ACTIVE_SET_ROUNDS])
+def test_contact_qp_on_random_problems(monkeypatch, rounds):
+    """The step solver on random SPD matrices (not M-matrices) against CVXPY; with one active-set
+    round the warm start mostly fails and Clarabel plus the correction does the work."""
+    cp = pytest.importorskip("cvxpy")
+    import scipy.sparse as sp
+    monkeypatch.setattr(dyn, "ACTIVE_SET_ROUNDS", rounds)
+    rng = np.random.default_rng(7)
+    n, contact = 30, np.arange(0, 30, 2)
+    G = rng.standard_normal((n, n))
+    S = sp.csr_matrix(G @ G.T / n + 0.1 * np.eye(n))
+    qp = dyn.ContactQP(S, contact)
+    z = cp.Variable(n)
+    b = cp.Parameter(n)
+    ref = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(S.toarray())) - b @ z), [z[contact] >= 0])
+    used = 0
+    for _ in range(12):
+        b.value = rng.standard_normal(n)
+        ref.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
+        x, y, clarabel = qp.solve(b.value)
+        used += clarabel
+        assert np.abs(x - z.value).max() <= 1e-7 * np.abs(z.value).max()
+        assert x[contact].min() >= 0 and y.min() >= 0 and np.abs(x[contact] * y).max() == 0
+        assert np.allclose(S @ x - b.value, np.bincount(contact, y, n), atol=1e-12 * np.abs(b.value).max())
+    assert used >= (6 if rounds == 1 else 0)
 
 
 @pytest.mark.parametrize("regime, t_end, dt", [("viscous", 1e7, 1e5), ("visco-elastic", 300.0, 0.5)])
