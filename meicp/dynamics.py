@@ -54,8 +54,9 @@ which is exactly the KKT system of
 
 y being the multiplier of the bound. S is symmetric (K, M, C are), so the QP is convex, and
 strictly convex with a unique minimiser, exactly when S is positive definite: always for a stable
-K; for an unstable K (pre-stress) when the step is small enough, θ·s·dt < 1 for the fastest
-growth rate s (s² the most negative eigenvalue of (K, M) with inertia, s of (K, C) without).
+K; for an unstable K (pre-stress) when the step is small enough: θ·s·dt < 1 for the fastest
+contact-free growth rate s (s² the largest eigenvalue of (−K, M) without damping; s the largest
+eigenvalue of (−K, C) in the viscous regime; damping in the visco-elastic regime relaxes it).
 ``simulate`` checks this once and says how to fix it. Non-penetration (z_C ≥ 0) and non-tensile
 reactions (y ≥ 0) are the QP's feasibility and dual feasibility, so they hold at every step.
 
@@ -383,6 +384,9 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
     sends every contact step to Clarabel (same answer, slower; for checks). The scheme and its
     QP are in the module docstring.
     """
+    if not all(hasattr(scene, a) for a in ("boundary", "stiffness")):
+        raise MEiCPError(f"simulate takes a scene (meicp.scenes.build(...) or meicp.scenes.Scene), got "
+                         f"{type(scene).__name__}: it needs the boundary and the stiffness matrix.")
     regime = regime or getattr(scene, "regime", None)
     if regime not in REGIMES:
         raise MEiCPError(f"unknown regime {regime!r}: choose one of {', '.join(REGIMES)}.")

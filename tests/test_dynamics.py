@@ -118,6 +118,25 @@ def test_state_errors_name_the_dofs(small):
         dyn.simulate(small, np.zeros(20), 1.0 * (np.arange(20) == 3), 1.0, 0.1, regime="viscous")
 
 
+def test_a_scene_without_the_regime_s_matrix_is_refused(small):
+    from types import SimpleNamespace
+    bare = SimpleNamespace(boundary=small.boundary, stiffness=small.stiffness, regime="elastic", mass=None)
+    with pytest.raises(MEiCPError, match="needs the scene's mass matrix"):
+        dyn.simulate(bare, np.zeros(20), None, 1.0, 0.1)
+    with pytest.raises(MEiCPError, match="needs the scene's viscosity matrix"):
+        dyn.simulate(bare, np.zeros(20), None, 1.0, 0.1, regime="viscous")
+    with pytest.raises(MEiCPError, match="takes a scene"):
+        dyn.simulate(small.problem(), np.zeros(20), None, 1.0, 0.1)
+
+
+def test_plain_import_reaches_simulate():
+    import subprocess
+    import sys
+    code = "import meicp; print(meicp.dynamics.simulate.__name__)"
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True).stdout.strip() == "simulate"
+
+
 def test_too_long_a_step_for_an_unstable_scene_is_refused():
     scene = scenes.build("lattice", nx=8, ny=2, shortening=0.4, lid=False)
     _, K, M, _ = reduced(scene)
