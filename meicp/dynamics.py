@@ -447,6 +447,7 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
         Mdt = (M / dt).tocsr()
     lu = _spd_factor(S, regime, dt, theta)
     qp = ContactQP(S, contact, reuse_active_set, lu)
+    qp.active = z0[contact] == 0.0                 # first guess: the dofs that start on their obstacle
 
     Z = np.empty((stored, boundary.n_kept))
     Zd = None if viscous else np.empty_like(Z)
