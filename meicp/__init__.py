@@ -4,6 +4,6 @@ from .problem import MEiCP, MEiCPError, QuadraticMEiCP, Solution, residual
 __all__ = ["MEiCP", "MEiCPError", "QuadraticMEiCP", "Solution", "residual"]
 __version__ = "0.1.0"
 from .solve import methods, solve, spectrum  # noqa: E402
-from . import dynamics  # noqa: E402  (meicp.dynamics.simulate after a plain `import meicp`)
+from . import dynamics  # noqa: E402, F401  (meicp.dynamics.simulate after a plain `import meicp`)
 
 __all__ += ["methods", "solve", "spectrum"]
