@@ -18,6 +18,8 @@ from ..registry import Raw, register
 
 MAX_C = 16
 MAX_N = 1500
+#: refuse when 2^|C| dense face eigensolves would cost more than this many flops (~10 s here)
+MAX_FLOPS = 1e10
 
 
 def _check(problem: MEiCP) -> None:
@@ -27,6 +29,11 @@ def _check(problem: MEiCP) -> None:
                          "use 'spg' (symmetric) or 'ipopt' (any problem).")
     if problem.n > MAX_N:
         raise MEiCPError(f"enumerate solves dense face eigenproblems and n = {problem.n} > {MAX_N}: "
+                         "use 'spg' or 'ipopt'.")
+    flops = 2.0 ** nc * 10.0 * problem.n ** 3
+    if flops > MAX_FLOPS:
+        raise MEiCPError(f"enumerate would solve 2^{nc} dense face eigenproblems of up to {problem.n} "
+                         f"unknowns (about {flops:.0e} flops, over the {MAX_FLOPS:.0e} budget): "
                          "use 'spg' or 'ipopt'.")
 
 
