@@ -3,6 +3,7 @@
     meicp demo [--out DIR]            the seed's 16-point scene solved by every method, figures
     meicp plot SCENE [--out DIR]      the seed's figures for a scene
     meicp solve SCENE [--method M]    solve one scene and print the solution
+    meicp bench [--quick] [--suite S]  run time against error, every method, side by side
     meicp methods                     the methods: what each accepts, its cost, its accuracy
     meicp scenes                      list the scenes and their parameters
 """
@@ -121,6 +122,16 @@ def cmd_methods(args):
     return 0
 
 
+def bench_doc() -> str:
+    from .bench import runner
+    return runner.__doc__
+
+
+def cmd_bench(args):
+    from .bench.runner import run_from_args
+    return run_from_args(args)
+
+
 def cmd_scenes(args):
     for name in scenes.names():
         print(scenes.describe(name), end="\n\n")
@@ -149,6 +160,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=None, help="also draw the mode into this folder")
     p.set_defaults(func=cmd_solve)
+    p = sub.add_parser("bench", help="run time against error for every method (see meicp bench --help)",
+                       description=bench_doc(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    from .bench.runner import add_arguments
+    add_arguments(p)
+    p.set_defaults(func=cmd_bench)
     p = sub.add_parser("methods", help="the registered methods: what each accepts, its cost, its accuracy")
     p.set_defaults(func=cmd_methods)
     p = sub.add_parser("scenes", help="list the scenes and their parameters")

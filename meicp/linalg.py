@@ -98,14 +98,16 @@ def unit(x) -> np.ndarray:
     return x / np.linalg.norm(x)
 
 
-def largest_eigpair(A, B, *, sigma_hint: float | None = None):
+def largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | None = None):
     """Largest eigenvalue λ and unit eigenvector of the symmetric pencil (A, B), B SPD.
 
     Dense LAPACK below DENSE_MAX; above, shift-invert at a σ shown (by inertia) to lie above
-    all but a few eigenvalues. Returns (λ, x, EigInfo).
+    all but a few eigenvalues. ``sparse`` forces one path (None: by size). Returns (λ, x, EigInfo).
     """
     n = A.shape[0]
-    if n <= DENSE_MAX or not (sp.issparse(A) and sp.issparse(B)):
+    if sparse is None:
+        sparse = n > DENSE_MAX and sp.issparse(A) and sp.issparse(B)
+    if not sparse or n < 4:
         lam, vec = sla.eigh(dense(A), dense(B), subset_by_index=[n - 1, n - 1])
         return float(lam[0]), unit(vec[:, 0]), EigInfo("dense eigh")
     A = sp.csr_matrix(A)

@@ -1,0 +1,50 @@
+"""`meicp bench --quick` writes its files, and every stored residual is the one residual of the
+stored (λ, x)."""
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from meicp import residual
+from meicp.bench import runner
+from meicp.cli import main
+
+
+@pytest.fixture(scope="module")
+def bench_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    assert main(["bench", "--quick", "--out", str(out)]) == 0
+    return out
+
+
+def test_files_and_columns(bench_dir):
+    for name in ("results.csv", "results.json", "results.npz", "work-precision.png", "scaling.png",
+                 "performance-profile.png", "peer.md", "summary.md"):
+        assert (bench_dir / name).stat().st_size > 0, name
+    with open(bench_dir / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert set(runner.COLUMNS) <= set(rows[0])
+    methods = {r["method"] for r in rows}
+    assert {"spg", "eigsh", "eigh"} <= methods
+    assert any(r["polish"] == "False" for r in rows)                  # the work-precision runs
+    assert any(r["family"] == "scaling" for r in rows)
+    meta = json.loads((bench_dir / "results.json").read_text())["machine"]
+    assert meta["cpus"] >= 1 and meta["versions"]["numpy"] and meta["blas_threads_during_solves"] == 1
+
+
+def test_stored_residuals_are_recomputed_from_lambda_and_x(bench_dir):
+    data = json.loads((bench_dir / "results.json").read_text())["rows"]
+    xs = np.load(bench_dir / "results.npz")
+    instances = {i.name: i for i in runner.peer_instances(True) + runner.scene_instances(True) +
+                 runner.stress_instances(True)}
+    checked = 0
+    for row in data:
+        if row["x_key"] is None or row["instance"] not in instances:
+            continue
+        inst = instances[row["instance"]]
+        r = residual(inst.problem, row["lam"] + inst.shift, xs[row["x_key"]])
+        assert r == pytest.approx(row["residual"], rel=1e-6, abs=1e-18), row
+        assert row["success"] == (row["residual"] <= row["tol"])
+        checked += 1
+    assert checked >= 8
