@@ -4,7 +4,8 @@
 
 Each figure is the median of ``repeats`` runs after one warm-up, reported as a ratio to
 ``cKDTree(points).query_pairs(radius)`` timed in the same run on the same points (a jittered
-square lattice, radius 1.5 spacings: up to 8 in-range neighbours, some nodes more).
+square lattice, radius 1.5 spacings: up to 8 in-range neighbours, some nodes more): the bonds
+(pairs and reduction), the shared CSR layout (BondGraph), then A, K, C (viscosity) and M.
 The write-only floor is the time to fill the output arrays (three CSR data arrays and one
 shared column-index array) in fresh memory with a constant: no assembly can be faster. The
 bytes per bond count each distinct buffer of A, K, C and M once (the three bond matrices share
@@ -38,37 +39,40 @@ def run(sizes=(10_000, 100_000, 1_000_000), repeats=3, radius=1.5):
         pts = jittered_lattice(side, side, 1.0, 0.2, seed=0)
         t_pairs = _median_time(lambda: cKDTree(pts).query_pairs(radius, output_type="ndarray"), repeats)
         b = bonds(pts, radius)
-        t_bonds = _median_time(lambda: bonds(pts, radius), repeats)
-
         # two materials (lower half B), so that K and C carry one constant per bond
         labels = (pts[:, 1] < side / 2).astype(int)
         k = pair_constants(labels, b, 1.0, 1e-2)
         mu = pair_constants(labels, b, 1e3, 1.0)
-
-        def matrices():
-            g = BondGraph(pts, b)
-            return g.adjacency(), g.stiffness(k), g.viscosity(mu), mass_matrix(np.ones(len(pts)))
-
-        t_mats = _median_time(matrices, repeats)
-        mats = matrices()
+        g = BondGraph(pts, b)
+        times = dict(
+            bonds=_median_time(lambda: bonds(pts, radius), repeats),
+            layout=_median_time(lambda: BondGraph(pts, b), repeats),
+            A=_median_time(g.adjacency, repeats),
+            K=_median_time(lambda: g.stiffness(k), repeats),
+            C=_median_time(lambda: g.viscosity(mu), repeats),
+            M=_median_time(lambda: mass_matrix(np.ones(len(pts))), repeats))
+        mats = (g.adjacency(), g.stiffness(k), g.viscosity(mu), mass_matrix(np.ones(len(pts))))
         # the floor: writing the output arrays once into fresh memory, nothing computed
-        t_floor = _median_time(lambda: [np.full(M.nnz, 1.0) for M in mats[:3]] +
-                               [np.full(mats[0].nnz, 1, dtype=mats[0].indices.dtype)], repeats)
-        buffers = {a.__array_interface__['data'][0]: a.nbytes
+        floor = _median_time(lambda: [np.full(M.nnz, 1.0) for M in mats[:3]] +
+                             [np.full(mats[0].nnz, 1, dtype=mats[0].indices.dtype)], repeats)
+        buffers = {a.__array_interface__["data"][0]: a.nbytes
                    for M in mats for a in (M.data, M.indices, M.indptr)}
-        rows.append(dict(points=len(pts), bonds=len(b), pairs_s=t_pairs, bonds_s=t_bonds,
-                         matrices_s=t_mats, floor_s=t_floor, ratio=(t_bonds + t_mats) / t_pairs,
+        rows.append(dict(points=len(pts), bonds=len(b), pairs_s=t_pairs, floor_s=floor,
+                         total_s=sum(times.values()), **{f"{key}_s": t for key, t in times.items()},
                          bytes_per_bond=sum(buffers.values()) / len(b)))
     return rows
 
 
 def table(rows) -> str:
-    head = ("| points | bonds | query_pairs (s) | bonds (s) | A+K+C+M (s) | write-only floor (s) | "
-            "(bonds + matrices) / query_pairs | matrix bytes per bond |\n|---|---|---|---|---|---|---|---|")
-    lines = [head] + [
-        f"| {r['points']:,} | {r['bonds']:,} | {r['pairs_s']:.3f} | {r['bonds_s']:.3f} | "
-        f"{r['matrices_s']:.3f} | {r['floor_s']:.3f} | {r['ratio']:.2f}× | {r['bytes_per_bond']:.0f} |"
-        for r in rows]
+    parts = ["bonds", "layout", "A", "K", "C", "M"]
+    head = ("| points | bonds | query_pairs (s) | " + " | ".join(f"{p} / qp" for p in parts) +
+            " | total / qp | write-only floor / qp | matrix bytes per bond |\n|" + "---|" * (len(parts) + 6))
+    lines = [head]
+    for r in rows:
+        q = r["pairs_s"]
+        lines.append(f"| {r['points']:,} | {r['bonds']:,} | {q:.3f} | " +
+                     " | ".join(f"{r[p + '_s'] / q:.2f}" for p in parts) +
+                     f" | **{r['total_s'] / q:.2f}** | {r['floor_s'] / q:.2f} | {r['bytes_per_bond']:.0f} |")
     return "\n".join(lines)
 
 
