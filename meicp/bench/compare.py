@@ -5,9 +5,12 @@
         scene:lattice:nx=40,ny=20 --repeats 3
 
 Instance specs: ``peer:NAME`` (../shared/peer-data; λ reported unshifted), ``scene:NAME`` or
-``scene:NAME:key=value,...`` (the scene's problem). Every time is also given as a ratio to one
-``eigsh``/``eigh`` of the same (A, B) with no complementarity (``ratio_eig``), measured in the
-same run.
+``scene:NAME:key=value,...`` (the scene's problem). Method specs: ``NAME`` or
+``NAME:key=value,...`` (options for that method only, e.g. ``clarabel:reuse_solver=false``).
+Every time is also given as a ratio to one ``eigsh``/``eigh`` of the same (A, B) with no
+complementarity (``ratio_eig``) and to the first method listed (``ratio_first``), measured in
+the same run. Methods that report their QP costs (``clarabel``, ``cvxpy``) add the set-up
+seconds, the number of QPs and the seconds per QP.
 """
 from __future__ import annotations
 
@@ -50,6 +53,19 @@ def instance(spec: str) -> Instance:
     raise MEiCPError(f"instance spec {spec!r}: use peer:NAME or scene:NAME[:key=value,...].")
 
 
+def method_spec(spec: str) -> tuple[str, dict]:
+    """``NAME`` or ``NAME:key=value,...`` → (name, options); values parsed as JSON."""
+    name, _, kv = spec.partition(":")
+    options = {}
+    for item in filter(None, kv.split(",")):
+        k, _, v = item.partition("=")
+        try:
+            options[k] = json.loads(v)
+        except json.JSONDecodeError:
+            options[k] = v
+    return name, options
+
+
 def median_time(fn, repeats: int):
     """(median seconds of `repeats` calls after one warm-up call, last result)."""
     result = fn()
@@ -67,16 +83,23 @@ def run(methods, specs, repeats=3, tol=1e-10, starts=1, **options):
         inst = instance(spec)
         p = inst.problem
         t_eig, _ = median_time(lambda: largest_eigpair(p.A, p.B), repeats)
+        t_first = None
         for m in methods:
+            name, own = method_spec(m)
             try:
-                t, sol = median_time(lambda: solve(p, method=m, tol=tol, x0=inst.x0, starts=starts,
-                                                   seed=0, **options), repeats)
+                t, sol = median_time(lambda: solve(p, method=name, tol=tol, x0=inst.x0, starts=starts,
+                                                   seed=0, **options, **own), repeats)
             except MEiCPError as exc:
                 rows.append(dict(instance=inst.name, n=p.n, method=m, message=str(exc)))
                 continue
-            rows.append(dict(instance=inst.name, n=p.n, method=m, seconds=t, ratio_eig=t / t_eig,
-                             iterations=sol.nit, lam=sol.lam - inst.shift, residual=sol.residual,
-                             success=sol.success))
+            t_first = t if t_first is None else t_first
+            row = dict(instance=inst.name, n=p.n, method=m, seconds=t, ratio_eig=t / t_eig,
+                       ratio_first=t / t_first, iterations=sol.nit, lam=sol.lam - inst.shift,
+                       residual=sol.residual, success=sol.success)
+            if "qp_solves" in sol.info:
+                row.update(setup_s=sol.info["setup_seconds"], qps=sol.info["qp_solves"],
+                           per_qp_s=sol.info["seconds_per_qp"])
+            rows.append(row)
     return rows
 
 
@@ -90,8 +113,11 @@ def main(argv=None):
     ap.add_argument("--starts", type=int, default=1)
     args = ap.parse_args(argv)
     rows = run(args.methods, args.instances, args.repeats, args.tol, args.starts)
-    print(table(rows, ["instance", "n", "method", "seconds", "ratio_eig", "iterations", "lam",
-                       "residual", "success", "message"]))
+    columns = ["instance", "n", "method", "seconds", "ratio_eig", "ratio_first", "iterations", "lam",
+               "residual", "success"]
+    if any("qps" in r for r in rows):
+        columns += ["setup_s", "qps", "per_qp_s"]
+    print(table(rows, columns + ["message"]))
 
 
 if __name__ == "__main__":

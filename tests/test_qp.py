@@ -1,0 +1,213 @@
+"""Methods 'clarabel' and 'cvxpy': the QP (LCP) shifted inverse iteration of formulations/qp.md.
+
+Every claim is checked against exact enumeration (meicp.spectrum) on small instances, against
+spg on the same instances, and on small peer-data instances; the CVXPY version must produce the
+direct version's iterates. No timings are asserted.
+"""
+import sys
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import meicp
+from meicp import peer, scenes
+from meicp.formulations import qp, qp_cvxpy
+from meicp.linalg import largest_eigpair
+from meicp.problem import MEiCP, MEiCPError, QuadraticMEiCP, residual
+
+TOL = 1e-10
+
+
+def random_instance(seed: int, n: int, n_free: int) -> MEiCP:
+    """Symmetric A (entries of both signs), SPD B, the last n_free indices free."""
+    rng = np.random.default_rng(seed)
+    A = rng.uniform(-1.0, 1.0, (n, n))
+    A = (A + A.T) / 2
+    M = rng.uniform(-1.0, 1.0, (n, n))
+    B = M @ M.T / n + np.eye(n)
+    return MEiCP(A, B, free=np.arange(n - n_free, n), name=f"random(seed={seed}, n={n}, |F|={n_free})")
+
+
+SMALL = [random_instance(s, n, f) for s, (n, f) in enumerate([(6, 0), (8, 0), (9, 0), (7, 2), (9, 3), (10, 4)])]
+SMALL.append(scenes.build("seed-16").problem())            # mixed: |F| = 22, |C| = 7, sparse
+
+
+def in_spectrum(lam: float, spectrum) -> bool:
+    return any(abs(lam - s.lam) <= 1e-8 * max(1.0, abs(s.lam)) for s in spectrum)
+
+
+@pytest.fixture(scope="module")
+def spectra():
+    return {p.name: meicp.spectrum(p) for p in SMALL}
+
+
+@pytest.mark.parametrize("method", ["clarabel", "cvxpy"])
+@pytest.mark.parametrize("problem", SMALL, ids=lambda p: p.name)
+def test_solution_is_in_the_exact_spectrum(problem, method, spectra):
+    sol = meicp.solve(problem, method=method, tol=TOL)
+    assert sol.success, sol.message
+    assert sol.residual <= TOL
+    assert residual(problem, sol.lam, sol.x) == sol.residual
+    assert in_spectrum(sol.lam, spectra[problem.name])
+
+
+@pytest.mark.parametrize("problem", SMALL, ids=lambda p: p.name)
+def test_own_iteration_converges_without_polish(problem, spectra):
+    """The QP iteration itself (no face polish) reaches 1e-7 and a λ of the exact spectrum."""
+    sol = meicp.solve(problem, method="clarabel", tol=1e-7, polish=False)
+    assert sol.success, sol.message
+    nearest = min(spectra[problem.name], key=lambda s: abs(s.lam - sol.lam))
+    scale = problem.norm_A + abs(nearest.lam) * problem.norm_B
+    assert abs(sol.lam - nearest.lam) <= 1e-6 * scale
+
+
+@pytest.mark.parametrize("problem", SMALL, ids=lambda p: p.name)
+def test_agrees_with_spg(problem, spectra):
+    """Both valid and both λ in the exact spectrum (they may find different local maxima)."""
+    for method in ("clarabel", "spg"):
+        sol = meicp.solve(problem, method=method, tol=TOL)
+        assert sol.success, (method, sol.message)
+        assert in_spectrum(sol.lam, spectra[problem.name]), method
+
+
+@pytest.mark.parametrize("problem", SMALL, ids=lambda p: p.name)
+def test_every_solution_is_a_fixed_point_with_lambda_from_sigma_and_scale(problem, spectra):
+    """One QP step from an exact solution x* returns c·x*, c > 0, and λ* = σ − 1/c (qp.md)."""
+    lam_max, _, _ = largest_eigpair(problem.A, problem.B)
+    data = qp.shifted_qp(problem, lam_max)
+    step = qp.ClarabelStep(data)
+    for s in spectra[problem.name]:
+        sigma = data.shift(s.lam)
+        x_plus = step(s.x, sigma) * data.b_scale / data.h_scale   # undo the QP's scaling
+        c = (x_plus @ s.x) / (s.x @ s.x)
+        assert c > 0
+        assert np.abs(x_plus / c - s.x).max() <= 1e-6
+        assert abs((sigma - 1.0 / c) - s.lam) <= 1e-6 * (problem.norm_A + abs(s.lam) * problem.norm_B)
+
+
+@pytest.mark.parametrize("line_search", [True, False])
+@pytest.mark.parametrize("problem", SMALL[:5], ids=lambda p: p.name)
+def test_rayleigh_quotient_never_decreases(problem, line_search):
+    raw = qp.run(problem, tol=1e-9, line_search=line_search)
+    lams = np.array([h[0] for h in raw.info["history"]])
+    sigmas = np.array([h[2] for h in raw.info["history"]])
+    scale = problem.norm_A + np.abs(lams).max() * problem.norm_B
+    assert np.all(np.diff(lams) >= -1e-12 * scale)
+    assert np.all(sigmas > raw.info["lam_max"])      # every QP was convex
+
+
+@pytest.mark.parametrize("problem", [SMALL[3], SMALL[6], peer.load("RANDEICP_-1_1_50").problem],
+                         ids=lambda p: p.name)
+def test_cvxpy_iterates_equal_direct_iterates(problem):
+    direct = qp.run(problem, tol=1e-9, record=True)
+    modelled = qp_cvxpy.run(problem, tol=1e-9, record=True)
+    assert direct.nit == modelled.nit > 0
+    X, Y = direct.info["iterates"], modelled.info["iterates"]
+    assert X.shape == Y.shape == (direct.nit + 1, problem.n)
+    assert np.abs(X - Y).max() <= 1e-8
+    assert [h[2] for h in direct.info["history"]] == pytest.approx([h[2] for h in modelled.info["history"]],
+                                                                   rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["RANDEICP_-1_1_50", "RANDEICP_-10_10_50", "NEP_tub100"])
+def test_peer_instances(name):
+    """From the toolbox's x0: valid, the same λ as spg, and no smaller than the λ of the peer's
+    published table (its BDCA is a local method too: on RANDEICP_-10_10_50 it stopped at a
+    smaller solution, 32.0015 against 33.3194)."""
+    inst = peer.load(name)
+    assert inst.peer, "the peer's figures are read from peer-data/README.md"
+    lams = {}
+    for method in ("clarabel", "spg"):
+        sol = meicp.solve(inst.problem, method=method, tol=TOL, x0=inst.x0)
+        assert sol.success, (method, sol.message)
+        lams[method] = sol.lam - inst.shift
+        assert lams[method] >= inst.peer["lam"] - 1e-8 * max(1.0, abs(inst.peer["lam"])), method
+    assert lams["clarabel"] == pytest.approx(lams["spg"], rel=1e-10)
+
+
+def test_all_free_gives_the_largest_eigenvalue():
+    p = random_instance(11, 12, 12)
+    lam_max, _, _ = largest_eigpair(p.A, p.B)
+    sol = meicp.solve(p, method="clarabel", tol=TOL, polish=False)
+    assert sol.success, sol.message
+    assert abs(sol.lam - lam_max) <= 1e-10 * (p.norm_A + abs(lam_max) * p.norm_B)
+
+
+def test_costs_are_reported():
+    inst = peer.load("RANDEICP_-1_1_50")
+    raw = qp.run(inst.problem, tol=1e-8, x0=inst.x0)
+    info = raw.info
+    assert info["qp_solves"] == raw.nit > 0
+    assert info["setup_seconds"] > 0 and info["seconds_per_qp"] > 0
+    assert info["ipm_iterations"] >= raw.nit
+    assert info["qp_seconds"] == pytest.approx(info["seconds_per_qp"] * raw.nit)
+
+
+def test_iteration_limit_is_reported_not_judged():
+    p = SMALL[2]
+    raw = qp.run(p, tol=1e-14, maxiter=2)
+    assert raw.nit == 2 and "iteration limit" in raw.message
+    sol = meicp.solve(p, method="clarabel", tol=1e-14, maxiter=2, polish=False)
+    assert sol.success == (sol.residual <= 1e-14)
+
+
+def test_failed_qp_raises_the_shift_floor():
+    """A QP the back-end cannot solve is retried with a 100× larger (still convex) floor."""
+    calls = []
+
+    class FailingFirst(qp.ClarabelStep):
+        def solve(self, b, sigma):
+            calls.append(self.data.margin)
+            if len(calls) == 1:
+                raise qp.QPStepFailed("simulated failure")
+            return super().solve(b, sigma)
+
+    p = SMALL[4]
+    raw = qp.cone_inverse_iteration(p, FailingFirst, tol=1e-8)
+    assert calls[0] == qp.MARGIN and calls[1] == 100 * qp.MARGIN
+    assert raw.info["margin"] == 100 * qp.MARGIN
+    assert residual(p, raw.lam, raw.x) <= 1e-8
+
+
+NONSYMMETRIC = MEiCP(np.array([[1.0, 2.0], [0.0, 1.0]]), np.eye(2))
+
+
+@pytest.mark.parametrize("method", ["clarabel", "cvxpy"])
+def test_nonsymmetric_input_is_refused_before_the_back_end(method, monkeypatch):
+    import clarabel
+    import cvxpy
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the back-end must not be called")
+
+    monkeypatch.setattr(clarabel, "DefaultSolver", forbidden)
+    monkeypatch.setattr(cvxpy.Problem, "solve", forbidden)
+    with pytest.raises(MEiCPError, match="'ipopt'.*'enumerate'|'enumerate'.*'ipopt'") as err:
+        meicp.solve(NONSYMMETRIC, method=method)
+    assert "symmetric" in str(err.value) and method in str(err.value)
+    not_spd = MEiCP(np.eye(2), np.diag([1.0, -1.0]))
+    with pytest.raises(MEiCPError, match="positive definite"):
+        meicp.solve(not_spd, method=method)
+    quadratic = QuadraticMEiCP(np.eye(2), np.eye(2), -np.eye(2))   # judged on a nonsymmetric 2n pencil
+    with pytest.raises(MEiCPError, match="symmetric"):
+        meicp.solve(quadratic, method=method)
+
+
+@pytest.mark.parametrize("method, module", [("clarabel", "clarabel"), ("cvxpy", "cvxpy")])
+def test_missing_back_end_is_a_clear_error(method, module, monkeypatch):
+    monkeypatch.setitem(sys.modules, module, None)       # import now raises ImportError
+    with pytest.raises(MEiCPError, match=f"pip install {module}"):
+        meicp.solve(SMALL[0], method=method)
+
+
+def test_sparse_and_dense_input_give_the_same_iterates():
+    """Same iteration, same answer; the iterates agree to the QP solver's accuracy (the KKT
+    factorisations differ in round-off, which the interior point method does not remove)."""
+    p = SMALL[4]
+    ps = MEiCP(sp.csr_matrix(p.A), sp.csr_matrix(p.B), free=p.free)
+    dense = qp.run(p, tol=1e-9, record=True, linear_solver="qdldl")
+    sparse = qp.run(ps, tol=1e-9, record=True)
+    assert dense.nit == sparse.nit
+    assert np.abs(dense.info["iterates"] - sparse.info["iterates"]).max() <= 1e-6
+    assert abs(dense.lam - sparse.lam) <= 1e-9 * (p.norm_A + abs(dense.lam) * p.norm_B)
