@@ -36,13 +36,16 @@ from ..registry import Raw, register
 MARGIN = 1e-6
 #: σ_k = λ_max + max(THETA·(λ_max − λ_k), floor): a margin in proportion to the distance from
 #: λ_max keeps H's condition near (1 + θ)/θ relative to the gap that sets the rate
-THETA = 0.1
+THETA = 0.01
 #: a failed QP makes the floor 100× larger (still convex), up to this
 MAX_MARGIN = 1e-2
 #: interior-point tolerances: the iterates' complementarity error is about this
 QP_TOL = 1e-10
 #: a line-search step longer than this along x⁺ − x_k is not taken (the segment is unbounded)
 MAX_STEP = 1e6
+#: `solve` runs the iteration to this residual, then polishes on the face (the QPs are costly,
+#: and from 1e-4 the face polish found the same solution on every instance measured)
+COARSE_TOL = 1e-4
 #: stop when λ has not risen by more than STALL_EPS·(‖A‖₁ + |λ|‖B‖₁) for STALL_ITERS steps
 STALL_EPS = 1e-15
 STALL_ITERS = 10
@@ -356,8 +359,9 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
           accepts="symmetric A, symmetric positive definite B, any free set",
           cost="one eigensolve (the shift), then per iteration one convex QP: Clarabel interior "
                "point, ~15 sparse LDLᵀ factorisations of an (n + |C|) KKT matrix",
-          accuracy="linear convergence to ~1e-6 (QP accuracy ~1e-10), then face polish to ~1e-15",
-          coarse_tol=1e-6)
+          accuracy="monotone, linear convergence to 1e-4 (QPs accurate to ~1e-10), then face polish "
+                   "to ~1e-16",
+          coarse_tol=COARSE_TOL)
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
         margin: float = MARGIN, theta: float = THETA, line_search: bool = True, record: bool = False,
         reuse_solver: bool = True, linear_solver: str | None = None):

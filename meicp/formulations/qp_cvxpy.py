@@ -24,7 +24,7 @@ import numpy as np
 
 from ..problem import MEiCP, MEiCPError
 from ..registry import Raw, register
-from .qp import MARGIN, QP_TOL, THETA, QPStep, QPStepFailed, ShiftedQP, cone_inverse_iteration
+from .qp import COARSE_TOL, MARGIN, QP_TOL, THETA, QPStep, QPStepFailed, ShiftedQP, cone_inverse_iteration
 
 
 def _check(problem: MEiCP) -> None:
@@ -93,8 +93,8 @@ class CvxpyStep(QPStep):
           accepts="symmetric A, symmetric positive definite B, any free set",
           cost="as 'clarabel' (same iterates) plus CVXPY's modelling overhead: one DPP compile, "
                "then per QP a parameter substitution",
-          accuracy="as 'clarabel': ~1e-6, then face polish to ~1e-15",
-          coarse_tol=1e-6)
+          accuracy="as 'clarabel' (the same iterates): 1e-4, then face polish to ~1e-16",
+          coarse_tol=COARSE_TOL)
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
         margin: float = MARGIN, theta: float = THETA, line_search: bool = True,
         record: bool = False) -> Raw:

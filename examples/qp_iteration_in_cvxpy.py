@@ -1,0 +1,77 @@
+"""The MEiCP as a sequence of convex QPs, written in CVXPY: a walk-through.
+
+    python examples/qp_iteration_in_cvxpy.py
+
+Problem: find λ and x ≠ 0 with w = λBx − Ax, w_F = 0, 0 ≤ x_C ⟂ w_C ≥ 0 (A symmetric, B SPD).
+Idea (formulations/qp.md): pick σ above every eigenvalue of the pencil (A, B), so that
+H = σB − A is positive definite, and repeat
+
+    x_{k+1} = argmin  ½ xᵀHx − xᵀ(B x_k)   subject to  x_C ≥ 0.
+
+A direction that this step keeps (x_{k+1} = c·x_k) is a solution, with λ = σ − 1/c.
+The library's methods 'cvxpy' and 'clarabel' run this iteration (plus a shift that follows the
+Rayleigh quotient and a line search); the last part checks that they take the same steps.
+"""
+import numpy as np
+import cvxpy as cp
+
+import meicp
+from meicp import scenes
+from meicp.formulations import qp, qp_cvxpy
+from meicp.linalg import largest_eigpair
+
+# 1. A small problem: the seed's 16 points, unilateral vibration modes (A = −K, B = M);
+#    22 free dofs and 7 contact dofs (base and lid).
+problem = scenes.build("seed-16").problem()
+A, B, C = problem.A, problem.B, problem.comp_idx
+print(problem)
+
+# 2. The shift: the QP is convex exactly when σ > λ_max(A, B); just above it converges fastest.
+lam_max, v_max, _ = largest_eigpair(A, B)
+sigma = lam_max + 1e-3 * (abs(lam_max) + problem.norm_A / problem.norm_B)
+# Scaled to unit size (the direction of the minimiser, all the iteration uses, is unchanged), so
+# that the interior point method's tolerances act as relative ones: unscaled, this problem's
+# ‖A‖ ≈ 1500 leaves the steps accurate to ~1e-7 only and the iteration stalls there.
+h_scale, b_scale = problem.norm_A + abs(sigma) * problem.norm_B, problem.norm_B
+H = (sigma * B - A).tocsc() / h_scale
+print(f"λ_max(A, B) = {lam_max:.6g}, σ = {sigma:.6g}")
+
+# 3. One CVXPY model for every step: the iterate enters through a Parameter, affinely, so the
+#    problem is DPP and CVXPY compiles it once; later solves only substitute the new value.
+x = cp.Variable(problem.n)
+b = cp.Parameter(problem.n)                       # b = B x_k (scaled)
+step = cp.Problem(cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(H)) - b @ x), [x[C] >= 0])
+print("DPP:", step.is_dpp())
+
+# 4. The iteration from the projected top eigenvector.
+xk = np.maximum(v_max, 0.0) if v_max[C].sum() >= 0 else np.maximum(-v_max, 0.0)
+xk[problem.free_idx] = (v_max if v_max[C].sum() >= 0 else -v_max)[problem.free_idx]
+xk /= np.linalg.norm(xk)
+for k in range(1, 61):
+    b.value = B @ xk / b_scale
+    step.solve(solver=cp.CLARABEL, warm_start=True, presolve_enable=False,
+               tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+    x_next = x.value * b_scale / h_scale          # the unscaled minimiser
+    c = (x_next @ xk) / (xk @ xk)                 # x_next ≈ c·x_k near a fixed point
+    x_next = x_next / np.linalg.norm(x_next)
+    lam = (x_next @ (A @ x_next)) / (x_next @ (B @ x_next))   # Rayleigh quotient
+    res = meicp.residual(problem, lam, x_next)
+    if k % 5 == 0 or res < 1e-9:
+        print(f"step {k:2d}: λ = {lam:.10f}   σ − 1/c = {sigma - 1 / c:.10f}   residual = {res:.1e}")
+    xk = x_next
+    if res < 1e-9:
+        break
+
+# 5. The same iteration in the library: method 'cvxpy' (this model, plus the Rayleigh-quotient
+#    shift and the line search) and method 'clarabel' (Clarabel called directly).
+direct = qp.run(problem, tol=1e-9, record=True)
+modelled = qp_cvxpy.run(problem, tol=1e-9, record=True)
+gap = np.abs(direct.info["iterates"] - modelled.info["iterates"]).max()
+print(f"\n'clarabel': {direct.nit} QPs, λ = {direct.lam:.12f}, {direct.info['seconds_per_qp'] * 1e3:.2f} ms per QP")
+print(f"'cvxpy':    {modelled.nit} QPs, λ = {modelled.lam:.12f}, {modelled.info['seconds_per_qp'] * 1e3:.2f} ms per QP "
+      f"(+ {modelled.info['setup_seconds']:.2f} s to compile)")
+print(f"largest difference between their iterates: {gap:.1e}")
+
+# 6. meicp.solve judges every result with the one residual and polishes it on its face.
+sol = meicp.solve(problem, method="cvxpy")
+print(sol)
