@@ -126,11 +126,14 @@ def test_peer_instances(name):
     assert lams["clarabel"] == pytest.approx(lams["spg"], rel=1e-10)
 
 
-def test_all_free_gives_the_largest_eigenvalue():
+@pytest.mark.parametrize("method", ["clarabel", "cvxpy"])
+def test_all_free_gives_the_largest_eigenvalue(method):
+    """C = ∅: no cone, plain shifted inverse iteration (started away from the eigenvector)."""
     p = random_instance(11, 12, 12)
     lam_max, _, _ = largest_eigpair(p.A, p.B)
-    sol = meicp.solve(p, method="clarabel", tol=TOL, polish=False)
+    sol = meicp.solve(p, method=method, tol=1e-12, polish=False, x0=np.ones(p.n))
     assert sol.success, sol.message
+    assert sol.nit >= 1
     assert abs(sol.lam - lam_max) <= 1e-10 * (p.norm_A + abs(lam_max) * p.norm_B)
 
 

@@ -9,13 +9,14 @@ whose optimality conditions are the LCP  Hx⁺ − Bx_k = z, z_F = 0, 0 ≤ x⁺
 A direction fixed by the step (x⁺ = c·x_k, c > 0) solves the MEiCP with λ = σ − 1/c, every
 MEiCP solution is such a fixed point, and the Rayleigh quotient never decreases along the
 iteration (proofs in formulations/qp.md). The local rate (σ − λ*)/(σ − λ₂) grows with σ, so σ
-sits just above λ_max, the smallest shift that keeps the QP convex, certified by an eigensolve;
-an exact line search on the Rayleigh quotient along x⁺ − x_k (t ≥ 1, staying on the cone)
-then cuts the iteration count by about half again.
+stays just above λ_max, the smallest shift that keeps the QP convex (certified by an
+eigensolve): σ_k = λ_max + max(θ(λ_max − R(x_k)), floor). An exact line search on the Rayleigh
+quotient along x⁺ − x_k (t ≥ 1, staying on the cone) then cuts the iteration count by 2–10×.
 
-Only the linear term changes between steps: P = triu(H) (CSC), the cone constraint
-−x_C + s = 0, s ≥ 0 and the solver object are built once, and each step is
-``solver.update(q=...)`` plus ``solver.solve()`` (DESIGN.md §5: needs presolve_enable=False).
+P's pattern (CSC, upper triangle), the cone constraint −x_C + s = 0, s ≥ 0 and the solver
+object are built once; a step changes q = −Bx_k and P's values (one axpy, as σ_k moves) through
+``solver.update(P=..., q=...)`` and calls ``solver.solve()`` (DESIGN.md §5: needs
+presolve_enable=False).
 The loop :func:`cone_inverse_iteration` takes the QP step as a plug-in, so that
 formulations/qp_cvxpy.py runs the very same iteration through CVXPY.
 """
