@@ -29,7 +29,8 @@ def random_instance(seed: int, n: int, n_free: int) -> MEiCP:
     return MEiCP(A, B, free=np.arange(n - n_free, n), name=f"random(seed={seed}, n={n}, |F|={n_free})")
 
 
-SMALL = [random_instance(s, n, f) for s, (n, f) in enumerate([(6, 0), (8, 0), (9, 0), (7, 2), (9, 3), (10, 4)])]
+SHAPES = [(6, 0), (8, 0), (9, 0), (7, 2), (9, 3), (10, 4)]                  # (n, |F|): pure and mixed
+SMALL = [random_instance(seed, n, f) for seed, (n, f) in enumerate(SHAPES)]
 SMALL.append(scenes.build("seed-16").problem())            # mixed: |F| = 22, |C| = 7, sparse
 
 

@@ -66,29 +66,34 @@ def method_spec(spec: str) -> tuple[str, dict]:
     return name, options
 
 
-def median_time(fn, repeats: int):
+#: ``--clock``: wall seconds, or CPU seconds of this process (steadier on a shared machine)
+CLOCKS = {"wall": time.perf_counter, "process": time.process_time}
+
+
+def median_time(fn, repeats: int, clock=time.perf_counter):
     """(median seconds of `repeats` calls after one warm-up call, last result)."""
     result = fn()
     times = []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = clock()
         result = fn()
-        times.append(time.perf_counter() - t)
+        times.append(clock() - t)
     return float(np.median(times)), result
 
 
-def run(methods, specs, repeats=3, tol=1e-10, starts=1, **options):
+def run(methods, specs, repeats=3, tol=1e-10, starts=1, clock="wall", **options):
+    tick = CLOCKS[clock]
     rows = []
     for spec in specs:
         inst = instance(spec)
         p = inst.problem
-        t_eig, _ = median_time(lambda: largest_eigpair(p.A, p.B), repeats)
+        t_eig, _ = median_time(lambda: largest_eigpair(p.A, p.B), repeats, tick)
         t_first = None
         for m in methods:
             name, own = method_spec(m)
             try:
                 t, sol = median_time(lambda: solve(p, method=name, tol=tol, x0=inst.x0, starts=starts,
-                                                   seed=0, **options, **own), repeats)
+                                                   seed=0, **options, **own), repeats, tick)
             except MEiCPError as exc:
                 rows.append(dict(instance=inst.name, n=p.n, method=m, message=str(exc)))
                 continue
@@ -111,8 +116,10 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--tol", type=float, default=1e-10)
     ap.add_argument("--starts", type=int, default=1)
+    ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
+                    help="wall seconds (default) or CPU seconds of this process")
     args = ap.parse_args(argv)
-    rows = run(args.methods, args.instances, args.repeats, args.tol, args.starts)
+    rows = run(args.methods, args.instances, args.repeats, args.tol, args.starts, args.clock)
     columns = ["instance", "n", "method", "seconds", "ratio_eig", "ratio_first", "iterations", "lam",
                "residual", "success"]
     if any("qps" in r for r in rows):

@@ -47,6 +47,9 @@ MAX_STEP = 1e6
 #: `solve` runs the iteration to this residual, then polishes on the face (the QPs are costly,
 #: and from 1e-4 the face polish found the same solution on every instance measured)
 COARSE_TOL = 1e-4
+#: the clock of the set-up / per-QP costs in ``info``: CPU seconds of this process, steadier
+#: than wall time on a shared machine (the QP solves run on one thread, below)
+CLOCK = time.process_time
 #: stop when λ has not risen by more than STALL_EPS·(‖A‖₁ + |λ|‖B‖₁) for STALL_ITERS steps
 STALL_EPS = 1e-15
 STALL_ITERS = 10
@@ -151,9 +154,9 @@ class QPStep:
         self.ipm_iterations = 0
 
     def __call__(self, x: np.ndarray, sigma: float) -> np.ndarray:
-        t = time.perf_counter()
+        t = CLOCK()
         x_plus, iterations = self.solve(self.data.rhs(x), sigma)
-        elapsed = time.perf_counter() - t
+        elapsed = CLOCK() - t
         if self.solves == 0 and self.first_solve_is_setup:
             self.setup_seconds += elapsed
         else:
@@ -196,7 +199,7 @@ class ClarabelStep(QPStep):
     def __init__(self, data: ShiftedQP, *, reuse_solver: bool = True, linear_solver: str | None = None):
         super().__init__(data)
         clarabel = _import_clarabel()
-        t = time.perf_counter()
+        t = CLOCK()
         p = data.problem
         self.clarabel = clarabel
         self.G = data.cone_matrix()
@@ -208,11 +211,12 @@ class ClarabelStep(QPStep):
         settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = QP_TOL
         # faer's supernodal LDLᵀ is about 2× faster than QDLDL on dense H, slower on sparse H
         settings.direct_solve_method = linear_solver or ("qdldl" if p.is_sparse else "faer")
+        settings.max_threads = 1                  # deterministic: the same steps on every run
         self.settings = settings
         self.reuse_solver = reuse_solver
         self.solver = None
         self.sigma = None
-        self.setup_seconds = time.perf_counter() - t
+        self.setup_seconds = CLOCK() - t
 
     def _new_solver(self, q, sigma):
         return self.clarabel.DefaultSolver(self.data.upper(sigma), q, self.G, self.h, self.cones,
@@ -221,9 +225,9 @@ class ClarabelStep(QPStep):
     def solve(self, b, sigma):
         q = -b
         if self.solver is None:
-            t = time.perf_counter()
+            t = CLOCK()
             self.solver = self._new_solver(q, sigma)   # equilibration, symbolic analysis: once
-            self.setup_seconds += time.perf_counter() - t
+            self.setup_seconds += CLOCK() - t
         elif not self.reuse_solver:                     # for the benchmark: what reuse saves
             self.solver = self._new_solver(q, sigma)
         elif sigma != self.sigma:
@@ -293,10 +297,10 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
     the B-norm of x_k); normalise; stop when the residual of (R(x), x) is <= tol.
     ``info["history"]`` holds (λ_k, residual_k, σ_k) per step and, with ``record``,
     ``info["iterates"]`` the unit iterates (row k is x_k; row 0 the start)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), CLOCK()
     maxiter = 1000 if maxiter is None else int(maxiter)
     lam_max, v_max, eig = largest_eigpair(problem.A, problem.B)
-    eig_seconds = time.perf_counter() - t0
+    eig_seconds = CLOCK() - c0
     x, how = start_point(problem, x0, v_max)
     x /= np.linalg.norm(x)
     data = shifted_qp(problem, lam_max, margin, theta)

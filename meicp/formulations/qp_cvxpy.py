@@ -18,13 +18,12 @@ examples/qp_iteration_in_cvxpy.py.
 """
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from ..problem import MEiCP, MEiCPError
 from ..registry import Raw, register
-from .qp import COARSE_TOL, MARGIN, QP_TOL, THETA, QPStep, QPStepFailed, ShiftedQP, cone_inverse_iteration
+from .qp import (CLOCK, COARSE_TOL, MARGIN, QP_TOL, THETA, QPStep, QPStepFailed, ShiftedQP,
+                 cone_inverse_iteration)
 
 
 def _check(problem: MEiCP) -> None:
@@ -70,12 +69,13 @@ class CvxpyStep(QPStep):
     def __init__(self, data: ShiftedQP):
         super().__init__(data)
         self.cp = _import_cvxpy()
-        t = time.perf_counter()
+        t = CLOCK()
         self.qp, self.x, self.b, self.tau = build_qp(data)
-        self.setup_seconds = time.perf_counter() - t
+        self.setup_seconds = CLOCK() - t
         self.options = dict(solver=self.cp.CLARABEL, warm_start=True, presolve_enable=False,
                             tol_gap_abs=QP_TOL, tol_gap_rel=QP_TOL, tol_feas=QP_TOL,
-                            direct_solve_method="qdldl" if data.problem.is_sparse else "faer")
+                            direct_solve_method="qdldl" if data.problem.is_sparse else "faer",
+                            max_threads=1)
 
     def solve(self, b, sigma):
         self.b.value = b
