@@ -98,9 +98,9 @@ def test_rayleigh_quotient_never_decreases(problem, line_search):
     assert np.all(sigmas > raw.info["lam_max"])      # every QP was convex
 
 
-@pytest.mark.parametrize("problem", [SMALL[3], SMALL[6], peer.load("RANDEICP_-1_1_50").problem],
-                         ids=lambda p: p.name)
-def test_cvxpy_iterates_equal_direct_iterates(problem):
+@pytest.mark.parametrize("which", ["random mixed", "seed-16", "RANDEICP_-1_1_50"])
+def test_cvxpy_iterates_equal_direct_iterates(which):
+    problem = {"random mixed": SMALL[3], "seed-16": SMALL[6]}.get(which) or peer.load(which).problem
     direct = qp.run(problem, tol=1e-9, record=True)
     modelled = qp_cvxpy.run(problem, tol=1e-9, record=True)
     assert direct.nit == modelled.nit > 0
