@@ -5,7 +5,9 @@ For every registered method that takes symmetric problems, on random well-posed 
   A → DAD, B → DBD (D positive diagonal): λ unchanged, x → D⁻¹x up to normalisation;
   A → A + sB: λ → λ + s.
 Each transformed result that claims success must map back into the exact spectrum of the original
-(from enumeration), and with enough starts onto its largest λ.
+(from enumeration), and with enough starts onto its largest λ, except under diagonal congruence:
+it changes the geometry a local method ascends (its basins), so there only membership of the
+spectrum and the mapping of x are required.
 """
 import numpy as np
 import pytest
@@ -18,6 +20,12 @@ from meicp.bench.generators import random_symmetric
 
 SETTINGS = settings(max_examples=25, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])
+
+
+def examples(method):
+    """Hypothesis settings per method: 'cvxpy' is the teaching twin of 'clarabel' (their iterates
+    are equal, tests/test_qp.py) and compiles a model per start, so a few examples suffice."""
+    return settings(SETTINGS, max_examples=5 if method == "cvxpy" else 25)
 
 
 def symmetric_methods():
@@ -58,64 +66,79 @@ def check_maps_back(sol, spec, to_original, largest=True):
 
 
 @pytest.mark.parametrize("method", METHODS)
-@SETTINGS
-@given(seed=st.integers(0, 10**6), free=st.sampled_from([0.0, 0.3, 0.6]))
-def test_never_a_wrong_success(method, seed, free):
-    p = instance(seed, free)
-    spec = meicp.spectrum(p)
-    sol = solve(p, method)
-    assert sol.success == (meicp.residual(p, sol.lam, sol.x) <= 1e-10)
-    check_maps_back(sol, spec, lambda lam: lam)
+def test_never_a_wrong_success(method):
+    @examples(method)
+    @given(seed=st.integers(0, 10**6), free=st.sampled_from([0.0, 0.3, 0.6]))
+    def prop(seed, free):
+        p = instance(seed, free)
+        spec = meicp.spectrum(p)
+        sol = solve(p, method)
+        assert sol.success == (meicp.residual(p, sol.lam, sol.x) <= 1e-10)
+        check_maps_back(sol, spec, lambda lam: lam)
+
+    prop()
 
 
 @pytest.mark.parametrize("method", METHODS)
-@SETTINGS
-@given(seed=st.integers(0, 10**6), c=st.floats(1e-3, 1e3), free=st.sampled_from([0.0, 0.4]))
-def test_scaling_A_and_B(method, seed, c, free):
-    p = instance(seed, free)
-    spec = meicp.spectrum(p)
-    check_maps_back(solve(MEiCP(c * p.A, p.B, p.free), method), spec, lambda lam: lam / c)
-    check_maps_back(solve(MEiCP(p.A, c * p.B, p.free), method), spec, lambda lam: lam * c)
+def test_scaling_A_and_B(method):
+    @examples(method)
+    @given(seed=st.integers(0, 10**6), c=st.floats(1e-3, 1e3), free=st.sampled_from([0.0, 0.4]))
+    def prop(seed, c, free):
+        p = instance(seed, free)
+        spec = meicp.spectrum(p)
+        check_maps_back(solve(MEiCP(c * p.A, p.B, p.free), method), spec, lambda lam: lam / c)
+        check_maps_back(solve(MEiCP(p.A, c * p.B, p.free), method), spec, lambda lam: lam * c)
+
+    prop()
 
 
 @pytest.mark.parametrize("method", METHODS)
-@SETTINGS
-@given(seed=st.integers(0, 10**6), free=st.sampled_from([0.0, 0.4]))
-def test_permutation(method, seed, free):
-    p = instance(seed, free)
-    spec = meicp.spectrum(p)
-    perm = np.random.default_rng(seed + 1).permutation(p.n)
-    q = MEiCP(p.A[np.ix_(perm, perm)], p.B[np.ix_(perm, perm)], p.free[perm])
-    sol = solve(q, method)
-    check_maps_back(sol, spec, lambda lam: lam)
-    if sol.success:
-        x = np.empty(p.n)
-        x[perm] = sol.x
-        assert meicp.residual(p, sol.lam, x) <= 1e-9
+def test_permutation(method):
+    @examples(method)
+    @given(seed=st.integers(0, 10**6), free=st.sampled_from([0.0, 0.4]))
+    def prop(seed, free):
+        p = instance(seed, free)
+        spec = meicp.spectrum(p)
+        perm = np.random.default_rng(seed + 1).permutation(p.n)
+        q = MEiCP(p.A[np.ix_(perm, perm)], p.B[np.ix_(perm, perm)], p.free[perm])
+        sol = solve(q, method)
+        check_maps_back(sol, spec, lambda lam: lam)
+        if sol.success:
+            x = np.empty(p.n)
+            x[perm] = sol.x
+            assert meicp.residual(p, sol.lam, x) <= 1e-9
+
+    prop()
 
 
 @pytest.mark.parametrize("method", METHODS)
-@SETTINGS
-@given(seed=st.integers(0, 10**6), spread=st.floats(0.0, 3.0), free=st.sampled_from([0.0, 0.4]))
-def test_diagonal_congruence(method, seed, spread, free):
-    p = instance(seed, free)
-    spec = meicp.spectrum(p)
-    d = 10.0 ** np.random.default_rng(seed + 2).uniform(-spread, spread, p.n)
-    q = MEiCP(d[:, None] * p.A * d, d[:, None] * p.B * d, p.free)
-    sol = solve(q, method)
-    check_maps_back(sol, spec, lambda lam: lam)
-    if sol.success:  # x of the original is D·x' (the scaled problem's x is D⁻¹x)
-        x = d * sol.x
-        assert meicp.residual(p, sol.lam, x) <= 1e-7
+def test_diagonal_congruence(method):
+    @examples(method)
+    @given(seed=st.integers(0, 10**6), spread=st.floats(0.0, 3.0), free=st.sampled_from([0.0, 0.4]))
+    def prop(seed, spread, free):
+        p = instance(seed, free)
+        spec = meicp.spectrum(p)
+        d = 10.0 ** np.random.default_rng(seed + 2).uniform(-spread, spread, p.n)
+        q = MEiCP(d[:, None] * p.A * d, d[:, None] * p.B * d, p.free)
+        sol = solve(q, method)
+        check_maps_back(sol, spec, lambda lam: lam, largest=False)
+        if sol.success:  # x of the original is D·x' (the scaled problem's x is D⁻¹x)
+            x = d * sol.x
+            assert meicp.residual(p, sol.lam, x) <= 1e-7
+
+    prop()
 
 
 @pytest.mark.parametrize("method", METHODS)
-@SETTINGS
-@given(seed=st.integers(0, 10**6), s=st.floats(-50.0, 50.0), free=st.sampled_from([0.0, 0.4]))
-def test_shift(method, seed, s, free):
-    p = instance(seed, free)
-    spec = meicp.spectrum(p)
-    check_maps_back(solve(MEiCP(p.A + s * p.B, p.B, p.free), method), spec, lambda lam: lam - s)
+def test_shift(method):
+    @examples(method)
+    @given(seed=st.integers(0, 10**6), s=st.floats(-50.0, 50.0), free=st.sampled_from([0.0, 0.4]))
+    def prop(seed, s, free):
+        p = instance(seed, free)
+        spec = meicp.spectrum(p)
+        check_maps_back(solve(MEiCP(p.A + s * p.B, p.B, p.free), method), spec, lambda lam: lam - s)
+
+    prop()
 
 
 @SETTINGS

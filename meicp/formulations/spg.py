@@ -15,6 +15,7 @@ import time
 from collections import deque
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..linalg import largest_eigpair
 from ..problem import MEiCP, MEiCPError
@@ -74,16 +75,47 @@ def _best_step(lam, a1, a2, b1, b2, R):
           accuracy="linear convergence to ~1e-6, then face polish to ~1e-15",
           coarse_tol=1e-6)
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
-        start: str = "eig", memory: int = 10, gamma: float = 1e-4, refresh: int = 50):
+        start: str = "eig", memory: int = 10, gamma: float = 1e-4, refresh: int = 50,
+        equilibrate: bool = True):
     if start not in STARTS:
         raise MEiCPError(f"spg start must be one of {STARTS}, got {start!r}.")
     deadline = None if time_limit is None else time.perf_counter() + time_limit
+    d = diagonal_scaling(problem) if equilibrate else None
+    if d is not None:  # SPG on (DAD, DBD), then x = D·x': the cone and λ are unchanged
+        problem = scaled(problem, d)
+        x0 = None if x0 is None else np.asarray(x0, dtype=np.float64) / d
     x, how = initial_point(problem, x0, start)
     lam, x, it, status, res = _ascend(problem, x, tol=tol, deadline=deadline, verbose=verbose,
                                       maxiter=20000 if maxiter is None else int(maxiter),
                                       memory=memory, gamma=gamma, refresh=refresh)
-    return Raw(lam, x, it, f"spg {status} after {it} iterations (start: {how})",
-               dict(spg_residual=float(res), start=how))
+    note = "" if d is None else f", equilibrated (diagonal spread {d.max() / d.min():.1e})"
+    return Raw(lam, x if d is None else d * x, it,
+               f"spg {status} after {it} iterations (start: {how}{note})",
+               dict(spg_residual=float(res), start=how, equilibrated=d is not None))
+
+
+def diagonal_scaling(problem: MEiCP, spread: float = 10.0):
+    """d = (|diag A|/max|diag A| + diag B/max diag B)^(−1/2) when it spreads over more than
+    ``spread``, else None.
+
+    SPG ascends in the Euclidean metric; badly scaled unknowns (a diagonal congruence DAD, DBD,
+    units over many orders) make that metric a poor one. Balancing both diagonals undoes a
+    congruence (it scales both alike) without blowing up A's diagonal when only B is spread
+    (lumped masses over many orders, where diag(B)^(−1/2) alone made the pencil far worse).
+    """
+    a = np.abs(np.asarray(problem.A.diagonal(), dtype=np.float64))
+    b = np.asarray(problem.B.diagonal(), dtype=np.float64)
+    weight = (a / a.max() if a.max() > 0 else 0.0) + b / b.max()
+    d = 1.0 / np.sqrt(weight)
+    return d if d.max() > spread * d.min() else None
+
+
+def scaled(problem: MEiCP, d) -> MEiCP:
+    """MEiCP(DAD, DBD, F) with D = diag(d)."""
+    if sp.issparse(problem.A) or sp.issparse(problem.B):
+        D = sp.diags_array(d, format="csr")
+        return MEiCP(D @ sp.csr_matrix(problem.A) @ D, D @ sp.csr_matrix(problem.B) @ D, problem.free)
+    return MEiCP(d[:, None] * problem.A * d, d[:, None] * problem.B * d, problem.free)
 
 
 def _ascend(problem, x, *, tol, deadline, verbose, maxiter, memory, gamma, refresh):
