@@ -19,6 +19,17 @@ import scipy.sparse.linalg as spla
 DENSE_MAX = 800
 #: At most this many eigenvalues above a shift are computed to pick the largest.
 MAX_ABOVE = 24
+#: Sparse pencils this small still go to shift-invert when this sparse (density nnz/n²).
+SPARSE_MIN, SPARSE_DENSITY = 150, 0.05
+
+
+def sparse_path(A, B) -> bool:
+    """Shift-invert (sparse LU) rather than dense LAPACK: large sparse pencils, and small ones that
+    are very sparse (a factorisation of a 1 %-dense 800×800 matrix is ~10× cheaper than eigh)."""
+    if not (sp.issparse(A) and sp.issparse(B)):
+        return False
+    n = A.shape[0]
+    return n > DENSE_MAX or (n > SPARSE_MIN and max(A.nnz, B.nnz) < SPARSE_DENSITY * n * n)
 
 
 def dense(M) -> np.ndarray:
@@ -106,7 +117,7 @@ def largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | Non
     """
     n = A.shape[0]
     if sparse is None:
-        sparse = n > DENSE_MAX and sp.issparse(A) and sp.issparse(B)
+        sparse = sparse_path(A, B)
     if not sparse or n < 4:
         lam, vec = sla.eigh(dense(A), dense(B), subset_by_index=[n - 1, n - 1])
         return float(lam[0]), unit(vec[:, 0]), EigInfo("dense eigh")
@@ -145,7 +156,7 @@ def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3):
     Dense LAPACK for small pencils, shift-invert at σ (eigsh, or eigs when nonsymmetric) for large
     sparse ones. Real eigenpairs only for nonsymmetric pencils."""
     n = A.shape[0]
-    if not (sp.issparse(A) and sp.issparse(B) and n > DENSE_MAX):
+    if not sparse_path(A, B) or n <= k + 2:
         Ad, Bd = dense(A), dense(B)
         if symmetric:  # all eigenvalues, then eigenvectors only for the k nearest σ
             allvals = sla.eigvalsh(Ad, Bd)

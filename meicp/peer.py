@@ -1,7 +1,8 @@
 """The public EiCP test sets in ../shared/peer-data (see its README.md) as MEiCP instances.
 
 RANDEICP and NEP are symmetric EiCPs (free set empty) w = λBx − Ax with B = I and A already
-shifted by μ: the stored problem's λ is the original one plus μ. RANDQEICP holds quadratic EiCPs
+shifted by μ: the stored problem's λ is the original one plus μ. The toolbox stores the NEP
+matrices dense although they are 1–15 % full; they are loaded as scipy.sparse (same entries). RANDQEICP holds quadratic EiCPs
 w = λ²Ax + λBx + Cx (A = I, B symmetric, C = −SPD) with the toolbox's symmetric 2n reduction:
 EiCP(G, D) with D = [[A, 0], [0, −C]], G = [[μA − B, −C], [−C, −μC]] and z = (x, x/λ) ≥ 0,
 whose λ is the original one plus μ.
@@ -23,6 +24,8 @@ import scipy.sparse as sp
 from .problem import MEiCP, MEiCPError
 
 FAMILIES = ("RANDEICP", "NEP", "RANDQEICP")
+#: instances with fewer nonzeros than this fraction are handed over as scipy.sparse
+SPARSE_BELOW = 0.2
 
 
 def data_dir() -> Path:
@@ -116,6 +119,8 @@ def load(name: str) -> PeerInstance:
                             quadratic=dict(M=M, damping=damping, K=K))
     A = np.asarray(d["A"], dtype=np.float64)
     B = np.asarray(d["B"], dtype=np.float64)
+    if np.count_nonzero(A) < SPARSE_BELOW * A.size:  # the NEP matrices are sparse, stored dense
+        A, B = sp.csr_matrix(A), sp.csr_matrix(B)
     problem = MEiCP(A, B, name=name)
     x0 = np.asarray(d["x0"], dtype=np.float64).ravel()
     return PeerInstance(name, family, problem, shift, x0, peer=peer_figures().get(name, {}))

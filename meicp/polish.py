@@ -25,13 +25,14 @@ EXACT = 1e-13
 SIGN_TOL = 1e-14
 
 
-def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, target: float = 1e-15):
+def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: int = 16,
+           target: float = 1e-15):
     """Polished (λ, x, info) if it lowers the residual of (λ, x), else None.
 
     The active-set rounds start from the support guess S = {x̂_i·s > ŵ_i}; when they do not end
     exact, they restart from the supports {x̂_i > t·max x̂_C} (t = 1e-3, 1e-6, 1e-9) and
-    {ŵ_i < 1e-3·max ŵ_C}, read off the same iterate (on small faces only: each try costs a few
-    eigensolves)."""
+    {ŵ_i < 1e-3·max ŵ_C}, read off the same iterate (on small faces only). At most ``max_faces``
+    face eigensolves in all: a support that does not settle is left to a tighter iterate."""
     x = normalise(problem, x)
     best_res = residual(problem, lam, x)
     if not np.isfinite(best_res) or best_res <= target:
@@ -48,7 +49,10 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, target: float
     for support in guesses:
         if support.tobytes() in tried:
             continue
-        found = _active_set(problem, float(lam), x, support, scale, max_rounds, tried)
+        if len(tried) >= max_faces:
+            break
+        found = _active_set(problem, float(lam), x, support, scale,
+                            min(max_rounds, max_faces - len(tried)), tried)
         if found is not None and found[0] < best_res:
             best_res, best = found[0], found[1:]
         if best_res <= EXACT:

@@ -16,6 +16,8 @@ from . import registry
 from .polish import polish as polish_pair
 from .problem import MEiCP, MEiCPError, QuadraticMEiCP, Solution, judge, residual
 
+#: face-solve budgets of a polish after a coarse stage and after the final one
+COARSE_FACES, FINAL_FACES = 6, 16
 #: `auto` sends problems up to these sizes to exact enumeration
 AUTO_ENUMERATE_MAX_C = 10
 AUTO_ENUMERATE_MAX_N = 60
@@ -151,10 +153,12 @@ def _left(deadline):
     return None if deadline is None else max(deadline - time.perf_counter(), 1e-3)
 
 
-def _polished(problem, lam, x, message, info):
+def _polished(problem, lam, x, message, info, coarse=False):
+    """Polish (λ, x); a pair from a coarse stage gets a small budget of face solves (its support
+    is often still wrong: the next, tighter stage reads a better one)."""
     if not (np.all(np.isfinite(x)) and np.any(x)):
         return lam, x, message, info
-    result = polish_pair(problem, lam, x)
+    result = polish_pair(problem, lam, x, max_faces=COARSE_FACES if coarse else FINAL_FACES)
     if result is None:
         return lam, x, message, info
     lam, x, pinfo = result
@@ -163,26 +167,28 @@ def _polished(problem, lam, x, message, info):
 
 def _run_one(m, problem, given, start, tol, polish, deadline, rng, maxiter, verbose, options):
     """One start: run (to the method's coarse tolerance when it has one), polish, and refine with
-    the method itself, tenfold tighter per stage, only while the polished pair still misses tol. ``problem`` is the MEiCP that
-    judges; ``given`` is what the method receives (the same, or the QuadraticMEiCP)."""
+    the method itself, a hundredfold tighter per stage, only while the polished pair still misses
+    tol. ``problem`` is the MEiCP that judges; ``given`` is what the method receives (the same, or
+    the QuadraticMEiCP)."""
     run_tol = tol if (m.coarse_tol is None or not polish) else max(tol, m.coarse_tol)
     raw = m.run(given, tol=run_tol, x0=start, maxiter=maxiter, time_limit=_left(deadline),
                 seed=int(rng.integers(2**31)), verbose=verbose, **options)
     lam, x, nit, message, info = raw.lam, raw.x, raw.nit, raw.message, dict(raw.info)
     if polish:
-        lam, x, message, info = _polished(problem, lam, x, message, info)
-    # the coarse run plus polish fell short: tighten tenfold at a time from where it stopped,
+        lam, x, message, info = _polished(problem, lam, x, message, info, coarse=run_tol > tol)
+    # the coarse run plus polish fell short: tighten a hundredfold at a time from where it stopped,
     # polishing after each stage (a support read off a tighter iterate is more often right)
     stage = run_tol
     while stage > tol and residual(problem, lam, x) > tol:
         if deadline is not None and time.perf_counter() >= deadline:
             break
-        stage = max(stage / 10.0, tol)
+        stage = max(stage / 100.0, tol)
         raw2 = m.run(given, tol=stage, x0=x, maxiter=maxiter, time_limit=_left(deadline),
                      seed=int(rng.integers(2**31)), verbose=verbose, **options)
         nit += raw2.nit
         lam2, x2, msg2, info2 = _polished(problem, raw2.lam, raw2.x,
-                                          f"{raw2.message}; refined to {stage:.0e}", dict(raw2.info))
+                                          f"{raw2.message}; refined to {stage:.0e}", dict(raw2.info),
+                                          coarse=stage > tol)
         if residual(problem, lam2, x2) < residual(problem, lam, x):
             lam, x, message, info = lam2, x2, msg2, info2
     return lam, x, nit, message, info
