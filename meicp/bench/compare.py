@@ -4,10 +4,15 @@
     python -m meicp.bench.compare --methods spg enumerate --instances peer:RANDEICP_-1_1_50 \\
         scene:lattice:nx=40,ny=20 --repeats 3
 
-Instance specs: ``peer:NAME`` (../shared/peer-data; λ reported unshifted), ``scene:NAME`` or
-``scene:NAME:key=value,...`` (the scene's problem). Every time is also given as a ratio to one
-``eigsh``/``eigh`` of the same (A, B) with no complementarity (``ratio_eig``), measured in the
-same run.
+Instance specs: ``peer:NAME`` (../shared/peer-data; λ reported unshifted), ``peerq:NAME`` (a
+RANDQEICP set as the QuadraticMEiCP itself, for methods that take it natively), ``scene:NAME`` or
+``scene:NAME:key=value,...`` (the scene's problem; ``friction=μ`` adds sliding friction at the
+contact dofs, see :func:`sliding_friction`). Method specs: ``NAME`` or ``NAME:key=value,...``
+(options passed to ``solve``, e.g. ``ipopt:form=gap``). Every time is also given as a ratio to
+one ``eigsh``/``eigh`` of the same (A, B) with no complementarity (``ratio_eig``; of the
+symmetric parts for nonsymmetric problems, of (−K, M) for quadratic ones), measured in the same
+run; ``setup_s`` is the set-up a method reports in its first (warm-up) call, e.g. the CasADi
+build of "ipopt", which the timed calls then reuse.
 """
 from __future__ import annotations
 
@@ -17,10 +22,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
 from .. import peer, scenes
-from ..linalg import largest_eigpair
-from ..problem import MEiCP, MEiCPError
+from ..linalg import is_spd, largest_eigpair
+from ..problem import MEiCP, MEiCPError, QuadraticMEiCP
 from ..solve import solve
 
 
@@ -33,21 +39,77 @@ class Instance:
     x0: np.ndarray | None = None
 
 
+def _key_values(kv: str) -> dict:
+    params = {}
+    for item in filter(None, kv.split(",")):
+        k, _, v = item.partition("=")
+        try:
+            params[k] = json.loads(v)
+        except json.JSONDecodeError:
+            params[k] = v
+    return params
+
+
+def sliding_friction(scene, mu: float) -> MEiCP:
+    """The scene's problem with Coulomb friction μ at every contact dof u_y whose partner u_x is
+    free (the point slides along the obstacle): the free condition w_x = 0 becomes
+    w_x = μ·w_y, that is, rows x of A and B minus μ times rows y. A and B become nonsymmetric
+    (B with a positive definite symmetric part for small μ), the structure friction gives
+    (a stand-in for the benchmarks; there is no friction scene)."""
+    p = scene.problem()
+    kept = scene.boundary.kept
+    normal = scene.boundary.contact[scene.boundary.contact % 2 == 1]
+    at_n = np.searchsorted(kept, normal)
+    at_t = np.searchsorted(kept, normal - 1)
+    slides = (at_t < kept.size) & (kept[np.minimum(at_t, kept.size - 1)] == normal - 1)
+    at_n, at_t = at_n[slides], at_t[slides]
+    at_n, at_t = at_n[~p.free[at_n] & p.free[at_t]], at_t[~p.free[at_n] & p.free[at_t]]
+    T = sp.identity(p.n, format="csr") - mu * sp.csr_matrix(
+        (np.ones(at_t.size), (at_t, at_n)), shape=(p.n, p.n))
+    return MEiCP(T @ p.A, T @ p.B, p.free, name=f"{p.name}, friction {mu:g}")
+
+
 def instance(spec: str) -> Instance:
     kind, _, rest = spec.partition(":")
     if kind == "peer":
         inst = peer.load(rest)
         return Instance(rest, inst.family, inst.problem, inst.shift, inst.x0)
+    if kind == "peerq":
+        inst = peer.load(rest)
+        if inst.quadratic is None:
+            raise MEiCPError(f"peerq:{rest}: not a quadratic (RANDQEICP) instance; use peer:{rest}.")
+        q = inst.quadratic
+        problem = QuadraticMEiCP(q["M"], q["damping"], q["K"], name=rest)
+        return Instance(rest + " (quadratic)", inst.family, problem, 0.0, inst.x0[:problem.n])
     if kind == "scene":
         name, _, kv = rest.partition(":")
-        params = {}
-        for item in filter(None, kv.split(",")):
-            k, _, v = item.partition("=")
-            params[k] = json.loads(v)
+        params = _key_values(kv)
+        mu = params.pop("friction", None)
         sc = scenes.build(name, **params)
         label = name + (f"({kv})" if kv else "")
-        return Instance(label, "scene", sc.problem())
-    raise MEiCPError(f"instance spec {spec!r}: use peer:NAME or scene:NAME[:key=value,...].")
+        return Instance(label, "scene", sc.problem() if mu is None else sliding_friction(sc, float(mu)))
+    raise MEiCPError(f"instance spec {spec!r}: use peer:NAME, peerq:NAME or scene:NAME[:key=value,...].")
+
+
+def method_spec(spec: str) -> tuple[str, dict]:
+    """"ipopt:form=gap" → ("ipopt", {"form": "gap"})."""
+    name, _, kv = spec.partition(":")
+    return name, _key_values(kv)
+
+
+def reference_pencil(problem):
+    """The symmetric pencil whose one largest eigenpair is the time unit, or None."""
+    if isinstance(problem, QuadraticMEiCP):
+        A, B = -problem.K, problem.M
+    else:
+        A, B = problem.A, problem.B
+    if not problem_is_symmetric(A, B):
+        A, B = (A + A.T) * 0.5, (B + B.T) * 0.5
+    return (A, B) if is_spd(B) else None
+
+
+def problem_is_symmetric(A, B) -> bool:
+    return MEiCP(A, B).is_symmetric
 
 
 def median_time(fn, repeats: int):
@@ -66,15 +128,24 @@ def run(methods, specs, repeats=3, tol=1e-10, starts=1, **options):
     for spec in specs:
         inst = instance(spec)
         p = inst.problem
-        t_eig, _ = median_time(lambda: largest_eigpair(p.A, p.B), repeats)
+        pencil = reference_pencil(p)
+        t_eig = median_time(lambda: largest_eigpair(*pencil), repeats)[0] if pencil else float("nan")
         for m in methods:
+            name, m_options = method_spec(m)
+            first = []
+
+            def call():
+                sol = solve(p, method=name, tol=tol, x0=inst.x0, starts=starts, seed=0,
+                            **options, **m_options)
+                first.append(sol)
+                return sol
             try:
-                t, sol = median_time(lambda: solve(p, method=m, tol=tol, x0=inst.x0, starts=starts,
-                                                   seed=0, **options), repeats)
+                t, sol = median_time(call, repeats)
             except MEiCPError as exc:
                 rows.append(dict(instance=inst.name, n=p.n, method=m, message=str(exc)))
                 continue
             rows.append(dict(instance=inst.name, n=p.n, method=m, seconds=t, ratio_eig=t / t_eig,
+                             setup_s=first[0].info.get("setup_time", float("nan")),
                              iterations=sol.nit, lam=sol.lam - inst.shift, residual=sol.residual,
                              success=sol.success))
     return rows
@@ -90,8 +161,8 @@ def main(argv=None):
     ap.add_argument("--starts", type=int, default=1)
     args = ap.parse_args(argv)
     rows = run(args.methods, args.instances, args.repeats, args.tol, args.starts)
-    print(table(rows, ["instance", "n", "method", "seconds", "ratio_eig", "iterations", "lam",
-                       "residual", "success", "message"]))
+    print(table(rows, ["instance", "n", "method", "seconds", "ratio_eig", "setup_s", "iterations",
+                       "lam", "residual", "success", "message"]))
 
 
 if __name__ == "__main__":

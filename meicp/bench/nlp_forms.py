@@ -1,0 +1,156 @@
+"""The NLP forms of method "ipopt" side by side on random small instances, against exact
+enumeration: how often each finds a solution, how often the largest λ, and at what cost.
+
+    python -m meicp.bench.nlp_forms --count 50
+
+Each family draws ``count`` instances from one seed (n = 4…10 unknowns, |C| <= 10, so that
+``meicp.spectrum`` enumerates every solution). Every run goes through ``meicp.solve`` (polish
+included) from the method's default start. "valid" is residual <= 1e-10, "in spectrum" a valid λ
+that enumeration also found, "largest" the largest enumerated λ (for lam_min = 0: the largest
+λ >= 0). Times are medians per instance after one warm-up solve of the family (CasADi builds are
+cached per sparsity pattern, and a family's dense instances of one size share one pattern).
+This is the measurement behind formulations/nlp.md; the random families are also the test data of
+tests/test_nlp.py.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from ..problem import MEiCP, QuadraticMEiCP
+from ..solve import solve, spectrum
+
+
+def _spd(rng, n):
+    G = rng.standard_normal((n, n))
+    return G @ G.T / n + np.eye(n)
+
+
+def symmetric(rng, n, n_free=0):
+    """A symmetric, B symmetric positive definite (spg's territory)."""
+    A = rng.standard_normal((n, n))
+    return MEiCP((A + A.T) / 2, _spd(rng, n), free=np.arange(n_free))
+
+
+def nonsymmetric(rng, n, n_free=0, skew=1.0):
+    """A = S + skew·W with S symmetric, W skew-symmetric, both standard normal; B SPD."""
+    S, W = rng.standard_normal((n, n)), rng.standard_normal((n, n))
+    return MEiCP((S + S.T) / 2 + skew * (W - W.T) / 2, _spd(rng, n), free=np.arange(n_free))
+
+
+def friction_like(rng, n, n_free=0):
+    """A and B both nonsymmetric, B with a positive definite symmetric part: B = T·M and A = T·A₀
+    with T = I − 0.3·(a few unit couplings), the row combination sliding friction makes."""
+    p = nonsymmetric(rng, n, n_free, skew=0.2)
+    T = np.eye(n)
+    rows = rng.choice(n, size=max(1, n // 3), replace=False)
+    T[rows, (rows + 1) % n] -= 0.3
+    return MEiCP(T @ p.A, T @ p.B, free=p.free)
+
+
+def indefinite(rng, n, n_free=0):
+    """A symmetric, B symmetric indefinite (no Rayleigh quotient, no spg)."""
+    A = rng.standard_normal((n, n))
+    Bh = rng.standard_normal((n, n))
+    return MEiCP((A + A.T) / 2, (Bh + Bh.T) / 2 + 0.5 * np.eye(n), free=np.arange(n_free))
+
+
+def quadratic(rng, n, n_free=0):
+    """(λ²M + λC + K)v = w with M SPD, C symmetric positive semidefinite, K symmetric."""
+    H = rng.standard_normal((n, n))
+    K = rng.standard_normal((n, n))
+    return QuadraticMEiCP(_spd(rng, n), H @ H.T / n, (K + K.T) / 2, free=np.arange(n_free))
+
+
+def quadratic_negative_K(rng, n, n_free=0):
+    """(λ²M + λC + K)v = w with M SPD, C symmetric, −K SPD: the peer's RANDQEICP structure, which
+    has a symmetric 2n reduction (the predictor of the gap form)."""
+    H = rng.standard_normal((n, n))
+    return QuadraticMEiCP(_spd(rng, n), (H + H.T) / 2, -_spd(rng, n), free=np.arange(n_free))
+
+
+FAMILIES = {
+    "symmetric, F = ∅": (symmetric, 0),
+    "symmetric, mixed F": (symmetric, 2),
+    "nonsymmetric A, B SPD": (nonsymmetric, 1),
+    "friction-like A, B": (friction_like, 1),
+    "B indefinite": (indefinite, 1),
+    "quadratic": (quadratic, 1),
+    "quadratic, −K SPD": (quadratic_negative_K, 1),
+}
+
+
+def draw(family: str, count: int, seed: int = 0, n_range=(4, 10)):
+    """``count`` instances of a family, reproducibly from ``seed``."""
+    make, max_free = FAMILIES[family]
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        n = int(rng.integers(n_range[0], n_range[1] + 1))
+        n_free = int(rng.integers(0, max_free + 1)) if max_free else 0
+        n_free = max(n_free, n - 10)        # |C| <= 10: enumeration stays cheap
+        out.append(make(rng, n, n_free))
+    return out
+
+
+def exact_lams(problem, lam_min=None):
+    linear = problem.linearized() if isinstance(problem, QuadraticMEiCP) else problem
+    lams = [s.lam for s in spectrum(linear)]
+    return [lam for lam in lams if lam_min is None or lam >= lam_min]
+
+
+def _close(a, b):
+    return abs(a - b) <= 1e-7 * max(1.0, abs(b))
+
+
+def study(family: str, options: dict, count: int, seed: int = 0, tol: float = 1e-10):
+    problems = draw(family, count, seed)
+    lam_min = options.get("lam_min")
+    solve(problems[0], method="ipopt", tol=tol, **options)       # warm-up (imports, first build)
+    valid = in_spectrum = largest = solvable = 0
+    times, iterations = [], []
+    for p in problems:
+        lams = exact_lams(p, lam_min)
+        solvable += bool(lams)
+        t = time.perf_counter()
+        sol = solve(p, method="ipopt", tol=tol, **options)
+        times.append(time.perf_counter() - t)
+        iterations.append(sol.nit)
+        if sol.success:
+            valid += 1
+            in_spectrum += any(_close(sol.lam, lam) for lam in lams)
+            largest += bool(lams) and _close(sol.lam, max(lams))
+    return dict(family=family, options=", ".join(f"{k}={v}" for k, v in options.items()),
+                instances=count, solvable=solvable, valid=valid, in_spectrum=in_spectrum,
+                largest=largest, ms=1e3 * float(np.median(times)),
+                iterations=float(np.median(iterations)))
+
+
+VARIANTS = {
+    "symmetric, F = ∅": [dict(form="rayleigh"), dict(form="gap"), dict(form="fb")],
+    "symmetric, mixed F": [dict(form="rayleigh"), dict(form="gap"), dict(form="fb")],
+    "nonsymmetric A, B SPD": [dict(form="gap"), dict(form="gap", predictor=False),
+                              dict(form="fb")],
+    "friction-like A, B": [dict(form="gap"), dict(form="gap", predictor=False), dict(form="fb")],
+    "B indefinite": [dict(form="gap"), dict(form="fb")],
+    "quadratic": [dict(form="gap"), dict(form="fb"), dict(form="gap", lam_min=0.0)],
+    "quadratic, −K SPD": [dict(form="gap"), dict(form="gap", predictor=False), dict(form="fb")],
+}
+
+
+def main(argv=None):
+    from ..cli import table
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--count", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
+    args = ap.parse_args(argv)
+    rows = [study(f, opts, args.count, args.seed) for f in args.families for opts in VARIANTS[f]]
+    print(table(rows, ["family", "options", "instances", "solvable", "valid", "in_spectrum",
+                       "largest", "ms", "iterations"]))
+
+
+if __name__ == "__main__":
+    main()
