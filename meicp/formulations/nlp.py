@@ -40,6 +40,12 @@ FB_SCHEDULE = (1e-2, 1e-4, 1e-6, 1e-8)
 NORM_BLOCK = 16
 #: a run ending on a λ bound with a larger (scaled) violation is not a solution
 BOUND_VIOLATION = 1e-3
+#: |λ'| <= LAM_FAR in the gap and fb forms (λ' = λ/s, about |λ|·‖B‖₁/‖A‖₁). Beyond it the
+#: residual of DESIGN.md §1, divided by ‖A‖₁ + |λ|‖B‖₁, tolerates violations of 1e-4·‖A‖₁ at
+#: tol 1e-10, and the 2n linearization of a quadratic problem has near-solutions "at infinity"
+#: that pass it: unbounded, IPOPT drifted to one at λ = 2.9e8 (seed-16, visco-elastic,
+#: shortening 0.1). A run ending on this bound returns no pair.
+LAM_FAR = 1e6
 #: built solvers kept, least recently used dropped first
 CACHE_SIZE = 16
 DEFAULT_MAXITER = 1000
@@ -405,22 +411,23 @@ def _ipopt(ca, form, pieces: _Pieces, n, lam_s, x, lam_bounds_s, tol, maxiter, v
                 None if cached else entry.build_seconds)
 
 
-def _stuck_on_bound(pieces: _Pieces, out: _Run, lam_bounds) -> str:
-    """Why the run is discarded, or "": IPOPT can stop with λ on a bound the user set and the
-    complementarity far from satisfied, a stationary point of the gap on the bound and no
-    solution. Polishing it would move λ to the nearest face eigenvalue, across the bound, so the
-    run reports no pair instead (``solve(..., starts=k)`` tries other starts)."""
-    on = [b for b in lam_bounds if np.isfinite(b) and abs(out.lam - b) <= 1e-8 * max(1.0, abs(b))]
+def _stuck_on_bound(pieces: _Pieces, out: _Run, lam_bounds_s) -> str:
+    """Why the run is discarded, or "". IPOPT can stop with λ on a bound and the complementarity
+    far from satisfied: a stationary point of the gap on the bound, no solution. Polishing it
+    would move λ to the nearest face eigenvalue, across the bound, so no pair is returned
+    (``solve(..., starts=k)`` tries other starts)."""
+    lam_s = out.lam / pieces.s
+    on = [b for b in lam_bounds_s if np.isfinite(b) and abs(lam_s - b) <= 1e-8 * max(1.0, abs(b))]
     if not on or not np.all(np.isfinite(out.x)):
         return ""
     x = out.x / np.linalg.norm(out.x)
-    w = pieces.w(out.lam / pieces.s, x)
+    w = pieces.w(lam_s, x)
     C, F = pieces.comp_idx, pieces.free_idx
     violation = max(np.abs(w[F]).max(initial=0.0), np.abs(np.minimum(x[C], w[C])).max(initial=0.0))
     if violation <= BOUND_VIOLATION:
         return ""
-    return (f"IPOPT stopped on the bound λ = {on[0]:g} with complementarity violated by "
-            f"{violation:.1e}: no solution there, none returned")
+    return (f"IPOPT stopped on the bound λ = {on[0] * pieces.s:.6g} with complementarity violated "
+            f"by {violation:.1e}: no solution there, none returned")
 
 
 # -- checks and options ---------------------------------------------------------------------------
@@ -464,8 +471,10 @@ def _symmetric(M) -> bool:
     return MEiCP(M, M).is_symmetric
 
 
-def _options(problem, form, lam_min, lam_max):
+def _options(problem, form, lam_min, lam_max, predictor):
     """The form to use and the bounds on λ, or MEiCPError before any CasADi call."""
+    if not isinstance(predictor, (bool, np.bool_)):
+        raise MEiCPError(f"predictor must be True or False, got {predictor!r}.")
     if form not in FORMS:
         raise MEiCPError(f"ipopt form must be one of {', '.join(FORMS)}, got {form!r}.")
     bounds = []
@@ -508,7 +517,7 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
     """Options: ``form`` ("auto", "rayleigh", "gap", "fb"); bounds ``lam_min``/``lam_max`` on λ
     (e.g. ``lam_min=0.0`` for growing modes only; not with the rayleigh form); ``predictor``:
     without x0, start a nonsymmetric problem from the solution of its symmetric part."""
-    form, lam_bounds = _options(problem, form, lam_min, lam_max)
+    form, lam_bounds = _options(problem, form, lam_min, lam_max, predictor)
     ca = _casadi()
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
@@ -529,7 +538,7 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
         notes.append(f"predictor (rayleigh form on a symmetric relative): IPOPT {pre.status} "
                      f"after {pre.iterations} iterations")
     pieces = _pieces(problem)
-    lam_bounds_s = (lam_bounds[0] / pieces.s, lam_bounds[1] / pieces.s)
+    lam_bounds_s = (max(lam_bounds[0] / pieces.s, -LAM_FAR), min(lam_bounds[1] / pieces.s, LAM_FAR))
     lam_s, x = _start(problem, pieces, x0, lam_bounds_s)
     out = _ipopt(ca, form, pieces, n, lam_s, x, lam_bounds_s, ipopt_tol, maxiter, verbose, deadline)
     iterations += out.iterations
@@ -539,7 +548,7 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
     how = "solver reused" if out.built is None else f"built in {out.built:.3g} s"
     notes.append(f"IPOPT {out.status} after {out.iterations} iterations, {out.seconds:.3g} s "
                  f"({form} form, {how})")
-    stuck = _stuck_on_bound(pieces, out, lam_bounds)
+    stuck = _stuck_on_bound(pieces, out, lam_bounds_s)
     if stuck:
         notes.append(stuck)
         out.lam, x = float("nan"), np.full(n, np.nan)
