@@ -29,7 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from ..linalg import DENSE_MAX, dense, is_spd, largest_eigpair
+from ..linalg import dense, is_spd, largest_eigpair
 from ..problem import MEiCP, MEiCPError, QuadraticMEiCP, matrix_norm1
 from ..registry import Raw, register
 
@@ -46,6 +46,8 @@ BOUND_VIOLATION = 1e-3
 #: that pass it: unbounded, IPOPT drifted to one at λ = 2.9e8 (seed-16, visco-elastic,
 #: shortening 0.1). A run ending on this bound returns no pair.
 LAM_FAR = 1e6
+#: a start from a dense nonsymmetric eigensolve only up to this many unknowns
+DENSE_GUESS_MAX = 400
 #: built solvers kept, least recently used dropped first
 CACHE_SIZE = 16
 DEFAULT_MAXITER = 1000
@@ -281,22 +283,24 @@ def _lam_from_x(pieces: _Pieces, x, hint=None):
 
 
 def _eigen_guess(problem):
-    """(λ, x) of the largest real eigenvalue of the pencil without complementarity, or None:
-    dense for small problems, shift-invert for large ones with B symmetric positive definite (of
-    the symmetric part of A when A is not symmetric)."""
+    """(λ, x) of the largest real eigenvalue of the pencil without complementarity, or None.
+
+    Symmetric with B positive definite (also: the symmetric part of A when only A is
+    nonsymmetric): one largest_eigpair, dense or shift-invert. Otherwise a dense generalized
+    eig, only up to DENSE_GUESS_MAX unknowns (LAPACK's ggev costs seconds beyond)."""
     linear = problem.linearized() if isinstance(problem, QuadraticMEiCP) else problem
-    if linear.n <= DENSE_MAX:
-        vals, vecs = sla.eig(dense(linear.A), dense(linear.B))
-        real = np.isfinite(vals) & (np.abs(vals.imag) <= 1e-9 * np.maximum(1.0, np.abs(vals)))
-        if not real.any():
-            return None
-        i = np.flatnonzero(real)[np.argmax(vals[real].real)]
-        return float(vals[i].real), vecs[:problem.n, i].real
     if not isinstance(problem, QuadraticMEiCP) and problem.B_is_spd:
         A = problem.A if problem.is_symmetric else (problem.A + problem.A.T) * 0.5
         lam, x, _ = largest_eigpair(A, problem.B)
         return lam, x
-    return None
+    if linear.n > DENSE_GUESS_MAX:
+        return None
+    vals, vecs = sla.eig(dense(linear.A), dense(linear.B))
+    real = np.isfinite(vals) & (np.abs(vals.imag) <= 1e-9 * np.maximum(1.0, np.abs(vals)))
+    if not real.any():
+        return None
+    i = np.flatnonzero(real)[np.argmax(vals[real].real)]
+    return float(vals[i].real), vecs[:problem.n, i].real
 
 
 def _start(problem, pieces: _Pieces, x0, lam_bounds):
