@@ -121,19 +121,19 @@ def _pieces(problem) -> _Pieces:
 
 
 # -- building (once per pattern) ----------------------------------------------------------------
-def _norm_chain(ca, x, n: int):
+def _norm_chain(ca, x, t, n: int):
     """‖x‖² = 1 as partial sums over blocks: t_j − t_{j−1} − ‖x_(j)‖² = 0, t_m = 1 by its bounds.
 
-    A single dense row xᵀx − 1 next to the dense column ∂w/∂λ would make CasADi colour the
-    constraint Jacobian with n directions (0.13 s per evaluation and 7 s to build at n = 6240);
-    blocks of NORM_BLOCK keep it at a few dozen (0.01 s, 0.07 s)."""
+    A single dense row xᵀx − 1 beside the dense column ∂w/∂λ would leave no sparse structure to
+    exploit in the constraint Jacobian (with AD, CasADi coloured it with n directions: 0.13 s per
+    evaluation and 7 s to build at n = 6240; blocks of NORM_BLOCK: 0.01 s and 0.07 s).
+    Returns (residuals, S, L): S the m × n block-sum matrix, L the shift t_j → t_{j−1}."""
     m = -(-n // NORM_BLOCK)
-    t = ca.MX.sym("t", m)
     blocks = sorted_csc(sp.csc_matrix((np.ones(n), (np.arange(n) // NORM_BLOCK, np.arange(n))),
                                       shape=(m, n)))
-    S = ca.DM(_sparsity(ca, blocks), blocks.data)
-    previous = ca.vertcat(0, t[:-1]) if m > 1 else 0
-    return t, t - previous - ca.mtimes(S, x**2)
+    shift = sorted_csc(sp.eye(m, k=-1, format="csc"))
+    S, L = ca.DM(_sparsity(ca, blocks), blocks.data), ca.DM(_sparsity(ca, shift), shift.data)
+    return t - ca.mtimes(L, t) - ca.mtimes(S, x**2), S, L
 
 
 def _chain_start(x) -> np.ndarray:
@@ -160,33 +160,88 @@ class _Layout:
         return z if self.form == "rayleigh" else z[1:1 + self.n]
 
 
+def _selection(ca, idx, n: int):
+    """The n × |idx| 0/1 matrix E with E[idx[j], j] = 1: E·v puts v at idx, Eᵀ·x reads x[idx]."""
+    idx = np.asarray(idx, dtype=np.int64)
+    E = sorted_csc(sp.csc_matrix((np.ones(idx.size), (idx, np.arange(idx.size))),
+                                 shape=(n, idx.size)))
+    return ca.DM(_sparsity(ca, E), E.data)
+
+
+def _derivative_functions(ca, z, p, g, jac, hessian):
+    """jac_g and hess_lag for nlpsol from explicit expressions; ``hessian(σ, y)`` is the Hessian
+    of σf + yᵀg (its upper triangle is passed). The gradient of f is left to CasADi (one reverse
+    sweep; a hand-written sparse one made IPOPT diverge: the interface wants it dense)."""
+    sigma, y = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
+    return {"jac_g": ca.Function("jac_g", [z, p], [g, jac], ["x", "p"], ["g", "jac_g_x"]),
+            "hess_lag": ca.Function("hess_lag", [z, p, sigma, y], [ca.triu(hessian(sigma, y))],
+                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])}
+
+
 def _build(ca, form: str, pieces: _Pieces, n: int):
-    """The NLP dict {x, p, f, g} of one form, with the matrices' nonzeros (and δ for fb) as p."""
+    """(NLP dict {x, p, f, g}, nlpsol options with its derivatives) of one form; the matrices'
+    nonzeros (and δ for fb) are the parameters p.
+
+    The rayleigh and gap derivatives are written out: they are linear in the matrices, and AD
+    would colour them (a dense A makes the Hessian of xᵀAx need n directions: 63 s to build at
+    n = 600). The fb form, only measured, uses CasADi's AD."""
     nz_syms, P = [], []
     for k, Pk in enumerate(pieces.coeffs):
         nz = ca.MX.sym(f"p{k}", Pk.nnz)
         nz_syms.append(nz)
         P.append(ca.MX(_sparsity(ca, Pk), nz))
-    F, C = pieces.free_idx.tolist(), pieces.comp_idx.tolist()
-    x = ca.MX.sym("x", n)
+    F, C = pieces.free_idx, pieces.comp_idx
+    nf, nc, m = F.size, C.size, -(-n // NORM_BLOCK)
+    MX0 = ca.MX                                       # MX0(r, c): an all-zero sparse block
     if form == "rayleigh":   # P = [−A, B]:  min −xᵀAx  s.t.  xᵀBx = 1
-        return dict(x=x, p=ca.vertcat(*nz_syms), f=ca.dot(x, ca.mtimes(P[0], x)),
-                    g=ca.dot(x, ca.mtimes(P[1], x)) - 1.0)
-    lam = ca.MX.sym("lam")
-    r = ca.mtimes(P[0], x)
+        x, p = ca.MX.sym("x", n), ca.vertcat(*nz_syms)
+        S0, S1 = P[0] + P[0].T, P[1] + P[1].T
+        f = ca.dot(x, ca.mtimes(P[0], x))
+        g = ca.dot(x, ca.mtimes(P[1], x)) - 1.0
+        derivs = _derivative_functions(ca, x, p, g, ca.mtimes(S1, x).T,
+                                       lambda sigma, y: sigma * S0 + y * S1)
+        return dict(x=x, p=p, f=f, g=g), derivs
+    size = 1 + n + (nc if form == "gap" else 0) + m
+    z = ca.MX.sym("z", size)
+    lam, x = z[0], z[1:1 + n]
+    t = z[size - m:]
+    P_lam = P[0]                                      # P(λ) and P'(λ)
+    dP = MX0(n, n)
     for k in range(1, len(P)):
-        r = r + lam**k * ca.mtimes(P[k], x)        # w = Σ λ^k P_k x
-    t, chain = _norm_chain(ca, x, n)
+        P_lam = P_lam + lam**k * P[k]
+        dP = dP + k * lam**(k - 1) * P[k]
+    r, dr = ca.mtimes(P_lam, x), ca.mtimes(dP, x)    # w = P(λ)x and ∂w/∂λ
+    chain, S, L = _norm_chain(ca, x, t, n)
+    EF, EC = _selection(ca, F, n), _selection(ca, C, n)
     if form == "gap":
-        wc = ca.MX.sym("w", len(C))
-        g = ca.vertcat(r[F], r[C] - wc, chain)
-        return dict(x=ca.vertcat(lam, x, wc, t), p=ca.vertcat(*nz_syms), f=ca.dot(x[C], wc), g=g)
+        wc = z[1 + n:1 + n + nc]
+        p = ca.vertcat(*nz_syms)
+        xc = ca.mtimes(EC.T, x)
+        f = ca.dot(xc, wc)
+        g = ca.vertcat(ca.mtimes(EF.T, r), ca.mtimes(EC.T, r) - wc, chain)
+        jac = ca.vertcat(
+            ca.horzcat(ca.mtimes(EF.T, dr), ca.mtimes(EF.T, P_lam), MX0(nf, nc), MX0(nf, m)),
+            ca.horzcat(ca.mtimes(EC.T, dr), ca.mtimes(EC.T, P_lam), -ca.MX.eye(nc), MX0(nc, m)),
+            ca.horzcat(MX0(m, 1), -2 * ca.mtimes(S, ca.diag(x)), MX0(m, nc), ca.MX.eye(m) - L))
+
+        def hessian(sigma, y):
+            yw = ca.mtimes(EF, y[:nf]) + ca.mtimes(EC, y[nf:nf + nc])   # multipliers of w = P(λ)x
+            tau = y[nf + nc:]
+            h_ll = MX0(1, 1)
+            for k in range(2, len(P)):
+                h_ll = h_ll + k * (k - 1) * lam**(k - 2) * ca.dot(yw, ca.mtimes(P[k], x))
+            h_lx = ca.mtimes(dP.T, yw).T
+            return ca.vertcat(
+                ca.horzcat(h_ll, h_lx, MX0(1, nc), MX0(1, m)),
+                ca.horzcat(MX0(n, 1), ca.diag(-2 * ca.mtimes(S.T, tau)), sigma * EC, MX0(n, m)),
+                MX0(nc + m, size))
+        return dict(x=z, p=p, f=f, g=g), _derivative_functions(ca, z, p, g, jac, hessian)
     # fb: φ_δ(a, b) = a + b − √(a² + b² + 2δ²) vanishes iff a, b > 0 and ab = δ²
     delta = ca.MX.sym("delta")
-    xc, rc = x[C], r[C]
+    xc, rc = ca.mtimes(EC.T, x), ca.mtimes(EC.T, r)
     phi = xc + rc - ca.sqrt(xc**2 + rc**2 + 2.0 * delta**2)
-    return dict(x=ca.vertcat(lam, x, t), p=ca.vertcat(*nz_syms, delta), f=0,
-                g=ca.vertcat(r[F], phi, chain))
+    return dict(x=z, p=ca.vertcat(*nz_syms, delta), f=0,
+                g=ca.vertcat(ca.mtimes(EF.T, r), phi, chain)), {}
 
 
 def _deadline_callback(ca, nx: int, ng: int, np_: int):
@@ -248,13 +303,13 @@ def _solver(ca, form: str, pieces: _Pieces, n: int, tol: float, maxiter: int, ve
         _CACHE.move_to_end(key)
         return _CACHE[key], True
     t = time.perf_counter()
-    nlp = _build(ca, form, pieces, n)
+    nlp, derivatives = _build(ca, form, pieces, n)
     layout = _Layout(n, pieces.comp_idx.size, -(-n // NORM_BLOCK), form)
     deadline = _deadline_callback(ca, nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel())
     opts = {**IPOPT_OPTIONS, "ipopt.tol": tol, "ipopt.max_iter": maxiter,
             "ipopt.print_level": 5 if verbose else 0, "print_time": verbose,
             "show_eval_warnings": verbose,
-            "iteration_callback": deadline}
+            "iteration_callback": deadline, **derivatives}
     solver = ca.nlpsol(f"meicp_{form}", "ipopt", nlp, opts)
     entry = _Solver(solver, deadline, layout, time.perf_counter() - t)
     _CACHE[key] = entry
