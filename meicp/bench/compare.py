@@ -80,7 +80,8 @@ def instance(spec: str) -> Instance:
             raise MEiCPError(f"peerq:{rest}: not a quadratic (RANDQEICP) instance; use peer:{rest}.")
         q = inst.quadratic
         problem = QuadraticMEiCP(q["M"], q["damping"], q["K"], name=rest)
-        return Instance(rest + " (quadratic)", inst.family, problem, 0.0, inst.x0[:problem.n])
+        # no x0: the toolbox's z0 belongs to its 2n reduction; the method picks its own start
+        return Instance(rest + " (quadratic)", inst.family, problem, 0.0, None)
     if kind == "scene":
         name, _, kv = rest.partition(":")
         params = _key_values(kv)
