@@ -272,3 +272,27 @@ def test_missing_casadi_is_a_clear_error(monkeypatch):
     p = nlp_forms.draw("symmetric, F = ∅", 1, 18)[0]
     with pytest.raises(MEiCPError, match="pip install casadi"):
         solve(p, method="ipopt")
+
+
+@pytest.mark.parametrize("case", ["rayleigh", "gap", "gap-quadratic"])
+def test_written_out_derivatives_match_casadi_ad(case):
+    import casadi as ca
+    rng = np.random.default_rng(20)
+    if case == "rayleigh":
+        problem, form = scenes.build("lattice", nx=8, ny=4).problem(), "rayleigh"
+    elif case == "gap":
+        problem, form = sliding_friction(scenes.build("lattice", nx=8, ny=4), 0.3), "gap"
+    else:
+        problem, form = nlp_forms.quadratic(rng, 20, n_free=5), "gap"   # n > 16: several blocks
+    pieces = nlp._pieces(problem)
+    d, written = nlp._build(ca, form, pieces, problem.n)
+    z, p, f, g = d["x"], d["p"], d["f"], d["g"]
+    sigma, y = ca.MX.sym("s"), ca.MX.sym("y", g.numel())
+    jac = ca.Function("j", [z, p], [ca.jacobian(g, z)])
+    hess = ca.Function("h", [z, p, sigma, y], [ca.triu(ca.hessian(sigma * f + ca.dot(y, g), z)[0])])
+    zv, yv = rng.standard_normal(z.numel()), rng.standard_normal(g.numel())
+    pv = np.concatenate([P.data for P in pieces.coeffs])
+    J_written = np.array(written["jac_g"](zv, pv)[1])
+    H_written = np.array(written["hess_lag"](zv, pv, 0.7, yv))
+    assert np.abs(J_written - np.array(jac(zv, pv))).max() <= 1e-12
+    assert np.abs(H_written - np.array(hess(zv, pv, 0.7, yv))).max() <= 1e-12
