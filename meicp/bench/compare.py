@@ -7,12 +7,14 @@
 Instance specs: ``peer:NAME`` (../shared/peer-data; λ reported unshifted), ``peerq:NAME`` (a
 RANDQEICP set as the QuadraticMEiCP itself, for methods that take it natively), ``scene:NAME`` or
 ``scene:NAME:key=value,...`` (the scene's problem; ``friction=μ`` adds sliding friction at the
-contact dofs, see :func:`sliding_friction`). Method specs: ``NAME`` or ``NAME:key=value,...``
-(options passed to ``solve``, e.g. ``ipopt:form=gap``). Every time is also given as a ratio to
-one ``eigsh``/``eigh`` of the same (A, B) with no complementarity (``ratio_eig``; of the
-symmetric parts for nonsymmetric problems, of (−K, M) for quadratic ones), measured in the same
-run; ``setup_s`` is the set-up a method reports in its first (warm-up) call, e.g. the CasADi
-build of "ipopt", which the timed calls then reuse.
+contact dofs, see :func:`sliding_friction`). Method specs: ``NAME`` or
+``NAME:key=value,...`` (options for that method only, e.g. ``clarabel:reuse_solver=false``).
+Every time is also given as a ratio to one ``eigsh``/``eigh`` of the same (A, B) with no
+complementarity (``ratio_eig``; of the symmetric parts for a nonsymmetric problem, of (−K, M)
+for a quadratic one) and to the first method listed (``ratio_first``), measured in the same run.
+Methods that report their QP costs (``clarabel``, ``cvxpy``) add the set-up seconds, the number
+of QPs and the seconds per QP; other methods that report a set-up (``ipopt``: the CasADi build)
+add the set-up of their first, warm-up call, which the timed calls then reuse.
 """
 from __future__ import annotations
 
@@ -37,17 +39,6 @@ class Instance:
     problem: MEiCP
     shift: float = 0.0          # reported λ = λ(problem) − shift
     x0: np.ndarray | None = None
-
-
-def _key_values(kv: str) -> dict:
-    params = {}
-    for item in filter(None, kv.split(",")):
-        k, _, v = item.partition("=")
-        try:
-            params[k] = json.loads(v)
-        except json.JSONDecodeError:
-            params[k] = v
-    return params
 
 
 def sliding_friction(scene, mu: float) -> MEiCP:
@@ -84,7 +75,10 @@ def instance(spec: str) -> Instance:
         return Instance(rest + " (quadratic)", inst.family, problem, 0.0, None)
     if kind == "scene":
         name, _, kv = rest.partition(":")
-        params = _key_values(kv)
+        params = {}
+        for item in filter(None, kv.split(",")):
+            k, _, v = item.partition("=")
+            params[k] = json.loads(v)
         mu = params.pop("friction", None)
         sc = scenes.build(name, **params)
         label = name + (f"({kv})" if kv else "")
@@ -92,63 +86,77 @@ def instance(spec: str) -> Instance:
     raise MEiCPError(f"instance spec {spec!r}: use peer:NAME, peerq:NAME or scene:NAME[:key=value,...].")
 
 
-def method_spec(spec: str) -> tuple[str, dict]:
-    """"ipopt:form=gap" → ("ipopt", {"form": "gap"})."""
-    name, _, kv = spec.partition(":")
-    return name, _key_values(kv)
-
-
 def reference_pencil(problem):
-    """The symmetric pencil whose one largest eigenpair is the time unit, or None."""
+    """The symmetric pencil whose largest eigenpair is the time unit (``ratio_eig``), or None."""
     if isinstance(problem, QuadraticMEiCP):
         A, B = -problem.K, problem.M
     else:
         A, B = problem.A, problem.B
-    if not problem_is_symmetric(A, B):
+    if not MEiCP(A, B).is_symmetric:
         A, B = (A + A.T) * 0.5, (B + B.T) * 0.5
     return (A, B) if is_spd(B) else None
 
 
-def problem_is_symmetric(A, B) -> bool:
-    return MEiCP(A, B).is_symmetric
+def method_spec(spec: str) -> tuple[str, dict]:
+    """``NAME`` or ``NAME:key=value,...`` → (name, options); values parsed as JSON."""
+    name, _, kv = spec.partition(":")
+    options = {}
+    for item in filter(None, kv.split(",")):
+        k, _, v = item.partition("=")
+        try:
+            options[k] = json.loads(v)
+        except json.JSONDecodeError:
+            options[k] = v
+    return name, options
 
 
-def median_time(fn, repeats: int):
+#: ``--clock``: wall seconds, or CPU seconds of this process (steadier on a shared machine)
+CLOCKS = {"wall": time.perf_counter, "process": time.process_time}
+
+
+def median_time(fn, repeats: int, clock=time.perf_counter):
     """(median seconds of `repeats` calls after one warm-up call, last result)."""
     result = fn()
     times = []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = clock()
         result = fn()
-        times.append(time.perf_counter() - t)
+        times.append(clock() - t)
     return float(np.median(times)), result
 
 
-def run(methods, specs, repeats=3, tol=1e-10, starts=1, **options):
+def run(methods, specs, repeats=3, tol=1e-10, starts=1, clock="wall", **options):
+    tick = CLOCKS[clock]
     rows = []
     for spec in specs:
         inst = instance(spec)
         p = inst.problem
         pencil = reference_pencil(p)
-        t_eig = median_time(lambda: largest_eigpair(*pencil), repeats)[0] if pencil else float("nan")
+        t_eig = median_time(lambda: largest_eigpair(*pencil), repeats, tick)[0] if pencil else np.nan
+        t_first = None
         for m in methods:
-            name, m_options = method_spec(m)
-            first = []
+            name, own = method_spec(m)
+            calls = []
 
             def call():
-                sol = solve(p, method=name, tol=tol, x0=inst.x0, starts=starts, seed=0,
-                            **options, **m_options)
-                first.append(sol)
-                return sol
+                calls.append(solve(p, method=name, tol=tol, x0=inst.x0, starts=starts, seed=0,
+                                   **options, **own))
+                return calls[-1]
             try:
-                t, sol = median_time(call, repeats)
+                t, sol = median_time(call, repeats, tick)
             except MEiCPError as exc:
                 rows.append(dict(instance=inst.name, n=p.n, method=m, message=str(exc)))
                 continue
-            rows.append(dict(instance=inst.name, n=p.n, method=m, seconds=t, ratio_eig=t / t_eig,
-                             setup_s=first[0].info.get("setup_time", float("nan")),
-                             iterations=sol.nit, lam=sol.lam - inst.shift, residual=sol.residual,
-                             success=sol.success))
+            t_first = t if t_first is None else t_first
+            row = dict(instance=inst.name, n=p.n, method=m, seconds=t, ratio_eig=t / t_eig,
+                       ratio_first=t / t_first, iterations=sol.nit, lam=sol.lam - inst.shift,
+                       residual=sol.residual, success=sol.success)
+            if "qp_solves" in sol.info:
+                row.update(setup_s=sol.info["setup_seconds"], qps=sol.info["qp_solves"],
+                           per_qp_s=sol.info["seconds_per_qp"])
+            elif "setup_seconds" in calls[0].info:   # built in the warm-up, reused afterwards
+                row.update(setup_s=calls[0].info["setup_seconds"])
+            rows.append(row)
     return rows
 
 
@@ -160,10 +168,17 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--tol", type=float, default=1e-10)
     ap.add_argument("--starts", type=int, default=1)
+    ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
+                    help="wall seconds (default) or CPU seconds of this process")
     args = ap.parse_args(argv)
-    rows = run(args.methods, args.instances, args.repeats, args.tol, args.starts)
-    print(table(rows, ["instance", "n", "method", "seconds", "ratio_eig", "setup_s", "iterations",
-                       "lam", "residual", "success", "message"]))
+    rows = run(args.methods, args.instances, args.repeats, args.tol, args.starts, args.clock)
+    columns = ["instance", "n", "method", "seconds", "ratio_eig", "ratio_first", "iterations", "lam",
+               "residual", "success"]
+    if any("qps" in r for r in rows):
+        columns += ["setup_s", "qps", "per_qp_s"]
+    elif any("setup_s" in r for r in rows):
+        columns += ["setup_s"]
+    print(table(rows, columns + ["message"]))
 
 
 if __name__ == "__main__":
