@@ -4,13 +4,17 @@
     python -m meicp.bench.compare --methods spg enumerate --instances peer:RANDEICP_-1_1_50 \\
         scene:lattice:nx=40,ny=20 --repeats 3
 
-Instance specs: ``peer:NAME`` (../shared/peer-data; λ reported unshifted), ``scene:NAME`` or
-``scene:NAME:key=value,...`` (the scene's problem). Method specs: ``NAME`` or
+Instance specs: ``peer:NAME`` (../shared/peer-data; λ reported unshifted), ``peerq:NAME`` (a
+RANDQEICP set as the QuadraticMEiCP itself, for methods that take it natively), ``scene:NAME`` or
+``scene:NAME:key=value,...`` (the scene's problem; ``friction=μ`` adds sliding friction at the
+contact dofs, see :func:`sliding_friction`). Method specs: ``NAME`` or
 ``NAME:key=value,...`` (options for that method only, e.g. ``clarabel:reuse_solver=false``).
 Every time is also given as a ratio to one ``eigsh``/``eigh`` of the same (A, B) with no
-complementarity (``ratio_eig``) and to the first method listed (``ratio_first``), measured in
-the same run. Methods that report their QP costs (``clarabel``, ``cvxpy``) add the set-up
-seconds, the number of QPs and the seconds per QP.
+complementarity (``ratio_eig``; of the symmetric parts for a nonsymmetric problem, of (−K, M)
+for a quadratic one) and to the first method listed (``ratio_first``), measured in the same run.
+Methods that report their QP costs (``clarabel``, ``cvxpy``) add the set-up seconds, the number
+of QPs and the seconds per QP; other methods that report a set-up (``ipopt``: the CasADi build)
+add the set-up of their first, warm-up call, which the timed calls then reuse.
 """
 from __future__ import annotations
 
@@ -20,10 +24,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
 from .. import peer, scenes
-from ..linalg import largest_eigpair
-from ..problem import MEiCP, MEiCPError
+from ..linalg import is_spd, largest_eigpair
+from ..problem import MEiCP, MEiCPError, QuadraticMEiCP
 from ..solve import solve
 
 
@@ -36,21 +41,60 @@ class Instance:
     x0: np.ndarray | None = None
 
 
+def sliding_friction(scene, mu: float) -> MEiCP:
+    """The scene's problem with Coulomb friction μ at every contact dof u_y whose partner u_x is
+    free (the point slides along the obstacle): the free condition w_x = 0 becomes
+    w_x = μ·w_y, that is, rows x of A and B minus μ times rows y. A and B become nonsymmetric
+    (B with a positive definite symmetric part for small μ), the structure friction gives
+    (a stand-in for the benchmarks; there is no friction scene)."""
+    p = scene.problem()
+    kept = scene.boundary.kept
+    normal = scene.boundary.contact[scene.boundary.contact % 2 == 1]
+    at_n = np.searchsorted(kept, normal)
+    at_t = np.searchsorted(kept, normal - 1)
+    slides = (at_t < kept.size) & (kept[np.minimum(at_t, kept.size - 1)] == normal - 1)
+    at_n, at_t = at_n[slides], at_t[slides]
+    at_n, at_t = at_n[~p.free[at_n] & p.free[at_t]], at_t[~p.free[at_n] & p.free[at_t]]
+    T = sp.identity(p.n, format="csr") - mu * sp.csr_matrix(
+        (np.ones(at_t.size), (at_t, at_n)), shape=(p.n, p.n))
+    return MEiCP(T @ p.A, T @ p.B, p.free, name=f"{p.name}, friction {mu:g}")
+
+
 def instance(spec: str) -> Instance:
     kind, _, rest = spec.partition(":")
     if kind == "peer":
         inst = peer.load(rest)
         return Instance(rest, inst.family, inst.problem, inst.shift, inst.x0)
+    if kind == "peerq":
+        inst = peer.load(rest)
+        if inst.quadratic is None:
+            raise MEiCPError(f"peerq:{rest}: not a quadratic (RANDQEICP) instance; use peer:{rest}.")
+        q = inst.quadratic
+        problem = QuadraticMEiCP(q["M"], q["damping"], q["K"], name=rest)
+        # no x0: the toolbox's z0 belongs to its 2n reduction; the method picks its own start
+        return Instance(rest + " (quadratic)", inst.family, problem, 0.0, None)
     if kind == "scene":
         name, _, kv = rest.partition(":")
         params = {}
         for item in filter(None, kv.split(",")):
             k, _, v = item.partition("=")
             params[k] = json.loads(v)
+        mu = params.pop("friction", None)
         sc = scenes.build(name, **params)
         label = name + (f"({kv})" if kv else "")
-        return Instance(label, "scene", sc.problem())
-    raise MEiCPError(f"instance spec {spec!r}: use peer:NAME or scene:NAME[:key=value,...].")
+        return Instance(label, "scene", sc.problem() if mu is None else sliding_friction(sc, float(mu)))
+    raise MEiCPError(f"instance spec {spec!r}: use peer:NAME, peerq:NAME or scene:NAME[:key=value,...].")
+
+
+def reference_pencil(problem):
+    """The symmetric pencil whose largest eigenpair is the time unit (``ratio_eig``), or None."""
+    if isinstance(problem, QuadraticMEiCP):
+        A, B = -problem.K, problem.M
+    else:
+        A, B = problem.A, problem.B
+    if not MEiCP(A, B).is_symmetric:
+        A, B = (A + A.T) * 0.5, (B + B.T) * 0.5
+    return (A, B) if is_spd(B) else None
 
 
 def method_spec(spec: str) -> tuple[str, dict]:
@@ -87,13 +131,19 @@ def run(methods, specs, repeats=3, tol=1e-10, starts=1, clock="wall", **options)
     for spec in specs:
         inst = instance(spec)
         p = inst.problem
-        t_eig, _ = median_time(lambda: largest_eigpair(p.A, p.B), repeats, tick)
+        pencil = reference_pencil(p)
+        t_eig = median_time(lambda: largest_eigpair(*pencil), repeats, tick)[0] if pencil else np.nan
         t_first = None
         for m in methods:
             name, own = method_spec(m)
+            calls = []
+
+            def call():
+                calls.append(solve(p, method=name, tol=tol, x0=inst.x0, starts=starts, seed=0,
+                                   **options, **own))
+                return calls[-1]
             try:
-                t, sol = median_time(lambda: solve(p, method=name, tol=tol, x0=inst.x0, starts=starts,
-                                                   seed=0, **options, **own), repeats, tick)
+                t, sol = median_time(call, repeats, tick)
             except MEiCPError as exc:
                 rows.append(dict(instance=inst.name, n=p.n, method=m, message=str(exc)))
                 continue
@@ -104,6 +154,8 @@ def run(methods, specs, repeats=3, tol=1e-10, starts=1, clock="wall", **options)
             if "qp_solves" in sol.info:
                 row.update(setup_s=sol.info["setup_seconds"], qps=sol.info["qp_solves"],
                            per_qp_s=sol.info["seconds_per_qp"])
+            elif "setup_seconds" in calls[0].info:   # built in the warm-up, reused afterwards
+                row.update(setup_s=calls[0].info["setup_seconds"])
             rows.append(row)
     return rows
 
@@ -124,6 +176,8 @@ def main(argv=None):
                "residual", "success"]
     if any("qps" in r for r in rows):
         columns += ["setup_s", "qps", "per_qp_s"]
+    elif any("setup_s" in r for r in rows):
+        columns += ["setup_s"]
     print(table(rows, columns + ["message"]))
 
 
