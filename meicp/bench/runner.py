@@ -145,7 +145,7 @@ def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on:
     ref = polish(p, sol.lam, sol.x)
     lam_ref = ref[0] if ref is not None else sol.lam
     row.seconds, row.repeats = seconds, repeats
-    row.setup_seconds = float(sol.info.get("setup_time", float("nan")))
+    row.setup_seconds = float(sol.info.get("setup_seconds", float("nan")))
     row.iterations, row.residual, row.success = sol.nit, sol.residual, sol.success
     row.lam, row.lam_ref = sol.lam - inst.shift, lam_ref - inst.shift
     row.lam_error = abs(sol.lam - lam_ref) / max(1.0, abs(lam_ref))

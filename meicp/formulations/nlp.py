@@ -614,9 +614,8 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
     if pieces.quadratic:
         x = np.concatenate([x, out.lam * x])       # z = (v, λv)
     message = "; ".join(notes)
-    # the CasADi build of this call (0 when reused), under both keys in use: "setup_seconds"
-    # (compare, the QP methods) and "setup_time" (the bench runner)
+    # setup_seconds: the CasADi build of this call (0 when reused), the key every method uses
     info = dict(form=form, ipopt_status=out.status, ipopt_iterations=iterations,
-                ipopt_seconds=seconds, setup_seconds=built, setup_time=built,
+                ipopt_seconds=seconds, setup_seconds=built,
                 solver_reused=out.built is None)
     return Raw(out.lam, x, iterations, message, info)
