@@ -174,10 +174,10 @@ def test_solver_is_built_once_per_sparsity_pattern(monkeypatch):
     nlp.clear_cache()
     p = scenes.build("lattice", nx=8, ny=4).problem()
     first = solve(p, method="ipopt", form="gap")
-    assert not first.info["solver_reused"] and first.info["setup_time"] > 0
+    assert not first.info["solver_reused"] and first.info["setup_seconds"] > 0
     n_built = len(builds)
     again = solve(p, method="ipopt", form="gap")
-    assert again.info["solver_reused"] and again.info["setup_time"] == 0.0
+    assert again.info["solver_reused"] and again.info["setup_seconds"] == 0.0
     # other values on the same pattern (B is diagonal): the same solver, the other problem's
     # answer; A + cB moves every solution λ by c
     c = 0.25
