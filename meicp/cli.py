@@ -4,6 +4,7 @@
     meicp plot SCENE [--out DIR]      the seed's figures for a scene
     meicp solve SCENE [--method M]    solve one scene and print the solution
     meicp scenes                      list the scenes and their parameters
+    meicp sweep --grid NAME=VALUES    a parameter sweep on dask.distributed (see meicp sweep --help)
 """
 from __future__ import annotations
 
@@ -137,6 +138,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_solve)
     p = sub.add_parser("scenes", help="list the scenes and their parameters")
     p.set_defaults(func=cmd_scenes)
+    from . import sweep
+    p = sub.add_parser("sweep", help="sweep scene parameters on dask.distributed: table, phase diagram",
+                       description=sweep.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sweep.add_arguments(p)
+    p.set_defaults(func=sweep.main)
     return ap
 
 

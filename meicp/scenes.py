@@ -18,7 +18,9 @@ import numpy as np
 from .assembly import (MATERIAL_A, MATERIAL_B, REGIMES, BondGraph, Boundary, bonds, canonical_problem,
                        dof, in_range_pairs, lattice, layer_in_matrix, mass_matrix, pair_constants,
                        point_masses, random_points, two_layers)
-from .problem import MEiCP, MEiCPError, Solution
+from . import physics
+from .linalg import is_spd
+from .problem import MEiCP, MEiCPError, QuadraticMEiCP, Solution
 
 
 def pure_shear(shortening: float) -> np.ndarray:
@@ -31,12 +33,14 @@ class Scene:
 
     Material constants are per material pair: ``stiffness`` and ``viscosity`` as (A–A, B–B),
     the A–B interface value being their series combination; ``density`` as (A, B).
-    ``strain`` is the imposed far-field small strain (2×2) that pre-stresses the bonds.
+    ``strain`` is the imposed far-field small strain (2×2) that pre-stresses the springs,
+    ``strain_rate`` the far-field strain rate that pre-stresses the dashpots (meicp.physics).
     """
 
     def __init__(self, name: str, points, labels, radius: float, *, fixed=(), contact=(),
                  contact_sign=None, regime: str = "elastic", stiffness=(1.0, 1.0), viscosity=(1.0, 1.0),
-                 density=(1.0, 1.0), strain=None, max_bonds: int = 8, params: dict | None = None):
+                 density=(1.0, 1.0), strain=None, strain_rate=None, max_bonds: int = 8,
+                 params: dict | None = None):
         if regime not in REGIMES:
             raise MEiCPError(f"unknown regime {regime!r}: choose one of {', '.join(REGIMES)}.")
         self.name = name
@@ -52,6 +56,7 @@ class Scene:
         self.viscosity_constants = tuple(map(float, viscosity))
         self.density = tuple(map(float, density))
         self.strain = None if strain is None else np.asarray(strain, dtype=np.float64)
+        self.strain_rate = None if strain_rate is None else np.asarray(strain_rate, dtype=np.float64)
 
     def __repr__(self) -> str:
         return (f"Scene({self.name!r}, points={len(self.points)}, bonds={len(self.bonds)}, "
@@ -81,12 +86,14 @@ class Scene:
 
     @cached_property
     def bond_forces(self) -> np.ndarray:
-        """Axial pre-stress force per bond (tension > 0) from the imposed strain."""
-        if self.strain is None:
+        """Axial pre-stress force per bond (tension > 0): N = k·L·tᵀεt + μ·L·tᵀε̇t."""
+        if self.strain is None and self.strain_rate is None:
             return np.zeros(len(self.bonds))
-        g = self.graph
-        # g stores bonds in the scene's (lexicographic) order: g.order is None
-        return self.bond_stiffness * g.length * g.axial_strain(self.strain)
+        # the graph stores bonds in the scene's (lexicographic) order: g.order is None
+        return physics.bond_forces(
+            self.graph, strain=self.strain, strain_rate=self.strain_rate,
+            stiffness=self.bond_stiffness if self.strain is not None else None,
+            viscosity=self.bond_viscosity if self.strain_rate is not None else None)
 
     @cached_property
     def masses(self) -> np.ndarray:
@@ -108,7 +115,7 @@ class Scene:
     @cached_property
     def stiffness(self):
         """Total stiffness: elastic plus geometric (pre-stress), when there is a strain."""
-        if self.strain is None or not np.any(self.bond_forces):
+        if not np.any(self.bond_forces):
             return self.elastic_stiffness
         return self.elastic_stiffness + self.geometric_stiffness
 
@@ -134,6 +141,22 @@ class Scene:
                 viscosity=self.viscosity if needs_visc else None,
                 name=f"{self.name} ({regime})")
         return self.__dict__[key]
+
+    def quadratic_problem(self) -> QuadraticMEiCP:
+        """The visco-elastic problem in its direct quadratic form (λ²M + λC + K)v = w, fixed dofs
+        eliminated: QuadraticMEiCP(M_r, C_r, K_r, free), reduced like ``problem()``. Its 2n
+        linearization is ``problem("visco-elastic")``; both are judged by the same residual."""
+        if "_quadratic" not in self.__dict__:
+            b = self.boundary
+            viscosity = b.reduce(self.viscosity)
+            if not is_spd(viscosity):  # as problem("visco-elastic") checks it
+                raise MEiCPError("the viscosity matrix is not positive definite on the kept dofs: fix "
+                                 "enough dofs to remove rigid motions and make sure every point is in a "
+                                 "rigid bond network with positive viscosities.")
+            self.__dict__["_quadratic"] = QuadraticMEiCP(
+                b.reduce(self.mass), viscosity, b.reduce(self.stiffness), b.free_reduced,
+                name=f"{self.name} (visco-elastic, quadratic)")
+        return self.__dict__["_quadratic"]
 
     def expand(self, x) -> np.ndarray:
         """A solution vector of ``problem()`` mapped back to all 2n dofs (zeros at fixed dofs).
@@ -266,26 +289,105 @@ def _two_layer(nx: int = 12, rows_a: int = 3, rows_b: int = 3, jitter: float = 0
                              regime=regime, shortening=shortening))
 
 
+def _load(scene: Scene, shortening=0.0, extension=0.0, shear=0.0) -> Scene:
+    """Pre-stress a freshly built lattice scene by a far-field strain (meicp.physics): layer-parallel
+    shortening or extension with the layer-normal strain that leaves no layer-normal stress on
+    the square lattice, plus simple shear. Set before any matrix is built."""
+    scene.strain = physics.far_field_strain(shortening, extension, shear)
+    return scene
+
+
 @_scene("layer-in-matrix")
-def _layer_in_matrix(shortening: float = 0.0, nx: int = 24, rows_below: int = 3, rows_layer: int = 2,
-                     rows_above: int = 3, stiffness_contrast: float = 10.0,
-                     viscosity_contrast: float = 100.0, regime: str = "viscous", jitter: float = 0.0,
-                     seed: int = 0, density=(1.0, 1.0)):
-    """A stiff, viscous layer (material A) embedded in a soft matrix (material B) under
-    layer-parallel shortening s (pure shear ε = [[−s, 0], [0, s]] pre-stressing every bond).
-    Side walls clamped, the bottom row on a rigid base (u_y ≥ 0). Default regime: viscous
-    (the geological limit, (λC_v + K)v = w)."""
-    if shortening < 0:
-        raise MEiCPError(f"shortening must be >= 0 (a shortening strain), got {shortening}.")
-    pts, labels = layer_in_matrix(nx, rows_below, rows_layer, rows_above, 1.0, jitter, seed)
-    return Scene("layer-in-matrix", pts, labels, radius=1.5,
-                 **_walls_and_base(nx, rows_below + rows_layer + rows_above), regime=regime, stiffness=(stiffness_contrast, 1.0),
-                 viscosity=(viscosity_contrast, 1.0), density=density,
-                 strain=pure_shear(shortening) if shortening else None,
-                 params=dict(shortening=shortening, nx=nx, rows_below=rows_below,
-                             rows_layer=rows_layer, rows_above=rows_above,
-                             stiffness_contrast=stiffness_contrast,
-                             viscosity_contrast=viscosity_contrast, regime=regime))
+def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6, rows_layer: int = 2,
+                     rows_above: int = 6, stiffness_contrast: float = 100.0,
+                     viscosity_contrast: float = 1000.0, regime: str = "viscous",
+                     extension: float = 0.0, shear: float = 0.0, lid: bool = True,
+                     jitter: float = 0.0, seed: int = 0, density=(1.0, 1.0)):
+    """A competent layer (material A, ``rows_layer`` rows) in a soft matrix (material B) between a
+    rigid base (u_y >= 0) and, with ``lid``, a rigid lid (u_y <= 0); side walls clamped. Bonds are
+    Kelvin–Voigt (spring ∥ dashpot); the layer is ``stiffness_contrast`` times stiffer and
+    ``viscosity_contrast`` times more viscous than the matrix (A–B bonds: series values).
+
+    Loading (meicp.physics): layer-parallel ``shortening`` s >= 0 or ``extension`` e >= 0, with
+    the layer-normal strain that leaves no layer-normal stress (ε = [[−s, 0], [0, s/2]] here, so
+    the pre-stress is in equilibrium across the interfaces), plus simple ``shear`` γ.
+
+    Defaults (48 × 14 points, layer 2 rows in 6 + 6 matrix rows, contrasts 100 and 1000): stable
+    at s = 0, folding past a critical shortening of about 5% (meicp.physics.critical_shortening);
+    the lid and base confine the matrix, so the layer folds inside it instead of the whole slab
+    bowing. Default regime: viscous (the geological limit, (λC_v + K)v = w)."""
+    for name, value in (("nx", nx), ("rows_below", rows_below), ("rows_layer", rows_layer),
+                        ("rows_above", rows_above)):
+        if int(value) != value or value < (3 if name == "nx" else 1):
+            raise MEiCPError(f"{name} must be an integer >= {3 if name == 'nx' else 1}, got {value!r}.")
+    for name, value in (("stiffness_contrast", stiffness_contrast),
+                        ("viscosity_contrast", viscosity_contrast)):
+        if not (np.isfinite(value) and value > 0):
+            raise MEiCPError(f"{name} must be a positive number (layer / matrix), got {value!r}.")
+    pts, labels = layer_in_matrix(int(nx), int(rows_below), int(rows_layer), int(rows_above), 1.0,
+                                  jitter, seed)
+    scene = Scene("layer-in-matrix", pts, labels, radius=1.5,
+                  **_walls_and_base(int(nx), int(rows_below + rows_layer + rows_above), lid),
+                  regime=regime, stiffness=(stiffness_contrast, 1.0),
+                  viscosity=(viscosity_contrast, 1.0), density=density,
+                  params=dict(shortening=shortening, extension=extension, shear=shear, nx=nx,
+                              rows_below=rows_below, rows_layer=rows_layer, rows_above=rows_above,
+                              stiffness_contrast=stiffness_contrast,
+                              viscosity_contrast=viscosity_contrast, regime=regime, lid=lid,
+                              jitter=jitter, seed=seed))
+    return _load(scene, shortening, extension, shear)
+
+
+@_scene("fold-cell")
+def _fold_cell(wavelength: int = 24, rows_layer: int = 2, rows_matrix: int = 12,
+               viscosity_contrast: float = 100.0, shortening_rate: float = 1.0):
+    """Half a fold wavelength of a viscous layer in a viscous matrix, for Biot's theory: a
+    purely viscous body (no springs; Newtonian dashpots, the layer ``viscosity_contrast`` times
+    the matrix) pre-stressed by layer-parallel shortening at ``shortening_rate`` (N = μ·L·tᵀε̇t).
+    The cell is wavelength/2 wide; its side walls are symmetry planes through a crest and a
+    trough (u_x = 0, u_y free) and the top and bottom matrix rows are held (the far field). The
+    fold of that wavelength is the cell's mode whose layer-normal displacement changes sign
+    once; growth rates come out in units of the shortening rate. Regime: viscous."""
+    if int(wavelength) != wavelength or wavelength < 4 or wavelength % 2:
+        raise MEiCPError(f"wavelength must be an even integer >= 4 (lattice spacings), got {wavelength!r}.")
+    if not (np.isfinite(shortening_rate) and shortening_rate > 0):
+        raise MEiCPError(f"shortening_rate must be positive, got {shortening_rate!r}.")
+    nx = int(wavelength) // 2 + 1
+    ny = 2 * int(rows_matrix) + int(rows_layer)
+    pts, labels = layer_in_matrix(nx, int(rows_matrix), int(rows_layer), int(rows_matrix))
+    ix, iy = np.arange(nx * ny) % nx, np.arange(nx * ny) // nx
+    far = np.flatnonzero((iy == 0) | (iy == ny - 1))
+    sides = np.flatnonzero(((ix == 0) | (ix == nx - 1)) & (iy > 0) & (iy < ny - 1))
+    fixed = np.concatenate([dof(far, "x"), dof(far, "y"), dof(sides, "x")])
+    scene = Scene("fold-cell", pts, labels, radius=1.5, fixed=fixed, regime="viscous",
+                  stiffness=(0.0, 0.0), viscosity=(viscosity_contrast, 1.0),
+                  params=dict(wavelength=wavelength, rows_layer=rows_layer, rows_matrix=rows_matrix,
+                              viscosity_contrast=viscosity_contrast, shortening_rate=shortening_rate))
+    scene.strain_rate = physics.shortening_strain(shortening_rate)
+    return scene
+
+
+@_scene("column")
+def _column(ny: int = 5, slenderness: float = 20.0, shortening: float = 0.0, regime: str = "elastic",
+            stiffness: float = 1.0, viscosity: float = 1.0, density: float = 1.0):
+    """A slender lattice column for Euler's buckling load: ny rows (odd) of spacing 1, thickness
+    h = ny − 1, length L = slenderness·h, pinned at the middle point of its left end (both dofs)
+    and on a roller at the middle point of its right end (u_y fixed). Axial shortening s with
+    free lateral strain (no lateral stress). Euler: buckling at s_E = π²h²/(12L²) =
+    π²/(12·slenderness²) as the lattice is refined (ny grows at fixed slenderness)."""
+    if int(ny) != ny or ny < 3 or ny % 2 == 0:
+        raise MEiCPError(f"ny must be an odd integer >= 3 (a middle row for the pins), got {ny!r}.")
+    nx = int(round(slenderness * (ny - 1))) + 1
+    if nx < ny:
+        raise MEiCPError(f"slenderness must be >= 1 (length / thickness), got {slenderness!r}.")
+    pts = lattice(nx, int(ny))
+    mid = (int(ny) // 2) * nx
+    fixed = [2 * mid, 2 * mid + 1, 2 * (mid + nx - 1) + 1]
+    scene = Scene("column", pts, np.zeros(len(pts), dtype=np.int64), radius=1.5, fixed=fixed,
+                  regime=regime, stiffness=(stiffness, stiffness), viscosity=(viscosity, viscosity),
+                  density=(density, density),
+                  params=dict(ny=ny, slenderness=slenderness, shortening=shortening, regime=regime))
+    return _load(scene, shortening)
 
 
 @_scene("lattice")

@@ -1,0 +1,289 @@
+"""Parameter sweeps of a scene on dask.distributed: a results table (CSV) and a phase diagram.
+
+    meicp sweep --grid shortening=0,0.03,0.06,0.09 stiffness_contrast=30,100,300 --out sweep-out
+
+Every grid point (the Cartesian product of the ``--grid`` values, on top of the fixed
+``--param`` values) is one task: build the scene, solve its problem for the largest λ, classify
+the mode (meicp.physics.classify_mode). The tasks run on a dask.distributed LocalCluster on this
+machine (one single-threaded worker per core by default) or, with ``--scheduler ADDRESS``, on an
+existing cluster; a tqdm bar shows progress. Each row of the table holds the parameters, λ, the
+growth rate, the phase (stable, folding, boudinage or other), the mode's wavelength, the residual
+and the seconds the task took. The phase diagram colours the phase over two swept parameters
+(one panel per value of the others) or, with one swept parameter, draws the growth rate.
+"""
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .problem import MEiCPError
+
+PHASE_COLOURS = {"stable": "0.6", "folding": "tab:red", "boudinage": "tab:blue",
+                 "other": "tab:olive", "error": "black"}
+RESULT_COLUMNS = ["lam", "growth_rate", "phase", "mode", "wavelength", "normal_fraction",
+                  "residual", "success", "method", "seconds", "error"]
+MAX_PANELS = 12
+
+
+def parse_values(text: str) -> list:
+    """"0,0.05,0.1" → [0, 0.05, 0.1]; "0:0.1:5" → 5 values from 0 to 0.1 (linspace). Values are
+    JSON where possible (numbers, true/false), else strings."""
+    if text.count(":") == 2 and "," not in text:
+        lo, hi, num = text.split(":")
+        try:
+            count = int(num)
+            values = np.linspace(float(lo), float(hi), count)
+        except ValueError:
+            raise MEiCPError(f"a range is START:STOP:COUNT with numbers, got {text!r}.") from None
+        if count < 1:
+            raise MEiCPError(f"a range needs COUNT >= 1, got {text!r}.")
+        return [float(v) for v in values]
+    out = []
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            raise MEiCPError(f"empty value in {text!r}: separate values by single commas.")
+        try:
+            out.append(json.loads(item))
+        except json.JSONDecodeError:
+            out.append(item)
+    return out
+
+
+def parse_grid(items) -> dict[str, list]:
+    """["shortening=0,0.1", "nx=8"] → {"shortening": [0, 0.1], "nx": [8]}."""
+    grid = {}
+    for item in items or []:
+        if "=" not in item:
+            raise MEiCPError(f"grid entries are NAME=VALUES, got {item!r}.")
+        name, values = item.split("=", 1)
+        if name in grid:
+            raise MEiCPError(f"parameter {name!r} appears twice in the grid: give its values once.")
+        grid[name] = parse_values(values)
+    return grid
+
+
+def grid_points(grid: dict[str, list], fixed: dict | None = None) -> list[dict]:
+    """The Cartesian product of the grid (first parameter slowest), each on top of ``fixed``."""
+    fixed = dict(fixed or {})
+    if not grid:
+        raise MEiCPError("the grid is empty: give at least one NAME=VALUES to sweep.")
+    for name, values in grid.items():
+        if not isinstance(values, (list, tuple)) or len(values) == 0:
+            raise MEiCPError(f"grid parameter {name!r} needs a non-empty list of values.")
+        if name in fixed:
+            raise MEiCPError(f"{name!r} is both swept and fixed: give it in one place only.")
+    names = list(grid)
+    return [{**fixed, **dict(zip(names, combo))} for combo in itertools.product(*grid.values())]
+
+
+def run_point(scene: str, params: dict, regime: str | None = None, method: str = "auto",
+              tol: float = 1e-10, starts: int = 1, seed: int = 0) -> dict:
+    """One grid point (runs on a worker): build, solve, classify. Never raises for a bad point:
+    an MEiCPError becomes the row's ``error`` (phase "error")."""
+    from . import physics
+    from .scenes import build
+    from .solve import solve
+    t0 = time.perf_counter()
+    row = dict(params)
+    try:
+        sc = build(scene, **params)
+        sol = solve(sc.problem(regime), method=method, tol=tol, starts=starts, seed=seed)
+        row.update(lam=sol.lam, growth_rate=sc.growth_rate(sol, regime), residual=sol.residual,
+                   success=sol.success, method=sol.method, error="")
+        shape = physics.classify_mode(sc, sol.x) if sol.success else None
+        row.update(mode=shape.kind if shape else "", normal_fraction=shape.normal_fraction if shape else math.nan,
+                   wavelength=shape.wavelength if shape else math.nan)
+        if not sol.success:
+            row["phase"] = "error"
+            row["error"] = f"not solved: {sol.message}"
+        else:
+            row["phase"] = shape.kind if sol.lam >= 0 else physics.STABLE
+    except MEiCPError as exc:
+        row.update(lam=math.nan, growth_rate=math.nan, residual=math.nan, success=False, method="",
+                   mode="", normal_fraction=math.nan, wavelength=math.nan, phase="error",
+                   error=str(exc))
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+def _client(scheduler: str | None, n_workers: int | None):
+    """(client, cluster): a Client on ``scheduler``, or on a new LocalCluster (cluster is then
+    returned so that the caller closes it)."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError as exc:
+        raise MEiCPError(f"the sweep runs on dask.distributed, which is not importable ({exc}): "
+                         "pip install 'dask[distributed]'.") from None
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="10s"), None
+        except (OSError, TimeoutError) as exc:
+            raise MEiCPError(f"no dask scheduler answers at {scheduler!r} ({exc}): start one with "
+                             "`dask scheduler` or leave --scheduler out for a local cluster.") from None
+    import logging
+    import os
+    workers = n_workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict | None = None,
+          regime: str | None = None, method: str = "auto", tol: float = 1e-10, starts: int = 1,
+          seed: int = 0, scheduler: str | None = None, n_workers: int | None = None,
+          progress: bool = True) -> list[dict]:
+    """Run ``scene`` over the grid on dask.distributed; rows in grid order (see module docstring).
+
+    The first grid point is built here before any cluster starts, so a misspelt parameter or a
+    bad value fails at once with the scene's own message."""
+    from .scenes import build
+    points = grid_points(grid, fixed)
+    build(scene, **points[0])                   # validate names and values locally, cheaply
+    if n_workers is not None and (int(n_workers) != n_workers or n_workers < 1):
+        raise MEiCPError(f"n_workers must be a positive integer, got {n_workers!r}.")
+    from tqdm.auto import tqdm
+    client, cluster = _client(scheduler, n_workers)
+    try:
+        from dask.distributed import as_completed
+        futures = [client.submit(run_point, scene, p, regime, method, tol, starts, seed, pure=False)
+                   for p in points]
+        index = {f.key: k for k, f in enumerate(futures)}
+        rows = [None] * len(points)
+        with tqdm(total=len(points), desc=f"sweep {scene}", unit="point", disable=not progress) as bar:
+            for fut in as_completed(futures):
+                rows[index[fut.key]] = fut.result()
+                bar.update()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return rows
+
+
+def write_csv(rows: list[dict], path) -> Path:
+    """The results table as CSV: parameters first (in grid order), then RESULT_COLUMNS."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    params = [k for k in rows[0] if k not in RESULT_COLUMNS]
+    with path.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=params + RESULT_COLUMNS, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    return path
+
+
+def _swept(rows: list[dict], names) -> list[str]:
+    return [k for k in names if len({json.dumps(r[k]) for r in rows}) > 1]
+
+
+def phase_diagram(rows: list[dict], path, x: str | None = None, y: str | None = None,
+                  title: str | None = None) -> Path:
+    """Phase (stable / folding / boudinage / other) by parameter: over x and y (one panel per
+    combination of the other swept parameters), or growth rate against x when only x varies."""
+    from . import plot  # noqa: F401  (selects the Agg backend)
+    import matplotlib.pyplot as plt
+    params = [k for k in rows[0] if k not in RESULT_COLUMNS]
+    swept = _swept(rows, params)
+    if not swept:
+        raise MEiCPError("no parameter varies across the rows: nothing to draw.")
+    x = x or swept[0]
+    if y is None and len(swept) > 1:
+        y = next(k for k in swept if k != x)
+    for name in (x, y):
+        if name is not None and name not in params:
+            raise MEiCPError(f"{name!r} is not a parameter of this sweep: choose from {', '.join(params)}.")
+    others = [k for k in swept if k not in (x, y)]
+    groups: dict[str, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(", ".join(f"{k}={r[k]}" for k in others), []).append(r)
+    if len(groups) > MAX_PANELS:
+        raise MEiCPError(f"{len(groups)} panels (one per value of {', '.join(others)}): at most "
+                         f"{MAX_PANELS}; sweep fewer parameters or choose x and y.")
+    ncol = min(3, len(groups))
+    nrow = -(-len(groups) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.8 * nrow), squeeze=False)
+    for ax, (label, group) in zip(axes.ravel(), groups.items()):
+        xs = np.array([float(r[x]) for r in group])
+        if y is None:
+            ys = np.array([r["growth_rate"] if np.isfinite(r["growth_rate"]) else 0.0 for r in group])
+            ax.plot(xs, ys, color="0.7", lw=0.8, zorder=1)
+            ax.set_ylabel("growth rate (0: stable)")
+        else:
+            ys = np.array([float(r[y]) for r in group])
+            ax.set_ylabel(y)
+        for phase, colour in PHASE_COLOURS.items():
+            sel = np.array([r["phase"] == phase for r in group])
+            if sel.any():
+                ax.scatter(xs[sel], ys[sel], s=70, c=colour, marker="x" if phase == "error" else "s",
+                           label=phase, zorder=2, edgecolors="none" if phase != "error" else None)
+        if y is not None:
+            for r, xv, yv in zip(group, xs, ys):
+                if r["phase"] in ("folding", "boudinage") and np.isfinite(r["wavelength"]):
+                    ax.annotate(f"{r['wavelength']:.0f}", (xv, yv), textcoords="offset points",
+                                xytext=(0, 7), ha="center", fontsize=6)
+            if len({float(v) for v in ys}) > 2 and min(ys) > 0 and max(ys) / min(ys) > 20:
+                ax.set_yscale("log")
+        if len({float(v) for v in xs}) > 2 and min(xs) > 0 and max(xs) / min(xs) > 20:
+            ax.set_xscale("log")
+        ax.set_xlabel(x)
+        ax.set_title(label or "", fontsize=8)
+        ax.legend(fontsize=7, loc="best")
+    for ax in axes.ravel()[len(groups):]:
+        ax.axis("off")
+    fig.suptitle(title or "phase diagram (numbers: fold or boudin wavelength)", fontsize=10)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+# -- command line ----------------------------------------------------------------------------
+def add_arguments(parser) -> None:
+    """The options of `meicp sweep`."""
+    parser.add_argument("--grid", nargs="+", required=True, metavar="NAME=VALUES",
+                        help="parameters to sweep: NAME=v1,v2,... or NAME=START:STOP:COUNT")
+    parser.add_argument("--scene", default="layer-in-matrix", help="scene (default layer-in-matrix)")
+    parser.add_argument("--param", nargs="*", metavar="KEY=VALUE", help="fixed scene parameters")
+    parser.add_argument("--regime", default=None, choices=["elastic", "viscous", "visco-elastic"],
+                        help="regime (default: the scene's own)")
+    parser.add_argument("--method", default="auto")
+    parser.add_argument("--tol", type=float, default=1e-10)
+    parser.add_argument("--starts", type=int, default=1, help="solver starts per point (default 1)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="use the dask scheduler at ADDRESS (default: a LocalCluster here)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="LocalCluster workers (default: one per core)")
+    parser.add_argument("--x", default=None, help="phase-diagram x parameter (default: first swept)")
+    parser.add_argument("--y", default=None, help="phase-diagram y parameter (default: second swept)")
+    parser.add_argument("--out", default="meicp-out", help="folder for sweep.csv and phase-diagram.png")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def main(args) -> int:
+    """`meicp sweep`: run, write sweep.csv and phase-diagram.png, print the table."""
+    from .cli import _scene_params, table
+    grid = parse_grid(args.grid)
+    rows = sweep(grid, scene=args.scene, fixed=_scene_params(args.param), regime=args.regime,
+                 method=args.method, tol=args.tol, starts=args.starts, seed=args.seed,
+                 scheduler=args.scheduler, n_workers=args.workers, progress=not args.no_progress)
+    out = Path(args.out)
+    csv_path = write_csv(rows, out / "sweep.csv")
+    columns = list(grid) + ["phase", "lam", "growth_rate", "wavelength", "residual", "seconds"]
+    print(table(rows, columns))
+    errors = [r for r in rows if r["phase"] == "error"]
+    for r in errors:
+        print(f"error at {', '.join(f'{k}={r[k]}' for k in grid)}: {r['error']}")
+    print(f"\ntable: {csv_path}")
+    if _swept(rows, list(grid)):
+        print(f"phase diagram: {phase_diagram(rows, out / 'phase-diagram.png', args.x, args.y, title=f'{args.scene}: phase by parameter')}")
+    return 1 if errors else 0

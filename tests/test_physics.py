@@ -1,0 +1,232 @@
+"""Physics: pre-stress, the three regimes against closed forms, critical shortening, Euler, Biot,
+mode classification. Closed forms are derived in the comments; every figure is recomputed."""
+import numpy as np
+import pytest
+
+import meicp
+import meicp.scenes
+from meicp import MEiCPError, physics
+from meicp.assembly import MATERIAL_A, MATERIAL_B
+from meicp.scenes import Scene
+
+REGIMES = ("elastic", "viscous", "visco-elastic")
+K_A, K_B, MU_A, MU_B, RHO = 4.0, 1.0, 3.0, 0.5, 2.0
+K_H = K_A                                   # A–A bonds
+K_V = 2 * K_A * K_B / (K_A + K_B)           # A–B bonds: series value
+MU_V = 2 * MU_A * MU_B / (MU_A + MU_B)
+MASS = RHO                                  # density × a³, a = 1
+
+
+def closed_form(kappa: float, regime: str) -> list[float]:
+    """Eigenvalues of one decoupled dof with mass MASS, dashpot MU_V, stiffness kappa:
+    elastic μ = −κ/m; viscous λ = −κ/μ; visco-elastic the real roots of mλ² + μλ + κ = 0."""
+    if regime == "elastic":
+        return [-kappa / MASS]
+    if regime == "viscous":
+        return [-kappa / MU_V]
+    disc = MU_V ** 2 - 4 * MASS * kappa
+    if disc < 0:
+        return []
+    return sorted({(-MU_V - np.sqrt(disc)) / (2 * MASS), (-MU_V + np.sqrt(disc)) / (2 * MASS)})
+
+
+def one_dof(shortening: float, regime: str, contact: bool = True) -> Scene:
+    """Point 1 at (1, 0) on a horizontal A–A bond to a wall point 0 and a vertical A–B bond to a
+    ground point 2 below; only u_1y moves (u_1y >= 0 with ``contact``). Shortening s puts the
+    horizontal bond in compression N = −k_H·s, whose geometric stiffness −k_H·s acts on u_1y:
+    κ = k_V − k_H·s, critical at s = k_V/k_H."""
+    pts = [[0.0, 0.0], [1.0, 0.0], [1.0, -1.0]]
+    labels = [MATERIAL_A, MATERIAL_A, MATERIAL_B]
+    return Scene("one-dof", pts, labels, radius=1.2, fixed=[0, 1, 2, 4, 5],
+                 contact=[3] if contact else [], regime=regime, stiffness=(K_A, K_B),
+                 viscosity=(MU_A, MU_B), density=(RHO, 1.0),
+                 strain=physics.far_field_strain(shortening=shortening, ratio=0.5))
+
+
+def two_dof(shortening: float, regime: str, contact: bool = True) -> Scene:
+    """Points 1, 2 on a horizontal chain wall–1–2–wall, each on a vertical spring to the ground;
+    only u_1y, u_2y move. K = k_V·I − k_H·s·[[2, −1], [−1, 2]]: κ = k_V − k_H·s for (1, 1) and
+    k_V − 3k_H·s for (1, −1). With u_y >= 0 the antisymmetric mode leaves the cone; instead one
+    point moves alone, (1, 0): κ = K₁₁ = k_V − 2k_H·s with w₂ = K₂₁·1 = k_H·s >= 0."""
+    pts = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [1.0, -1.0], [2.0, -1.0]]
+    labels = [MATERIAL_A] * 4 + [MATERIAL_B] * 2
+    moving = [3, 5]                          # u_1y, u_2y
+    fixed = [d for d in range(12) if d not in moving]
+    return Scene("two-dof", pts, labels, radius=1.2, fixed=fixed,
+                 contact=moving if contact else [], regime=regime, stiffness=(K_A, K_B),
+                 viscosity=(MU_A, MU_B), density=(RHO, 1.0),
+                 strain=physics.far_field_strain(shortening=shortening, ratio=0.5))
+
+
+def eigenvalues(problem) -> np.ndarray:
+    return np.array([s.lam for s in meicp.spectrum(problem)])
+
+
+# -- pre-stress --------------------------------------------------------------------------------
+def test_far_field_strains():
+    assert np.array_equal(physics.shortening_strain(0.1), [[-0.1, 0], [0, 0.05]])
+    assert np.array_equal(physics.extension_strain(0.1, ratio=1.0), [[0.1, 0], [0, -0.1]])
+    assert np.array_equal(physics.simple_shear_strain(0.2), [[0, 0.1], [0.1, 0]])
+    assert physics.far_field_strain() is None
+    with pytest.raises(MEiCPError, match="only one"):
+        physics.far_field_strain(shortening=0.1, extension=0.1)
+    with pytest.raises(MEiCPError, match=">= 0"):
+        meicp.scenes.build("layer-in-matrix", shortening=-0.01)
+
+
+def _unbalanced_force(scene):
+    """Largest net pre-stress force on a point off the walls, base and lid (and the largest N)."""
+    g, N = scene.graph, scene.bond_forces
+    t = np.column_stack([g.c, g.s])
+    f = np.zeros((scene.n_points, 2))
+    np.add.at(f, g.i, N[:, None] * t)       # a bond in tension pulls i towards j
+    np.add.at(f, g.j, -N[:, None] * t)
+    boundary = np.unique(np.concatenate([scene.boundary.fixed, scene.boundary.contact]) // 2)
+    inside = np.setdiff1d(np.arange(scene.n_points), boundary)
+    interface = np.flatnonzero(scene.interface_bonds())
+    assert np.intersect1d(g.i[interface], inside).size > 0     # interface points are checked
+    return np.abs(f[inside]).max(), np.abs(N).max()
+
+
+@pytest.mark.parametrize("load", [dict(shortening=0.03), dict(extension=0.03)])
+def test_prestress_is_in_equilibrium_across_the_interfaces(load):
+    """With the free layer-normal strain (ν = 1/2) the bond forces balance at every point off the
+    walls, base and lid, the two interfaces included."""
+    scene = meicp.scenes.build("layer-in-matrix", nx=10, rows_below=3, rows_above=3, **load)
+    unbalanced, largest = _unbalanced_force(scene)
+    assert largest > 1.0 and unbalanced < 1e-12 * largest
+
+
+def test_pure_shear_would_not_be_in_equilibrium():
+    """The reason for ν = 1/2: pure shear (ν = 1) pulls the stiff layer's rows off the matrix."""
+    scene = meicp.scenes.build("layer-in-matrix", nx=10, rows_below=3, rows_above=3)
+    scene.strain = physics.shortening_strain(0.03, ratio=1.0)
+    unbalanced, largest = _unbalanced_force(scene)
+    assert unbalanced > 0.1 * largest
+
+
+def test_simple_shear_is_affine():
+    """Simple shear is imposed as a homogeneous (affine) strain: in equilibrium in a uniform body,
+    not across a stiffness contrast, where σ_xy would have to be continuous (module docstring)."""
+    uniform = meicp.scenes.build("layer-in-matrix", nx=10, rows_below=3, rows_above=3, shear=0.05,
+                                 stiffness_contrast=1.0)
+    unbalanced, largest = _unbalanced_force(uniform)
+    assert largest > 0.01 and unbalanced < 1e-12
+    layered = meicp.scenes.build("layer-in-matrix", nx=10, rows_below=3, rows_above=3, shear=0.05)
+    assert _unbalanced_force(layered)[0] > 0.1 * _unbalanced_force(layered)[1]
+
+
+def test_bond_forces_agree_with_assembly():
+    from meicp.assembly import bond_forces_from_strain
+    scene = meicp.scenes.build("layer-in-matrix", nx=8, rows_below=2, rows_above=2, shortening=0.02,
+                               shear=0.01, jitter=0.2)
+    expected = bond_forces_from_strain(scene.points, scene.bonds, scene.bond_stiffness, scene.strain)
+    assert np.allclose(scene.bond_forces, expected, rtol=1e-14, atol=1e-16)
+
+
+# -- the three regimes against closed forms -------------------------------------------------------
+@pytest.mark.parametrize("regime", REGIMES)
+@pytest.mark.parametrize("s", [0.0, 0.2, 0.5, 0.9])
+@pytest.mark.parametrize("contact", [True, False])
+def test_one_dof_every_regime(regime, s, contact):
+    scene = one_dof(s, regime, contact)
+    expected = closed_form(K_V - K_H * s, regime)
+    got = eigenvalues(scene.problem())
+    assert np.allclose(got, expected, rtol=1e-10, atol=1e-12), (got, expected)
+    if expected:
+        sol = meicp.solve(scene.problem())
+        assert sol.success and sol.lam == pytest.approx(max(expected), rel=1e-10, abs=1e-12)
+        rate = scene.growth_rate(sol)
+        top = max(expected)
+        if top < 0:
+            assert np.isnan(rate)
+        else:
+            assert rate == pytest.approx(np.sqrt(top) if regime == "elastic" else top, rel=1e-10)
+        u = scene.expand(sol.x)
+        assert u.shape == (6,) and u[3] != 0 and np.count_nonzero(u) == 1
+
+
+def test_one_dof_underdamped_has_no_real_growth_rate():
+    """mλ² + μλ + κ with μ² < 4mκ: complex roots, so the 2n reduction has no (real) solution."""
+    assert MU_V ** 2 < 4 * MASS * K_V
+    assert meicp.spectrum(one_dof(0.0, "visco-elastic").problem()) == []
+
+
+@pytest.mark.parametrize("regime", REGIMES)
+@pytest.mark.parametrize("s", [0.0, 0.1, 0.3, 0.45])
+def test_two_dof_every_regime(regime, s):
+    scene = two_dof(s, regime, contact=True)
+    expected = sorted(set(closed_form(K_V - K_H * s, regime)) | set(closed_form(K_V - 2 * K_H * s, regime)))
+    got = np.unique(np.round(eigenvalues(scene.problem()), 10))
+    assert np.allclose(got, np.round(expected, 10), atol=1e-9), (got, expected)
+    free = two_dof(s, regime, contact=False)
+    top_free = max(closed_form(K_V - 3 * K_H * s, regime), default=None)
+    if top_free is not None:
+        assert meicp.solve(free.problem()).lam == pytest.approx(top_free, rel=1e-9, abs=1e-12)
+
+
+def test_two_dof_single_point_mode_shape():
+    """Past s = k_V/(2k_H) under contact, the fastest mode lifts one point only."""
+    scene = two_dof(0.45, "viscous")
+    sol = meicp.solve(scene.problem())
+    assert sol.lam == pytest.approx(-(K_V - 2 * K_H * 0.45) / MU_V, rel=1e-10)
+    u = scene.expand(sol.x)
+    assert sorted(np.round(np.abs(u[[3, 5]]), 12)) == [0.0, 1.0]
+
+
+def test_quadratic_form_is_the_2n_reduction():
+    scene = two_dof(0.3, "visco-elastic")
+    q = scene.quadratic_problem()
+    assert isinstance(q, meicp.QuadraticMEiCP) and q.n == 2
+    lin, direct = q.linearized(), scene.problem()
+    for a, b in ((lin.A, direct.A), (lin.B, direct.B)):
+        assert abs(a - b).max() == 0
+    assert np.array_equal(lin.free, direct.free)
+    lam = max(closed_form(K_V - 2 * K_H * 0.3, "visco-elastic"))
+    assert meicp.residual(q, lam, [1.0, 0.0]) < 1e-15          # v alone, lifted to (v, λv)
+    sol = meicp.solve(direct)
+    assert sol.lam == pytest.approx(lam, rel=1e-10)
+    v = np.sort(np.abs(scene.expand(sol.x)[[3, 5]]))   # one point lifts (either one)
+    assert np.allclose(v, [0.0, 1.0 / np.hypot(1.0, lam)])   # x = z = (v, λv)/‖·‖: v part
+
+
+def test_scene_builds_only_what_its_regime_needs():
+    elastic = meicp.scenes.build("layer-in-matrix", nx=6, rows_below=2, rows_above=2,
+                                 shortening=0.02, regime="elastic")
+    elastic.problem()
+    assert "mass" in elastic.__dict__ and "viscosity" not in elastic.__dict__
+    viscous = meicp.scenes.build("layer-in-matrix", nx=6, rows_below=2, rows_above=2, shortening=0.02)
+    viscous.problem()
+    assert "viscosity" in viscous.__dict__ and "mass" not in viscous.__dict__
+    full = meicp.scenes.build("layer-in-matrix", nx=6, rows_below=2, rows_above=2,
+                              regime="visco-elastic")
+    full.quadratic_problem()
+    assert "_problem_visco-elastic" not in full.__dict__ and "viscosity" in full.__dict__
+
+
+def test_quadratic_problem_needs_a_definite_viscosity():
+    scene = one_dof(0.0, "visco-elastic")
+    scene.viscosity_constants = (0.0, 0.0)
+    with pytest.raises(MEiCPError, match="viscosity matrix is not positive definite"):
+        scene.quadratic_problem()
+
+
+# -- critical shortening ---------------------------------------------------------------------
+@pytest.mark.parametrize("regime", REGIMES)
+def test_critical_shortening_of_the_analytic_systems(regime):
+    one = physics.critical_shortening(lambda s: one_dof(s, regime), rtol=1e-5)
+    assert one.value == pytest.approx(K_V / K_H, rel=1e-5)
+    assert one.stable < K_V / K_H <= one.unstable
+    two = physics.critical_shortening(lambda s: two_dof(s, regime), rtol=1e-5)
+    assert two.value == pytest.approx(K_V / (2 * K_H), rel=1e-5)
+    free = physics.critical_shortening(lambda s: two_dof(s, regime, contact=False), rtol=1e-5)
+    assert free.value == pytest.approx(K_V / (3 * K_H), rel=1e-5)
+
+
+def test_critical_shortening_checks_its_bracket():
+    with pytest.raises(MEiCPError, match="already unstable"):
+        physics.critical_shortening(lambda s: one_dof(s, "viscous"), lo=0.9)
+    with pytest.raises(MEiCPError, match="still stable"):
+        physics.critical_shortening(lambda s: one_dof(s, "viscous"), hi=0.1)
+    with pytest.raises(MEiCPError, match="searched"):
+        physics.critical_shortening("layer-in-matrix", shortening=0.1)
