@@ -291,9 +291,9 @@ def classify_mode(scene, x, *, dominance: float = 0.5) -> ModeShape:
     """
     from .assembly import MATERIAL_A, mean_spacing
     layer = scene.labels == MATERIAL_A
-    if layer.sum() < 4:
-        raise MEiCPError(f"scene {scene.name!r} has no layer (fewer than 4 points of material A): "
-                         "mode classification looks at the layer's displacement.")
+    if layer.sum() < 4 or layer.all():
+        raise MEiCPError(f"scene {scene.name!r} has no layer (a band of at least 4 points of "
+                         "material A in material B): mode classification looks at the layer.")
     u = scene.expand(x).reshape(-1, 2)
     peak = np.abs(u).max()
     if peak == 0:

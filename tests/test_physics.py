@@ -230,3 +230,168 @@ def test_critical_shortening_checks_its_bracket():
         physics.critical_shortening(lambda s: one_dof(s, "viscous"), hi=0.1)
     with pytest.raises(MEiCPError, match="searched"):
         physics.critical_shortening("layer-in-matrix", shortening=0.1)
+
+
+# -- the layer-in-matrix scene ---------------------------------------------------------------
+SMALL = dict(nx=16, rows_below=3, rows_above=3)     # a small version: n = 224, |C| = 28
+TINY = dict(nx=5, rows_below=2, rows_above=2)       # n = 36, |C| = 6: exact enumeration is cheap
+
+
+def test_default_scene_is_stable_at_rest_and_folds_past_five_percent():
+    rest = meicp.scenes.build("layer-in-matrix", shortening=0.0)
+    sol = meicp.solve(rest.problem())
+    assert sol.success and sol.lam < 0 and np.isnan(rest.growth_rate(sol))
+    loaded = meicp.scenes.build("layer-in-matrix", shortening=0.06)
+    sol = meicp.solve(loaded.problem())
+    assert sol.success and sol.lam > 0 and loaded.growth_rate(sol) == sol.lam
+    shape = physics.classify_mode(loaded, sol.x)
+    assert shape.kind == "folding" and shape.sign_changes >= 2 and 15 < shape.wavelength < 40
+
+
+def test_critical_shortening_bisection_agrees_with_the_eicp_in_every_symmetric_regime():
+    direct = physics.critical_shortening_eicp("layer-in-matrix", **SMALL)
+    assert 0.02 < direct < 0.2
+    for regime in ("viscous", "elastic"):
+        found = physics.critical_shortening("layer-in-matrix", regime=regime, rtol=1e-3, **SMALL)
+        assert found.stable <= direct <= found.unstable * (1 + 1e-9), (regime, found, direct)
+        lams = dict(found.evaluations)
+        assert lams[found.stable] < 0 <= lams[found.unstable]
+
+
+def test_critical_shortening_is_regime_independent_with_the_2n_reduction():
+    direct = physics.critical_shortening_eicp("layer-in-matrix", **TINY)
+    for regime in REGIMES:
+        found = physics.critical_shortening("layer-in-matrix", regime=regime, rtol=1e-3,
+                                            lo=0.95 * direct, hi=1.05 * direct, **TINY)
+        assert found.stable <= direct <= found.unstable * (1 + 1e-9), (regime, found, direct)
+
+
+@pytest.mark.parametrize("s", [0.0, 0.2, 0.35, 0.6])
+def test_default_solver_finds_the_largest_lambda_on_a_tiny_scene(s):
+    problem = meicp.scenes.build("layer-in-matrix", shortening=s, **TINY).problem()
+    exact = meicp.spectrum(problem)[-1].lam
+    found = meicp.solve(problem, method="spg")
+    assert found.success and found.lam == pytest.approx(exact, rel=1e-9, abs=1e-12)
+
+
+def test_2n_solutions_solve_the_quadratic_problem():
+    """Every solution of the 2n reduction (exact enumeration) gives v with
+    w = (λ²M + λC + K)v, w_F = 0, 0 <= v_C ⟂ w_C >= 0, checked on the quadratic's own matrices.
+    The 2n backward error (<= 1e-9) reaches the quadratic amplified by about 1 + |λ|: the fast
+    decaying modes (λ ~ −4000 here) have ‖v‖ ~ 1e-4‖z‖."""
+    scene = meicp.scenes.build("layer-in-matrix", shortening=0.5, regime="visco-elastic", **TINY)
+    q = scene.quadratic_problem()
+    sols = meicp.spectrum(scene.problem())
+    assert len(sols) > 10 and sols[-1].lam > 0
+    for sol in sols:
+        lam, v, y = sol.lam, sol.x[:q.n], sol.x[q.n:]
+        assert np.allclose(y, lam * v, atol=1e-10)
+        w = lam ** 2 * (q.M @ v) + lam * (q.C @ v) + q.K @ v
+        norms = [abs(m).sum(axis=0).max() for m in (q.K, q.C, q.M)]
+        scale = (norms[0] + abs(lam) * norms[1] + lam * lam * norms[2]) * np.linalg.norm(v)
+        bound = 1e-9 * (1 + abs(lam))
+        assert np.abs(w[q.free_idx]).max() < bound * scale
+        c = q.comp_idx
+        assert np.abs(np.minimum(v[c] / np.linalg.norm(v), w[c] / scale)).max() < bound
+
+
+def test_largest_2n_root_is_where_the_quadratic_stops_being_copositive():
+    """For λ >= 0, Q(λ) = λ²M + λC + K grows with λ (M, C positive definite); the largest λ of the
+    visco-elastic problem is the λ where Q(λ) becomes copositive on the cone: bisection on the
+    sign of the largest eigenvalue of the EiCP (−Q(λ), M), independent of the 2n reduction."""
+    scene = meicp.scenes.build("layer-in-matrix", shortening=0.5, regime="visco-elastic", **TINY)
+    q = scene.quadratic_problem()
+    top = meicp.solve(scene.problem(), method="enumerate").lam
+    lo, hi = 0.0, 1.0
+    while meicp.solve(meicp.MEiCP(-(hi * hi * q.M + hi * q.C + q.K), q.M, q.free)).lam > 0:
+        hi *= 2
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if meicp.solve(meicp.MEiCP(-(mid * mid * q.M + mid * q.C + q.K), q.M, q.free)).lam > 0:
+            lo = mid
+        else:
+            hi = mid
+    assert top == pytest.approx(0.5 * (lo + hi), rel=1e-7)
+
+
+# -- Euler: a lattice column ------------------------------------------------------------------
+def test_lattice_column_approaches_the_euler_load():
+    """Pinned–pinned column, slenderness 20: s_E = π²/(12·20²). The error falls like 1/(ny − 1)
+    (the lattice's surface rows), roughly halving with each refinement."""
+    euler = np.pi ** 2 / (12 * 20 ** 2)
+    errors = [physics.critical_shortening_eicp("column", ny=ny, slenderness=20) / euler - 1
+              for ny in (3, 5, 9)]
+    assert all(e > 0 for e in errors)
+    assert errors[0] > errors[1] > errors[2]
+    for coarse, fine in zip(errors, errors[1:]):
+        assert 0.4 < fine / coarse < 0.6
+    assert errors[-1] < 0.2
+
+
+def test_column_bisection_matches_the_eicp():
+    direct = physics.critical_shortening_eicp("column", ny=3, slenderness=10)
+    found = physics.critical_shortening("column", ny=3, slenderness=10, rtol=1e-4)
+    assert found.stable <= direct <= found.unstable * (1 + 1e-9)
+
+
+# -- Biot: the viscous limit --------------------------------------------------------------------
+def test_biot_formula_maximum():
+    h, c = 1.5, 200.0
+    wl = np.linspace(5, 100, 20001)
+    best = wl[np.argmax(physics.biot_growth_rate(wl, h, c))]
+    assert best == pytest.approx(physics.biot_dominant_wavelength(h, c), rel=1e-3)
+
+
+def test_fold_growth_curve_has_a_maximum_that_moves_like_biot():
+    """A stiff viscous layer in a viscous matrix: the fold growth rate has an interior maximum,
+    whose wavelength grows with the viscosity contrast c as Biot's c^(1/3) (±20% for 10×) and
+    whose rate grows about as c^(2/3)."""
+    low = physics.fold_growth_curve(range(12, 44, 2), viscosity_contrast=100, rows_matrix=16)
+    high = physics.fold_growth_curve(range(28, 84, 4), viscosity_contrast=1000, rows_matrix=24)
+    for curve in (low, high):
+        assert curve.has_interior_maximum
+    ratio = high.dominant_wavelength / low.dominant_wavelength
+    assert ratio == pytest.approx(10 ** (1 / 3), rel=0.2)
+    assert high.largest_rate / low.largest_rate == pytest.approx(10 ** (2 / 3), rel=0.3)
+
+
+# -- mode classification --------------------------------------------------------------------------
+def _reduced(scene, u):
+    """A full displacement field (n_points × 2) as a reduced vector of scene.problem()."""
+    b = scene.boundary
+    return b.sign * np.asarray(u, dtype=float).ravel()[b.kept]
+
+
+def test_classify_synthetic_fold_and_boudinage():
+    scene = meicp.scenes.build("layer-in-matrix", nx=49)
+    x, y = scene.points.T
+    wavelength = 16.0
+    k = 2 * np.pi / wavelength
+    in_layer = scene.labels == MATERIAL_A
+    mid = y[in_layer].mean()
+    decay = np.exp(-k * np.abs(y - mid))
+    fold = np.column_stack([-(y - mid) * k * np.cos(k * x) * decay, np.sin(k * x) * decay])
+    shape = physics.classify_mode(scene, _reduced(scene, fold))
+    assert shape.kind == "folding" and shape.wavelength == pytest.approx(wavelength, rel=0.05)
+    assert shape.sign_changes == 5                      # 48 / 8: one per half wave, inside
+    boudin = np.where(in_layer[:, None],
+                      np.column_stack([np.sin(k * x), -(y - mid) * k * np.cos(k * x)]), 0.0)
+    shape = physics.classify_mode(scene, _reduced(scene, boudin))
+    assert shape.kind == "boudinage" and shape.wavelength == pytest.approx(wavelength, rel=0.05)
+    assert shape.thinning_correlation < -0.9
+    shear = np.where(in_layer[:, None], np.column_stack([(y - mid) * np.sin(k * x), 0 * x]), 0.0)
+    assert physics.classify_mode(scene, _reduced(scene, shear)).kind == "other"
+
+
+def test_classify_needs_a_layer():
+    scene = meicp.scenes.build("lattice", nx=6, ny=4)       # one material: no layer in a matrix
+    with pytest.raises(MEiCPError, match="no layer"):
+        physics.classify_mode(scene, np.ones(scene.boundary.n_kept))
+
+
+def test_fold_cell_mode_is_a_half_wave_fold():
+    scene = meicp.scenes.build("fold-cell", wavelength=20, rows_matrix=8)
+    sol = meicp.solve(scene.problem())
+    shape = physics.classify_mode(scene, sol.x)
+    assert sol.lam > 0 and shape.kind == "folding" and shape.sign_changes == 1
+    assert shape.wavelength == pytest.approx(20, rel=0.1)
