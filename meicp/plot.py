@@ -111,3 +111,42 @@ def _save(fig, path):
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+def layer_mode(scene, x, shape, path, title=None, amplitude=None):
+    """A mode of a layered scene: the deformed mesh (layer bonds red, matrix bonds purple, arrows)
+    over the rest state, and below it the layer's profiles from meicp.physics.classify_mode
+    (normal displacement w, stretch, thickening) with the mode's kind and wavelength."""
+    u = scene.expand(x).reshape(-1, 2)
+    pts = scene.points
+    span = max(np.ptp(pts[:, 0]), np.ptp(pts[:, 1]), 1e-12)
+    peak = np.abs(u).max()
+    amp = amplitude if amplitude is not None else (0.03 * span / peak if peak > 0 else 0.0)
+    in_layer = scene.labels[scene.bonds].min(axis=1) == MATERIAL_A   # both ends in the layer
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.4), height_ratios=[1.4, 1])
+    moved = pts + amp * u
+    top.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.88", linewidths=0.5))
+    top.add_collection(LineCollection(_segments(moved, scene.bonds[~in_layer]), colors="tab:purple",
+                                      linewidths=0.5))
+    top.add_collection(LineCollection(_segments(moved, scene.bonds[in_layer]), colors="tab:red",
+                                      linewidths=1.1))
+    top.quiver(pts[:, 0], pts[:, 1], u[:, 0], u[:, 1], angles="xy", scale_units="xy",
+               scale=1 / amp if amp else 1, width=0.0015, color="tab:orange", alpha=0.6, zorder=3)
+    _draw_boundary(top, scene)
+    top.set_aspect("equal")
+    top.autoscale_view()
+    top.set_title(title or f"{scene.name}: mode ×{amp:.3g} (red: layer)", fontsize=9)
+    scale = max(np.abs(shape.normal).max(), np.abs(shape.parallel).max(), 1e-300)
+    bottom.axhline(0, color="0.7", lw=0.6)
+    bottom.plot(shape.x, shape.normal / scale, "-o", ms=2.5, label="w (layer-normal)")
+    bottom.plot(shape.x, shape.parallel / scale, "-", label="layer-parallel")
+    s_scale = max(np.abs(shape.stretch).max(), np.abs(shape.thickening).max(), 1e-300)
+    bottom.plot(shape.x, shape.stretch / s_scale, "--", label="stretch (scaled)")
+    bottom.plot(shape.x, shape.thickening / s_scale, ":", label="thickening (scaled)")
+    bottom.set_xlabel("x along the layer")
+    bottom.legend(fontsize=7, ncol=4, loc="upper right")
+    wl = f", wavelength {shape.wavelength:.3g}" if np.isfinite(shape.wavelength) else ""
+    bottom.set_title(f"{shape.kind}{wl}: {shape.sign_changes} sign changes, normal share "
+                     f"{shape.normal_fraction:.2f}, parallel share {shape.parallel_fraction:.2f}",
+                     fontsize=9)
+    return _save(fig, path)
