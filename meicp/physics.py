@@ -140,13 +140,13 @@ def _builder(scene, params: dict, parameter: str):
 
 
 def largest_growth(scene, regime: str | None = None, *, method: str = "auto", tol: float = 1e-10,
-                   starts: int = 1, seed=0, x0=None) -> Solution | None:
+                   starts: int = 1, seed=0) -> Solution | None:
     """The solution with the largest λ of the scene's problem (in ``regime``), judged; None when
     an exact method (enumeration, dense eig) finds no real λ at all (an underdamped visco-elastic
     body: no real growth). Raises MEiCPError when the solver misses ``tol`` (the sign would be a guess)."""
     from .solve import solve
     problem = scene.problem(regime)
-    sol = solve(problem, method=method, tol=tol, starts=starts, seed=seed, x0=x0)
+    sol = solve(problem, method=method, tol=tol, starts=starts, seed=seed)
     if not sol.success and np.isnan(sol.lam) and sol.method in ("enumerate", "eig"):
         return None  # these two are exact: NaN means they found no real eigenvalue at all
     if not sol.success:
@@ -186,9 +186,12 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         lam = -np.inf if sol is None else sol.lam      # no real λ: no growth
         if lam < 0 and growth_mode:
             # a local solver can miss the largest λ, but any λ >= 0 it finds is a real growth
-            # mode: re-check a stable verdict from the nearest unstable mode found so far
-            warm = largest_growth(sc, regime, method=method, tol=tol, x0=growth_mode[-1], seed=seed)
-            lam = max(lam, warm.lam) if warm is not None else lam
+            # mode: re-check a stable verdict from the nearest unstable mode found so far (a
+            # warm start that misses tol adds nothing and is ignored)
+            from .solve import solve
+            warm = solve(sc.problem(regime), method=method, tol=tol, x0=growth_mode[-1], seed=seed)
+            if warm.success:
+                lam = max(lam, warm.lam)
         elif lam >= 0:
             growth_mode.append(sol.x)
         evaluations.append((float(value), float(lam)))

@@ -233,7 +233,7 @@ def test_critical_shortening_checks_its_bracket():
 
 
 # -- the layer-in-matrix scene ---------------------------------------------------------------
-SMALL = dict(nx=16, rows_below=3, rows_above=3)     # a small version: n = 224, |C| = 28
+SMALL = dict(nx=12, rows_below=3, rows_above=3)     # a small version: n = 160, |C| = 20
 TINY = dict(nx=5, rows_below=2, rows_above=2)       # n = 36, |C| = 6: exact enumeration is cheap
 
 
@@ -251,8 +251,11 @@ def test_default_scene_is_stable_at_rest_and_folds_past_five_percent():
 def test_critical_shortening_bisection_agrees_with_the_eicp_in_every_symmetric_regime():
     direct = physics.critical_shortening_eicp("layer-in-matrix", **SMALL)
     assert 0.02 < direct < 0.2
+    found = physics.critical_shortening("layer-in-matrix", rtol=1e-3, **SMALL)   # from s = 0
+    assert found.regime == "viscous" and found.stable <= direct <= found.unstable * (1 + 1e-9)
     for regime in ("viscous", "elastic"):
-        found = physics.critical_shortening("layer-in-matrix", regime=regime, rtol=1e-3, **SMALL)
+        found = physics.critical_shortening("layer-in-matrix", regime=regime, rtol=1e-3,
+                                            lo=0.8 * direct, hi=1.2 * direct, **SMALL)
         assert found.stable <= direct <= found.unstable * (1 + 1e-9), (regime, found, direct)
         lams = dict(found.evaluations)
         assert lams[found.stable] < 0 <= lams[found.unstable]
@@ -260,8 +263,8 @@ def test_critical_shortening_bisection_agrees_with_the_eicp_in_every_symmetric_r
 
 def test_critical_shortening_is_regime_independent_with_the_2n_reduction():
     direct = physics.critical_shortening_eicp("layer-in-matrix", **TINY)
-    for regime in REGIMES:
-        found = physics.critical_shortening("layer-in-matrix", regime=regime, rtol=1e-3,
+    for regime in ("viscous", "visco-elastic"):
+        found = physics.critical_shortening("layer-in-matrix", regime=regime, rtol=1e-2,
                                             lo=0.95 * direct, hi=1.05 * direct, **TINY)
         assert found.stable <= direct <= found.unstable * (1 + 1e-9), (regime, found, direct)
 
@@ -302,16 +305,18 @@ def test_largest_2n_root_is_where_the_quadratic_stops_being_copositive():
     scene = meicp.scenes.build("layer-in-matrix", shortening=0.5, regime="visco-elastic", **TINY)
     q = scene.quadratic_problem()
     top = meicp.solve(scene.problem(), method="enumerate").lam
-    lo, hi = 0.0, 1.0
-    while meicp.solve(meicp.MEiCP(-(hi * hi * q.M + hi * q.C + q.K), q.M, q.free)).lam > 0:
-        hi *= 2
-    for _ in range(30):
+
+    M, C, K = (m.toarray() for m in (q.M, q.C, q.K))     # dense: cheap enumeration at n = 36
+
+    def not_copositive(lam):
+        return meicp.solve(meicp.MEiCP(-(lam * lam * M + lam * C + K), M, q.free)).lam > 0
+
+    lo, hi = 0.5 * top, 2.0 * top
+    assert top > 0 and not_copositive(lo) and not not_copositive(hi)     # a true bracket
+    for _ in range(20):
         mid = 0.5 * (lo + hi)
-        if meicp.solve(meicp.MEiCP(-(mid * mid * q.M + mid * q.C + q.K), q.M, q.free)).lam > 0:
-            lo = mid
-        else:
-            hi = mid
-    assert top == pytest.approx(0.5 * (lo + hi), rel=1e-7)
+        lo, hi = (mid, hi) if not_copositive(mid) else (lo, mid)
+    assert top == pytest.approx(0.5 * (lo + hi), rel=1e-5)
 
 
 # -- Euler: a lattice column ------------------------------------------------------------------

@@ -1,0 +1,114 @@
+"""Folding and boudinage of a competent layer in a soft matrix: a teaching walk-through.
+
+    python examples/folding_and_boudinage.py [--out DIR]
+
+1. The "layer-in-matrix" scene (Kelvin–Voigt bonds, a layer 100× stiffer and 1000× more viscous
+   than the matrix, between a rigid base and lid) is stable at rest and folds past a critical
+   layer-parallel shortening, found by bisection and checked against the buckling EiCP.
+2. The fastest mode past it, classified from the eigenvector (folding: w dominant, one sign
+   change per half wavelength), drawn over the mesh.
+3. Extension and simple shear: what they do to the same body.
+4. The three regimes on a small copy of the scene: one threshold, three growth rates.
+5. The viscous limit: Biot's fold growth-rate curve, its maximum and how it moves with the
+   viscosity contrast (theory: L_d ∝ c^(1/3)).
+"""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+import meicp
+import meicp.scenes
+from meicp import physics, plot
+
+
+def line(text=""):
+    print(text, flush=True)
+
+
+def main(out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+
+    line("1. Critical shortening of layer-in-matrix (default parameters)")
+    line(meicp.scenes.describe("layer-in-matrix").splitlines()[0])
+    t = time.perf_counter()
+    crit = physics.critical_shortening("layer-in-matrix", rtol=1e-3)
+    line(f"   bisection: {crit}  ({time.perf_counter() - t:.1f} s)")
+    for s, lam in crit.evaluations:
+        line(f"     s = {s:.5f}  largest λ = {lam:+.5f}  {'unstable' if lam >= 0 else 'stable'}")
+    line(f"   buckling EiCP (A = −G₁, B = K_e): s_cr = "
+         f"{physics.critical_shortening_eicp('layer-in-matrix'):.5f}")
+
+    line("\n2. The modes at rest and past the threshold")
+    for s in (0.0, 1.25 * crit.value):
+        scene = meicp.scenes.build("layer-in-matrix", shortening=s)
+        sol = meicp.solve(scene.problem())
+        shape = physics.classify_mode(scene, sol.x)
+        rate = scene.growth_rate(sol)
+        line(f"   s = {s:.4f}: largest λ = {sol.lam:+.5f} (residual {sol.residual:.1e}), "
+             f"growth rate {'none' if np.isnan(rate) else f'{rate:.4f}'}; {shape}")
+        path = plot.layer_mode(scene, sol.x, shape, out / f"layer-in-matrix-s{s:.3f}.png",
+                               title=f"layer-in-matrix, shortening {s:.4f}: λ = {sol.lam:+.4f}")
+        line(f"   figure: {path}")
+
+    line("\n3. Extension and simple shear")
+    for load in (dict(extension=0.1), dict(extension=0.3), dict(shear=0.2), dict(shear=0.5)):
+        scene = meicp.scenes.build("layer-in-matrix", **load)
+        sol = meicp.solve(scene.problem())
+        shape = physics.classify_mode(scene, sol.x)
+        phase = shape.kind if sol.lam >= 0 else "stable"
+        line(f"   {load}: largest λ = {sol.lam:+.5f} → {phase} (leading mode: {shape.kind})")
+    line("   Extension never gives boudinage here: with linear (Newtonian / Hookean) bonds a stretched\n"
+         "   layer is stabilised; pinch-and-swell needs a softening or power-law rheology.")
+    # by the buckling EiCP: bisection would need every stable sheared state solved to 1e-10,
+    # and on some (γ ≈ 0.1–0.25) the leading modes are nearly degenerate and spg stalls near
+    # residual 1e-8 (see the report)
+    for parameter in ("shear", "extension"):
+        value = physics.critical_shortening_eicp("layer-in-matrix", parameter=parameter)
+        line(f"   critical {parameter}: {value:.4f} (buckling EiCP)")
+    line("   (simple shear folds the layer once γ ≈ 0.29: its shortening axis is at 45° to the layer;\n"
+         "   the critical extension lies far outside the small-strain range)")
+
+    line("\n4. The three regimes on a small copy (nx = 6, 2 + 2 + 2 rows; |C| = 8)")
+    small = dict(nx=6, rows_below=2, rows_above=2)
+    s_small = physics.critical_shortening_eicp("layer-in-matrix", **small)
+    line(f"   critical shortening {s_small:.5f}, the same in every regime")
+    for s in (0.8 * s_small, 1.5 * s_small):
+        rates = []
+        for regime in ("elastic", "viscous", "visco-elastic"):
+            scene = meicp.scenes.build("layer-in-matrix", shortening=s, regime=regime, **small)
+            method = "enumerate" if regime == "visco-elastic" else "auto"
+            sol = meicp.solve(scene.problem(), method=method)
+            rates.append(f"{regime} λ = {sol.lam:+.4g} (growth {scene.growth_rate(sol):.4g})")
+        line(f"   s = {s:.4f}: " + "; ".join(rates))
+
+    line("\n5. Viscous limit: Biot's growth-rate curve of a viscous layer (2 rows) in a viscous matrix")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for c, wl, rows, colour in ((100, range(10, 60, 2), 16, "tab:blue"),
+                                (1000, range(24, 110, 4), 24, "tab:red")):
+        curve = physics.fold_growth_curve(wl, viscosity_contrast=c, rows_matrix=rows)
+        h_eff = curve.dominant_wavelength / physics.biot_dominant_wavelength(1.0, c)
+        line(f"   c = {c}: lattice L_d = {curve.dominant_wavelength:.1f}, q_max = "
+             f"{curve.largest_rate:.2f}·ε̇; Biot's L_d = 2πh(c/6)^(1/3) matches for h = {h_eff:.2f}")
+        ax.plot(curve.wavelengths, curve.rates, "o-", ms=3, color=colour, label=f"lattice, c = {c}")
+        theory = physics.biot_growth_rate(curve.wavelengths, h_eff, c)
+        ax.plot(curve.wavelengths, theory, "--", color=colour,
+                label=f"Biot thin plate, c = {c}, h = {h_eff:.2f}")
+    ax.set_xlabel("fold wavelength (lattice spacings)")
+    ax.set_ylabel("growth rate / shortening rate")
+    ax.legend(fontsize=8)
+    ax.set_title("viscous folding: growth rate against wavelength", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "biot-growth-curves.png", dpi=130)
+    plt.close(fig)
+    line(f"   figure: {out / 'biot-growth-curves.png'}")
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="meicp-out/folding", help="folder for the figures")
+    main(Path(ap.parse_args().out))
