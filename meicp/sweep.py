@@ -3,7 +3,8 @@
     meicp sweep --grid shortening=0,0.03,0.06,0.09 stiffness_contrast=30,100,300 --out sweep-out
 
 Every grid point (the Cartesian product of the ``--grid`` values, on top of the fixed
-``--param`` values) is one task: build the scene, solve its problem for the largest λ, classify
+``--param`` values) is one task: build the scene, solve its problem for the largest λ (from the
+solver's default start and from the held-contact start, meicp.physics.largest_growth), classify
 the mode (meicp.physics.classify_mode). The tasks run on a dask.distributed LocalCluster on this
 machine (one single-threaded worker per core by default) or, with ``--scheduler ADDRESS``, on an
 existing cluster; a tqdm bar shows progress. Each row of the table holds the parameters, λ, the
@@ -85,26 +86,26 @@ def grid_points(grid: dict[str, list], fixed: dict | None = None) -> list[dict]:
 
 def run_point(scene: str, params: dict, regime: str | None = None, method: str = "auto",
               tol: float = 1e-10, starts: int = 1, seed: int = 0) -> dict:
-    """One grid point (runs on a worker): build, solve, classify. Never raises for a bad point:
-    an MEiCPError becomes the row's ``error`` (phase "error")."""
+    """One grid point (runs on a worker): build, solve for the largest λ
+    (meicp.physics.largest_growth: the default start and the held-contact start), classify the
+    mode. Never raises for a bad point: an MEiCPError becomes the row's ``error`` (phase "error")."""
     from . import physics
     from .scenes import build
-    from .solve import solve
     t0 = time.perf_counter()
     row = dict(params)
     try:
         sc = build(scene, **params)
-        sol = solve(sc.problem(regime), method=method, tol=tol, starts=starts, seed=seed)
-        row.update(lam=sol.lam, growth_rate=sc.growth_rate(sol, regime), residual=sol.residual,
-                   success=sol.success, method=sol.method, error="")
-        shape = physics.classify_mode(sc, sol.x) if sol.success else None
-        row.update(mode=shape.kind if shape else "", normal_fraction=shape.normal_fraction if shape else math.nan,
-                   wavelength=shape.wavelength if shape else math.nan)
-        if not sol.success:
-            row["phase"] = "error"
-            row["error"] = f"not solved: {sol.message}"
+        sol = physics.largest_growth(sc, regime, method=method, tol=tol, starts=starts, seed=seed)
+        if sol is None:          # exact: no real λ at all, so no growth
+            row.update(lam=-math.inf, growth_rate=math.nan, residual=math.nan, success=True,
+                       method=method, mode="", normal_fraction=math.nan, wavelength=math.nan,
+                       phase=physics.STABLE, error="")
         else:
-            row["phase"] = shape.kind if sol.lam >= 0 else physics.STABLE
+            shape = physics.classify_mode(sc, sol.x)
+            row.update(lam=sol.lam, growth_rate=sc.growth_rate(sol, regime), residual=sol.residual,
+                       success=sol.success, method=sol.method, mode=shape.kind,
+                       normal_fraction=shape.normal_fraction, wavelength=shape.wavelength,
+                       phase=shape.kind if sol.lam >= 0 else physics.STABLE, error="")
     except MEiCPError as exc:
         row.update(lam=math.nan, growth_rate=math.nan, residual=math.nan, success=False, method="",
                    mode="", normal_fraction=math.nan, wavelength=math.nan, phase="error",
