@@ -21,7 +21,8 @@ Far-field strains (the x axis is layer-parallel):
 with diagonals (the scenes' lattices) a point's vertical bond pulls with k·e_y and its two
 diagonals with k·(e_x + e_y)/2 each, so the layer-normal force k·(2e_y + e_x) vanishes for
 ν = 1/2 in every material: the pre-stress is then in equilibrium across the layer interfaces
-(σ_yy = σ_xy = 0 everywhere; only σ_xx jumps, as in Biot's theory, where the competent layer carries the layer-parallel load). Pure shear (ν = 1) is NOT used for layers: its
+(σ_yy = σ_xy = 0 everywhere; only σ_xx jumps, as in Biot's theory, where the competent layer
+carries the layer-parallel load). Pure shear (ν = 1) is NOT used for layers: its
 layer-normal tension in the stiff layer is not balanced by the soft matrix, and on the lattice it
 cancels the destabilising term of a fold exactly (−P·w'² from the horizontal bonds against
 +P·w'² from the vertical ones), which pushes folding to unphysically large strains.
@@ -36,7 +37,12 @@ Since K(s) = K_e + s·G₁ (G₁ the geometric stiffness of unit shortening), th
 (no λ ≥ 0 in any regime) exactly while K(s) stays copositive on the contact cone: the critical
 shortening is the same in all three regimes and equals 1/θ, θ the largest eigenvalue of the
 EiCP (A = −G₁, B = K_e). :func:`critical_shortening` finds it by bisection on the sign of the
-largest λ; :func:`critical_shortening_eicp` from that EiCP directly.
+largest λ; :func:`critical_shortening_eicp` from that EiCP directly. Both rest on local
+solvers for the large scenes: a growth mode found certifies instability, a stable verdict can
+miss one, so both give upper bounds and each uses the other's modes as starts.
+
+Also here: mode classification (folding or boudinage, :func:`classify_mode`) and the viscous
+limit against Biot's theory (:func:`fold_growth_curve`, :func:`biot_growth_rate`).
 """
 from __future__ import annotations
 
@@ -125,7 +131,7 @@ class CriticalLoad:
 
     def __repr__(self) -> str:
         return (f"CriticalLoad({self.parameter} = {self.value:.6g}, bracket [{self.stable:.6g}, "
-                f"{self.unstable:.6g}], regime {self.regime!r}, {len(self.evaluations)} solves)")
+                f"{self.unstable:.6g}], regime {self.regime!r}, {len(self.evaluations)} evaluations)")
 
 
 def _builder(scene, params: dict, parameter: str):
@@ -155,12 +161,15 @@ def held_contact_start(problem: MEiCP) -> np.ndarray | None:
     return x
 
 
-def _best_solution(problem, *, method: str, tol: float, starts: int, seed, extra_starts=()):
-    """solve() from its default start(s) and, when the method takes a start, from each of
-    ``extra_starts`` too (None entries skipped); the valid solution with the largest λ."""
+def _best_solution(problem, *, method: str, tol: float, starts: int, seed, extra_starts=(),
+                   found: Solution | None = None):
+    """solve() from its default start(s) (unless ``found`` is that result already) and, when
+    the method takes a start, from each of ``extra_starts`` too (None entries skipped); the
+    valid solution with the largest λ."""
     from .registry import get
     from .solve import solve
-    sol = solve(problem, method=method, tol=tol, starts=starts, seed=seed)
+    sol = found if found is not None else solve(problem, method=method, tol=tol, starts=starts,
+                                                seed=seed)
     if not get(sol.method).uses_start:
         return sol
     for x0 in extra_starts:
@@ -231,12 +240,11 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         sc = make(value)
         used_regime.append(regime or sc.regime)
         sol = largest_growth(sc, regime, method=method, tol=tol, starts=starts, seed=seed)
-        if sol is not None and sol.lam < 0 and (buckled or grown):
+        if sol is not None and sol.lam < 0:
             # any λ >= 0 a local solver finds is a real growth mode, but a stable verdict may
             # have missed one: re-check it from the buckling mode and the last growth mode
-            recheck = largest_growth(sc, regime, method=method, tol=tol, seed=seed,
-                                     extra_starts=buckled + grown)
-            sol = recheck if recheck.lam > sol.lam else sol
+            sol = _best_solution(sc.problem(regime), method=method, tol=tol, starts=starts,
+                                 seed=seed, extra_starts=buckled + grown, found=sol)
         lam = -np.inf if sol is None else sol.lam      # no real λ: no growth
         if lam >= 0:
             grown[:] = [sc.expand(sol.x)[sc.boundary.kept] * sc.boundary.sign]   # v of (v, λv)
