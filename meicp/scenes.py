@@ -114,7 +114,7 @@ class Scene:
 
     @cached_property
     def stiffness(self):
-        """Total stiffness: elastic plus geometric (pre-stress), when there is a strain."""
+        """Total stiffness: elastic plus geometric (of the pre-stress), when there is one."""
         if not np.any(self.bond_forces):
             return self.elastic_stiffness
         return self.elastic_stiffness + self.geometric_stiffness
@@ -313,9 +313,10 @@ def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
     the pre-stress is in equilibrium across the interfaces), plus simple ``shear`` γ.
 
     Defaults (48 × 14 points, layer 2 rows in 6 + 6 matrix rows, contrasts 100 and 1000): stable
-    at s = 0, folding past a critical shortening of about 5% (meicp.physics.critical_shortening);
-    the lid and base confine the matrix, so the layer folds inside it instead of the whole slab
-    bowing. Default regime: viscous (the geological limit, (λC_v + K)v = w)."""
+    at s = 0, folding past the critical shortening s_cr = 0.0490 (meicp.physics.
+    critical_shortening), with a wavelength of about 23. The lid and base confine the matrix, so
+    the layer folds inside it; without the lid the whole slab bows off the base at s = 0.018.
+    Default regime: viscous (the geological limit, (λC_v + K)v = w)."""
     for name, value in (("nx", nx), ("rows_below", rows_below), ("rows_layer", rows_layer),
                         ("rows_above", rows_above)):
         if int(value) != value or value < (3 if name == "nx" else 1):
