@@ -1,0 +1,174 @@
+"""The physics figures of the report: critical shortening, Euler refinement, Biot's curve maxima
+and how reliably the solver finds the largest λ on "layer-in-matrix".
+
+    python -m meicp.bench.physics critical     # critical shortening: bisection and buckling EiCP
+    python -m meicp.bench.physics euler        # lattice column against Euler, refined
+    python -m meicp.bench.physics biot         # fold growth-rate maxima against Biot's theory
+    python -m meicp.bench.physics starts       # default start vs held-contact vs 20 random starts
+    python -m meicp.bench.physics exact        # default start vs exhaustive faces, small copies
+
+Each prints a Markdown table. Times are wall seconds on whatever machine runs them (results
+depend on the BLAS thread count through round-off where the solver has several local maxima;
+the report's figures were taken with OPENBLAS_NUM_THREADS=1).
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+
+import numpy as np
+import scipy.linalg as sla
+
+from .. import physics
+from ..scenes import build
+from ..solve import solve
+
+
+def _print_table(header, rows):
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for r in rows:
+        print("| " + " | ".join(r) + " |", flush=True)
+
+
+def critical(cases=({}, {"stiffness_contrast": 30}, {"stiffness_contrast": 300},
+                    {"stiffness_contrast": 1000}, {"rows_layer": 3}, {"nx": 96}, {"lid": False})):
+    header = ["layer-in-matrix parameters", "bisection s_cr", "bracket", "evaluations", "s",
+              "buckling EiCP 1/θ", "s", "fastest mode just past it"]
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for kw in cases:
+        t = time.perf_counter()
+        res = physics.critical_shortening("layer-in-matrix", rtol=1e-3, **kw)
+        tb = time.perf_counter() - t
+        t = time.perf_counter()
+        direct = physics.critical_shortening_eicp("layer-in-matrix", **kw)
+        td = time.perf_counter() - t
+        sc = build("layer-in-matrix", shortening=1.05 * res.unstable, **kw)
+        shape = physics.classify_mode(sc, physics.largest_growth(sc).x)
+        label = ", ".join(f"{k}={v}" for k, v in kw.items()) or "defaults"
+        print(f"| {label} | {res.value:.5f} | [{res.stable:.5f}, {res.unstable:.5f}] | "
+              f"{len(res.evaluations)} | {tb:.1f} | {direct:.5f} | {td:.1f} | "
+              f"{shape.kind}, wavelength {shape.wavelength:.3g} |", flush=True)
+
+
+def euler(slenderness=20.0, rows=(3, 5, 9, 17, 33)):
+    s_e = np.pi ** 2 / (12 * slenderness ** 2)
+    print(f"pinned–pinned column, slenderness {slenderness:g}: Euler s_E = π²/(12·{slenderness:g}²) "
+          f"= {s_e:.6g}\n")
+    out, values = [], []
+    for ny in rows:
+        t = time.perf_counter()
+        s = physics.critical_shortening_eicp("column", ny=ny, slenderness=slenderness)
+        values.append(s)
+        npts = build("column", ny=ny, slenderness=slenderness).n_points
+        out.append([str(ny), str(npts), f"{s:.6g}", f"{s / s_e - 1:+.2%}",
+                    "" if len(values) < 2 else f"{(values[-2] - s_e) / (s - s_e):.2f}",
+                    f"{time.perf_counter() - t:.1f}"])
+    _print_table(["rows ny", "points", "s_cr (lattice)", "error vs Euler",
+                  "error ratio to previous", "s"], out)
+    if len(values) >= 2:
+        rich = 2 * values[-1] - values[-2]        # first-order Richardson extrapolation
+        # Timoshenko: P = P_E / (1 + P_E/(κGA)); this lattice has E = 1.5k (no lateral stress),
+        # G = k (the diagonals), so P_E/(κGA) = π²·1.5/(12·κ·slenderness²), κ = 5/6
+        shear = np.pi ** 2 * 1.5 / (12 * (5 / 6) * slenderness ** 2)
+        print(f"\nRichardson (first order) from the two finest: {rich:.6g} ({rich / s_e - 1:+.2%} "
+              f"vs Euler); Timoshenko's shear correction at this slenderness: "
+              f"{1 / (1 + shear) - 1:+.2%}")
+
+
+def biot(cases=((10, range(6, 40, 2), 12), (30, range(8, 50, 2), 14), (100, range(10, 60, 2), 16),
+                (300, range(16, 80, 2), 20), (1000, range(24, 110, 4), 24))):
+    out, prev = [], None
+    for c, wl, rows in cases:
+        t = time.perf_counter()
+        curve = physics.fold_growth_curve(wl, viscosity_contrast=c, rows_matrix=rows)
+        L, q = curve.dominant_wavelength, curve.largest_rate
+        sl = "" if prev is None else f"{np.log(L / prev[1]) / np.log(c / prev[0]):.3f}"
+        sq = "" if prev is None else f"{np.log(q / prev[2]) / np.log(c / prev[0]):.3f}"
+        out.append([str(c), f"{wl.start}–{wl.stop - wl.step} step {wl.step} ({rows})",
+                    "yes" if curve.has_interior_maximum else "NO", f"{L:.1f}", sl, f"{q:.2f}", sq,
+                    f"{L / physics.biot_dominant_wavelength(1.0, c):.2f}",
+                    f"{time.perf_counter() - t:.1f}"])
+        prev = (c, L, q)
+    _print_table(["viscosity contrast c", "wavelengths (matrix rows per side)", "interior maximum",
+                  "lattice L_d", "d ln L_d / d ln c (Biot 1/3)", "q_max / ε̇",
+                  "d ln q_max / d ln c (Biot 2/3)", "h fitting Biot's L_d", "s"], out)
+
+
+def starts(shortenings=(0.0, 0.03, 0.045, 0.0475, 0.05, 0.06, 0.08, 0.1, 0.15, 0.2), random=20):
+    out = []
+    for s in shortenings:
+        sc = build("layer-in-matrix", shortening=s)
+        p = sc.problem()
+        d = solve(p)
+        h = solve(p, x0=physics.held_contact_start(p))
+        b = physics.largest_growth(sc)
+        m = solve(p, starts=random, seed=0)
+        best = max(x.lam for x in (d, h, b, m) if x.success)
+
+        def ok(lam):
+            return "yes" if lam >= best - 1e-9 * max(1.0, abs(best)) else "no"
+        out.append([f"{s:.4f}", f"{d.lam:.6g}", ok(d.lam), f"{h.lam:.6g}", f"{b.lam:.6g}", ok(b.lam),
+                    f"{best:.6g}"])
+    _print_table(["shortening", "default start", "is best", "held-contact start",
+                  "largest_growth (both)", "is best", f"best of all and {random} random starts"], out)
+
+
+def _largest_by_faces(p, tol=1e-9):
+    """The largest λ by visiting every face (dense, from each face's top eigenvalue down)."""
+    A, B = p.A.toarray(), p.B.toarray()
+    F, C = p.free_idx, p.comp_idx
+    scale = p.norm_A + p.norm_B
+    best = -np.inf
+    for size in range(C.size + 1):
+        for S in itertools.combinations(C.tolist(), size):
+            S = np.array(S, dtype=np.int64)
+            J = np.union1d(F, S)
+            rest = np.setdiff1d(C, S)
+            vals, vecs = sla.eigh(A[np.ix_(J, J)], B[np.ix_(J, J)])
+            pos = np.searchsorted(J, S)
+            for k in range(len(vals) - 1, -1, -1):
+                lam = vals[k]
+                if lam <= best:
+                    break
+                v = vecs[:, k] / np.linalg.norm(vecs[:, k])
+                if S.size:
+                    v = -v if v[pos].sum() < 0 else v
+                    if v[pos].min() <= 1e-12:
+                        continue
+                w_rest = lam * (B[np.ix_(rest, J)] @ v) - A[np.ix_(rest, J)] @ v
+                if w_rest.size == 0 or w_rest.min() >= -tol * scale * (1 + abs(lam)):
+                    best = lam
+                    break
+    return best
+
+
+def exact(copies=(dict(nx=6, rows_below=3, rows_above=3), dict(nx=8, rows_below=3, rows_above=3)),
+          shortenings=(0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4)):
+    out = []
+    for kw in copies:
+        for s in shortenings:
+            p = build("layer-in-matrix", shortening=s, **kw).problem()
+            t = time.perf_counter()
+            ex = _largest_by_faces(p)
+            te = time.perf_counter() - t
+            d = solve(p)
+            same = d.lam >= ex - 1e-9 * max(1.0, abs(ex))
+            out.append([f"nx={kw['nx']}, {kw['rows_below']}+2+{kw['rows_above']} rows", f"{s:.2f}",
+                        str(p.n), str(p.comp_idx.size), f"{ex:.6g}", f"{d.lam:.6g}",
+                        "yes" if same else "MISSED", f"{te:.0f}"])
+    _print_table(["copy", "shortening", "n", "|C|", "largest λ, all faces", "solve() default",
+                  "found it", "s (faces)"], out)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("figure", choices=["critical", "euler", "biot", "starts", "exact"])
+    args = ap.parse_args(argv)
+    {"critical": critical, "euler": euler, "biot": biot, "starts": starts, "exact": exact}[args.figure]()
+
+
+if __name__ == "__main__":
+    main()
