@@ -88,7 +88,9 @@ def run_point(scene: str, params: dict, regime: str | None = None, method: str =
               tol: float = 1e-10, starts: int = 1, seed: int = 0) -> dict:
     """One grid point (runs on a worker): build, solve for the largest λ
     (meicp.physics.largest_growth: the default start and the held-contact start), classify the
-    mode. Never raises for a bad point: an MEiCPError becomes the row's ``error`` (phase "error")."""
+    mode. Never raises for a bad point: an MEiCPError, or a numerical failure of a back-end
+    (LinAlgError, ARPACK's RuntimeError), becomes the row's ``error`` (phase "error"), so one
+    point cannot end a long sweep."""
     from . import physics
     from .scenes import build
     t0 = time.perf_counter()
@@ -106,10 +108,10 @@ def run_point(scene: str, params: dict, regime: str | None = None, method: str =
                        success=sol.success, method=sol.method, mode=shape.kind,
                        normal_fraction=shape.normal_fraction, wavelength=shape.wavelength,
                        phase=shape.kind if sol.lam >= 0 else physics.STABLE, error="")
-    except MEiCPError as exc:
+    except (MEiCPError, np.linalg.LinAlgError, RuntimeError) as exc:
         row.update(lam=math.nan, growth_rate=math.nan, residual=math.nan, success=False, method="",
                    mode="", normal_fraction=math.nan, wavelength=math.nan, phase="error",
-                   error=str(exc))
+                   error=f"{type(exc).__name__}: {exc}")
     row["seconds"] = time.perf_counter() - t0
     return row
 
@@ -143,13 +145,18 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
     """Run ``scene`` over the grid on dask.distributed; rows in grid order (see module docstring).
 
     The first grid point is built here before any cluster starts, so a misspelt parameter or a
-    bad value fails at once with the scene's own message."""
+    bad first value fails at once with the scene's own message (later bad values become error
+    rows). LocalCluster workers are single-threaded processes (dask sets OPENBLAS_NUM_THREADS=1
+    and the like in them)."""
     from .scenes import build
     points = grid_points(grid, fixed)
     build(scene, **points[0])                   # validate names and values locally, cheaply
     if n_workers is not None and (int(n_workers) != n_workers or n_workers < 1):
         raise MEiCPError(f"n_workers must be a positive integer, got {n_workers!r}.")
-    from tqdm.auto import tqdm
+    try:
+        from tqdm.auto import tqdm
+    except ImportError as exc:
+        raise MEiCPError(f"the sweep's progress bar needs tqdm ({exc}): pip install tqdm.") from None
     client, cluster = _client(scheduler, n_workers)
     try:
         from dask.distributed import as_completed
