@@ -10,7 +10,7 @@ from meicp.assembly import MATERIAL_A, MATERIAL_B
 from meicp.scenes import Scene
 
 REGIMES = ("elastic", "viscous", "visco-elastic")
-K_A, K_B, MU_A, MU_B, RHO = 4.0, 1.0, 3.0, 0.5, 2.0
+K_A, K_B, MU_A, MU_B, RHO = 5.0, 1.0, 3.0, 0.5, 2.0   # critical values 1/3, 1/6, 1/9: not dyadic
 K_H = K_A                                   # A–A bonds
 K_V = 2 * K_A * K_B / (K_A + K_B)           # A–B bonds: series value
 MU_V = 2 * MU_A * MU_B / (MU_A + MU_B)
@@ -264,8 +264,10 @@ def test_critical_shortening_bisection_agrees_with_the_eicp_in_every_symmetric_r
 def test_critical_shortening_is_regime_independent_with_the_2n_reduction():
     direct = physics.critical_shortening_eicp("layer-in-matrix", **TINY)
     for regime in ("viscous", "visco-elastic"):
+        exact = "enumerate" if regime == "visco-elastic" else "auto"    # the 2n form, exactly
         found = physics.critical_shortening("layer-in-matrix", regime=regime, rtol=1e-2,
-                                            lo=0.95 * direct, hi=1.05 * direct, **TINY)
+                                            lo=0.95 * direct, hi=1.05 * direct, method=exact,
+                                            **TINY)
         assert found.stable <= direct <= found.unstable * (1 + 1e-9), (regime, found, direct)
 
 
