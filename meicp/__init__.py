@@ -1,9 +1,7 @@
 """meicp: the mixed eigenvalue complementarity problem for visco-elastic point models."""
+from . import dynamics, scenes  # noqa: F401  (meicp.scenes.build, meicp.dynamics.simulate after `import meicp`)
 from .problem import MEiCP, MEiCPError, QuadraticMEiCP, Solution, residual
+from .solve import methods, solve, spectrum
 
-__all__ = ["MEiCP", "MEiCPError", "QuadraticMEiCP", "Solution", "residual"]
+__all__ = ["MEiCP", "MEiCPError", "QuadraticMEiCP", "Solution", "residual", "methods", "solve", "spectrum"]
 __version__ = "0.1.0"
-from .solve import methods, solve, spectrum  # noqa: E402
-from . import dynamics  # noqa: E402, F401  (meicp.dynamics.simulate after a plain `import meicp`)
-
-__all__ += ["methods", "solve", "spectrum"]

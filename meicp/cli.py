@@ -6,6 +6,7 @@
     meicp bench [--quick] [--suite S]  run time against error, every method, side by side
     meicp methods                     the methods: what each accepts, its cost, its accuracy
     meicp scenes                      list the scenes and their parameters
+    meicp sweep --grid NAME=VALUES    a parameter sweep on dask.distributed (see meicp sweep --help)
 """
 from __future__ import annotations
 
@@ -169,6 +170,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_methods)
     p = sub.add_parser("scenes", help="list the scenes and their parameters")
     p.set_defaults(func=cmd_scenes)
+    from . import sweep
+    p = sub.add_parser("sweep", help="sweep scene parameters on dask.distributed: table, phase diagram",
+                       description=sweep.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sweep.add_arguments(p)
+    p.set_defaults(func=sweep.main)
     return ap
 
 
