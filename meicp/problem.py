@@ -263,7 +263,9 @@ class Solution:
 
 
 def normalise(problem: MEiCP, x) -> np.ndarray:
-    """x/‖x‖₂ with a fixed sign: Σx_C ≥ 0 when x_C ≠ 0, else the largest |x_i| positive."""
+    """x/‖x‖₂ with a fixed sign where the problem leaves it free: Σx_C ≥ 0 when x_C ≠ 0; with no
+    complementarity dofs at all, the largest |x_i| positive. With C ≠ ∅ but x_C = 0 the sign is
+    kept: it decides the sign of w_C, so flipping would break w_C ≥ 0."""
     x = np.asarray(x, dtype=np.float64).ravel()
     nrm = np.linalg.norm(x)
     if nrm == 0.0 or not np.isfinite(nrm):
@@ -273,7 +275,7 @@ def normalise(problem: MEiCP, x) -> np.ndarray:
     if np.any(xc != 0.0):
         if xc.sum() < 0.0:
             x = -x
-    elif x[np.argmax(np.abs(x))] < 0.0:
+    elif problem.comp_idx.size == 0 and x[np.argmax(np.abs(x))] < 0.0:
         x = -x
     return x
 

@@ -402,3 +402,36 @@ def test_fold_cell_mode_is_a_half_wave_fold():
     shape = physics.classify_mode(scene, sol.x)
     assert sol.lam > 0 and shape.kind == "folding" and shape.sign_changes == 1
     assert shape.wavelength == pytest.approx(20, rel=0.1)
+
+
+# -- the full visco-elastic problem: 2n reduction against the direct NLP -------------------------
+@pytest.mark.parametrize("shortening", [0.0, 0.5])
+def test_direct_nlp_agrees_with_the_2n_reduction(shortening):
+    """(λ²M + λC + K)v = w solved by 'ipopt' on the quadratic form directly, against exact
+    enumeration of the 2n linearization of DESIGN.md §1: the same largest λ."""
+    scene = meicp.scenes.build("layer-in-matrix", **TINY, shortening=shortening, regime="visco-elastic")
+    q = scene.quadratic_problem()
+    exact = meicp.spectrum(q.linearized())
+    direct = meicp.solve(q, method="ipopt", starts=5, seed=0)
+    if not exact:                  # an underdamped body: no real λ, and none may be claimed
+        assert not direct.success
+        return
+    assert direct.success and direct.residual <= 1e-10
+    assert direct.lam == pytest.approx(exact[-1].lam, rel=1e-8, abs=1e-10)
+    two_n = meicp.solve(scene.problem(), method="enumerate")
+    assert two_n.lam == pytest.approx(direct.lam, rel=1e-8, abs=1e-10)
+    # the modes may be mirror images (a symmetric scene): check the quadratic equation itself
+    v = direct.x[:q.n]
+    w = (direct.lam ** 2 * q.M + direct.lam * q.C + q.K) @ v
+    assert np.abs(w[q.free_idx]).max() < 1e-9 and np.all(v[q.comp_idx] >= -1e-12)
+    assert np.all(w[q.comp_idx] >= -1e-9) and abs(v[q.comp_idx] @ w[q.comp_idx]) < 1e-9
+
+
+def test_direct_nlp_finds_the_growing_visco_elastic_mode_of_the_default_scene():
+    """Past the threshold the quadratic problem grows like the viscous one (same sign of λ):
+    'ipopt' gets it through its viscous-relative predictor."""
+    scene = meicp.scenes.build("layer-in-matrix", shortening=0.06, regime="visco-elastic")
+    sol = meicp.solve(scene.quadratic_problem(), method="ipopt")
+    viscous = meicp.solve(meicp.scenes.build("layer-in-matrix", shortening=0.06).problem())
+    assert sol.success and viscous.success and sol.lam > 0 and viscous.lam > 0
+    assert np.isfinite(scene.growth_rate(sol))

@@ -69,7 +69,9 @@ def _faces(problem: MEiCP, accept: float):
                 continue
             V = vecs / np.linalg.norm(vecs, axis=0)          # unit columns
             pos_S = np.searchsorted(J, S)
-            if S.size:
+            if S.size == 0:  # x_C = 0: the sign of x is the sign of w_C, so both are candidates
+                vals, V = np.concatenate([vals, vals]), np.hstack([V, -V])
+            else:
                 V = V * np.where(V[pos_S].sum(axis=0) < 0, -1.0, 1.0)
                 inside = V[pos_S].min(axis=0) > 1e-12 * np.abs(V).max(axis=0)  # strictly in the face
                 vals, V = vals[inside], V[:, inside]

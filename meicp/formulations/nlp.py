@@ -30,7 +30,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..linalg import dense, is_spd, largest_eigpair
-from ..problem import MEiCP, MEiCPError, QuadraticMEiCP, matrix_norm1
+from ..problem import MEiCP, MEiCPError, QuadraticMEiCP, matrix_norm1, residual
 from ..registry import Raw, register
 
 FORMS = ("auto", "rayleigh", "gap", "fb")
@@ -507,12 +507,18 @@ def _predictor_problem(problem):
       follower loads): the symmetric parts ((A + Aᵀ)/2, (B + Bᵀ)/2, F);
     * quadratic problems with M and −K symmetric positive definite and C symmetric: the
       symmetric 2n reduction z = (v, v/λ), G = [[−C, −K], [−K, 0]], D = [[M, 0], [0, −K]], the
-      second block free (its w is −K(λy − v)); its solutions with λ > 0 are the quadratic's.
+      second block free (its w is −K(λy − v)); its solutions with λ > 0 are the quadratic's;
+    * quadratic problems with M and C positive definite and K symmetric but indefinite (a
+      pre-stressed visco-elastic body): the viscous relative MEiCP(−K, C, F).
     """
     if isinstance(problem, QuadraticMEiCP):
         M, C, K = problem.M, problem.C, problem.K
-        if not (all(_symmetric(P) for P in (M, C, K)) and is_spd(M) and is_spd(-K)):
+        if not (all(_symmetric(P) for P in (M, C, K)) and is_spd(M)):
             return None
+        if not is_spd(-K):
+            # the viscous relative (λC + K)v = w: a growing mode of one is a growing mode of the
+            # other (same sign of vᵀKv on the cone), and the quadratic's λ follows from its v
+            return MEiCP(-sp.csr_matrix(K), sp.csr_matrix(C), problem.free) if is_spd(C) else None
         n = problem.n
         G = sp.block_array([[-sp.csr_matrix(C), -sp.csr_matrix(K)], [-sp.csr_matrix(K), None]],
                            format="csr")
@@ -524,6 +530,24 @@ def _predictor_problem(problem):
     if not is_spd(B):
         return None
     return MEiCP((problem.A + problem.A.T) * 0.5, B, problem.free)
+
+
+def _lift_viscous(problem, v):
+    """(λ, z) from a viscous-relative mode v: λ the larger root of λ²vᵀMv + λvᵀCv + vᵀKv = 0
+    (vᵀw = 0 on the cone) and z = (v, λv) polished on the linearization's face; None unless the
+    polished pair is exact."""
+    from ..polish import EXACT, polish
+    a, b, c = (float(v @ (P @ v)) for P in (problem.M, problem.C, problem.K))
+    disc = b * b - 4 * a * c
+    if not (a > 0 and disc >= 0):
+        return None
+    lam = (-b + np.sqrt(disc)) / (2 * a)
+    lin = problem.linearized()
+    z = np.concatenate([v, lam * v])
+    out = polish(lin, lam, z)
+    if out is None or residual(lin, out[0], out[1]) > EXACT:
+        return None
+    return out[0], out[1]
 
 
 def _symmetric(M) -> bool:
@@ -611,11 +635,20 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
     if stuck:
         notes.append(stuck)
         out.lam, x = float("nan"), np.full(n, np.nan)
+    lam_out = out.lam
     if pieces.quadratic:
         x = np.concatenate([x, out.lam * x])       # z = (v, λv)
+        if sym is not None and sym.n == n:
+            # the viscous relative's mode, lifted: its support is usually the growing mode's own,
+            # so its face pair can be exact where the gap form wandered to another solution
+            lifted = _lift_viscous(problem, pre.x[:n])
+            if lifted is not None and (not np.isfinite(lam_out) or lifted[0] > lam_out):
+                lam_out, x = lifted
+                notes.append(f"kept the lifted viscous-relative mode (λ = {lam_out:.6g}), its face "
+                             "pair exact and above the gap form's")
     message = "; ".join(notes)
     # setup_seconds: the CasADi build of this call (0 when reused), the key every method uses
     info = dict(form=form, ipopt_status=out.status, ipopt_iterations=iterations,
                 ipopt_seconds=seconds, setup_seconds=built,
                 solver_reused=out.built is None)
-    return Raw(out.lam, x, iterations, message, info)
+    return Raw(lam_out, x, iterations, message, info)
