@@ -142,6 +142,9 @@ def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on:
     except MEiCPError as exc:
         row.message = f"refused: {exc}"
         return row, None
+    except Exception as exc:  # a back-end's crash is a result too: recorded, the run goes on
+        row.message = f"failed: {type(exc).__name__}: {exc}"[:200]
+        return row, None
     ref = polish(p, sol.lam, sol.x)
     lam_ref = ref[0] if ref is not None else sol.lam
     row.seconds, row.repeats = seconds, repeats

@@ -26,8 +26,16 @@ from .qp import (CLOCK, COARSE_TOL, MARGIN, QP_TOL, THETA, QPStep, QPStepFailed,
                  cone_inverse_iteration)
 
 
+#: CVXPY's coefficient extraction turns quad_form's matrix dense (n² memory): 5000 → 200 MB
+MAX_N = 5000
+
+
 def _check(problem: MEiCP) -> None:
     problem.require_symmetric_spd("cvxpy")
+    if problem.n > MAX_N:
+        raise MEiCPError(f"method 'cvxpy' is the teaching version: CVXPY densifies the QP's matrix "
+                         f"(n² memory) and n = {problem.n} > {MAX_N}; use 'clarabel', the same "
+                         "iteration with Clarabel called directly.")
 
 
 def _import_cvxpy():
