@@ -41,7 +41,7 @@ def figure1(scene, path):
         _draw_points(ax, scene, numbers=True)
         ax.set_title(f"{title}: {len(pairs)} links, max degree {d.max()}")
     fig.suptitle(f"{scene.name}: {scene.n_points} material points")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure2(scene, path):
@@ -55,7 +55,7 @@ def figure2(scene, path):
     _draw_boundary(ax, scene)
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(f"{scene.name}: {inter.sum()} interface bonds of {len(inter)}")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _draw_boundary(ax, scene):
@@ -81,7 +81,7 @@ def spy(scene, path, matrix=None, title=None):
             ax.axhline(k - 0.5, color="0.85", lw=0.4)
             ax.axvline(k - 0.5, color="0.85", lw=0.4)
     ax.set_title(title or f"adjacency matrix of {scene.name}: {n}×{n}, nnz {M.nnz}", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def mode(scene, x, path, title=None, amplitude=None):
@@ -101,10 +101,11 @@ def mode(scene, x, path, title=None, amplitude=None):
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.set_title(title or f"{scene.name}: mode (grey: rest, purple: deformed ×{amp:.3g})", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def _save(fig, path):
+def save_figure(fig, path):
+    """Write a figure as PNG (130 dpi), making its folder, and close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
@@ -149,4 +150,4 @@ def layer_mode(scene, x, shape, path, title=None, amplitude=None):
     bottom.set_title(f"{shape.kind}{wl}: {shape.sign_changes} sign changes, normal share "
                      f"{shape.normal_fraction:.2f}, parallel share {shape.parallel_fraction:.2f}",
                      fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)

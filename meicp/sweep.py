@@ -195,8 +195,9 @@ def phase_diagram(rows: list[dict], path, x: str | None = None, y: str | None = 
                   title: str | None = None) -> Path:
     """Phase (stable / folding / boudinage / other) by parameter: over x and y (one panel per
     combination of the other swept parameters), or growth rate against x when only x varies."""
-    from . import plot  # noqa: F401  (selects the Agg backend)
     import matplotlib.pyplot as plt
+
+    from .plot import save_figure  # (importing plot also selects the Agg backend)
     params = [k for k in rows[0] if k not in RESULT_COLUMNS]
     swept = _swept(rows, params)
     if not swept:
@@ -246,12 +247,7 @@ def phase_diagram(rows: list[dict], path, x: str | None = None, y: str | None = 
     for ax in axes.ravel()[len(groups):]:
         ax.axis("off")
     fig.suptitle(title or "phase diagram (numbers: fold or boudin wavelength)", fontsize=10)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 # -- command line ----------------------------------------------------------------------------

@@ -373,9 +373,9 @@ def summary_table(rows, methods) -> str:
 
 
 def plots(out: Path, rows, methods):
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from ..plot import save_figure  # (importing plot also selects the Agg backend)
     colors = {m: f"C{i}" for i, m in enumerate([*methods, *BASELINES])}
     # work precision
     wp = [r for r in rows if not r.polish and np.isfinite(r.seconds)]
@@ -394,9 +394,7 @@ def plots(out: Path, rows, methods):
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend()
     fig.suptitle("work-precision: tolerance 1e-4 … 1e-12, polish off")
-    fig.tight_layout()
-    fig.savefig(out / "work-precision.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "work-precision.png")
     # scaling
     sc = [r for r in rows if r.family == "scaling" and np.isfinite(r.seconds)]
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
@@ -414,9 +412,7 @@ def plots(out: Path, rows, methods):
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     ax.set_title("scaling: slope fitted for n >= 1000")
-    fig.tight_layout()
-    fig.savefig(out / "scaling.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "scaling.png")
     # performance profile
     prof = performance_profile(rows, methods)
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
@@ -429,9 +425,7 @@ def plots(out: Path, rows, methods):
     ax.grid(True, alpha=0.3)
     ax.legend()
     ax.set_title("Dolan–Moré performance profile, peer sets")
-    fig.tight_layout()
-    fig.savefig(out / "performance-profile.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "performance-profile.png")
 
 
 def main(argv=None):
