@@ -543,7 +543,7 @@ def plot_growth(curves, path, rate=None, eps=None, deviation: bool = True, title
     ``eps`` = ε, default the first curve's a(0)); with ``deviation`` a second panel shows
     a(t)/(ε·e^{λt}) − 1 for every curve, where the differences between time steps show.
     ``curves``: dicts with keys t, amplitude and label."""
-    from .plot import _save, plt
+    from .plot import plt, save_figure
     panels = 2 if (deviation and rate is not None) else 1
     fig, axes = plt.subplots(panels, 1, figsize=(7, 4.5 if panels == 1 else 6.5), sharex=True,
                              squeeze=False, height_ratios=[2, 1][:panels])
@@ -569,7 +569,7 @@ def plot_growth(curves, path, rate=None, eps=None, deviation: bool = True, title
         axes[1, 0].set_ylabel("a(t) / (ε·e^(λt)) − 1")
         axes[1, 0].grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("t")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_frames(scene, traj: Trajectory, path, frames: int = 6, magnify: float | None = None, title=None):
@@ -578,7 +578,7 @@ def plot_frames(scene, traj: Trajectory, path, frames: int = 6, magnify: float |
     body's size), so that growth shows as growth."""
     from matplotlib.collections import LineCollection
 
-    from .plot import _draw_boundary, _save, _segments, plt
+    from .plot import _draw_boundary, _segments, plt, save_figure
     idx = np.unique(np.linspace(0, traj.t.size - 1, max(int(frames), 1)).round().astype(int))
     pts = scene.points
     mag = _magnification(scene, traj.u[idx], magnify)
@@ -597,7 +597,7 @@ def plot_frames(scene, traj: Trajectory, path, frames: int = 6, magnify: float |
         ax.set_title(f"t = {traj.t[k]:.3g}", fontsize=8)
         ax.tick_params(labelsize=6)
     fig.suptitle(title or f"{scene.name}: deformed mesh (displacements ×{mag:.3g})", fontsize=10)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def animate(scene, traj: Trajectory, path, frames: int = 40, magnify: float | None = None, fps: int = 10):
