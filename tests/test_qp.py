@@ -5,6 +5,7 @@ spg on the same instances, and on small peer-data instances; the CVXPY version m
 direct version's iterates. No timings are asserted.
 """
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -172,6 +173,32 @@ def test_failed_qp_raises_the_shift_floor():
     assert calls[0] == qp.MARGIN and calls[1] == 100 * qp.MARGIN
     assert raw.info["margin"] == 100 * qp.MARGIN
     assert residual(p, raw.lam, raw.x) <= 1e-8
+
+
+@pytest.mark.parametrize("step", [qp.ClarabelStep, qp_cvxpy.CvxpyStep])
+def test_a_qp_stops_at_the_deadline(step):
+    """One QP at 10⁶ unknowns can outlast time_limit: the back-end gets the seconds left."""
+    p = scenes.build("lattice", nx=60, ny=30).problem()
+    lam_max, v, _ = largest_eigpair(p.A, p.B)
+    s = step(qp.shifted_qp(p, lam_max, qp.MARGIN, qp.THETA))
+    x = np.abs(v)
+    s(x, s.data.shift(lam_max - 1.0))               # compiles (cvxpy) and solves in full
+    s.deadline = time.perf_counter()                 # passed: the back-end gets 1 ms
+    with pytest.raises(qp.QPTimeLimit):
+        s(x, s.data.shift(lam_max - 0.5))
+
+
+def test_time_limit_inside_a_qp_ends_the_iteration():
+    class DeadlinePassesInSecondQP(qp.ClarabelStep):
+        def solve(self, b, sigma):
+            if self.solves == 1:
+                self.deadline = time.perf_counter()
+            return super().solve(b, sigma)
+
+    p = scenes.build("lattice", nx=60, ny=30).problem()
+    raw = qp.cone_inverse_iteration(p, DeadlinePassesInSecondQP, tol=1e-14, time_limit=600)
+    assert "time limit (inside a QP)" in raw.message and raw.nit == 1
+    assert residual(p, raw.lam, raw.x) == pytest.approx(raw.info["own_residual"])
 
 
 NONSYMMETRIC = MEiCP(np.array([[1.0, 2.0], [0.0, 1.0]]), np.eye(2))

@@ -59,6 +59,10 @@ class QPStepFailed(RuntimeError):
     """The QP back-end did not solve a step (its status is the message)."""
 
 
+class QPTimeLimit(QPStepFailed):
+    """The QP back-end stopped at the time limit it was given."""
+
+
 def _check(problem: MEiCP) -> None:
     problem.require_symmetric_spd("clarabel")
 
@@ -152,6 +156,11 @@ class QPStep:
         self.solves = 0
         self.timed_solves = 0
         self.ipm_iterations = 0
+        self.deadline = None          # perf_counter seconds: the back-end stops there (QPTimeLimit)
+
+    def seconds_left(self) -> float:
+        """Seconds the back-end may spend on this QP (inf without a deadline)."""
+        return np.inf if self.deadline is None else max(self.deadline - time.perf_counter(), 1e-3)
 
     def __call__(self, x: np.ndarray, sigma: float) -> np.ndarray:
         t = CLOCK()
@@ -235,7 +244,12 @@ class ClarabelStep(QPStep):
         else:
             self.solver.update(q=q)
         self.sigma = sigma
+        if self.deadline is not None:             # one QP at 10⁶ unknowns can take minutes
+            self.settings.time_limit = self.seconds_left()
+            self.solver.update(settings=self.settings)
         sol = self.solver.solve()
+        if str(sol.status) == "MaxTime":
+            raise QPTimeLimit("Clarabel stopped at the time limit")
         if str(sol.status) not in ACCEPTED:
             raise QPStepFailed(f"Clarabel status {sol.status}")
         return np.asarray(sol.x, dtype=np.float64), int(sol.iterations)
@@ -304,7 +318,14 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
     x, how = start_point(problem, x0, v_max)
     x /= np.linalg.norm(x)
     data = shifted_qp(problem, lam_max, margin, theta)
-    steps = [make_step(data)]
+    deadline = None if time_limit is None else t0 + time_limit
+
+    def new_step(data):
+        step = make_step(data)
+        step.deadline = deadline
+        return step
+
+    steps = [new_step(data)]
     lam = _rayleigh(problem, x)
     res = residual(problem, lam, x)
     sigma = data.shift(lam)
@@ -314,18 +335,21 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
     while res > tol:
         if it == maxiter:
             break
-        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+        if deadline is not None and time.perf_counter() > deadline:
             status = "time limit"
             break
         sigma = data.shift(lam)
         try:
             x_plus = steps[-1](x, sigma)
+        except QPTimeLimit:
+            status = "time limit (inside a QP)"
+            break
         except QPStepFailed as exc:
             if data.margin * 100 > MAX_MARGIN:
                 status = f"QP failed with the largest shift floor ({exc})"
                 break
             data = shifted_qp(problem, lam_max, data.margin * 100, theta)   # larger σ: still convex
-            steps.append(make_step(data))
+            steps.append(new_step(data))
             continue
         it += 1
         if line_search:

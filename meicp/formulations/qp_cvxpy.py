@@ -18,12 +18,14 @@ examples/qp_iteration_in_cvxpy.py.
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ..problem import MEiCP, MEiCPError
 from ..registry import Raw, register
-from .qp import (CLOCK, COARSE_TOL, MARGIN, QP_TOL, THETA, QPStep, QPStepFailed, ShiftedQP,
-                 cone_inverse_iteration)
+from .qp import (CLOCK, COARSE_TOL, MARGIN, QP_TOL, THETA, QPStep, QPStepFailed, QPTimeLimit,
+                 ShiftedQP, cone_inverse_iteration)
 
 
 #: CVXPY's coefficient extraction turns quad_form's matrix dense (n² memory): 5000 → 200 MB
@@ -88,10 +90,15 @@ class CvxpyStep(QPStep):
     def solve(self, b, sigma):
         self.b.value = b
         self.tau.value = self.data.tau(sigma)
+        limit = {} if self.deadline is None else dict(time_limit=self.seconds_left())
         try:
-            self.qp.solve(**self.options)
+            with warnings.catch_warnings():   # a stop at the time limit is reported, not warned
+                warnings.simplefilter("ignore", UserWarning)
+                self.qp.solve(**self.options, **limit)
         except self.cp.error.SolverError as exc:
             raise QPStepFailed(f"CVXPY/CLARABEL: {exc}") from None
+        if self.qp.status == "user_limit":
+            raise QPTimeLimit("CLARABEL (through CVXPY) stopped at the time limit")
         if self.qp.status not in ("optimal", "optimal_inaccurate"):
             raise QPStepFailed(f"CVXPY status {self.qp.status}")
         return np.asarray(self.x.value, dtype=np.float64), int(self.qp.solver_stats.num_iters or 0)
