@@ -14,6 +14,8 @@ the MEiCP; once it is known, this costs one eigensolve.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from .linalg import DENSE_MAX, eigpairs_near
@@ -26,13 +28,14 @@ SIGN_TOL = 1e-14
 
 
 def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: int = 16,
-           target: float = 1e-15):
+           target: float = 1e-15, deadline: float | None = None):
     """Polished (λ, x, info) if it lowers the residual of (λ, x), else None.
 
     The active-set rounds start from the support guess S = {x̂_i·s > ŵ_i}; when they do not end
     exact, they restart from the supports {x̂_i > t·max x̂_C} (t = 1e-3, 1e-6, 1e-9) and
     {ŵ_i < 1e-3·max ŵ_C}, read off the same iterate (on small faces only). At most ``max_faces``
-    face eigensolves in all: a support that does not settle is left to a tighter iterate."""
+    face eigensolves in all: a support that does not settle is left to a tighter iterate. Past
+    ``deadline`` (perf_counter seconds) no new face is started after the first one."""
     x = normalise(problem, x)
     best_res = residual(problem, lam, x)
     if not np.isfinite(best_res) or best_res <= target:
@@ -49,10 +52,10 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: in
     for support in guesses:
         if support.tobytes() in tried:
             continue
-        if len(tried) >= max_faces:
+        if len(tried) >= max_faces or tried and _past(deadline):
             break
         found = _active_set(problem, float(lam), x, support, scale,
-                            min(max_rounds, max_faces - len(tried)), tried)
+                            min(max_rounds, max_faces - len(tried)), tried, deadline)
         if found is not None and found[0] < best_res:
             best_res, best = found[0], found[1:]
         if best_res <= EXACT:
@@ -60,7 +63,11 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: in
     return best
 
 
-def _active_set(problem, lam0, x, support, scale, max_rounds, seen):
+def _past(deadline) -> bool:
+    return deadline is not None and time.perf_counter() >= deadline
+
+
+def _active_set(problem, lam0, x, support, scale, max_rounds, seen, deadline=None):
     """Active-set rounds from one support guess: (residual, λ, x, info) of the best face pair."""
     symmetric = problem.is_symmetric and problem.B_is_spd
     C = problem.comp_idx
@@ -68,7 +75,7 @@ def _active_set(problem, lam0, x, support, scale, max_rounds, seen):
     x_cur = x  # every face is solved near the input λ: no drift
     for rounds in range(1, max_rounds + 1):
         key = support.tobytes()
-        if key in seen:
+        if key in seen or seen and _past(deadline):   # one face at 10⁶ unknowns: a minute
             break
         seen.add(key)
         AJ, BJ, J = problem.face(support)

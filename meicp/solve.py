@@ -153,12 +153,13 @@ def _left(deadline):
     return None if deadline is None else max(deadline - time.perf_counter(), 1e-3)
 
 
-def _polished(problem, lam, x, message, info, coarse=False):
+def _polished(problem, lam, x, message, info, coarse=False, deadline=None):
     """Polish (λ, x); a pair from a coarse stage gets a small budget of face solves (its support
     is often still wrong: the next, tighter stage reads a better one)."""
     if not (np.all(np.isfinite(x)) and np.any(x)):
         return lam, x, message, info
-    result = polish_pair(problem, lam, x, max_faces=COARSE_FACES if coarse else FINAL_FACES)
+    result = polish_pair(problem, lam, x, max_faces=COARSE_FACES if coarse else FINAL_FACES,
+                         deadline=deadline)
     if result is None:
         return lam, x, message, info
     lam, x, pinfo = result
@@ -175,7 +176,8 @@ def _run_one(m, problem, given, start, tol, polish, deadline, rng, maxiter, verb
                 seed=int(rng.integers(2**31)), verbose=verbose, **options)
     lam, x, nit, message, info = raw.lam, raw.x, raw.nit, raw.message, dict(raw.info)
     if polish:
-        lam, x, message, info = _polished(problem, lam, x, message, info, coarse=run_tol > tol)
+        lam, x, message, info = _polished(problem, lam, x, message, info, coarse=run_tol > tol,
+                                          deadline=deadline)
     # the coarse run plus polish fell short: tighten a hundredfold at a time from where it stopped,
     # polishing after each stage (a support read off a tighter iterate is more often right)
     stage = run_tol
@@ -188,7 +190,7 @@ def _run_one(m, problem, given, start, tol, polish, deadline, rng, maxiter, verb
         nit += raw2.nit
         lam2, x2, msg2, info2 = _polished(problem, raw2.lam, raw2.x,
                                           f"{raw2.message}; refined to {stage:.0e}", dict(raw2.info),
-                                          coarse=stage > tol)
+                                          coarse=stage > tol, deadline=deadline)
         if residual(problem, lam2, x2) < residual(problem, lam, x):
             lam, x, message, info = lam2, x2, msg2, info2
     return lam, x, nit, message, info

@@ -114,6 +114,30 @@ def test_polish_turns_a_rough_solution_into_an_exact_one():
         assert lam == pytest.approx(exact.lam, rel=1e-10)
 
 
+def test_polish_starts_no_new_face_past_its_deadline(monkeypatch):
+    """Past the deadline polish solves one face and stops (at 10⁶ unknowns a face is a minute)."""
+    import meicp.polish as polish_module
+    calls = []
+    real = polish_module.eigpairs_near
+    monkeypatch.setattr(polish_module, "eigpairs_near", lambda *a, **k: calls.append(1) or real(*a, **k))
+    rng = np.random.default_rng(11)
+    counts = []
+    for seed in range(30):
+        p = random_symmetric(7, rng)
+        s = meicp.spectrum(p)[-1]
+        x = s.x.copy()
+        x[np.flatnonzero(s.x > 1e-8)[:1]] = 0.0
+        x[p.comp_idx] += 0.3                       # a wrong support: several faces without a deadline
+        calls.clear()
+        polish(p, s.lam, x)
+        free_run = len(calls)
+        calls.clear()
+        polish(p, s.lam, x, deadline=0.0)
+        counts.append((free_run, len(calls)))
+    assert all(limited <= 1 for _, limited in counts)
+    assert max(free for free, _ in counts) > 1
+
+
 def test_polish_repairs_a_wrong_support():
     # the exact solution with its first support index zeroed: polish must find the support again
     # by its active-set rounds (it can cycle on rare instances: the support is the hard part)
