@@ -260,7 +260,9 @@ def run(methods=None, suites=("peer", "scenes", "stress", "scaling"), quick=Fals
 
 
 def run_scaling(methods, quick, progress):
-    """Seconds against n on lattice scenes; a method stops growing once a size takes > budget."""
+    """Seconds against n on lattice scenes. The sizes grow tenfold and no method is cheaper than
+    linear in n, so a method goes on to the next size only while its time at this one is under
+    a tenth of the budget (and it succeeded)."""
     from tqdm import tqdm
     budget = 10.0 if quick else 120.0
     rows = []
@@ -277,7 +279,7 @@ def run_scaling(methods, quick, progress):
             if row is None:
                 continue
             rows.append(row)
-            if not row.success and m != "eigsh" or row.seconds > budget:
+            if not row.success and m != "eigsh" or row.seconds > budget / 10:
                 active.discard(m)
     return rows
 
