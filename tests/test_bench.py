@@ -48,3 +48,16 @@ def test_stored_residuals_are_recomputed_from_lambda_and_x(bench_dir):
         assert row["success"] == (row["residual"] <= row["tol"])
         checked += 1
     assert checked >= 8
+
+
+def test_stress_suite_quick_table(capsys):
+    """The small version of the stress suite: every case in the table, the exact method exact
+    wherever it runs (a wrong success would raise inside stress.run)."""
+    from meicp.bench import stress
+    stress.main(["--quick", "--methods", "spg", "enumerate"])
+    out = capsys.readouterr().out
+    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| ") and "---" not in line][1:]
+    assert {r[0].strip("| ") for r in rows} == set(stress.CASES)
+    enumerate_cells = [r[4].strip(" |") for r in rows]
+    assert all(c == "refused" or c.startswith("100% ·") for c in enumerate_cells)
+    assert "refused: enumerate visits 2^|C| faces" in out

@@ -150,10 +150,35 @@ def main(argv=None):
     ap.add_argument("--methods", nargs="+", default=None, help="default: every registered method")
     ap.add_argument("--cases", nargs="+", default=None, choices=list(CASES))
     ap.add_argument("--quick", action="store_true", help="every other level, one seed")
+    ap.add_argument("--long", action="store_true", help="one row per case, level and method, with messages")
     args = ap.parse_args(argv)
     ms = args.methods or [m for m in all_methods() if m != "eig"]
     rows = run(ms, args.cases, seeds=(0,) if args.quick else (0, 1, 2), quick=args.quick)
-    print(table(rows, ["case", "level", "n", "method", "valid", "median_residual", "message"]))
+    if args.long:
+        print(table(rows, ["case", "level", "n", "method", "valid", "median_residual", "message"]))
+    else:
+        print(wide_table(rows, ms))
+
+
+def wide_table(rows, methods) -> str:
+    """One row per case and level, one column per method: 'valid share · median residual'; the
+    refusals' messages follow the table."""
+    from ..cli import table
+    cells, notes = {}, {}
+    for r in rows:
+        key = (r["case"], r["level"])
+        cells.setdefault(key, {"case": r["case"], "level": f"{r['level']:g}"})
+        if "valid" in r:
+            cells[key]["n"] = r["n"]
+            cells[key][r["method"]] = f"{r['valid']} · {r['median_residual']:.1e}"
+        else:
+            cells[key][r["method"]] = "refused"
+            notes.setdefault((r["method"], r["message"]), []).append(f"{r['case']}={r['level']:g}")
+    text = table(list(cells.values()), ["case", "level", "n", *methods])
+    legend = ("\n\nEach cell: share of the seeded instances solved to tol 1e-10 (success is the residual), "
+              "and the median residual.")
+    lines = [f"- {m} at {', '.join(where)}: {msg}" for (m, msg), where in notes.items()]
+    return text + legend + ("\n\n" + "\n".join(lines) if lines else "")
 
 
 if __name__ == "__main__":
