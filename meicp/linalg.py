@@ -173,8 +173,9 @@ def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3):
         shift = sigma
         for attempt in range(4):
             try:
-                if symmetric:
-                    vals, vecs = spla.eigsh(A, k=kk, M=B, sigma=shift, which="LM")
+                if symmetric:  # symmetric-mode SuperLU: less fill than eigsh's own (COLAMD) LU
+                    inv = SymmetricFactor((A - shift * B).tocsc()).operator()
+                    vals, vecs = spla.eigsh(A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv)
                 else:
                     vals, vecs = spla.eigs(A, k=kk, M=B, sigma=shift, which="LM")
                     real = np.abs(vals.imag) <= 1e-9 * np.maximum(1.0, np.abs(vals))

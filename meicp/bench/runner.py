@@ -145,7 +145,9 @@ def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on:
     except Exception as exc:  # a back-end's crash is a result too: recorded, the run goes on
         row.message = f"failed: {type(exc).__name__}: {exc}"[:200]
         return row, None
-    ref = polish(p, sol.lam, sol.x)
+    # the reference: the same pair polished further (one face at 10⁵ unknowns and up, where a
+    # face eigensolve costs what the whole solve did)
+    ref = polish(p, sol.lam, sol.x, max_faces=1 if p.n >= 100_000 else 16)
     lam_ref = ref[0] if ref is not None else sol.lam
     row.seconds, row.repeats = seconds, repeats
     row.setup_seconds = float(sol.info.get("setup_seconds", float("nan")))
