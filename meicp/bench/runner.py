@@ -15,6 +15,7 @@ Writes into DIR:
                               method can go), log-log with fitted slopes, beside one eigsh
   performance-profile.png     Dolan–Moré profile over the peer sets
   peer.md, summary.md         the peer's figures beside ours; per-method shifted geometric means
+  scaling.md                  seconds, ratio to eigsh and residual per lattice size; fitted slopes
 Baselines in the same run: `eigsh` (shift-invert Lanczos, inertia-placed shift) and `eigh`
 (dense LAPACK) on the same (A, B) with no complementarity: the floor a complementarity solve
 cannot beat.
@@ -255,19 +256,18 @@ def run(methods=None, suites=("peer", "scenes", "stress", "scaling"), quick=Fals
                 if x is not None:
                     xs[f"x{len(rows)}"] = x
                 rows.append(row)
-    scaling = run_scaling(methods, quick, progress) if "scaling" in suites else []
-    rows += scaling
+    if "scaling" in suites:
+        run_scaling(methods, quick, progress, rows, xs)
     write(out, rows, xs, methods)
     return rows
 
 
-def run_scaling(methods, quick, progress):
+def run_scaling(methods, quick, progress, rows, xs):
     """Seconds against n on lattice scenes. The sizes grow tenfold and no method is cheaper than
     linear in n, so a method goes on to the next size only while its time at this one is under
-    a tenth of the budget (and it succeeded)."""
+    a tenth of the budget (and it succeeded). Rows are appended to ``rows``, x's to ``xs``."""
     from tqdm import tqdm
     budget = 10.0 if quick else 120.0
-    rows = []
     active = set(methods) | {"eigsh"}
     for nx, ny in tqdm(scaling_sizes(quick), desc="scaling", disable=not progress):
         p = scenes.build("lattice", nx=nx, ny=ny).problem()
@@ -277,7 +277,9 @@ def run_scaling(methods, quick, progress):
             if m == "eigsh":
                 row = run_baseline(inst, "eigsh", 1, warmup=not big)
             else:
-                row, _ = run_method(inst, m, 1e-10, 1, time_limit=budget * 3, warmup=not big)
+                row, x = run_method(inst, m, 1e-10, 1, time_limit=budget * 3, warmup=not big)
+                if x is not None:
+                    xs[f"x{len(rows)}"] = x
             if row is None:
                 continue
             rows.append(row)
@@ -302,15 +304,57 @@ def write(out: Path, rows, xs, methods):
     with open(out / "results.json", "w") as f:
         json.dump(dict(machine=machine(), rows=data), f, indent=1, default=float)
     np.savez_compressed(out / "results.npz", **xs)
-    peer_md = peer_table(rows, methods)
-    summary_md = summary_table(rows, methods)
-    (out / "peer.md").write_text(peer_md)
-    (out / "summary.md").write_text(summary_md)
+    # each table and plot only when its suite ran (a scaling-only run writes no empty peer table)
+    texts = {}
+    if any(r.family != "scaling" for r in rows):
+        texts["summary.md"] = summary_table(rows, methods)
+    if any(r.family in ("RANDEICP", "NEP") for r in rows):
+        texts["peer.md"] = peer_table(rows, methods)
+    if any(r.family == "scaling" for r in rows):
+        texts["scaling.md"] = scaling_table(rows, methods)
+    for name, text in texts.items():
+        (out / name).write_text(text)
     plots(out, rows, methods)
-    print(summary_md)
-    print()
-    print(peer_md)
-    _ = table  # the tables above are Markdown
+    print("\n\n".join(texts.values()))
+
+
+def scaling_table(rows, methods) -> str:
+    """Per lattice size: each method's seconds, its ratio to one eigsh of the same pencil, and
+    its residual (✗ when it missed tol); then the log-log slopes fitted for n >= 1000."""
+    from ..cli import table
+    sc = [r for r in rows if r.family == "scaling"]
+    eig = {r.n: r.seconds for r in sc if r.method == "eigsh"}
+    shown = [m for m in methods if any(r.method == m for r in sc)]
+    lines = []
+    for n in sorted({r.n for r in sc}):
+        line = dict(n=n, eigsh_s=f"{eig[n]:.3g}" if n in eig else "")
+        for r in sc:
+            if r.n != n or r.method not in shown:
+                continue
+            if r.message.startswith("refused"):
+                line[r.method] = "refused"
+            elif not np.isfinite(r.seconds):
+                line[r.method] = "failed"
+            else:
+                mark = "" if r.success else " ✗"
+                line[r.method] = (f"{r.seconds:.3g} s ({r.seconds / eig[n]:.1f}×), res {r.residual:.0e}{mark}"
+                                  if n in eig else f"{r.seconds:.3g} s, res {r.residual:.0e}{mark}")
+        lines.append(line)
+    slopes = {m: _slope(sc, m) for m in ["eigsh", *shown]}
+    fitted = ", ".join(f"{m} {v:.2f}" for m, v in slopes.items() if np.isfinite(v))
+    legend = ("Seconds (ratio to one eigsh of the same pencil), residual; ✗: missed tol 1e-10; blank: "
+              "not run (the method failed, or took over a tenth of the budget, at a smaller size). "
+              "Slopes of log seconds against log n (n >= 1000, successful runs): "
+              + (fitted or "none (fewer than two such sizes)") + ".")
+    return table(lines, ["n", "eigsh_s", *shown]) + "\n\n" + legend
+
+
+def _slope(rows, method) -> float:
+    rs = sorted([r for r in rows if r.method == method and np.isfinite(r.seconds) and r.n >= 1000
+                 and (r.success or method == "eigsh")], key=lambda r: r.n)
+    if len(rs) < 2:
+        return np.nan
+    return float(np.polyfit(np.log([r.n for r in rs]), np.log([r.seconds for r in rs]), 1)[0])
 
 
 def peer_table(rows, methods) -> str:
@@ -377,12 +421,24 @@ def summary_table(rows, methods) -> str:
 
 
 def plots(out: Path, rows, methods):
+    """The work-precision, scaling and performance-profile plots of the suites that ran."""
+    from .. import plot  # noqa: F401  (selects the Agg backend before pyplot is imported)
+    colors = {m: f"C{i}" for i, m in enumerate([*methods, *BASELINES])}
+    wp = [r for r in rows if not r.polish and r.method in methods and r.family != "scaling"
+          and np.isfinite(r.seconds)]
+    if wp:
+        _work_precision(out, wp, methods, colors)
+    sc = [r for r in rows if r.family == "scaling" and np.isfinite(r.seconds)]
+    if sc:
+        _scaling_plot(out, sc, methods, colors)
+    if any(r.family in ("RANDEICP", "NEP") for r in rows):
+        _profile_plot(out, rows, methods, colors)
+
+
+def _work_precision(out, wp, methods, colors):
     import matplotlib.pyplot as plt
 
-    from ..plot import save_figure  # (importing plot also selects the Agg backend)
-    colors = {m: f"C{i}" for i, m in enumerate([*methods, *BASELINES])}
-    # work precision
-    wp = [r for r in rows if not r.polish and np.isfinite(r.seconds)]
+    from ..plot import save_figure
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, key, label in ((axes[0], "residual", "residual"), (axes[1], "lam_error", "eigenvalue error")):
         for m in methods:
@@ -399,25 +455,31 @@ def plots(out: Path, rows, methods):
     axes[0].legend()
     fig.suptitle("work-precision: tolerance 1e-4 … 1e-12, polish off")
     save_figure(fig, out / "work-precision.png")
-    # scaling
-    sc = [r for r in rows if r.family == "scaling" and np.isfinite(r.seconds)]
+
+
+def _scaling_plot(out, sc, methods, colors):
+    import matplotlib.pyplot as plt
+
+    from ..plot import save_figure
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for m in [*methods, "eigsh"]:
         rs = sorted([r for r in sc if r.method == m and (r.success or m == "eigsh")], key=lambda r: r.n)
         if len(rs) < 2:
             continue
-        n = np.array([r.n for r in rs], dtype=float)
-        t = np.array([r.seconds for r in rs])
-        fit = n >= 1000
-        slope = np.polyfit(np.log(n[fit]), np.log(t[fit]), 1)[0] if fit.sum() >= 2 else np.nan
-        ax.loglog(n, t, "o-", color=colors[m], label=f"{m} (slope {slope:.2f})")
+        ax.loglog([r.n for r in rs], [r.seconds for r in rs], "o-", color=colors[m],
+                  label=f"{m} (slope {_slope(sc, m):.2f})")
     ax.set_xlabel("unknowns n (lattice scenes)")
     ax.set_ylabel("seconds")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     ax.set_title("scaling: slope fitted for n >= 1000")
     save_figure(fig, out / "scaling.png")
-    # performance profile
+
+
+def _profile_plot(out, rows, methods, colors):
+    import matplotlib.pyplot as plt
+
+    from ..plot import save_figure
     prof = performance_profile(rows, methods)
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for m, (tau, rho) in prof.items():
