@@ -106,6 +106,9 @@ class MEiCP:
         self.free_idx = np.flatnonzero(self.free)
         self.comp_idx = np.flatnonzero(~self.free)
         self.name = name or f"MEiCP(n={self.n}, |F|={self.free_idx.size})"
+        #: the QuadraticMEiCP this is the 2n linearization of (set by QuadraticMEiCP.linear), so
+        #: that solve() can hand the quadratic form to the methods that take it natively
+        self.quadratic = None
 
     def __repr__(self) -> str:
         kind = "sparse" if self.is_sparse else "dense"
@@ -201,7 +204,9 @@ class QuadraticMEiCP:
             A2 = np.block([[-self.K, Z], [Z, eye]])
             B2 = np.block([[self.C, self.M], [eye, Z]])
         free2 = np.concatenate([self.free, np.ones(n, dtype=bool)])
-        return MEiCP(A2, B2, free2, name=f"{self.name} (2n linearization)")
+        linear = MEiCP(A2, B2, free2, name=f"{self.name} (2n linearization)")
+        linear.quadratic = self
+        return linear
 
     def linearized(self) -> MEiCP:
         """The 2n MEiCP(Ã, B̃, F ∪ {n, …, 2n−1}) of DESIGN.md §1."""

@@ -32,12 +32,14 @@ def choose(problem: MEiCP, quadratic: bool = False) -> tuple[str, str]:
     """The method `auto` picks for this problem, and why."""
     avail = registry.all_methods()
     nc = problem.comp_idx.size
+    if nc == 0 and not quadratic:
+        return "eig", "no complementarity dofs: a generalized eigenproblem"
+    if nc <= AUTO_ENUMERATE_MAX_C and problem.n <= AUTO_ENUMERATE_MAX_N:
+        return "enumerate", f"small (n = {problem.n}, |C| = {nc}): exact enumeration of the 2^{nc} faces"
     if quadratic and "ipopt" in avail:
         return "ipopt", "a quadratic problem: the NLP formulation takes it directly"
     if nc == 0:
         return "eig", "no complementarity dofs: a generalized eigenproblem"
-    if nc <= AUTO_ENUMERATE_MAX_C and problem.n <= AUTO_ENUMERATE_MAX_N:
-        return "enumerate", f"small (n = {problem.n}, |C| = {nc}): exact enumeration of the 2^{nc} faces"
     if problem.is_symmetric and problem.B_is_spd:
         return "spg", "symmetric A, B positive definite: spectral projected gradient + face polish"
     if "ipopt" in avail:
@@ -92,13 +94,15 @@ def solve(problem: MEiCP, method: str = "auto", tol: float = 1e-10, x0=None, max
 
     A QuadraticMEiCP goes natively to methods that take it ("ipopt") and as its 2n
     linearization to the others; either way it is judged on the linearization and the
-    Solution's x is z = (v, λv).
+    Solution's x is z = (v, λv). The same holds for a 2n linearization that knows its quadratic
+    form (``problem.quadratic``, as for a visco-elastic scene's ``problem()``).
 
     ``blas_threads`` caps the BLAS threads during the solve (None: leave them as they are). The
     default is 1: the work is sparse products, vector operations and small dense eigensolves,
     where threads gain little, and on a shared machine OpenBLAS threads made them 10–100× slower.
     """
-    quadratic = problem if isinstance(problem, QuadraticMEiCP) else None
+    # a QuadraticMEiCP, or the 2n linearization of one (a visco-elastic scene's problem())
+    quadratic = problem if isinstance(problem, QuadraticMEiCP) else getattr(problem, "quadratic", None)
     linear = quadratic.linearized() if quadratic is not None else problem
     if quadratic is not None and x0 is not None:
         x0 = quadratic.lift(0.0, x0) if np.asarray(x0).size == quadratic.n else x0

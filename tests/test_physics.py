@@ -435,3 +435,19 @@ def test_direct_nlp_finds_the_growing_visco_elastic_mode_of_the_default_scene():
     viscous = meicp.solve(meicp.scenes.build("layer-in-matrix", shortening=0.06).problem())
     assert sol.success and viscous.success and sol.lam > 0 and viscous.lam > 0
     assert np.isfinite(scene.growth_rate(sol))
+
+
+def test_visco_elastic_scene_problem_is_solved_through_its_quadratic_form():
+    """A visco-elastic scene's problem() is a 2n linearization that knows its quadratic form:
+    solve() hands that to ipopt (with its predictor), which finds the largest λ that exact
+    enumeration finds. On the 2n form alone ipopt ended at λ = −0.263 (a valid but smaller
+    solution), calling the unstable scene stable."""
+    sc = meicp.scenes.build("lattice", nx=12, ny=2, shortening=0.4, lid=False, regime="visco-elastic")
+    p = sc.problem()
+    assert p.quadratic is not None and p.quadratic.linearized() is p
+    exact = meicp.solve(p, method="enumerate")
+    for method in ("auto", "ipopt"):
+        sol = meicp.solve(p, method=method)
+        assert sol.success and sol.x.size == p.n
+        assert sol.lam == pytest.approx(exact.lam, rel=1e-9) and exact.lam > 0
+    assert physics.largest_growth(sc).lam == pytest.approx(exact.lam, rel=1e-9)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..problem import MEiCP, MEiCPError
+from ..problem import MEiCP, MEiCPError, QuadraticMEiCP
 
 REGIMES = ("elastic", "viscous", "visco-elastic")
 FIXED, FREE, CONTACT = 0, 1, 2
@@ -134,10 +134,9 @@ def canonical_problem(regime: str, boundary: Boundary, K, mass=None, viscosity=N
         return MEiCP(-Kr, Cr, free, name=name)
     if mass is None:
         raise MEiCPError("the visco-elastic regime needs the mass matrix.")
-    Mr = boundary.reduce(mass)
-    nk = boundary.n_kept
-    eye = sp.identity(nk, format="csr")
-    A2 = sp.block_diag([-Kr, eye], format="csr")
-    B2 = sp.block_array([[Cr, Mr], [eye, None]], format="csr")
-    free2 = np.concatenate([free, np.ones(nk, dtype=bool)])
-    return MEiCP(A2, B2, free2, name=name)
+    # the 2n linearization of (λ²M + λC + K)v = w, remembering its quadratic form (solve() gives
+    # that to the methods that take it natively)
+    linear = QuadraticMEiCP(boundary.reduce(mass), Cr, Kr, free, name=name).linearized()
+    if name is not None:
+        linear.name = name
+    return linear
