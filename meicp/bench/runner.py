@@ -146,15 +146,16 @@ def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on:
     except Exception as exc:  # a back-end's crash is a result too: recorded, the run goes on
         row.message = f"failed: {type(exc).__name__}: {exc}"[:200]
         return row, None
-    # the reference: the same pair polished further (one face at 10⁵ unknowns and up, where a
-    # face eigensolve costs what the whole solve did)
-    ref = polish(p, sol.lam, sol.x, max_faces=1 if p.n >= 100_000 else 16)
+    # the reference: the same pair polished further (one face from 10⁵ unknowns, where a face
+    # eigensolve costs what the whole solve did; none from 5·10⁵, where it costs minutes)
+    ref = None if p.n >= 500_000 else polish(p, sol.lam, sol.x, max_faces=1 if p.n >= 100_000 else 16)
     lam_ref = ref[0] if ref is not None else sol.lam
     row.seconds, row.repeats = seconds, repeats
     row.setup_seconds = float(sol.info.get("setup_seconds", float("nan")))
     row.iterations, row.residual, row.success = sol.nit, sol.residual, sol.success
     row.lam, row.lam_ref = sol.lam - inst.shift, lam_ref - inst.shift
-    row.lam_error = abs(sol.lam - lam_ref) / max(1.0, abs(lam_ref))
+    row.lam_error = (abs(sol.lam - lam_ref) / max(1.0, abs(lam_ref)) if p.n < 500_000
+                     else float("nan"))
     row.message = sol.message[:160]
     return row, sol.x
 
@@ -218,7 +219,7 @@ def machine() -> dict:
 
 # -- the whole run ------------------------------------------------------------------------
 def run(methods=None, suites=("peer", "scenes", "stress", "scaling"), quick=False, out="meicp-bench",
-        repeats=None, progress=True):
+        repeats=None, progress=True, max_n=None):
     from tqdm import tqdm
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -257,19 +258,20 @@ def run(methods=None, suites=("peer", "scenes", "stress", "scaling"), quick=Fals
                     xs[f"x{len(rows)}"] = x
                 rows.append(row)
     if "scaling" in suites:
-        run_scaling(methods, quick, progress, rows, xs)
+        run_scaling(methods, quick, progress, rows, xs, max_n)
     write(out, rows, xs, methods)
     return rows
 
 
-def run_scaling(methods, quick, progress, rows, xs):
+def run_scaling(methods, quick, progress, rows, xs, max_n=None):
     """Seconds against n on lattice scenes. The sizes grow tenfold and no method is cheaper than
     linear in n, so a method goes on to the next size only while its time at this one is under
     a tenth of the budget (and it succeeded). Rows are appended to ``rows``, x's to ``xs``."""
     from tqdm import tqdm
     budget = 10.0 if quick else 120.0
     active = set(methods) | {"eigsh"}
-    for nx, ny in tqdm(scaling_sizes(quick), desc="scaling", disable=not progress):
+    sizes = [(nx, ny) for nx, ny in scaling_sizes(quick) if max_n is None or 2 * nx * ny <= max_n]
+    for nx, ny in tqdm(sizes, desc="scaling", disable=not progress):
         p = scenes.build("lattice", nx=nx, ny=ny).problem()
         inst = Instance(f"lattice {nx}x{ny}", "scaling", p)
         big = p.n >= 100_000
@@ -507,6 +509,8 @@ def add_arguments(ap):
     ap.add_argument("--methods", nargs="+", default=None, help="default: every registered method")
     ap.add_argument("--out", default="meicp-bench", help="output folder (default: meicp-bench)")
     ap.add_argument("--repeats", type=int, default=None, help="default: 3 (1 with --quick)")
+    ap.add_argument("--max-n", type=int, default=None,
+                    help="scaling suite: largest lattice size in unknowns (default: 10⁶)")
 
 
 def run_from_args(args):
@@ -515,7 +519,9 @@ def run_from_args(args):
     if unknown:
         raise MEiCPError(f"unknown method(s) {', '.join(sorted(unknown))}: choose from "
                          f"{', '.join(registered_methods())}.")
-    run(args.methods, suites, args.quick, args.out, args.repeats)
+    if args.max_n is not None and args.max_n < 1:
+        raise MEiCPError(f"--max-n must be a positive number of unknowns, got {args.max_n}.")
+    run(args.methods, suites, args.quick, args.out, args.repeats, max_n=args.max_n)
     return 0
 
 
