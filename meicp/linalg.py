@@ -150,12 +150,44 @@ def largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | Non
     raise np.linalg.LinAlgError("could not place a shift above the largest eigenvalue")
 
 
-def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3):
+#: Symmetric pencils at least this large, given a start vector, take inverse iteration at σ
+#: instead of ARPACK: in the dense spectrum of a 10⁶-unknown lattice (relative gaps ~1e-6)
+#: ARPACK's k-vector shift-invert ran for over ten minutes where a few solves suffice.
+INVERSE_ITERATION_MIN = 200_000
+
+
+def inverse_iteration(A, B, sigma: float, x0, *, tol: float = 1e-14, shifts: int = 3,
+                      steps: int = 12):
+    """The eigenpair of the symmetric pencil (A, B) that x0 approximates, by inverse iteration:
+    three steps x ← (A − σB)⁻¹Bx at σ, then σ moves to the Rayleigh quotient (one new
+    factorisation) and the steps go on until ‖Ax − λBx‖∞ / (‖A‖₁ + |λ|‖B‖₁) <= tol; at most
+    ``shifts`` factorisations. Each step divides the error by |λ₁ − σ| / |λ₂ − σ|, small once σ
+    is the Rayleigh quotient of a good vector. Returns [(λ, unit x)]."""
+    A, B = sp.csc_matrix(A), sp.csc_matrix(B)
+    scale = float(abs(A).max() / max(abs(B).max(), 1e-300))
+    norm_A, norm_B = spla.norm(A, 1), spla.norm(B, 1)
+    x = unit(x0)
+    lam = float(sigma)
+    for k in range(shifts):
+        _, factor = _shifted_factor(A, B, lam, scale)
+        for step in range(3 if k == 0 else steps):
+            x = unit(factor.solve(B @ x))
+            Bx = B @ x
+            lam = float(x @ (A @ x)) / float(x @ Bx)
+            if np.abs(A @ x - lam * Bx).max() <= tol * (norm_A + abs(lam) * norm_B):
+                return [(lam, x)]
+    return [(lam, x)]
+
+
+def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3, x0=None):
     """The (up to) k eigenpairs of (A, B) nearest σ, nearest first, as [(λ, unit x), ...].
 
     Dense LAPACK for small pencils, shift-invert at σ (eigsh, or eigs when nonsymmetric) for large
-    sparse ones. Real eigenpairs only for nonsymmetric pencils."""
+    sparse ones; for very large symmetric ones with a start ``x0``, the one pair that inverse
+    iteration from x0 finds. Real eigenpairs only for nonsymmetric pencils."""
     n = A.shape[0]
+    if symmetric and x0 is not None and n >= INVERSE_ITERATION_MIN and sp.issparse(A) and np.any(x0):
+        return inverse_iteration(A, B, sigma, x0)
     if not sparse_path(A, B) or n <= k + 2:
         Ad, Bd = dense(A), dense(B)
         if symmetric:  # all eigenvalues, then eigenvectors only for the k nearest σ

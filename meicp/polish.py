@@ -83,7 +83,7 @@ def _active_set(problem, lam0, x, support, scale, max_rounds, seen, deadline=Non
             break
         # the few face eigenpairs nearest λ: the nearest exact one if any (a wrong support or a
         # near-degenerate λ can put it second), else the nearest, to update the support from
-        pairs = eigpairs_near(AJ, BJ, lam0, symmetric=symmetric, k=6)
+        pairs = eigpairs_near(AJ, BJ, lam0, symmetric=symmetric, k=6, x0=x_cur[J])
         cands = []
         for lam_c, xJ in pairs + _cluster_projection(pairs, BJ, x_cur[J], problem):
             x_c = np.zeros(problem.n)

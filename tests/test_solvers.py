@@ -218,3 +218,18 @@ def test_sparse_and_dense_input_give_the_same_answer():
     q = MEiCP(sp.csr_matrix(p.A), sp.csr_matrix(p.B), p.free)
     a, b = meicp.solve(p, method="spg"), meicp.solve(q, method="spg")
     assert a.lam == pytest.approx(b.lam, rel=1e-12)
+
+
+def test_large_face_path_inverse_iteration_agrees_with_arpack(monkeypatch):
+    """The face solve used from INVERSE_ITERATION_MIN unknowns (inverse iteration from the
+    iterate, the shift moved to its Rayleigh quotient) gives the pair ARPACK's shift-invert gives."""
+    import meicp.linalg as linalg
+    from meicp.formulations import spg
+    p = scenes.build("lattice", nx=40, ny=20).problem()
+    raw = spg.run(p, tol=1e-5)
+    lam_arpack, x_arpack, _ = polish(p, raw.lam, raw.x)
+    monkeypatch.setattr(linalg, "INVERSE_ITERATION_MIN", 0)
+    lam_inv, x_inv, _ = polish(p, raw.lam, raw.x)
+    assert meicp.residual(p, lam_inv, x_inv) <= 1e-13
+    assert lam_inv == pytest.approx(lam_arpack, rel=1e-10)
+    assert abs(x_inv @ x_arpack) == pytest.approx(1.0, abs=1e-8)
