@@ -4,7 +4,8 @@ A solution with support S ⊆ C is an eigenpair of the face pencil (A_JJ, B_JJ),
 x_S > 0 and w_{C∖S} ≥ 0. From an approximate (λ, x):
   1. guess S = {i ∈ C : x̂_i·s > ŵ_i}, s = ‖A‖₁ + |λ|‖B‖₁ (the larger of the two, in one unit);
   2. solve the face eigenproblem for the few eigenpairs nearest the input λ and take the nearest
-     exact one (residual < EXACT) if there is one, else the nearest (dense LAPACK for small faces, shift-invert at λ for large ones: about the
+     exact one (residual < EXACT) if there is one, else the nearest (dense LAPACK for small faces,
+     shift-invert at λ for large ones, inverse iteration from x for very large ones: about the
      cost of one eigsh);
   3. if some x_S < 0, drop those indices; if some w_{C∖S} < 0, add them; repeat from 2.
 For a multiple eigenvalue the projection of x onto its eigenspace is a candidate too (LAPACK's
