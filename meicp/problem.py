@@ -152,6 +152,30 @@ class MEiCP:
     def w(self, lam: float, x: np.ndarray) -> np.ndarray:
         return lam * (self.B @ x) - self.A @ x
 
+    def project(self, x) -> np.ndarray:
+        """x projected on the cone {x_C >= 0} (a copy)."""
+        y = np.array(x, dtype=np.float64)
+        y[self.comp_idx] = np.maximum(y[self.comp_idx], 0.0)
+        return y
+
+    def rayleigh(self, x) -> float:
+        """xᵀAx / xᵀBx (−inf when xᵀBx <= 0)."""
+        q = float(x @ (self.B @ x))
+        return float(x @ (self.A @ x)) / q if q > 0 else -np.inf
+
+    def start_on_cone(self, x0, v) -> tuple[np.ndarray | None, str]:
+        """The start of a method on the cone: x0 projected when that is nonzero, else the better
+        (larger Rayleigh quotient) of ±v projected, v typically the top eigenvector of (A, B);
+        (None, "") when all of those vanish."""
+        if x0 is not None:
+            x = self.project(x0)
+            if np.any(x):
+                return x, "x0"
+        cands = [c for c in (self.project(v), self.project(-v)) if np.any(c)] if v is not None else []
+        if not cands:
+            return None, ""
+        return max(cands, key=self.rayleigh), "projected top eigenvector"
+
     def face(self, support: np.ndarray):
         """(A_JJ, B_JJ, J) on J = F ∪ support, support a subset of C."""
         J = np.union1d(self.free_idx, np.asarray(support, dtype=np.int64))

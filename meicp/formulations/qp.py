@@ -255,27 +255,6 @@ class ClarabelStep(QPStep):
         return np.asarray(sol.x, dtype=np.float64), int(sol.iterations)
 
 
-def _project(problem: MEiCP, x) -> np.ndarray:
-    y = np.array(x, dtype=np.float64)
-    y[problem.comp_idx] = np.maximum(y[problem.comp_idx], 0.0)
-    return y
-
-
-def _rayleigh(problem: MEiCP, x) -> float:
-    return float(x @ (problem.A @ x)) / float(x @ (problem.B @ x))
-
-
-def start_point(problem: MEiCP, x0, v_max) -> tuple[np.ndarray, str]:
-    """x0 projected on the cone, else the better (larger Rayleigh quotient) of the projected
-    ±v_max, v_max the top eigenvector of (A, B)."""
-    if x0 is not None:
-        x = _project(problem, x0)
-        if np.any(x):
-            return x, "x0"
-    cands = [c for c in (_project(problem, v_max), _project(problem, -v_max)) if np.any(c)]
-    return max(cands, key=lambda c: _rayleigh(problem, c)), "projected top eigenvector"
-
-
 def best_on_segment(problem: MEiCP, x: np.ndarray, d: np.ndarray) -> float:
     """argmax of R(x + t·d), t ∈ [1, t_max], with x + t·d on the cone for t ≤ t_max.
 
@@ -315,7 +294,7 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
     maxiter = 1000 if maxiter is None else int(maxiter)
     lam_max, v_max, eig = largest_eigpair(problem.A, problem.B)
     eig_seconds = CLOCK() - c0
-    x, how = start_point(problem, x0, v_max)
+    x, how = problem.start_on_cone(x0, v_max)
     x /= np.linalg.norm(x)
     data = shifted_qp(problem, lam_max, margin, theta)
     deadline = None if time_limit is None else t0 + time_limit
@@ -326,7 +305,7 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
         return step
 
     steps = [new_step(data)]
-    lam = _rayleigh(problem, x)
+    lam = problem.rayleigh(x)
     res = residual(problem, lam, x)
     sigma = data.shift(lam)
     history = [(lam, res, sigma)]
@@ -358,9 +337,9 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
             x_new = x + best_on_segment(problem, x, d) * d
         else:
             x_new = x_plus
-        x_new = _project(problem, x_new)           # rounding at a boundary hit
+        x_new = problem.project(x_new)           # rounding at a boundary hit
         x = x_new / np.linalg.norm(x_new)
-        lam_new = _rayleigh(problem, x)
+        lam_new = problem.rayleigh(x)
         res = residual(problem, lam_new, x)
         scale = problem.norm_A + abs(lam_new) * problem.norm_B
         calm = calm + 1 if lam_new - lam <= STALL_EPS * scale else 0

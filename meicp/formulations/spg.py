@@ -28,31 +28,14 @@ def _check(problem: MEiCP) -> None:
     problem.require_symmetric_spd("spg")
 
 
-def _project(problem: MEiCP, x):
-    y = np.array(x, dtype=np.float64)
-    c = problem.comp_idx
-    y[c] = np.maximum(y[c], 0.0)
-    return y
-
-
-def _rayleigh(problem, x):
-    bx = problem.B @ x
-    q = x @ bx
-    return (x @ (problem.A @ x)) / q if q > 0 else -np.inf
-
-
 def initial_point(problem: MEiCP, x0=None, start: str = "eig"):
     """The start on the cone: x0 projected, else the projected top eigenvector of (A, B)
     ("eig", the better of ±v) or x_C = 1, x_F = 0 ("ones")."""
-    if x0 is not None:
-        x = _project(problem, x0)
-        if np.any(x):
-            return x, "x0"
-    if start == "eig":
-        _, v, _ = largest_eigpair(problem.A, problem.B)
-        cands = [c for c in (_project(problem, v), _project(problem, -v)) if np.any(c)]
-        if cands:
-            return max(cands, key=lambda c: _rayleigh(problem, c)), "projected top eigenvector"
+    x, how = problem.start_on_cone(x0, None)
+    if x is None and start == "eig":   # the eigensolve only when x0 gives no start
+        x, how = problem.start_on_cone(None, largest_eigpair(problem.A, problem.B)[1])
+    if x is not None:
+        return x, how
     x = np.zeros(problem.n)
     x[problem.comp_idx] = 1.0
     if not np.any(x):
