@@ -14,13 +14,12 @@ the report's figures were taken with OPENBLAS_NUM_THREADS=1).
 from __future__ import annotations
 
 import argparse
-import itertools
 import time
 
 import numpy as np
-import scipy.linalg as sla
 
 from .. import physics
+from ..formulations.enumerate import all_solutions
 from ..scenes import build
 from ..solve import solve
 
@@ -116,35 +115,6 @@ def starts(shortenings=(0.0, 0.03, 0.045, 0.0475, 0.05, 0.06, 0.08, 0.1, 0.15, 0
                   "largest_growth (both)", "is best", f"best of all and {random} random starts"], out)
 
 
-def _largest_by_faces(p, tol=1e-9):
-    """The largest λ by visiting every face (dense, from each face's top eigenvalue down)."""
-    A, B = p.A.toarray(), p.B.toarray()
-    F, C = p.free_idx, p.comp_idx
-    scale = p.norm_A + p.norm_B
-    best = -np.inf
-    for size in range(C.size + 1):
-        for S in itertools.combinations(C.tolist(), size):
-            S = np.array(S, dtype=np.int64)
-            J = np.union1d(F, S)
-            rest = np.setdiff1d(C, S)
-            vals, vecs = sla.eigh(A[np.ix_(J, J)], B[np.ix_(J, J)])
-            pos = np.searchsorted(J, S)
-            for k in range(len(vals) - 1, -1, -1):
-                lam = vals[k]
-                if lam <= best:
-                    break
-                v = vecs[:, k] / np.linalg.norm(vecs[:, k])
-                if S.size:
-                    v = -v if v[pos].sum() < 0 else v
-                    if v[pos].min() <= 1e-12:
-                        continue
-                w_rest = lam * (B[np.ix_(rest, J)] @ v) - A[np.ix_(rest, J)] @ v
-                if w_rest.size == 0 or w_rest.min() >= -tol * scale * (1 + abs(lam)):
-                    best = lam
-                    break
-    return best
-
-
 def exact(copies=(dict(nx=6, rows_below=3, rows_above=3), dict(nx=8, rows_below=3, rows_above=3)),
           shortenings=(0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4)):
     out = []
@@ -152,7 +122,8 @@ def exact(copies=(dict(nx=6, rows_below=3, rows_above=3), dict(nx=8, rows_below=
         for s in shortenings:
             p = build("layer-in-matrix", shortening=s, **kw).problem()
             t = time.perf_counter()
-            ex = _largest_by_faces(p)
+            sols = all_solutions(p, max_flops=np.inf)   # every face: over solve()'s budget
+            ex = sols[-1][0] if sols else -np.inf
             te = time.perf_counter() - t
             d = solve(p)
             same = d.lam >= ex - 1e-9 * max(1.0, abs(ex))

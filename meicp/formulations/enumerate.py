@@ -22,7 +22,7 @@ MAX_N = 1500
 MAX_FLOPS = 1e10
 
 
-def _check(problem: MEiCP) -> None:
+def _check(problem: MEiCP, max_flops: float = MAX_FLOPS) -> None:
     nc = problem.comp_idx.size
     if nc > MAX_C:
         raise MEiCPError(f"enumerate visits 2^|C| faces and |C| = {nc} > {MAX_C}: "
@@ -31,17 +31,18 @@ def _check(problem: MEiCP) -> None:
         raise MEiCPError(f"enumerate solves dense face eigenproblems and n = {problem.n} > {MAX_N}: "
                          "use 'spg' or 'ipopt'.")
     flops = 2.0 ** nc * 10.0 * problem.n ** 3
-    if flops > MAX_FLOPS:
+    if flops > max_flops:
         raise MEiCPError(f"enumerate would solve 2^{nc} dense face eigenproblems of up to {problem.n} "
-                         f"unknowns (about {flops:.0e} flops, over the {MAX_FLOPS:.0e} budget): "
+                         f"unknowns (about {flops:.0e} flops, over the {max_flops:.0e} budget): "
                          "use 'spg' or 'ipopt'.")
 
 
-def all_solutions(problem: MEiCP, accept: float = 1e-9):
+def all_solutions(problem: MEiCP, accept: float = 1e-9, max_flops: float = MAX_FLOPS):
     """Every solution (λ, x), ‖x‖ = 1, found face by face; residual <= ``accept`` each.
 
-    All eigenpairs of a face are screened at once (dense products, no per-pair Python work)."""
-    _check(problem)
+    All eigenpairs of a face are screened at once (dense products, no per-pair Python work).
+    ``max_flops`` raises the work budget (the benchmarks' exact checks wait longer than solve)."""
+    _check(problem, max_flops)
     return _unique(_faces(problem, accept))
 
 
