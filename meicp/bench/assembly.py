@@ -14,22 +14,16 @@ their index arrays).
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from ..assembly import BondGraph, bonds, jittered_lattice, mass_matrix, pair_constants
+from . import timed
 
 
 def _median_time(fn, repeats):
-    fn()  # warm-up: first-touch page faults and caches
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times))
+    return timed(fn, repeats)[0]
 
 
 def run(sizes=(10_000, 100_000, 1_000_000), repeats=3, radius=1.5):

@@ -30,6 +30,7 @@ from .. import peer, scenes
 from ..linalg import is_spd, largest_eigpair
 from ..problem import MEiCP, MEiCPError, QuadraticMEiCP
 from ..solve import solve
+from . import timed
 
 
 @dataclass
@@ -114,17 +115,6 @@ def method_spec(spec: str) -> tuple[str, dict]:
 CLOCKS = {"wall": time.perf_counter, "process": time.process_time}
 
 
-def median_time(fn, repeats: int, clock=time.perf_counter):
-    """(median seconds of `repeats` calls after one warm-up call, last result)."""
-    result = fn()
-    times = []
-    for _ in range(repeats):
-        t = clock()
-        result = fn()
-        times.append(clock() - t)
-    return float(np.median(times)), result
-
-
 def run(methods, specs, repeats=3, tol=1e-10, starts=1, clock="wall", **options):
     tick = CLOCKS[clock]
     rows = []
@@ -132,7 +122,7 @@ def run(methods, specs, repeats=3, tol=1e-10, starts=1, clock="wall", **options)
         inst = instance(spec)
         p = inst.problem
         pencil = reference_pencil(p)
-        t_eig = median_time(lambda: largest_eigpair(*pencil), repeats, tick)[0] if pencil else np.nan
+        t_eig = timed(lambda: largest_eigpair(*pencil), repeats, clock=tick)[0] if pencil else np.nan
         t_first = None
         for m in methods:
             name, own = method_spec(m)
@@ -143,7 +133,7 @@ def run(methods, specs, repeats=3, tol=1e-10, starts=1, clock="wall", **options)
                                    **options, **own))
                 return calls[-1]
             try:
-                t, sol = median_time(call, repeats, tick)
+                t, sol = timed(call, repeats, clock=tick)
             except MEiCPError as exc:
                 rows.append(dict(instance=inst.name, n=p.n, method=m, message=str(exc)))
                 continue

@@ -38,10 +38,10 @@ import scipy.sparse as sp
 from .. import peer, scenes
 from ..linalg import dense, largest_eigpair
 from ..polish import polish
-from ..problem import MEiCP, MEiCPError, residual
+from ..problem import MEiCP, MEiCPError
 from ..solve import methods as registered_methods
 from ..solve import solve
-from . import stress
+from . import stress, timed
 
 SHIFT_SECONDS = 0.01   # shift of the shifted geometric mean of times
 BASELINES = ("eigsh", "eigh")
@@ -120,19 +120,7 @@ def scaling_sizes(quick: bool):
     return sides
 
 
-# -- timing ------------------------------------------------------------------------------
-def timed(fn, repeats: int, warmup: bool = True):
-    """(median seconds over `repeats` calls after an optional warm-up call, last result)."""
-    if warmup:
-        result = fn()
-    times = []
-    for _ in range(max(repeats, 1)):
-        t = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times)), result
-
-
+# -- one run -----------------------------------------------------------------------------
 def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on: bool = True,
                time_limit: float | None = None, warmup: bool = True) -> tuple[Row, np.ndarray | None]:
     p = inst.problem
@@ -148,14 +136,14 @@ def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on:
         return row, None
     # the reference: the same pair polished further (one face from 10⁵ unknowns, where a face
     # eigensolve costs what the whole solve did; none from 5·10⁵, where it costs minutes)
-    ref = None if p.n >= 500_000 else polish(p, sol.lam, sol.x, max_faces=1 if p.n >= 100_000 else 16)
+    has_ref = p.n < 500_000
+    ref = polish(p, sol.lam, sol.x, max_faces=1 if p.n >= 100_000 else 16) if has_ref else None
     lam_ref = ref[0] if ref is not None else sol.lam
     row.seconds, row.repeats = seconds, repeats
     row.setup_seconds = float(sol.info.get("setup_seconds", float("nan")))
     row.iterations, row.residual, row.success = sol.nit, sol.residual, sol.success
     row.lam, row.lam_ref = sol.lam - inst.shift, lam_ref - inst.shift
-    row.lam_error = (abs(sol.lam - lam_ref) / max(1.0, abs(lam_ref)) if p.n < 500_000
-                     else float("nan"))
+    row.lam_error = abs(sol.lam - lam_ref) / max(1.0, abs(lam_ref)) if has_ref else float("nan")
     row.message = sol.message[:160]
     return row, sol.x
 
@@ -287,11 +275,9 @@ def run_scaling(methods, quick, progress, rows, xs, max_n=None):
             rows.append(row)
             if not row.success and m != "eigsh" or row.seconds > budget / 10:
                 active.discard(m)
-    return rows
 
 
 def write(out: Path, rows, xs, methods):
-    from ..cli import table
     data = [asdict(r) for r in rows]
     with open(out / "results.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=COLUMNS)
