@@ -88,6 +88,11 @@ def _is_symmetric(M, norm1: float) -> bool:
     return asym <= 1e-12 * max(norm1, np.finfo(float).tiny)
 
 
+def is_symmetric(M) -> bool:
+    """M symmetric to 1e-12 relative to ‖M‖₁ (the test MEiCP.is_symmetric applies to A and B)."""
+    return _is_symmetric(M, matrix_norm1(M))
+
+
 class MEiCP:
     """MEiCP(A, B, free): find λ and x ≠ 0 with w = λBx − Ax, w_F = 0, 0 ≤ x_C ⟂ w_C ≥ 0.
 

@@ -28,7 +28,7 @@ import scipy.sparse as sp
 
 from .. import peer, scenes
 from ..linalg import is_spd, largest_eigpair
-from ..problem import MEiCP, MEiCPError, QuadraticMEiCP
+from ..problem import MEiCP, MEiCPError, QuadraticMEiCP, is_symmetric
 from ..solve import solve
 from . import timed
 
@@ -93,7 +93,7 @@ def reference_pencil(problem):
         A, B = -problem.K, problem.M
     else:
         A, B = problem.A, problem.B
-    if not MEiCP(A, B).is_symmetric:
+    if not (is_symmetric(A) and is_symmetric(B)):
         A, B = (A + A.T) * 0.5, (B + B.T) * 0.5
     return (A, B) if is_spd(B) else None
 

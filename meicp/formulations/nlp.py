@@ -30,7 +30,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..linalg import dense, is_spd, largest_eigpair
-from ..problem import MEiCP, MEiCPError, QuadraticMEiCP, matrix_norm1, residual
+from ..problem import MEiCP, MEiCPError, QuadraticMEiCP, is_symmetric, matrix_norm1, residual
 from ..registry import Raw, register
 
 FORMS = ("auto", "rayleigh", "gap", "fb")
@@ -513,7 +513,7 @@ def _predictor_problem(problem):
     """
     if isinstance(problem, QuadraticMEiCP):
         M, C, K = problem.M, problem.C, problem.K
-        if not (all(_symmetric(P) for P in (M, C, K)) and is_spd(M)):
+        if not (all(is_symmetric(P) for P in (M, C, K)) and is_spd(M)):
             return None
         if not is_spd(-K):
             # the viscous relative (λC + K)v = w: a growing mode of one is a growing mode of the
@@ -548,10 +548,6 @@ def _lift_viscous(problem, v):
     if out is None or residual(lin, out[0], out[1]) > EXACT:
         return None
     return out[0], out[1]
-
-
-def _symmetric(M) -> bool:
-    return MEiCP(M, M).is_symmetric
 
 
 def _options(problem, form, lam_min, lam_max, predictor):
