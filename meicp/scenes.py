@@ -17,9 +17,8 @@ import numpy as np
 
 from .assembly import (MATERIAL_A, MATERIAL_B, REGIMES, BondGraph, Boundary, bonds, canonical_problem,
                        dof, in_range_pairs, lattice, layer_in_matrix, mass_matrix, pair_constants,
-                       point_masses, random_points, two_layers)
+                       point_masses, quadratic_problem, random_points, two_layers)
 from . import physics
-from .linalg import is_spd
 from .problem import MEiCP, MEiCPError, QuadraticMEiCP, Solution
 
 
@@ -147,14 +146,8 @@ class Scene:
         eliminated: QuadraticMEiCP(M_r, C_r, K_r, free), reduced like ``problem()``. Its 2n
         linearization is ``problem("visco-elastic")``; both are judged by the same residual."""
         if "_quadratic" not in self.__dict__:
-            b = self.boundary
-            viscosity = b.reduce(self.viscosity)
-            if not is_spd(viscosity):  # as problem("visco-elastic") checks it
-                raise MEiCPError("the viscosity matrix is not positive definite on the kept dofs: fix "
-                                 "enough dofs to remove rigid motions and make sure every point is in a "
-                                 "rigid bond network with positive viscosities.")
-            self.__dict__["_quadratic"] = QuadraticMEiCP(
-                b.reduce(self.mass), viscosity, b.reduce(self.stiffness), b.free_reduced,
+            self.__dict__["_quadratic"] = quadratic_problem(
+                self.boundary, self.stiffness, self.mass, self.viscosity,
                 name=f"{self.name} (visco-elastic, quadratic)")
         return self.__dict__["_quadratic"]
 

@@ -106,6 +106,11 @@ def _require_spd_on_kept(M, what: str, hint: str):
         raise MEiCPError(f"the {what} matrix is not positive definite on the kept dofs: {hint}")
 
 
+#: what to fix when a viscous regime's viscosity matrix is singular on the kept dofs
+_VISCOSITY_HINT = ("fix enough dofs to remove rigid motions and make sure every point is in a rigid "
+                   "bond network with positive viscosities (no floating points or mechanisms).")
+
+
 def canonical_problem(regime: str, boundary: Boundary, K, mass=None, viscosity=None,
                       name: str | None = None, check: bool = True) -> MEiCP:
     """The canonical MEiCP of a regime, fixed dofs eliminated (see the module table).
@@ -117,26 +122,35 @@ def canonical_problem(regime: str, boundary: Boundary, K, mass=None, viscosity=N
     """
     if regime not in REGIMES:
         raise MEiCPError(f"unknown regime {regime!r}: choose one of {', '.join(REGIMES)}.")
-    Kr = boundary.reduce(K)
-    free = boundary.free_reduced
     if regime == "elastic":
         if mass is None:
             raise MEiCPError("the elastic regime needs the mass matrix.")
-        return MEiCP(-Kr, boundary.reduce(mass), free, name=name)
+        return MEiCP(-boundary.reduce(K), boundary.reduce(mass), boundary.free_reduced, name=name)
     if viscosity is None:
         raise MEiCPError(f"the {regime} regime needs the viscosity matrix.")
-    Cr = boundary.reduce(viscosity)
-    if check:
-        _require_spd_on_kept(Cr, "viscosity",
-                             "fix enough dofs to remove rigid motions and make sure every point is in a "
-                             "rigid bond network (no floating points or mechanisms).")
     if regime == "viscous":
-        return MEiCP(-Kr, Cr, free, name=name)
-    if mass is None:
-        raise MEiCPError("the visco-elastic regime needs the mass matrix.")
+        Cr = boundary.reduce(viscosity)
+        if check:
+            _require_spd_on_kept(Cr, "viscosity", _VISCOSITY_HINT)
+        return MEiCP(-boundary.reduce(K), Cr, boundary.free_reduced, name=name)
     # the 2n linearization of (λ²M + λC + K)v = w, remembering its quadratic form (solve() gives
     # that to the methods that take it natively)
-    linear = QuadraticMEiCP(boundary.reduce(mass), Cr, Kr, free, name=name).linearized()
+    linear = quadratic_problem(boundary, K, mass, viscosity, name=name, check=check).linearized()
     if name is not None:
         linear.name = name
     return linear
+
+
+def quadratic_problem(boundary: Boundary, K, mass, viscosity, name: str | None = None,
+                      check: bool = True) -> QuadraticMEiCP:
+    """The visco-elastic problem (λ²M + λC + K)v = w in its direct quadratic form, fixed dofs
+    eliminated: QuadraticMEiCP(M_r, C_r, K_r, free); with ``check`` C_r is verified positive
+    definite. Its linearization is canonical_problem("visco-elastic", ...)."""
+    if mass is None:
+        raise MEiCPError("the visco-elastic regime needs the mass matrix.")
+    if viscosity is None:
+        raise MEiCPError("the visco-elastic regime needs the viscosity matrix.")
+    Cr = boundary.reduce(viscosity)
+    if check:
+        _require_spd_on_kept(Cr, "viscosity", _VISCOSITY_HINT)
+    return QuadraticMEiCP(boundary.reduce(mass), Cr, boundary.reduce(K), boundary.free_reduced, name=name)
