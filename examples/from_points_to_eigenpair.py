@@ -14,8 +14,17 @@ import numpy as np
 
 import meicp
 from meicp import plot
-from meicp.assembly import (Boundary, adjacency_matrix, bonds, canonical_problem, dof,
-                            jittered_lattice, mass_matrix, point_masses, stiffness_matrix)
+from meicp.assembly import (
+                            Boundary,
+                            adjacency_matrix,
+                            bonds,
+                            canonical_problem,
+                            dof,
+                            jittered_lattice,
+                            mass_matrix,
+                            point_masses,
+                            stiffness_matrix,
+)
 from meicp.scenes import Scene
 
 ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

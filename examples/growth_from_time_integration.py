@@ -23,10 +23,9 @@ import numpy as np
 
 import meicp
 from meicp import dynamics as dyn
-from meicp import plot
-from meicp import scenes
-from meicp.polish import polish
-from meicp.text import table
+from meicp import plot, scenes
+from meicp._polish import polish
+from meicp._text import table
 
 EPS = 1e-6
 #: (label, scene name, parameters, λ·dt sequence or fixed dt sequence, run length in 1/λ)

@@ -14,13 +14,13 @@ Rayleigh quotient and a line search); the last part checks that they take the sa
 """
 import argparse
 
-import numpy as np
 import cvxpy as cp
+import numpy as np
 
 import meicp
 from meicp import scenes
-from meicp.formulations import qp, qp_cvxpy
-from meicp.linalg import largest_eigpair
+from meicp._formulations import qp, qp_cvxpy
+from meicp._linalg import largest_eigpair
 
 argparse.ArgumentParser(description=__doc__,
                         formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()   # --help

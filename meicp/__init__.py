@@ -3,10 +3,11 @@
 import logging
 
 from . import dynamics, physics, scenes  # noqa: F401
-from .errors import BackendUnavailable, InputError, MEiCPError, NotSolved, SolverError
-from .largest import largest
-from .problem import MEiCP, QuadraticMEiCP, Solution, residual
-from .solve import methods, show_options, solve, spectrum
+from ._errors import BackendUnavailable, InputError, MEiCPError, NotSolved, SolverError
+from ._largest import largest
+from ._problem import MEiCP, QuadraticMEiCP, residual
+from ._solution import Solution
+from ._solve import methods, show_options, solve, spectrum
 
 __all__ = ["MEiCP", "QuadraticMEiCP", "Solution", "residual", "methods", "show_options", "solve", "spectrum",
            "largest", "MEiCPError", "InputError", "BackendUnavailable", "SolverError", "NotSolved"]

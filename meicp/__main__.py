@@ -1,6 +1,6 @@
 """``python -m meicp``: the same command as ``meicp`` (for environments without the script)."""
 import sys
 
-from .cli import main
+from ._cli import main
 
 sys.exit(main())

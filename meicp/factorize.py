@@ -9,7 +9,7 @@ the inertia, what shifted pencils A − σB and definiteness tests need).
 
 Back-ends, chosen per problem (``backend=None``; the environment variable MEICP_FACTORIZATION
 = superlu | pardiso forces one everywhere, e.g. to test the fallback):
-  * "pardiso": MKL PARDISO (meicp.mkl_pardiso, the `fast` extra), METIS ordering; its analysis
+  * "pardiso": MKL PARDISO (meicp._mkl_pardiso, the `fast` extra), METIS ordering; its analysis
     (the ordering) is kept, so a refactorisation on the same pattern skips it. At the `lattice`
     scene's K − σM, 10⁶ unknowns, one core: 124 M factor entries, analysis 6.6 s + factorisation
     6.5–8 s, a solve 0.4 s (0.2 s in Cholesky mode); SuperLU's factor has 2.5 times the entries.
@@ -33,8 +33,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from . import mkl_pardiso
-from .errors import BackendUnavailable, InputError, SolverError
+from . import _mkl_pardiso as mkl_pardiso
+from ._errors import BackendUnavailable, InputError, SolverError
 
 KINDS = ("spd", "symmetric")
 BACKENDS = ("superlu", "pardiso")

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from .problem import MEiCP, QuadraticMEiCP
+from ._problem import MEiCP, QuadraticMEiCP
 
 
 def random_symmetric(n: int, rng: np.random.Generator, free_fraction: float = 0.0,

@@ -33,8 +33,8 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from .errors import InputError, MEiCPError
-from .problem import MEiCP, QuadraticMEiCP
+from ._errors import InputError, MEiCPError
+from ._problem import MEiCP, QuadraticMEiCP
 
 FAMILIES = ("RANDEICP", "NEP", "RANDQEICP")
 ENV = "MEICP_PEER_DATA"

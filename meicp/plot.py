@@ -18,8 +18,8 @@ from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
+from ._errors import InputError
 from .assembly import MATERIAL_A
-from .errors import InputError
 
 
 def new_axes(ax, nrows: int = 1, ncols: int = 1, *, figsize=(7, 4.5), what: str = "this figure",

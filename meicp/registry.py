@@ -31,8 +31,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .errors import BackendUnavailable, InputError
-from .solution import METHOD_STATUSES, Stats
+from ._errors import BackendUnavailable, InputError
+from ._solution import METHOD_STATUSES, Stats
 
 #: the keyword arguments every run takes from solve; the others are the method's options
 COMMON = ("tol", "x0", "maxiter", "time_limit", "seed", "verbose")

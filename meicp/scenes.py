@@ -19,15 +19,32 @@ from functools import cached_property
 
 import numpy as np
 
-from .assembly import (MATERIAL_A, MATERIAL_B, REGIMES, BondGraph, Boundary, bonds, canonical_problem,
-                       dof, in_range_pairs, lattice, layer_in_matrix, mass_matrix, pair_constants,
-                       point_masses, quadratic_problem, random_points, two_layers)
-from .assembly.loading import bond_forces, far_field_strain, pure_shear, shortening_strain
-from .amg import rigid_body_modes
-from .errors import InputError
-from .problem import MEiCP, QuadraticMEiCP, Solution
-from .text import typed
-from .verdict import Stability, stability
+from ._amg import rigid_body_modes
+from ._errors import InputError
+from ._problem import MEiCP, QuadraticMEiCP
+from ._solution import Solution
+from ._text import typed
+from ._verdict import Stability, stability
+from .assembly import (
+    MATERIAL_A,
+    MATERIAL_B,
+    REGIMES,
+    BondGraph,
+    Boundary,
+    bonds,
+    canonical_problem,
+    dof,
+    in_range_pairs,
+    lattice,
+    layer_in_matrix,
+    mass_matrix,
+    pair_constants,
+    point_masses,
+    quadratic_problem,
+    random_points,
+    two_layers,
+)
+from .assembly._loading import bond_forces, far_field_strain, pure_shear, shortening_strain
 
 
 class Scene:
@@ -36,7 +53,7 @@ class Scene:
     Material constants per material pair: ``stiffness_constants``, ``viscosity_constants`` as (A–A,
     B–B), the A–B value their series combination (``stiffness``, ``viscosity`` are the matrices);
     ``density`` as (A, B). ``strain`` is the far-field small strain (2×2) that pre-stresses the
-    springs, ``strain_rate`` the strain rate that pre-stresses the dashpots (meicp.assembly.loading).
+    springs, ``strain_rate`` the strain rate that pre-stresses the dashpots (meicp.assembly._loading).
     """
 
     def __init__(self, name: str, points, labels, radius: float, *, fixed=(), contact=(),
@@ -182,7 +199,7 @@ class Scene:
     def stability(self, regime: str | None = None, *, time_limit: float | None = None,
                   tol: float = 1e-10, **options) -> Stability:
         """Stable, unstable or undecided in the scene's regime (or ``regime``), with the bound or
-        the mode that proves it (meicp.verdict.stability; ``options`` go there: found, starts,
+        the mode that proves it (meicp._verdict.stability; ``options`` go there: found, starts,
         seed, dnn, branch, max_nodes). The mode of a visco-elastic verdict is z = (v, λv):
         ``expand`` maps it back."""
         return stability(self.problem(regime), time_limit=time_limit, tol=tol, **options)
@@ -210,7 +227,7 @@ def names() -> list[str]:
 
 def build(name: str, **params) -> Scene:
     """Build the named scene; ``params`` override its defaults (see ``describe(name)``), each
-    typed from the builder's annotation or default (meicp.text.typed: "8" or 8.0 → 8 for an int,
+    typed from the builder's annotation or default (meicp._text.typed: "8" or 8.0 → 8 for an int,
     2.5 for one refused); ranges are the builder's own checks."""
     signature = parameters(name)
     accepted = signature.parameters
@@ -317,7 +334,7 @@ def _two_layer(nx: int = 12, rows_a: int = 3, rows_b: int = 3, jitter: float = 0
 
 
 def _load(scene: Scene, shortening=0.0, extension=0.0, shear=0.0) -> Scene:
-    """Pre-stress a freshly built lattice scene by a far-field strain (meicp.assembly.loading):
+    """Pre-stress a freshly built lattice scene by a far-field strain (meicp.assembly._loading):
     layer-parallel shortening or extension with the layer-normal strain that leaves no
     layer-normal stress on the square lattice, plus simple shear. Set before any matrix is built."""
     scene.strain = far_field_strain(shortening, extension, shear)

@@ -38,10 +38,10 @@ from pathlib import Path
 import numpy as np
 
 from . import physics
-from .errors import BackendUnavailable, InputError, MEiCPError, NotSolved
-from .rows import RowWriter, claim_folder, count_rows, replace_csv
+from ._errors import BackendUnavailable, InputError, MEiCPError, NotSolved
+from ._rows import RowWriter, claim_folder, count_rows, replace_csv
+from ._text import parse_assignments, parse_value, table, typed
 from .scenes import build, parameters
-from .text import parse_assignments, parse_value, table, typed
 
 PHASE_COLOURS = {"stable": "0.6", "folding": "tab:red", "boudinage": "tab:blue",
                  "other": "tab:olive", "undecided": "tab:purple", "error": "black"}
@@ -49,7 +49,7 @@ PHASE_COLOURS = {"stable": "0.6", "folding": "tab:red", "boudinage": "tab:blue",
 PHASE_MARKERS = {"undecided": "o", "error": "x"}
 RESULT_COLUMNS = ["lam", "growth_rate", "phase", "mode", "wavelength", "normal_fraction",
                   "verdict", "upper_bound", "residual", "success", "method", "seconds", "error"]
-#: seconds of proof search per grid point (meicp.verdict.stability), after the local solves
+#: seconds of proof search per grid point (meicp._verdict.stability), after the local solves
 PROOF_SECONDS = 30.0
 MAX_PANELS = 12
 #: dask reruns a task that raised this many times before its exception becomes an error row
@@ -85,7 +85,7 @@ def parse_values(text: str) -> list:
 
 def parse_grid(items, signature=None) -> dict[str, list]:
     """["shortening=0,0.1", "nx=8"] → {"shortening": [0, 0.1], "nx": [8]}; with the scene's
-    ``signature`` each value is typed from its parameter's default (meicp.text.typed)."""
+    ``signature`` each value is typed from its parameter's default (meicp._text.typed)."""
     grid = {}
     for item in items or []:
         if "=" not in item:

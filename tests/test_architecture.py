@@ -12,19 +12,19 @@ LIMIT = 400
 
 #: the floors of ARCHITECTURE.md, lowest first: a module (or package prefix) → its floor
 FLOORS = {
-    "meicp.errors": 0, "meicp.text": 0, "meicp.solution": 0, "meicp.rows": 0, "meicp.deadline": 0,
-    "meicp.linalg": 1, "meicp.inputs": 1, "meicp.factorize": 1, "meicp.mkl_pardiso": 1, "meicp.amg": 1,
-    "meicp.proofs": 1,
-    "meicp.problem": 2, "meicp.clarabel_qp": 2,
-    "meicp.registry": 3, "meicp.polish": 3, "meicp.assembly": 3, "meicp.peer": 3,
-    "meicp.instances": 3, "meicp.bounds": 3, "meicp.reduction": 3,
-    "meicp.formulations": 4, "meicp.start_set": 4,
-    "meicp.solve": 5,
-    "meicp.scenes": 6, "meicp.largest": 6, "meicp.verdict": 6,
+    "meicp._errors": 0, "meicp._text": 0, "meicp._solution": 0, "meicp._rows": 0, "meicp._deadline": 0,
+    "meicp._linalg": 1, "meicp._inputs": 1, "meicp.factorize": 1, "meicp._mkl_pardiso": 1, "meicp._amg": 1,
+    "meicp._proofs": 1,
+    "meicp._problem": 2, "meicp._clarabel_qp": 2,
+    "meicp.registry": 3, "meicp._polish": 3, "meicp.assembly": 3, "meicp.peer": 3,
+    "meicp.instances": 3, "meicp._bounds": 3, "meicp._reduction": 3,
+    "meicp._formulations": 4, "meicp._start_set": 4,
+    "meicp._solve": 5,
+    "meicp.scenes": 6, "meicp._largest": 6, "meicp._verdict": 6,
     "meicp.physics": 7, "meicp.dynamics": 7,
     "meicp.plot": 8, "meicp.sweep": 8,
     "meicp.bench": 9,
-    "meicp.cli": 10, "meicp.__main__": 10,
+    "meicp._cli": 10, "meicp.__main__": 10,
     "meicp": 10,                       # the package's __init__: the public names
 }
 
@@ -108,7 +108,7 @@ def test_no_import_circle_counting_function_level_imports():
 
 def test_nothing_imports_the_command_line():
     """Only ``python -m meicp`` (meicp/__main__.py) runs it."""
-    assert [m for m, targets in graph().items() if "meicp.cli" in targets and m != "meicp.__main__"] == []
+    assert [m for m, targets in graph().items() if "meicp._cli" in targets and m != "meicp.__main__"] == []
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))
@@ -123,8 +123,8 @@ def test_a_long_module_says_why(name):
 
 def test_the_checks_see_what_they_check():
     edges = graph()
-    assert "meicp.formulations.spg" in edges["meicp.formulations"]       # the registering imports
-    assert "meicp.linalg" in edges["meicp.problem"]
+    assert "meicp._formulations.spg" in edges["meicp._formulations"]       # the registering imports
+    assert "meicp._linalg" in edges["meicp._problem"]
     assert len(MODULES) > 50 and floor("meicp.bench.suites.peer") == 9
 
 

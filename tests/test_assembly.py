@@ -12,12 +12,29 @@ from hypothesis import strategies as st
 
 import meicp
 from meicp import MEiCPError, scenes
-from meicp.assembly import bonding, matrices
-from meicp.assembly import (BondGraph, Boundary, adjacency_matrix, bond_forces_from_strain, bonds,
-                            canonical_problem, degrees, geometric_stiffness, in_range_pairs,
-                            jittered_lattice, lattice, mass_matrix, mean_spacing, pair_constants,
-                            point_masses, random_points, stiffness_matrix, two_layers,
-                            viscosity_matrix)
+from meicp.assembly import (
+    BondGraph,
+    Boundary,
+    adjacency_matrix,
+    bond_forces_from_strain,
+    bonds,
+    canonical_problem,
+    degrees,
+    geometric_stiffness,
+    in_range_pairs,
+    jittered_lattice,
+    lattice,
+    mass_matrix,
+    mean_spacing,
+    pair_constants,
+    point_masses,
+    random_points,
+    stiffness_matrix,
+    two_layers,
+    viscosity_matrix,
+)
+from meicp.assembly import _bonding as bonding
+from meicp.assembly import _matrices as matrices
 
 
 def O(theta):

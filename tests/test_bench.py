@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from meicp import residual
+from meicp._cli import main
 from meicp.bench import measure, suites
-from meicp.cli import main
 
 
 @pytest.fixture(scope="module")

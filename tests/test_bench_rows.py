@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from meicp import peer, residual, solve
+from meicp._cli import main
 from meicp.bench import measure, results, runner
 from meicp.bench.peer_toolbox import PeerRun, PeerTimeout
 from meicp.bench.suites import peer as peer_suite
-from meicp.cli import main
 
 NAMES = ["RANDEICP_-1_1_50", "NEP_lop163"]
 QUICK_INSTANCES = peer_suite.instances

@@ -12,8 +12,9 @@ from pathlib import Path
 import pytest
 
 import meicp
-from meicp import cli, registry, scenes
-from meicp.errors import BackendUnavailable, InputError, MEiCPError, NotSolved, SolverError
+from meicp import _cli as cli
+from meicp import registry, scenes
+from meicp._errors import BackendUnavailable, InputError, MEiCPError, NotSolved, SolverError
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLVE_KEYS = {"lam", "success", "status", "residual", "upper_bound", "certified", "method", "time",

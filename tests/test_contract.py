@@ -5,9 +5,19 @@ import pytest
 import scipy.sparse as sp
 
 import meicp
-from meicp import (BackendUnavailable, InputError, MEiCP, MEiCPError, NotSolved, SolverError, peer,
-                   physics, registry, scenes)
-from meicp.solution import METHOD_STATUSES, STATUSES
+from meicp import (
+    BackendUnavailable,
+    InputError,
+    MEiCP,
+    MEiCPError,
+    NotSolved,
+    SolverError,
+    peer,
+    physics,
+    registry,
+    scenes,
+)
+from meicp._solution import METHOD_STATUSES, STATUSES
 
 
 # -- the error family --------------------------------------------------------------------------
@@ -33,8 +43,7 @@ def test_missing_peer_data_is_a_file_not_found_error(tmp_path):
 
 
 def test_a_numerical_failure_of_the_eigensolver_is_a_solver_error(monkeypatch):
-    import meicp.linalg as linalg
-
+    import meicp._linalg as linalg
     from meicp.factorize import SingularMatrix
 
     def singular(*args, **kwargs):
@@ -130,7 +139,7 @@ def test_every_method_documents_its_options():
 
 
 def test_methods_options_command_prints_them(capsys):
-    from meicp.cli import main
+    from meicp._cli import main
     assert main(["methods", "--options", "ipopt"]) == 0
     out = capsys.readouterr().out
     assert "ipopt options:" in out and "lam_min (default None)" in out and "predictor" in out

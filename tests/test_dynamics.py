@@ -10,10 +10,9 @@ import pytest
 import scipy.linalg as sla
 
 import meicp
+from meicp import MEiCPError, scenes
 from meicp import dynamics as dyn
-from meicp import scenes
 from meicp.assembly import dof, lattice
-from meicp.problem import MEiCPError
 
 
 def walled_strip(nx=6, ny=3, regime="elastic", contact=False, shortening=0.0):
@@ -96,7 +95,7 @@ def small():
     (dict(force=lambda t: np.full(20, np.nan)), "NaN"),
 ])
 def test_bad_input_is_refused_before_the_back_end(small, monkeypatch, change, words):
-    monkeypatch.setattr(dyn.integrator, "ContactQP", lambda *a, **k: pytest.fail("back-end reached"))
+    monkeypatch.setattr(dyn._integrator, "ContactQP", lambda *a, **k: pytest.fail("back-end reached"))
     args = dict(u0=np.zeros(20), v0=None, t_end=1.0, dt=0.1)
     args.update(change)
     if isinstance(args["u0"], str):
@@ -280,13 +279,13 @@ def test_a_step_is_the_documented_qp_solved_independently():
     assert tr.normal_reaction()[1].max() > 0 and (tr.gap()[1] == 0).any()
 
 
-@pytest.mark.parametrize("rounds", [1, dyn.contact.ACTIVE_SET_ROUNDS])
+@pytest.mark.parametrize("rounds", [1, dyn._contact.ACTIVE_SET_ROUNDS])
 def test_contact_qp_on_random_problems(monkeypatch, rounds):
     """The step solver on random SPD matrices (not M-matrices) against CVXPY; with one active-set
     round the warm start mostly fails and Clarabel plus the correction does the work."""
     cp = pytest.importorskip("cvxpy")
     import scipy.sparse as sp
-    monkeypatch.setattr(dyn.contact, "ACTIVE_SET_ROUNDS", rounds)
+    monkeypatch.setattr(dyn._contact, "ACTIVE_SET_ROUNDS", rounds)
     rng = np.random.default_rng(7)
     n, contact = 30, np.arange(0, 30, 2)
     G = rng.standard_normal((n, n))

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from meicp.cli import main
+from meicp._cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,5 +1,5 @@
-"""The sparse back-end layer: meicp.factorize (SuperLU and MKL PARDISO), meicp.amg and the
-large-face eigensolver of meicp.linalg.
+"""The sparse back-end layer: meicp.factorize (SuperLU and MKL PARDISO), meicp._amg and the
+large-face eigensolver of meicp._linalg.
 
 Every back-end that can run here is held to the same checks: solve accuracy, the inertia against
 dense eigenvalue counts, refactorisation on a fixed pattern. PARDISO comes with the optional
@@ -14,7 +14,11 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 import meicp
-from meicp import amg, factorize as fz, linalg, mkl_pardiso, scenes
+from meicp import _amg as amg
+from meicp import _linalg as linalg
+from meicp import _mkl_pardiso as mkl_pardiso
+from meicp import factorize as fz
+from meicp import scenes
 from meicp.assembly import bonds, lattice, stiffness_matrix
 
 PARDISO = pytest.param("pardiso", marks=pytest.mark.skipif(
@@ -134,7 +138,7 @@ def test_superlu_is_forced_by_the_environment_and_the_fallback_says_so_once(monk
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_solve_is_the_same_on_every_backend(backend, monkeypatch):
     """spg with face polish on a lattice large enough for PARDISO (and the Krylov face path)."""
-    import meicp.polish as polish_module
+    import meicp._polish as polish_module
     monkeypatch.setenv(fz.ENV, backend)
     monkeypatch.setattr(polish_module, "FACE_KRYLOV_MIN", 0)
     p = scenes.build("lattice", nx=60, ny=30).problem()

@@ -3,15 +3,16 @@ solve()'s default start set on the public sets. The 10⁴-problem run is the ben
 `python -m meicp.bench.certify --count 10000`."""
 import numpy as np
 import pytest
-
-import meicp
 import scipy.sparse as sp
 from threadpoolctl import threadpool_limits
 
-from meicp import bounds, peer, proofs, scenes
+import meicp
+from meicp import _bounds as bounds
+from meicp import _proofs as proofs
+from meicp import peer, scenes
+from meicp._largest import certify_gap
+from meicp._linalg import largest_eigpair
 from meicp.bench.certify import FAMILIES, check
-from meicp.largest import certify_gap
-from meicp.linalg import largest_eigpair
 
 
 @pytest.mark.parametrize("family", FAMILIES)

@@ -5,7 +5,8 @@ import logging
 import pytest
 
 import meicp
-from meicp import cli, scenes
+from meicp import _cli as cli
+from meicp import scenes
 
 
 def test_the_library_adds_only_a_null_handler():
@@ -20,7 +21,7 @@ def test_verbose_iterations_are_logged_not_printed(method, label, caplog, capsys
         sol = meicp.solve(problem, method=method, verbose=True, polish=False)
     assert sol.success
     assert capsys.readouterr().out == ""
-    lines = [r for r in caplog.records if r.name.startswith("meicp.formulations")]
+    lines = [r for r in caplog.records if r.name.startswith("meicp._formulations")]
     assert lines and all(r.levelno == logging.INFO for r in lines)
     assert all(label in r.getMessage() and "residual =" in r.getMessage() for r in lines)
 

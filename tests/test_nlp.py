@@ -5,10 +5,9 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from meicp import MEiCP, MEiCPError, QuadraticMEiCP, residual, scenes, solve, spectrum
-from meicp import instances
+from meicp import MEiCP, MEiCPError, QuadraticMEiCP, instances, residual, scenes, solve, spectrum
+from meicp._formulations import nlp
 from meicp.instances import sliding_friction
-from meicp.formulations import nlp
 
 
 def in_spectrum(lam, lams):
@@ -156,8 +155,8 @@ def test_status_iterations_and_time_are_reported():
 def test_time_limit_stops_ipopt(monkeypatch):
     """The iteration callback stops IPOPT at the deadline (every stage counted as negligible, so
     that IPOPT starts at all: tests/test_time_limit.py has the refusal)."""
-    import meicp.deadline
-    monkeypatch.setattr(meicp.deadline, "NEGLIGIBLE", float("inf"))
+    import meicp._deadline
+    monkeypatch.setattr(meicp._deadline, "NEGLIGIBLE", float("inf"))
     p = scenes.build("lattice", nx=30, ny=15).problem()
     sol = solve(p, method="ipopt", time_limit=1e-3, polish=False)
     assert "stopped at the time limit" in sol.message and sol.status == "time_limit"

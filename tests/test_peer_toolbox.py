@@ -18,8 +18,8 @@ import pytest
 import scipy.io as sio
 
 from meicp import peer
+from meicp._linalg import dense
 from meicp.bench import peer_toolbox as pt
-from meicp.linalg import dense
 
 TOOLBOX_ENV = "MEICP_PEER_TOOLBOX"
 posix_only = pytest.mark.skipif(sys.platform == "win32",
@@ -162,8 +162,8 @@ def test_one_instance_through_the_bench_path(tmp_path, monkeypatch):
     in the same results.csv as the method's."""
     import csv
 
+    from meicp._cli import main
     from meicp.bench.suites import peer as peer_suite
-    from meicp.cli import main
     checkout = _toolbox_or_skip()
     quick = peer_suite.instances
     monkeypatch.setattr(peer_suite, "instances",

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_importing_the_figure_modules_leaves_the_backend_alone():
     code = ("import sys, matplotlib; matplotlib.use('svg'); "
-            "import meicp, meicp.plot, meicp.sweep, meicp.cli, meicp.bench.results; "
+            "import meicp, meicp.plot, meicp.sweep, meicp._cli, meicp.bench.results; "
             "print(matplotlib.get_backend(), 'matplotlib.pyplot' in sys.modules)")
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                           timeout=120)

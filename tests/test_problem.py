@@ -7,7 +7,7 @@ import scipy.sparse as sp
 
 import meicp
 from meicp import MEiCP, MEiCPError, residual
-from meicp.problem import judge
+from meicp._problem import judge
 
 
 def test_residual_matches_the_conventions_formula_by_hand():

@@ -11,11 +11,10 @@ import pytest
 import scipy.sparse as sp
 
 import meicp
-from meicp import peer, scenes
-from meicp.deadline import Deadline
-from meicp.formulations import qp, qp_cvxpy
-from meicp.linalg import largest_eigpair
-from meicp.problem import MEiCP, MEiCPError, QuadraticMEiCP, residual
+from meicp import MEiCP, MEiCPError, QuadraticMEiCP, peer, residual, scenes
+from meicp._deadline import Deadline
+from meicp._formulations import qp, qp_cvxpy
+from meicp._linalg import largest_eigpair
 
 TOL = 1e-10
 

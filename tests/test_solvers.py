@@ -7,9 +7,9 @@ import scipy.sparse as sp
 
 import meicp
 from meicp import MEiCP, MEiCPError, peer, scenes
+from meicp._linalg import largest_eigpair
+from meicp._polish import polish
 from meicp.instances import random_symmetric
-from meicp.linalg import largest_eigpair
-from meicp.polish import polish
 
 
 def in_spectrum(lam, spectrum, rel=1e-8):
@@ -117,8 +117,8 @@ def test_polish_turns_a_rough_solution_into_an_exact_one():
 def test_polish_starts_no_face_that_does_not_fit_its_deadline(monkeypatch):
     """A face starts only when its estimate fits in what is left (at 10⁶ unknowns a face is a
     minute): with every face counted as costly and the deadline passed, none starts."""
-    import meicp.deadline as deadline_module
-    import meicp.polish as polish_module
+    import meicp._deadline as deadline_module
+    import meicp._polish as polish_module
     calls = []
     real = polish_module.eigpairs_near
     monkeypatch.setattr(polish_module, "eigpairs_near", lambda *a, **k: calls.append(1) or real(*a, **k))
@@ -229,8 +229,8 @@ def test_large_face_path_krylov_agrees_with_arpack(monkeypatch):
     """The face solve used from FACE_KRYLOV_MIN unknowns (Rayleigh–Ritz on the shift-invert
     Krylov space of the iterate, one pinned pattern for every face) gives the pair ARPACK's
     shift-invert nearest the iterate's λ gives, exact to round-off."""
-    import meicp.polish as polish_module
-    from meicp.formulations import spg
+    import meicp._polish as polish_module
+    from meicp._formulations import spg
     p = scenes.build("lattice", nx=40, ny=20).problem()
     raw = spg.run(p, tol=1e-5)
     lam_arpack, x_arpack, _ = polish(p, raw.lam, raw.x)

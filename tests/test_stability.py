@@ -1,4 +1,4 @@
-"""The stability verdict (meicp.verdict, Scene.stability): stable and unstable only by proof,
+"""The stability verdict (meicp._verdict, Scene.stability): stable and unstable only by proof,
 checked against exact enumeration; undecided where the proofs do not close; the proof flags of
 critical_shortening; the verdict column of a sweep row and the undecided marker of the plot."""
 import math
@@ -9,9 +9,9 @@ import pytest
 import meicp
 import meicp.scenes
 from meicp import InputError, physics, sweep
+from meicp._verdict import VERDICTS, Stability, stability
 from meicp.assembly import MATERIAL_A, MATERIAL_B
 from meicp.scenes import Scene
-from meicp.verdict import VERDICTS, Stability, stability
 
 TINY = dict(nx=5, rows_below=2, rows_above=2)       # n = 36, |C| = 6: exact enumeration is cheap
 K_A, K_B = 5.0, 1.0
@@ -127,7 +127,7 @@ def test_critical_shortening_with_weak_proofs_is_only_an_upper_bound(monkeypatch
     """Without the DNN and branch and bound the loadings between the free threshold
     k_V/(3k_H) and the contact one k_V/(2k_H) are undecided: the bracket is then not proven,
     but its unstable end still is, and the proven-stable loading stays below k_V/(3k_H)."""
-    import meicp.physics.stability as module
+    import meicp.physics._threshold as module
     monkeypatch.setattr(module, "stability",
                         lambda problem, **kw: stability(problem, dnn=False, branch=False, **kw))
     found = physics.critical_shortening(two_dof, rtol=1e-3)

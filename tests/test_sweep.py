@@ -5,7 +5,8 @@ import os
 
 import pytest
 
-from meicp import MEiCPError, cli, sweep
+from meicp import MEiCPError, sweep
+from meicp import _cli as cli
 
 TINY = dict(nx=8, rows_below=2, rows_above=2)
 

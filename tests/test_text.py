@@ -1,8 +1,8 @@
-"""The ground floor's formatting and parsing (meicp.text): tables and KEY=VALUE assignments."""
+"""The ground floor's formatting and parsing (meicp._text): tables and KEY=VALUE assignments."""
 import pytest
 
 from meicp import InputError, scenes
-from meicp.text import parse_assignments, table
+from meicp._text import parse_assignments, table
 
 
 def test_table_formats_numbers_and_escapes_bars():
@@ -30,7 +30,7 @@ def test_assignments_are_json_where_they_parse_and_typed_from_a_signature():
 def test_values_are_typed_from_annotations_then_defaults_and_refused_naming_the_type():
     import inspect
 
-    from meicp.text import typed
+    from meicp._text import typed
 
     def target(n: int = 3, x: float = 1.0, flag: bool = False, pair=(1.0, 2.0), cap: "float | None" = None,
                name: str = "a", anything=None):

@@ -1,4 +1,4 @@
-"""time_limit is a promise (meicp.deadline): a solve ends within max(1.5·T, T + 1 s) of the call,
+"""time_limit is a promise (meicp._deadline): a solve ends within max(1.5·T, T + 1 s) of the call,
 says "time limit" when it stops short, refuses up front with its estimate when even the first
 stage cannot fit; Ctrl-C during IPOPT raises KeyboardInterrupt.
 
@@ -21,7 +21,7 @@ import pytest
 
 import meicp
 from meicp import scenes
-from meicp.deadline import Deadline, OutOfTime, estimate, promise
+from meicp._deadline import Deadline, OutOfTime, estimate, promise
 
 SLACK = 2.0
 
@@ -98,7 +98,7 @@ def test_ctrl_c_during_ipopt_raises_keyboard_interrupt(monkeypatch):
     """CasADi swallows a KeyboardInterrupt raised inside IPOPT: solve() raises it after IPOPT
     stopped at its next iteration. SIGINT is sent 0.3 s after IPOPT started, on a problem whose
     gap-form solve runs for minutes (60×30 lattice)."""
-    from meicp.formulations.nlp import solver
+    from meicp._formulations.nlp import solver
     real = solver.interruptible
     sent = []
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..problem import MEiCP
+from .._problem import MEiCP
 
 
 @dataclass

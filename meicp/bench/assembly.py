@@ -34,8 +34,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .. import assembly
+from .._text import header, row
 from ..assembly import BondGraph, bonds, jittered_lattice, mass_matrix, pair_constants
-from ..text import header, row
 from . import timed
 
 CLOCKS = {"wall": time.perf_counter, "process": time.process_time}
@@ -55,16 +55,16 @@ def points_of(kind: str, n: int) -> np.ndarray:
 def run(sizes=(10_000, 100_000, 1_000_000), kinds=("random", "lattice"), repeats=3,
         clock="process", numpy_only=False):
     tick = CLOCKS[clock]
-    saved = assembly.bonding.COMPILED_FROM
+    saved = assembly._bonding.COMPILED_FROM
     if numpy_only:
-        assembly.bonding.COMPILED_FROM = np.iinfo(np.int64).max
+        assembly._bonding.COMPILED_FROM = np.iinfo(np.int64).max
     try:
         rows = []
         for n in sizes:
             for kind in kinds:
                 rows.append(_row(kind, points_of(kind, n), repeats, tick))
     finally:
-        assembly.bonding.COMPILED_FROM = saved
+        assembly._bonding.COMPILED_FROM = saved
     return rows
 
 
@@ -102,7 +102,7 @@ def _row(kind, pts, repeats, tick):
     ratio["total"] = sum(ratio[p] for p in parts)
     buffers = {a.__array_interface__["data"][0]: a.nbytes
                for M in mats for a in (M.data, M.indices, M.indptr)}
-    loops = "compiled" if assembly.bonding.compiled_loops(len(pts)) is not None else "numpy"
+    loops = "compiled" if assembly._bonding.compiled_loops(len(pts)) is not None else "numpy"
     return dict(kind=kind, points=len(pts), bonds=len(b), loops=loops,
                 pairs_s=t["pairs"], ratio=ratio,
                 bytes_per_bond=sum(buffers.values()) / len(b))
@@ -127,13 +127,13 @@ from meicp import assembly
 from meicp.bench.assembly import RADIUS, points_of
 kind, n, numpy_only = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "1"
 if numpy_only:
-    assembly.bonding.COMPILED_FROM = np.iinfo(np.int64).max
+    assembly._bonding.COMPILED_FROM = np.iinfo(np.int64).max
 pts = points_of(kind, n)
-if assembly.bonding.compiled_loops(n) is not None:  # numba's own memory (about 100 MB) is not
-    saved, assembly.bonding.COMPILED_FROM = assembly.bonding.COMPILED_FROM, 0  # the model's: load
+if assembly._bonding.compiled_loops(n) is not None:  # numba's own memory (about 100 MB) is not
+    saved, assembly._bonding.COMPILED_FROM = assembly._bonding.COMPILED_FROM, 0  # the model's: load
     tiny = assembly.lattice(4, 4)                                             # the loops first
     assembly.BondGraph(tiny, assembly.bonds(tiny, RADIUS))
-    assembly.bonding.COMPILED_FROM = saved
+    assembly._bonding.COMPILED_FROM = saved
 def vmhwm():
     with open("/proc/self/status") as f:
         return next(int(line.split()[1]) * 1024 for line in f if line.startswith("VmHWM"))
@@ -174,7 +174,7 @@ def parts(sizes=(200_000, 1_000_000), kind="random", repeats=3, clock="process")
     rows = []
     for n in sizes:
         pts = points_of(kind, n)
-        loops = assembly.bonding.compiled_loops(n)
+        loops = assembly._bonding.compiled_loops(n)
         median = lambda fn: timed(fn, repeats, clock=tick)[0]  # noqa: E731
         q = median(lambda: cKDTree(pts).query_pairs(RADIUS, output_type="ndarray"))
         P = assembly.in_range_pairs(pts, RADIUS)
@@ -182,12 +182,12 @@ def parts(sizes=(200_000, 1_000_000), kind="random", repeats=3, clock="process")
         L = np.hypot(pts[j, 0] - pts[i, 0], pts[j, 1] - pts[i, 1])
         over = np.bincount(P.ravel(), minlength=n) > 8
         c = np.flatnonzero(over[i] | over[j])
-        order = c[assembly.bonding.shortest_first(i[c], j[c], L[c], RADIUS)]
+        order = c[assembly._bonding.shortest_first(i[c], j[c], L[c], RADIUS)]
         a, b = i[order], j[order]
         step = dict(kind=kind, points=n, pairs=len(P), contested=len(c) / len(P), qp_s=q,
                    search=median(lambda: assembly.in_range_pairs(pts, RADIUS)) / q,
-                   sort=median(lambda: assembly.bonding.shortest_first(i[c], j[c], L[c], RADIUS)) / q,
-                   rounds=median(lambda: assembly.bonding.greedy_rounds(a, b, 8)) / q,
+                   sort=median(lambda: assembly._bonding.shortest_first(i[c], j[c], L[c], RADIUS)) / q,
+                   rounds=median(lambda: assembly._bonding.greedy_rounds(a, b, 8)) / q,
                    compiled=np.nan, output=np.nan)
         if loops is not None:
             keep = np.ones(len(P), dtype=bool)
@@ -239,7 +239,7 @@ _FIRST_CALL_CHILD = """
 import sys, time
 import numpy as np
 from meicp import assembly
-assembly.bonding.COMPILED_FROM = 0
+assembly._bonding.COMPILED_FROM = 0
 pts = np.random.default_rng(0).random((100_000, 2)) * np.sqrt(100_000)
 ticks = [time.process_time()]
 for _ in range(2):

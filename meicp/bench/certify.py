@@ -32,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..largest import certify_gap, largest
-from ..problem import MEiCP, QuadraticMEiCP
-from ..solve import spectrum
+from .._largest import certify_gap, largest
+from .._problem import MEiCP, QuadraticMEiCP
+from .._solve import spectrum
+from .._text import table
 from ..instances import random_symmetric
-from ..text import table
 
 FAMILIES = ("symmetric", "symmetric-free", "integer", "integer-free", "nonsymmetric",
             "nonsymmetric-free", "quadratic")

@@ -25,13 +25,14 @@ import time
 import numpy as np
 
 from .. import peer, scenes
-from ..errors import InputError, MEiCPError
+from .._errors import InputError, MEiCPError
+from .._inputs import is_symmetric
+from .._linalg import is_spd, largest_eigpair
+from .._problem import QuadraticMEiCP
+from .._solve import solve
+from .._text import parse_assignments, table
 from ..instances import sliding_friction
-from ..linalg import is_spd, largest_eigpair
-from ..problem import QuadraticMEiCP, is_symmetric
 from ..registry import all_methods
-from ..solve import solve
-from ..text import parse_assignments, table
 from . import Instance, timed
 
 
@@ -76,7 +77,7 @@ def option_signature(name: str):
 
 def method_spec(spec: str) -> tuple[str, dict]:
     """``NAME`` or ``NAME:key=value,...`` → (name, options), the values typed from the method's
-    own options (meicp.text.parse_assignments)."""
+    own options (meicp._text.parse_assignments)."""
     name, _, kv = spec.partition(":")
     return name, parse_assignments(filter(None, kv.split(",")), option_signature(name),
                                    what="method options")

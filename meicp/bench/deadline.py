@@ -15,9 +15,9 @@ import time
 import numpy as np
 
 from .. import scenes
-from ..deadline import promise
-from ..solve import solve
-from ..text import table
+from .._deadline import promise
+from .._solve import solve
+from .._text import table
 
 
 def run(nx: int = 250, ny: int = 200, limits=(1.0, 5.0), methods=("spg", "clarabel", "ipopt"),

@@ -17,7 +17,7 @@ import argparse
 import numpy as np
 
 from .. import dynamics, scenes
-from ..text import header, row
+from .._text import header, row
 from . import timed
 
 

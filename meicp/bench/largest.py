@@ -13,10 +13,10 @@ import argparse
 
 import numpy as np
 
+from .._problem import MEiCP
+from .._solve import solve, spectrum
+from .._text import table
 from ..instances import random_symmetric
-from ..problem import MEiCP
-from ..solve import solve, spectrum
-from ..text import table
 
 
 def random_instance(seed: int, free_fraction: float) -> MEiCP:

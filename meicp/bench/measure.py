@@ -1,6 +1,6 @@
 """One measurement of ``meicp bench``: a timed solve (or a baseline eigensolve) → one :class:`Row`.
 
-A row's ``status`` is the Solution's (meicp.solution.STATUSES), "refused" when the method
+A row's ``status`` is the Solution's (meicp._solution.STATUSES), "refused" when the method
 refused the problem (the message holds why) and "backend_error" when the back-end crashed;
 its ``lam_error`` is measured against the same pair polished further.
 
@@ -17,11 +17,11 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from ..errors import MEiCPError
-from ..linalg import dense, largest_eigpair
-from ..polish import polish
-from ..problem import MEiCP
-from ..solve import solve
+from .._errors import MEiCPError
+from .._linalg import dense, largest_eigpair
+from .._polish import polish
+from .._problem import MEiCP
+from .._solve import solve
 from . import Instance, timed
 
 SHIFT_SECONDS = 0.01   # shift of the shifted geometric mean of times

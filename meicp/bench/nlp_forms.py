@@ -18,10 +18,10 @@ import argparse
 
 import numpy as np
 
+from .._problem import QuadraticMEiCP
+from .._solve import solve, spectrum
+from .._text import table
 from ..instances import FAMILIES, draw
-from ..problem import QuadraticMEiCP
-from ..solve import solve, spectrum
-from ..text import table
 from . import timed
 
 

@@ -42,9 +42,9 @@ import scipy.io as sio
 import scipy.sparse as sp
 
 from .. import peer
-from ..linalg import dense
-from ..errors import BackendUnavailable, InputError, MEiCPError
-from ..problem import residual
+from .._errors import BackendUnavailable, InputError, MEiCPError
+from .._linalg import dense
+from .._problem import residual
 
 SOURCE = peer.SOURCE
 DRIVER = "bdca_driver.m"

@@ -19,10 +19,10 @@ import argparse
 import numpy as np
 
 from .. import physics
-from ..formulations.enumerate import all_solutions
+from .._formulations.enumerate import all_solutions
+from .._solve import solve
+from .._text import header, row
 from ..scenes import build
-from ..solve import solve
-from ..text import header, row
 from . import timed
 
 
@@ -137,7 +137,7 @@ def verdicts(states=(("seed-quad4", {}), ("seed-16", {}), ("two-layer", {}), ("f
                      ("layer-in-matrix", {"shortening": 0.045}, None),
                      ("layer-in-matrix", {"shortening": 0.06}),
                      ("layer-in-matrix", {"regime": "visco-elastic"})), time_limit=60.0):
-    """Scene.stability (meicp.verdict) per state, at most ``time_limit`` seconds each (or the
+    """Scene.stability (meicp._verdict) per state, at most ``time_limit`` seconds each (or the
     state's own third entry; None: no limit)."""
     out = []
     for name, kw, *limit in states:

@@ -15,12 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..rows import RowWriter, claim_folder
-from ..text import table
+from .._rows import RowWriter, claim_folder
+from .._text import table
 from . import machine
 from .measure import BASELINES, COLUMNS, PEER_METHODS, shifted_geomean
 from .suites import SUITES
-
 
 #: every file a run may write (the suites' tables and plots included)
 OUTPUT_FILES = ("results.csv", "results.json", "results.npz", "summary.md", "peer.md", "scaling.md",
@@ -112,7 +111,7 @@ def plots(out: Path, rows, methods):
 
 
 def _work_precision(out, wp, methods, colors, peer=()):
-    from matplotlib.figure import Figure    # no pyplot: no backend needed to write a file
+    from matplotlib.figure import Figure  # no pyplot: no backend needed to write a file
 
     from ..plot import save_figure
     fig = Figure(figsize=(11, 4.2), layout="tight")

@@ -37,8 +37,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..errors import InputError
-from ..solve import methods as registered_methods
+from .._errors import InputError
+from .._solve import methods as registered_methods
 from . import results
 from .measure import FROM_STORED_START, instance_rows, work_precision_rows
 from .suites import SUITES

@@ -17,9 +17,9 @@ import argparse
 import numpy as np
 
 from .. import peer
-from ..solve import solve
+from .._solve import solve
+from .._text import table
 from . import timed
-from ..text import table
 
 
 def run(repeats: int = 3, names=None, tol: float = 1e-12):

@@ -21,12 +21,20 @@ import argparse
 import numpy as np
 
 from .. import scenes
-from ..assembly import Boundary, bonds, canonical_problem, dof, jittered_lattice, mass_matrix, stiffness_matrix
-from ..errors import InputError, MEiCPError
-from ..problem import MEiCP
-from ..solve import methods as all_methods
-from ..solve import solve
-from ..text import table
+from .._errors import InputError, MEiCPError
+from .._problem import MEiCP
+from .._solve import methods as all_methods
+from .._solve import solve
+from .._text import table
+from ..assembly import (
+    Boundary,
+    bonds,
+    canonical_problem,
+    dof,
+    jittered_lattice,
+    mass_matrix,
+    stiffness_matrix,
+)
 
 LEVELS = {
     "contrast-stiffness": [1.0, 1e2, 1e4, 1e6, 1e8],

@@ -9,9 +9,9 @@ cone), :mod:`.growth` (the scheme's growth rate for a mode and the rate measured
 trajectory). The figures of a trajectory are in meicp.plot (``plot_growth``, ``plot_frames``,
 ``animate``).
 """
-from .contact import ContactQP
-from .growth import measured_growth_rate, mode_amplitude, scheme_growth_rate
-from .integrator import Trajectory, simulate
+from ._contact import ContactQP
+from ._growth import measured_growth_rate, mode_amplitude, scheme_growth_rate
+from ._integrator import Trajectory, simulate
 
 __all__ = ["ContactQP", "Trajectory", "measured_growth_rate", "mode_amplitude", "scheme_growth_rate",
            "simulate"]

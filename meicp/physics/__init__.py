@@ -8,15 +8,32 @@
 One module per concern: :mod:`.stability` (largest growth, critical loading, buckling EiCP),
 :mod:`.modes` (mode classification), :mod:`.biot` (the viscous limit against Biot's theory).
 The loads (far-field strains and the bond forces of the pre-stress) sit below the scenes, in
-meicp.assembly.loading, and are re-exported here.
+meicp.assembly._loading, and are re-exported here.
 """
-from ..assembly.loading import (LATTICE_NORMAL_RATIO, bond_forces, extension_strain,
-                                far_field_strain, shortening_strain, simple_shear_strain)
-from .biot import (GrowthCurve, biot_dominant_wavelength, biot_growth_rate, fold_growth_curve,
-                   fold_growth_rate)
-from .modes import BOUDINAGE, FOLDING, OTHER, STABLE, ModeShape, classify_mode
-from .stability import (CriticalLoad, buckling_mode, critical_shortening, critical_shortening_eicp,
-                        held_contact_start, largest_growth)
+from ..assembly._loading import (
+                                 LATTICE_NORMAL_RATIO,
+                                 bond_forces,
+                                 extension_strain,
+                                 far_field_strain,
+                                 shortening_strain,
+                                 simple_shear_strain,
+)
+from ._biot import (
+                                 GrowthCurve,
+                                 biot_dominant_wavelength,
+                                 biot_growth_rate,
+                                 fold_growth_curve,
+                                 fold_growth_rate,
+)
+from ._modes import BOUDINAGE, FOLDING, OTHER, STABLE, ModeShape, classify_mode
+from ._threshold import (
+                                 CriticalLoad,
+                                 buckling_mode,
+                                 critical_shortening,
+                                 critical_shortening_eicp,
+                                 held_contact_start,
+                                 largest_growth,
+)
 
 __all__ = [
     "LATTICE_NORMAL_RATIO", "bond_forces", "extension_strain", "far_field_strain",

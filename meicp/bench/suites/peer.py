@@ -22,11 +22,11 @@ import time
 import numpy as np
 
 from ... import peer
-from ...errors import MEiCPError
-from ...largest import largest
-from ...polish import polish
-from ...problem import residual
-from ...text import table
+from ..._errors import MEiCPError
+from ..._largest import largest
+from ..._polish import polish
+from ..._problem import residual
+from ..._text import table
 from .. import Instance
 from ..measure import PEER_METHODS, Row, nnz, shifted_geomean
 
@@ -255,7 +255,7 @@ def plots(out, rows, methods, colors):
 
 
 def _profile_plot(out, rows, methods, colors):
-    from matplotlib.figure import Figure    # no pyplot: no backend needed to write a file
+    from matplotlib.figure import Figure  # no pyplot: no backend needed to write a file
 
     from ...plot import save_figure
     prof = performance_profile(rows, methods)

@@ -10,7 +10,7 @@ pencil (A, B), no complementarity, to a relative residual ‖Ax − λBx‖∞ /
 (checked), among
   eigsh (SuperLU)   shift-invert Lanczos at an inertia-placed shift, SciPy's SuperLU
   eigsh (PARDISO)   the same with MKL PARDISO (the `fast` extra; skipped when absent)
-  LOBPCG + AMG      meicp.amg.lowest_eigpair on (−A, B) with the scene's rigid-body modes.
+  LOBPCG + AMG      meicp._amg.lowest_eigpair on (−A, B) with the scene's rigid-body modes.
 Times are medians of the repeats after a warm-up below 10⁵ unknowns, one run from there (BLAS
 and MKL on one thread). Memory: the peak resident set during the run, less what the process
 held when it began (the problem itself), per unknown; Linux only (VmHWM, reset through
@@ -26,12 +26,13 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ... import amg, scenes
+from ... import _amg as amg
+from ... import scenes
+from ..._linalg import largest_eigpair
+from ..._mkl_pardiso import available as pardiso_available
+from ..._problem import residual_formula
+from ..._text import table as md_table
 from ...factorize import forced
-from ...linalg import largest_eigpair
-from ...mkl_pardiso import available as pardiso_available
-from ...problem import residual_formula
-from ...text import table as md_table
 from .. import Instance, timed
 from ..measure import Row, nnz, run_method
 
@@ -212,7 +213,7 @@ def plots(out, rows, methods, colors):
 
 def _scaling_plot(out, sc, methods, colors):
     """scaling.png: seconds against n, methods solid, floors dashed, the fastest floor in black."""
-    from matplotlib.figure import Figure    # no pyplot: no backend needed to write a file
+    from matplotlib.figure import Figure  # no pyplot: no backend needed to write a file
 
     from ...plot import save_figure
     fig = Figure(figsize=(7, 4.8), layout="tight")

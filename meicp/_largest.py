@@ -1,0 +1,276 @@
+"""largest(problem): the largest λ, with a proven upper bound and, when they meet, a certificate.
+
+    sol = meicp.largest(problem)
+    sol.lam, sol.upper_bound, sol.certified
+
+The returned pair is a solution like any other, judged by the one residual. ``upper_bound`` is
+proven (meicp._bounds: every bound is a Cholesky factorisation that survives rounding): no
+solution has λ above it. ``certified`` means success and λ ≥ upper_bound − δ with
+δ = tol·(‖A‖₁/‖B‖₁ + |λ|), the eigenvalue-scale tolerance of the residual (``certify_gap``).
+
+How (formulations/largest.md, measured there):
+1. candidates: solve() with its default start set plus a few random starts;
+2. the unconstrained bound λ_max(A_s, B_s) (symmetric parts; B_s positive definite);
+3. the DNN relaxation (n ≤ bounds.DNN_MAX_N), its multiplier made complementary to the best
+   candidate: when the relaxation is tight the bound is λ to round-off;
+4. branch and bound over the faces x_Z = 0 (|C| ≤ BNB_MAX_C): a face's top eigenvalue bounds
+   every solution on it and on its subfaces (interlacing), a face whose top eigenvector lies in
+   the cone is closed, the rest branch into their subfaces (the enumerative method of Júdice,
+   Sherali, Ribeiro), a face's relative interior dropped only when it is proven to hold no top
+   eigenvector (meicp._proofs);
+5. quadratic problems: the bound of bounds.quadratic_bound, and when M_s and −K_s are positive
+   definite the bounds of the 2n reduction (meicp._reduction) for the positive λ.
+Nonsymmetric problems get the bounds of their symmetric parts, branch and bound included (valid:
+λ = xᵀA_s x / xᵀB_s x at every solution); they are certified only when a solution reaches them.
+"""
+from __future__ import annotations
+
+import heapq
+import logging
+import math
+import time
+
+import numpy as np
+import scipy.linalg as sla
+from threadpoolctl import threadpool_limits
+
+from . import _bounds as bounds
+from . import _proofs as proofs
+from . import _reduction as reduction
+from ._bounds import certify_gap  # noqa: F401  (public here too: the gap a certificate allows)
+from ._deadline import Deadline
+from ._errors import InputError
+from ._linalg import dense
+from ._problem import MEiCP, QuadraticMEiCP, judge
+from ._solution import Solution
+from ._solve import solve
+
+log = logging.getLogger("meicp")
+
+#: branch and bound over faces up to this many complementarity dofs, dense faces up to BNB_MAX_N
+BNB_MAX_C = 40
+BNB_MAX_C_NONSYMMETRIC = 12
+BNB_MAX_N = 2000
+MAX_NODES = 20_000
+
+
+def largest(problem, *, time_limit: float | None = None, tol: float = 1e-10, starts: int = 4,
+            seed: int = 0, dnn: bool = True, branch: bool = True, max_nodes: int = MAX_NODES,
+            verbose: bool = False, blas_threads: int | None = 1) -> Solution:
+    """The largest λ found, with ``upper_bound`` (proven) and ``certified`` (see the module
+    docstring). ``starts``: random starts after the default start set; ``dnn``, ``branch``:
+    switch the DNN bound and the branch and bound off; ``time_limit`` caps the search (the
+    bound then reported is the one proven so far): one clock (meicp._deadline) for the solve, the
+    eigen bound (skipped when its eigensolve cannot fit), the DNN step (SCS gets the seconds left
+    as its time_limit_secs: an inaccurate multiplier still gives a proven bound, or none) and the
+    branch and bound, so that largest() ends within max(1.5·T, T + 1 s) like solve()."""
+    if not isinstance(problem, MEiCP | QuadraticMEiCP):
+        raise InputError(f"largest() takes an MEiCP or a QuadraticMEiCP, got {type(problem).__name__}.")
+    if time_limit is not None and not time_limit > 0:
+        raise InputError(f"time_limit must be positive seconds or None, got {time_limit}.")
+    # one BLAS thread, as in solve(): dense eigensolves and Cholesky factorisations of a few
+    # hundred unknowns ran 10–100× slower with OpenBLAS threads on this shared machine
+    with threadpool_limits(limits=blas_threads, user_api="blas"):
+        return _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, verbose)
+
+
+def _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, verbose):
+    deadline = Deadline(time_limit)
+    t0 = deadline.start
+    quadratic = problem if isinstance(problem, QuadraticMEiCP) else problem.quadratic
+    linear = quadratic.linearized() if quadratic is not None else problem
+    best = solve(problem, tol=tol, starts=starts, seed=seed, time_limit=deadline)
+    notes = []
+    if quadratic is not None:
+        U = _quadratic_bounds(quadratic, best, tol, notes, dnn, branch, max_nodes, deadline, verbose)
+    else:
+        U, best = _linear_bounds(linear, best, tol, notes, dnn, branch, max_nodes, deadline, verbose)
+    best.upper_bound = U
+    best.certified = bool(best.success and best.lam >= U - certify_gap(linear, best.lam, tol))
+    best.time = time.perf_counter() - t0
+    gap = U - best.lam if best.success else math.nan
+    best.message += (f"; largest: upper bound {U:.12g} ({', '.join(notes) or 'none proven'}), "
+                     f"{'certified' if best.certified else f'gap {gap:.3g}, not certified'}")
+    best.extras["bounds"] = notes
+    return best
+
+
+# -- MEiCP(A, B) ---------------------------------------------------------------------------
+def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_nodes, deadline,
+                   verbose):
+    P = bounds.pencil(problem)
+    if P is None:
+        notes.append("B_s not proven positive definite: no Rayleigh bound")
+        return math.inf, best
+    lam = best.lam if best.success else -math.inf
+    if not deadline.fits("eigensolve", P.n, getattr(P.A, "nnz", None)):
+        notes.append("eigen bound not started: its eigensolve does not fit in the time limit")
+        return math.inf, best
+    U = bounds.eigen_bound(P, certify_gap(problem, lam, tol) if best.success else None)
+    notes.append(f"eigen {U:.12g}")
+
+    def done(U):
+        return best.success and lam >= U - certify_gap(problem, lam, tol)
+    if done(U):
+        return U, best
+    # the DNN relaxation, two ways: over the whole n×n cone (its multiplier fitted to the best
+    # solution), and at a fixed U = λ + δ/2 on the Schur complement of the free dofs (|C|×|C|);
+    # the smaller SDP first (formulations/largest.md §4 measures both)
+    nc, nf = problem.comp_idx.size, problem.free_idx.size
+    ways = []
+    if dnn and P.n <= bounds.DNN_MAX_N and nc >= 2:
+        ways.append("full")
+    if dnn and best.success and 2 <= nc <= bounds.DNN_MAX_C:
+        ways.insert(0 if nf >= nc else len(ways), "schur")
+    for way in ways:
+        if deadline.expired():
+            break
+        if way == "full":
+            Ud, info, best = _full_dnn(problem, P, best, tol, deadline)
+            lam = best.lam if best.success else -math.inf
+            notes.append(f"DNN {Ud:.12g} ({info.get('dnn')})")
+        else:
+            Ud, info = bounds.schur_dnn_bound(P, lam, best.x, certify_gap(problem, lam, tol),
+                                              time_limit=deadline.seconds_left())
+            notes.append(f"DNN at a fixed U on the Schur complement {Ud:.12g} ({info.get('dnn')})")
+        U = min(U, Ud)
+        if done(U):
+            return U, best
+    # nonsymmetric: a bound only (the maximum of the symmetric part's Rayleigh quotient is rarely a
+    # solution), so only while the faces are few
+    max_c = BNB_MAX_C if (problem.is_symmetric and problem.B_is_spd) else BNB_MAX_C_NONSYMMETRIC
+    if branch and nc <= max_c and problem.n <= BNB_MAX_N and not deadline.expired():
+        Ub, best, stats = _branch_and_bound(problem, P, best, tol, max_nodes, deadline, verbose)
+        notes.append(f"branch and bound {Ub:.12g} ({stats['faces']} faces"
+                     f"{'' if stats['complete'] else ', stopped early'}"
+                     f"{', %d exclusions unproven' % stats['unproven'] if stats['unproven'] else ''})")
+        U = min(U, Ub)
+    return U, best
+
+
+def _full_dnn(problem, P, best, tol, deadline):
+    """The DNN bound over the whole cone; the relaxation's maximiser also serves as a start."""
+    lam = best.lam if best.success else -math.inf
+    Ud, info = bounds.dnn_bound(P, lam if best.success else None, best.x if best.success else None,
+                                time_limit=deadline.seconds_left())
+    start = info.get("start")
+    if start is not None and problem.is_symmetric and Ud > lam + certify_gap(problem, lam, tol):
+        # the relaxation's maximiser as a start (both signs): when it is rank one, its
+        # eigenvector is the largest solution's, and the bound fits that solution exactly
+        for x0 in (start, -start):
+            if np.any(problem.project(x0)) and not deadline.expired():
+                sol = solve(problem, tol=tol, x0=x0, time_limit=deadline)
+                if sol.success and sol.lam > lam:
+                    best, lam = sol, sol.lam
+        if best.success:
+            Ud = min(Ud, bounds.dnn_bound(P, lam, best.x, multiplier=info["multiplier"])[0])
+    return Ud, info, best
+
+
+def _face_top(P: bounds.Pencil, zero: np.ndarray):
+    """The face x_zero = 0: its top two eigenvalues, top eigenvector (embedded in ℝⁿ, pencil
+    coordinates), the face pencil (dense) and its proven bound."""
+    F = bounds.face_pencil(P, zero)
+    keep = np.setdiff1d(np.arange(P.n), zero)
+    if keep.size == 0:
+        return -math.inf, -math.inf, np.zeros(P.n), None, -math.inf
+    A, B = dense(F.A), dense(F.B)
+    k = min(2, F.n)
+    lams, vecs = sla.eigh(A, B, subset_by_index=[F.n - k, F.n - 1])
+    lam, second, vec = float(lams[-1]), (float(lams[0]) if k == 2 else -math.inf), vecs[:, -1]
+    y = np.zeros(P.n)
+    y[keep] = vec
+    Fd = bounds.Pencil(A, B, F.comp_idx, F.n, F.d, F.norm_A, F.norm_B, F.hints)
+    return lam, second, y, Fd, bounds.proven_bound(Fd, lam)
+
+
+def _branch_and_bound(problem: MEiCP, P, best: Solution, tol, max_nodes, deadline, verbose):
+    """Best-first over faces Z ⊆ C (y_Z = 0), each subset once (children add indices later in a
+    fixed order). The maximum of the Rayleigh quotient over the cone is attained at the top
+    eigenvector of the face of its support (formulations/largest.md §2): a face is closed when
+    its top eigenvector lies in the cone, pruned when its proven bound is within the gap of the
+    best λ, and branched otherwise; branching drops the face's relative interior only when
+    proofs.top_eigenvector_has_both_signs proves that no top eigenvector lies there, else the
+    face's bound stays in the result. Returns (proven bound, best solution, stats)."""
+    C = problem.comp_idx
+    symmetric = problem.is_symmetric and problem.B_is_spd
+    P.min_eig_B()                # once: every face's B has λ_min at least this (interlacing)
+    # indices that vanish in the best candidate first: they are the likely zero set
+    order = C[np.argsort(best.x[C] > 0, kind="stable")] if best.success else C
+    lam_best = best.lam if best.success else -math.inf
+    settled = -math.inf          # the largest bound of a face pruned, closed or not excluded
+    heap = [(-math.inf, 0, ())]  # (−parent bound, tie, positions in `order` of Z)
+    tie = nodes = unproven = 0
+    while heap:
+        if nodes >= max_nodes or deadline.expired():
+            break
+        neg_parent, _, zpos = heapq.heappop(heap)
+        if -neg_parent <= lam_best + certify_gap(problem, lam_best, tol) and nodes:
+            settled = max(settled, -neg_parent)
+            continue
+        zero = np.sort(order[list(zpos)])
+        lam_f, second, y, F, U_f = _face_top(P, zero)
+        nodes += 1
+        gap = certify_gap(problem, max(lam_best, lam_f), tol)
+        if U_f <= lam_best + gap or F is None:
+            settled = max(settled, U_f)
+            continue
+        yc = y[C]
+        if yc.sum() < 0:
+            y, yc = -y, -yc
+        rest = np.setdiff1d(C, zero)
+        if np.all(y[rest] >= -1e-14 * np.abs(y).max()):
+            # closed: the face and its subfaces are bounded by U_f (interlacing), whether or not
+            # y lies in the cone exactly. A solution at least as large: y itself, or spg from it
+            settled = max(settled, U_f)
+            x = problem.project(P.to_problem(y))
+            if not symmetric or not np.any(x):
+                continue
+            sol = judge(problem, lam_f, x, tol=tol, method="branch and bound")
+            if not sol.success:
+                sol = solve(problem, method="spg", tol=tol, x0=x, time_limit=deadline)
+            if sol.success and sol.lam > lam_best:
+                best, lam_best = sol, sol.lam
+                if verbose:
+                    log.info("largest: face %d: λ = %.12g", nodes, lam_best)
+            continue
+        keep = np.setdiff1d(np.arange(P.n), zero)
+        rest_local = np.searchsorted(keep, rest)
+        if not proofs.top_eigenvector_has_both_signs(F.A, F.B, lam_f, y[keep], second, rest_local,
+                                                     F.min_eig_B(), F.norm_A / F.norm_B):
+            settled = max(settled, U_f)     # the relative interior is not excluded: keep its bound
+            unproven += 1
+        last = zpos[-1] if zpos else -1
+        for k in range(last + 1, order.size):
+            tie += 1
+            heapq.heappush(heap, (-U_f, tie, zpos + (k,)))
+    open_bound = max((-h[0] for h in heap), default=-math.inf)
+    U = max(settled, open_bound, lam_best)
+    return U, best, dict(faces=nodes, complete=not heap, unproven=unproven)
+
+
+# -- quadratic problems ---------------------------------------------------------------------
+def _quadratic_bounds(quadratic: QuadraticMEiCP, best: Solution, tol, notes, dnn, branch, max_nodes,
+                      deadline, verbose):
+    U = bounds.quadratic_bound(quadratic)
+    notes.append(f"quadratic {U:.12g}")
+    linear = quadratic.linearized()
+    if best.success and best.lam >= U - certify_gap(linear, best.lam, tol):
+        return U
+    if deadline.expired():
+        return U
+    # every solution with λ > 0 solves the 2n reduction (no symmetry needed, meicp._reduction): its
+    # bounds (all of the linear ones) hold for them, and the others lie at or below 0
+    red = reduction.symmetric_reduction(quadratic)
+    if best.success and best.lam > 0:
+        z = reduction.to_reduction(quadratic, best.lam, best.x)
+        red_best = judge(red, best.lam, z, tol=tol, method=best.method)
+        # the reduction's gap no wider than the quadratic's, so that its bound certifies here too
+        red_tol = tol * min(1.0, certify_gap(linear, best.lam, 1.0) / certify_gap(red, best.lam, 1.0))
+    else:
+        red_best = judge(red, math.nan, np.ones(red.n), tol=tol, method="none")
+        red_tol = tol
+    red_notes = []
+    Ur, _ = _linear_bounds(red, red_best, red_tol, red_notes, dnn, branch, max_nodes, deadline, verbose)
+    notes.append(f"reduction {Ur:.12g} ({', '.join(red_notes)})")
+    return min(U, max(Ur, 0.0))

@@ -1,0 +1,91 @@
+"""What ``solve`` returns: a :class:`Solution` with its status and typed statistics.
+
+The status vocabulary (``STATUSES``) is small and fixed: ``"solved"`` exactly when ``success``,
+that is, when the one residual (meicp._problem.residual) of the returned pair is at most tol;
+every other status says why the pair falls short. Each method maps its back-end's own statuses
+onto it (as cvxpy's solver interfaces do with STATUS_MAP), and ``solve`` decides "solved" from
+the residual alone, never from a back-end.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: every status a Solution (or a benchmark row) can carry, and what it means
+STATUSES = {
+    "solved": "the residual is at most tol (exactly when success is True)",
+    "max_iter": "the method stopped at its iteration limit with the residual above tol",
+    "time_limit": "the method stopped at the time limit with the residual above tol",
+    "stalled": "the method stopped on its own with the residual above tol: its convergence test "
+               "was met or it made no more progress, and the polish did not reach tol",
+    "no_solution": "an exact method found no solution: none on any face (enumerate), or no real "
+                   "eigenvalue (eig)",
+    "backend_error": "the back-end failed (an exception inside it, or QPs that failed at every "
+                     "shift); the pair is no solution",
+    "refused": "the method cannot take the problem: solve raises InputError instead, so only "
+               "benchmark rows carry it",
+}
+
+#: what a method reports about its own stop (meicp.registry.Raw.status): "converged" means its
+#: own test was met; solve turns that into "solved" or "stalled" by the residual
+METHOD_STATUSES = ("converged", "max_iter", "time_limit", "stalled", "no_solution", "backend_error")
+
+
+def final_status(success: bool, method_status: str | None) -> str:
+    """The Solution's status: "solved" exactly when ``success``; else the method's own reason,
+    with its "converged" (its test met, the residual still above tol) read as "stalled"."""
+    if success:
+        return "solved"
+    if method_status in (None, "converged"):
+        return "stalled"
+    if method_status not in STATUSES:
+        raise ValueError(f"internal: unknown method status {method_status!r}")
+    return method_status
+
+
+@dataclass
+class Stats:
+    """Figures every method may report, typed; method-specific ones go to ``Solution.extras``."""
+    #: one-time set-up paid in this call (a CasADi build, a QP model); 0.0 when a set-up built
+    #: by an earlier call was reused; nan when the method has none
+    setup_seconds: float = float("nan")
+    #: the set-up was built by an earlier call and reused
+    reused_setup: bool = False
+    #: sparse factorisations the method reported (eig's shift-invert placement)
+    factorizations: int = 0
+    #: face eigensolves of the polish that gave the returned pair (0: not polished)
+    face_solves: int = 0
+    #: (λ, residual) of every start, in the order they ran
+    starts: list = field(default_factory=list)
+
+
+@dataclass
+class Solution:
+    """One eigenpair (λ, x) with ‖x‖₂ = 1 and w = λBx − Ax, judged by meicp._problem.residual.
+
+    ``status`` is one of ``STATUSES`` ("solved" exactly when ``success``); ``stats`` the typed
+    figures of the run; ``extras`` the method's own diagnostics (IPOPT's status, the QP costs
+    and history, …; ``meicp.show_options`` and each formulation page say which)."""
+    lam: float
+    x: np.ndarray
+    w: np.ndarray
+    success: bool
+    residual: float
+    nit: int
+    time: float
+    method: str
+    message: str
+    status: str = "stalled"
+    stats: Stats = field(default_factory=Stats)
+    extras: dict[str, Any] = field(default_factory=dict)
+    #: a proven bound: no solution has λ above it (inf: none known); formulations/largest.md §1
+    upper_bound: float = math.inf
+    #: λ is proven the largest to within tol: success and λ ≥ upper_bound − tol·(‖A‖₁/‖B‖₁ + |λ|)
+    certified: bool = False
+
+    def __repr__(self) -> str:
+        return (f"Solution(method={self.method!r}, lam={self.lam:.12g}, residual={self.residual:.2e}, "
+                f"success={self.success}, nit={self.nit}, time={self.time:.3g}s, message={self.message!r})")

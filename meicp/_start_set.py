@@ -1,0 +1,107 @@
+"""The default start set of solve() (formulations/largest.md §5): a few cheap, diverse starts that
+find the largest λ on the public sets where one start did not, at a small multiple of its cost.
+
+- spg (symmetric A, B positive definite): the top eigenvector v of (A, B), computed once, gives
+  the first start (the better projection of ±v on the cone, the method's own default) and three
+  extra ones: the other projection, |v|, and x_C = 1 (independent of v, which a multiple or
+  clustered top eigenvalue leaves arbitrary: NEP ck400, ck656). An extra start runs only to the
+  method's coarse tolerance, without polish, capped at max(200, 2×) the first start's
+  iterations; it is polished and refined only when its coarse λ is above the best one. No extra start runs once the best λ is the top eigenvalue of
+  (A, B) to within tol: no solution lies above it.
+- a quadratic problem with M_s and −K_s positive definite (RANDQEICP): spg, with its own start
+  set, on the symmetric 2n reduction (meicp._reduction), whose pairs with λ > 0 map back to
+  z = (v, λv); when the pair is a solution of the quadratic problem it is the answer (with the
+  reduction's cheap certificate, when it has one; random starts, ``starts`` > 1, are spent on
+  the reduction too), else the method starts from it and then from its own default start.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._bounds import certify_gap
+from ._deadline import Deadline
+from ._linalg import largest_eigpair
+from ._problem import MEiCP
+from ._solution import Solution
+
+#: the start set is used up to this many unknowns; above it, one start as before (each extra
+#: start is a full run of the method: minutes at 10⁶ unknowns)
+START_SET_MAX_N = 20_000
+#: the extra starts, in order (formulations/largest.md §5 measures each)
+EXTRAS = ("ones", "abs", "other")
+#: an extra start's iterations: at most max(CAP_MIN, CAP_FACTOR × the first start's)
+CAP_MIN, CAP_FACTOR = 50, 2
+#: a coarse λ must exceed the best by this much (in units of ‖A‖₁/‖B‖₁ + |λ|) to be polished
+LEVEL = 1e-12
+
+
+@dataclass
+class StartSet:
+    """What solve() runs when no x0 is given: ``first`` (None: the method's own default start),
+    then ``extras`` (screened at the coarse tolerance); or ``solution``, already found."""
+    first: np.ndarray | None = None
+    extras: list = field(default_factory=list)
+    top: float | None = None            # λ_max(A, B) when computed: no solution lies above it
+    top_vector: np.ndarray | None = None  # its eigenvector
+    solution: Solution | None = None
+    via_reduction: bool = False         # a quadratic problem: solve() tries its 2n reduction first
+
+
+def default_starts(problem: MEiCP, method: str, quadratic=None, deadline: Deadline | None = None) -> StartSet:
+    """The start set of ``method`` on ``problem`` (the module docstring); for a quadratic problem
+    on ipopt, the request to try its reduction first (meicp.solve runs it). Its eigensolve starts
+    only when it fits in ``deadline`` (meicp._deadline.OutOfTime otherwise)."""
+    if problem.n > START_SET_MAX_N:
+        return StartSet()
+    if method == "spg" and quadratic is None:
+        clock = Deadline.of(deadline)
+        nnz = getattr(problem.A, "nnz", None)
+        clock.require("eigensolve", problem.n, nnz, "start eigensolve (the default start set)")
+        with clock.timed("eigensolve", problem.n, nnz):
+            lam, v, _ = largest_eigpair(problem.A, problem.B)
+        plus, minus = problem.project(v), problem.project(-v)
+        if problem.rayleigh(minus) > problem.rayleigh(plus):   # the better one first, as before
+            plus, minus = minus, plus
+        ones = np.zeros(problem.n)
+        ones[problem.comp_idx] = 1.0
+        extra = dict(ones=ones, abs=np.abs(v), other=minus)
+        out = []
+        for c in [plus] + [extra[e] for e in EXTRAS]:
+            if np.any(c) and not any(np.array_equal(c, o) for o in out):
+                out.append(c)
+        if not out:
+            return StartSet(top=lam, top_vector=v)
+        return StartSet(out[0], out[1:], top=lam, top_vector=v)
+    if method == "ipopt" and quadratic is not None:
+        return StartSet(via_reduction=True)   # solve() runs spg on the reduction first
+    return StartSet()
+
+
+def settled(problem: MEiCP, plan: StartSet, best: Solution | None, tol: float) -> bool:
+    """No extra spg start is run: the best λ is the top eigenvalue of (A, B) to within tol (no
+    start can do better), or the first start did not converge (the extra starts look for a larger λ,
+    not for convergence: ``starts`` > 1 adds random starts for that; on the stress suite's
+    cond(B) = 1e10 case each extra start cost the first one's 20000 iterations again)."""
+    if plan.top is None:            # a quadratic's fallback: the method's own start after z
+        return False
+    if best is None or not best.success:
+        return True
+    return bool(best.lam >= plan.top - certify_gap(problem, best.lam, tol))
+
+
+def promising(problem: MEiCP, lam: float, best: Solution | None) -> bool:
+    """A coarse pair worth polishing: its λ is above the best valid one (by more than round-off,
+    LEVEL·(‖A‖₁/‖B‖₁ + |λ|)). spg ascends, so a start heading for a larger solution shows it at
+    the coarse tolerance already, up to the coarse error of λ (measured: 1e-10…5e-7 of that
+    scale below the limit); one level with or below the best is dropped unpolished: on NEP
+    mhd416a and ck400 such starts had reached the best solution itself, on another support
+    reading (the polish then cost 4 face solves for nothing)."""
+    if best is None or not best.success or not np.isfinite(lam):
+        return True
+    return bool(lam > best.lam + certify_gap(problem, best.lam, LEVEL))
+
+
+def iteration_cap(first_nit: int) -> int:
+    return max(CAP_MIN, CAP_FACTOR * int(first_nit))

@@ -1,0 +1,147 @@
+"""Formatting and parsing on the ground floor: Markdown tables and KEY=VALUE assignments.
+
+The command line, the sweep, the benchmarks and the examples print their tables and read their
+parameters through these two, so that every table looks alike and every ``--param`` is read
+alike. Nothing here knows about problems or scenes; a caller that knows the target function
+passes its signature, and the values are typed from its annotations and defaults.
+"""
+from __future__ import annotations
+
+import inspect
+import json
+import math
+
+from ._errors import InputError
+
+
+def cell(value) -> str:
+    """One table cell: floats to 6 significant digits (scientific outside 1e-3 … 1e5), ``|``
+    escaped in text."""
+    if isinstance(value, float):
+        if value != 0 and (abs(value) < 1e-3 or abs(value) >= 1e5):
+            return f"{value:.3e}"
+        return f"{value:.6g}"
+    return str(value).replace("|", "\\|")
+
+
+def row(cells) -> str:
+    """One Markdown table line from already formatted cells."""
+    return "| " + " | ".join(cells) + " |"
+
+
+def header(columns) -> str:
+    """The first two lines of a Markdown table: the column names and the rule."""
+    return row(columns) + "\n|" + "---|" * len(columns)
+
+
+def table(rows, columns) -> str:
+    """A Markdown table of dict rows, one column per name in ``columns`` (missing keys blank)."""
+    return "\n".join([header(columns)] + [row(cell(r.get(c, "")) for c in columns) for r in rows])
+
+
+def parse_value(text: str):
+    """A value as JSON where it parses (numbers, true/false, null, lists), else the text itself."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+#: the words read as a bool (case-insensitive): lid=False, lid=false, lid=no, lid=0 all mean no
+TRUE_WORDS = ("true", "yes", "on", "1")
+FALSE_WORDS = ("false", "no", "off", "0")
+#: the annotations read as a type (also as text: modules with ``from __future__ import annotations``)
+KINDS = {"bool": bool, "int": int, "float": float, "str": str}
+
+
+def expected(param: inspect.Parameter):
+    """(kind, optional) for a parameter: kind is bool, int, float, str or tuple (numbers, as many
+    as the default holds) from its annotation, else from its default; None when neither says."""
+    note = param.annotation
+    if note is not inspect.Parameter.empty:
+        words = [w.strip() for w in (note if isinstance(note, str) else getattr(note, "__name__", "")).split("|")]
+        optional = "None" in words
+        kinds = [KINDS[w] for w in words if w in KINDS]
+        if len(kinds) == 1:
+            return kinds[0], optional
+    default = param.default
+    for kind in (bool, int, float, str):        # bool first: a bool is also an int
+        if isinstance(default, kind):
+            return kind, False
+    if isinstance(default, tuple) and default and all(isinstance(v, (int, float)) for v in default):
+        return tuple, False
+    return None, False
+
+
+def describe_kind(kind, default) -> str:
+    if kind is tuple:
+        return f"{len(default)} numbers, comma-separated"
+    return {bool: "true/false, yes/no or 1/0", int: "an integer", float: "a finite number",
+            str: "a text"}[kind]
+
+
+def convert(kind, value, default):
+    """``value`` (a text or an already parsed JSON value) as ``kind``; ValueError if it is not one."""
+    if kind is bool:
+        if isinstance(value, bool):
+            return value
+        word = str(value).strip().lower()
+        if word in TRUE_WORDS or word in FALSE_WORDS:
+            return word in TRUE_WORDS
+        raise ValueError
+    if kind is str:
+        return value if isinstance(value, str) else json.dumps(value)
+    if kind is tuple:
+        items = parse_value(value) if isinstance(value, str) else value
+        items = items.tolist() if hasattr(items, "tolist") else items       # a numpy array
+        items = value.split(",") if isinstance(items, str) else items
+        if not isinstance(items, (list, tuple)) or len(items) != len(default):
+            raise ValueError
+        return tuple(convert(float, v, None) for v in items)
+    if isinstance(value, bool):                 # True is not the number 1 here
+        raise ValueError
+    number = float(value.strip()) if isinstance(value, str) else float(value)
+    if not math.isfinite(number):
+        raise ValueError
+    if kind is int:
+        if number != int(number):
+            raise ValueError
+        return int(value.strip()) if isinstance(value, str) and value.strip().lstrip("+-").isdigit() \
+            else int(number)
+    return number
+
+
+def typed(name: str, value, signature: inspect.Signature | None = None, what: str = "parameter"):
+    """``value`` for the parameter ``name`` of ``signature``, converted to the type its annotation
+    (else its default) says: "False", "no", "0" → False; "1e3" → 1000.0; "2.5" for an int, "abc"
+    for a number or "maybe" for a bool → InputError naming the parameter and the type it takes.
+    "none" / "null" is None where the annotation allows None. A text for a parameter whose type
+    neither says (or that ``signature`` lacks) is read as JSON where it parses (:func:`parse_value`).
+    Ranges are the target function's own checks."""
+    param = None if signature is None else signature.parameters.get(name)
+    kind, optional = (None, False) if param is None else expected(param)
+    if kind is None:
+        return parse_value(value) if isinstance(value, str) else value
+    if optional and (value is None or (isinstance(value, str) and value.strip().lower() in ("none", "null"))):
+        return None
+    try:
+        return convert(kind, value, param.default)
+    except (ValueError, TypeError, OverflowError):
+        shown = repr(value) if isinstance(value, str) else str(value)
+        default = "" if param.default is inspect.Parameter.empty else f" (default {param.default!r})"
+        raise InputError(f"{what} {name} is {describe_kind(kind, param.default)}{default}, "
+                         f"got {shown}.") from None
+
+
+def parse_assignments(items, signature: inspect.Signature | None = None,
+                      what: str = "parameters") -> dict:
+    """["KEY=VALUE", ...] → {KEY: value}: values typed from ``signature``, else parsed as JSON
+    where possible (see :func:`typed`); ``what`` names them in the error. A key given twice keeps
+    its last value."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise InputError(f"{what} are KEY=VALUE, got {item!r}.")
+        key, text = item.split("=", 1)
+        out[key] = typed(key, text, signature, what=what.removesuffix("s"))
+    return out

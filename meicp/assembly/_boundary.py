@@ -1,0 +1,157 @@
+"""Boundary conditions and the canonical MEiCP of each regime (formulations/conventions.md §3).
+
+Each of the 2n dofs (u₁ₓ, u₁ᵧ, u₂ₓ, …) is fixed (v = 0, eliminated), free (w = 0) or contact
+(v ≥ 0, w ≥ 0, vᵀw = 0). Fixed dofs are removed before any matrix reaches a solver;
+:meth:`Boundary.expand` puts zeros back.
+
+| regime          | canonical pair                                               | eigenvalue |
+|-----------------|--------------------------------------------------------------|------------|
+| "elastic"       | A = −K, B = M                                                | μ = λ²     |
+| "viscous"       | A = −K, B = viscosity                                        | λ          |
+| "visco-elastic" | Ã = [[−K, 0], [0, I]], B̃ = [[C_v, M], [I, 0]], z = (v, λv)  | λ          |
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._errors import InputError
+from .._linalg import is_spd
+from .._problem import MEiCP, QuadraticMEiCP
+
+REGIMES = ("elastic", "viscous", "visco-elastic")
+FIXED, FREE, CONTACT = 0, 1, 2
+
+
+def dof(point, axis) -> np.ndarray:
+    """Global dof numbers of points (array-like) along axis 'x' (0) or 'y' (1)."""
+    a = {"x": 0, "y": 1, 0: 0, 1: 1}.get(axis)
+    if a is None:
+        raise InputError(f"axis must be 'x' or 'y', got {axis!r}.")
+    return 2 * np.asarray(point, dtype=np.int64) + a
+
+
+class Boundary:
+    """Roles of the 2n dofs: ``fixed`` and ``contact`` dof numbers; every other dof is free.
+
+    ``contact_sign`` (one ±1 per contact dof, default +1) orients each unilateral constraint:
+    sign·u ≥ 0, so a lid above a point is contact dof u_y with sign −1. The reduced unknowns are
+    z = D·u_kept with D = diag(sign) (+1 off the contact dofs), which puts every constraint in
+    the canonical form z_C ≥ 0: reduced matrices are D·M_kept·D and expand(z) = D·z.
+    """
+
+    def __init__(self, n_points: int, fixed=(), contact=(), contact_sign=None):
+        self.n_points = int(n_points)
+        ndof = 2 * self.n_points
+        fixed = np.unique(np.asarray(fixed, dtype=np.int64).ravel())
+        contact = np.asarray(contact, dtype=np.int64).ravel()
+        sign = (np.ones(contact.size) if contact_sign is None
+                else np.asarray(contact_sign, dtype=np.float64).ravel())
+        if sign.shape != contact.shape or not np.all(np.abs(sign) == 1):
+            raise InputError("contact_sign must hold one +1 or −1 per contact dof.")
+        contact, first = np.unique(contact, return_index=True)
+        sign = sign[first]
+        for name, idx in (("fixed", fixed), ("contact", contact)):
+            if idx.size and (idx.min() < 0 or idx.max() >= ndof):
+                raise InputError(f"{name} dofs must lie in [0, {ndof - 1}] (dof 2i is u_ix, 2i+1 is u_iy).")
+        both = np.intersect1d(fixed, contact)
+        if both.size:
+            raise InputError(f"dofs {both[:5].tolist()} are both fixed and contact: give each dof one role.")
+        if fixed.size == ndof:
+            raise InputError("every dof is fixed: nothing is left to move; free or contact some dofs.")
+        self.fixed = fixed
+        self.contact = contact
+        role = np.full(ndof, FREE, dtype=np.int8)
+        role[fixed] = FIXED
+        role[contact] = CONTACT
+        self.role = role                                         # FIXED, FREE or CONTACT per dof
+        self.kept = np.flatnonzero(role != FIXED)                # reduced → global dof
+        self.free_reduced = role[self.kept] == FREE              # mask on the reduced dofs
+        flip = np.ones(ndof)
+        flip[contact] = sign
+        self.sign = flip[self.kept]                              # D on the reduced dofs
+        self._flipped = bool(np.any(self.sign < 0))
+
+    @property
+    def n_dofs(self) -> int:
+        return 2 * self.n_points
+
+    @property
+    def n_kept(self) -> int:
+        return self.kept.size
+
+    def reduce(self, M):
+        """D·M·D restricted to the kept (non-fixed) dofs, CSR."""
+        M = sp.csr_matrix(M)[self.kept][:, self.kept].tocsr()
+        if self._flipped:
+            D = sp.diags_array(self.sign, format="csr")
+            M = (D @ M @ D).tocsr()
+        return M
+
+    def expand(self, x_reduced) -> np.ndarray:
+        """A reduced vector mapped back to all 2n dofs (zeros at fixed dofs)."""
+        x = np.asarray(x_reduced, dtype=np.float64).ravel()
+        if x.size != self.n_kept:
+            raise InputError(f"a reduced vector has {self.n_kept} entries here, got {x.size}.")
+        out = np.zeros(self.n_dofs)
+        out[self.kept] = self.sign * x
+        return out
+
+    def __repr__(self) -> str:
+        return (f"Boundary(points={self.n_points}, fixed={self.fixed.size}, "
+                f"contact={self.contact.size}, free={int(self.free_reduced.sum())})")
+
+
+def _require_spd_on_kept(M, what: str, hint: str):
+    if not is_spd(M):
+        raise InputError(f"the {what} matrix is not positive definite on the kept dofs: {hint}")
+
+
+#: what to fix when a viscous regime's viscosity matrix is singular on the kept dofs
+_VISCOSITY_HINT = ("fix enough dofs to remove rigid motions and make sure every point is in a rigid "
+                   "bond network with positive viscosities (no floating points or mechanisms).")
+
+
+def canonical_problem(regime: str, boundary: Boundary, K, mass=None, viscosity=None,
+                      name: str | None = None, check: bool = True) -> MEiCP:
+    """The canonical MEiCP of a regime, fixed dofs eliminated (see the module table).
+
+    K is the total stiffness (elastic plus geometric), 2n × 2n; ``mass`` and ``viscosity`` are
+    needed only by the regimes that use them. With ``check`` the regime's B is verified positive
+    definite on the kept dofs (the viscous regimes fail this without enough fixed dofs: a
+    dashpot network alone has rigid-motion null vectors).
+    """
+    if regime not in REGIMES:
+        raise InputError(f"unknown regime {regime!r}: choose one of {', '.join(REGIMES)}.")
+    if regime == "elastic":
+        if mass is None:
+            raise InputError("the elastic regime needs the mass matrix.")
+        return MEiCP(-boundary.reduce(K), boundary.reduce(mass), boundary.free_reduced, name=name)
+    if viscosity is None:
+        raise InputError(f"the {regime} regime needs the viscosity matrix.")
+    if regime == "viscous":
+        Cr = boundary.reduce(viscosity)
+        if check:
+            _require_spd_on_kept(Cr, "viscosity", _VISCOSITY_HINT)
+        return MEiCP(-boundary.reduce(K), Cr, boundary.free_reduced, name=name)
+    # the 2n linearization of (λ²M + λC + K)v = w, remembering its quadratic form (solve() gives
+    # that to the methods that take it natively)
+    linear = quadratic_problem(boundary, K, mass, viscosity, name=name, check=check).linearized()
+    if name is not None:
+        linear.name = name
+    return linear
+
+
+def quadratic_problem(boundary: Boundary, K, mass, viscosity, name: str | None = None,
+                      check: bool = True) -> QuadraticMEiCP:
+    """The visco-elastic problem (λ²M + λC + K)v = w in its direct quadratic form, fixed dofs
+    eliminated: QuadraticMEiCP(M_r, C_r, K_r, free); with ``check`` C_r is verified positive
+    definite. Its linearization is canonical_problem("visco-elastic", ...)."""
+    if mass is None:
+        raise InputError("the visco-elastic regime needs the mass matrix.")
+    if viscosity is None:
+        raise InputError("the visco-elastic regime needs the viscosity matrix.")
+    Cr = boundary.reduce(viscosity)
+    if check:
+        _require_spd_on_kept(Cr, "viscosity", _VISCOSITY_HINT)
+    return QuadraticMEiCP(boundary.reduce(mass), Cr, boundary.reduce(K), boundary.free_reduced, name=name)

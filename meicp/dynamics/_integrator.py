@@ -1,0 +1,352 @@
+r"""Time evolution of equation (1) with unilateral contact: :func:`simulate`.
+
+    traj = meicp.dynamics.simulate(scene, u0, v0, t_end, dt)
+    traj.t  (nt,)      traj.u  (nt, 2n)  over all dofs in the seed's order (u1x, u1y, u2x, ...)
+
+The equation
+------------
+Equation (1) of the seed, with C the viscosity matrix (the seed's B) and R the contact reactions:
+
+    M ü + C u̇ + K u = F + R,        fixed dofs u_D = 0,
+    contact dofs:  g = sign·u_C ≥ 0,   ρ = sign·R_C ≥ 0,   gᵀρ = 0,   R = 0 on free dofs.
+
+``sign`` orients each obstacle (+1 a base under the point, −1 a lid above it). The regime of the
+scene picks the terms: "elastic" drops C, "visco-elastic" keeps everything, "viscous" drops the
+inertia (M = 0: C u̇ + K u = F + R, the geological limit). The scenes carry no external load: their
+pre-stress is already in K (geometric stiffness), so u = 0 is the equilibrium and u is the
+perturbation of equation (1)'s u = u⁰ + α(t) v. A load F (constant or a function of t) can be given.
+
+Unknowns: fixed dofs are eliminated and the rest flipped by the contact signs, z = D·u_kept
+(meicp/assembly/boundary.py), so every matrix is the reduced D·M_kept·D and every constraint
+reads z_C ≥ 0 with reaction r_C ≥ 0.
+
+The scheme: the θ-method (θ = ½: trapezoidal = Newmark average acceleration)
+-------------------------------------------------------------------------------
+Inertial regimes, state (z, ż), step Δ = z₊ − z, θ ∈ [½, 1]:
+
+    z₊ − z = dt·(θ ż₊ + (1 − θ) ż)
+    M (ż₊ − ż)/dt + C (z₊ − z)/dt + K (z + θΔ) = f̄ + r̄,    f̄ = f(t + θ dt)
+
+where r̄ is the mean reaction over the step (an impulse divided by dt). Eliminating ż₊ gives one
+linear system per step in z₊ with the **step matrix**
+
+    S = M/dt² + θ C/dt + θ² K,      S z₊ = b + θ r̄,   b = (S − θK) z + M ż/dt + θ f̄,
+
+and ż₊ = (z₊ − z)/(θ dt) − (1 − θ)/θ · ż, except that a contact dof which ends the step on its
+obstacle (z₊,i = 0) ends it at rest, ż₊,i = 0: an inelastic impact (restitution 0). Without that
+projection the trapezoidal rule keeps such a dof's velocity alternating in sign (ż₊ = −ż while
+z stays 0) for ever, with reactions that swing by 2Mż/(θ dt). The mass matrix is lumped
+(diagonal), so the projection only removes kinetic energy. For linear systems without contact
+θ = ½ is exactly Newmark's average-acceleration rule (second order, A-stable). Viscous regime
+(M = 0, first order, default θ = 1: backward Euler):
+
+    S = C/dt + θ K,      S z₊ = b + r̄,   b = (C/dt − (1 − θ) K) z + f̄.
+
+
+Each step's complementarity problem and how it is solved: meicp/dynamics/contact.py.
+
+Why the constraint is on displacements, not velocities
+------------------------------------------------------
+The MEiCP constrains displacements (v_C ≥ 0, w_C ≥ 0), so a mode with its contact set is a
+solution of this discrete problem too: started on a mode, the scheme stays on it and grows by
+exactly ρ = (1 + (1 − θ)λdt)/(1 − θλdt) per step (see :func:`meicp.dynamics.scheme_growth_rate`), with the
+reactions proportional to the eigenvector's w. A velocity-level (Moreau–Jean) scheme would let
+contact dofs drift into the obstacle by O(dt) and would not have that property. Displacement
+constraints never penetrate, and they keep the scheme energy-stable: multiplying the step by Δ
+gives the discrete energy law (E = ½żᵀMż + ½zᵀKz; ½zᵀKz in the viscous regime; ż̃₊ the velocity
+before the impact projection)
+
+    E₊ − E = −ΔᵀCΔ/dt − (θ − ½)(‖ż̃₊ − ż‖²_M + ‖Δ‖²_K) − zᵀr̄ + Δᵀf̄ − ½ Σ_{z₊,i = 0} M_ii ż̃²₊,i
+
+(viscous: −ΔᵀCΔ/dt − (θ − ½)‖Δ‖²_K − zᵀr̄ + Δᵀf̄). The contact work −zᵀr̄ ≤ 0 because z₊ᵀr̄ = 0,
+z ≥ 0 and r̄ ≥ 0. So contact only removes energy, and with θ = ½, no viscosity, no contact and no
+load E is conserved to round-off (not merely to the scheme's order). What this costs: impacts
+are inelastic by construction (no restitution coefficient), and the time step of an unstable
+scene is limited by the contact-free growth rate, because S must be positive definite on all
+kept dofs, not only on the cone z_C ≥ 0, for the step to be a convex QP.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._errors import InputError
+from .._linalg import is_spd
+from ..assembly import REGIMES
+from ..factorize import SingularMatrix, factorize
+from ._contact import ContactQP
+
+#: runs of at least this many steps show a progress bar on a terminal when progress=None
+PROGRESS_MIN_STEPS = 1000
+#: refuse to store more floats than this (about 1.6 GB); use save_every
+MAX_STORED = 2 * 10**8
+
+
+@dataclass
+class Trajectory:
+    """The result of :func:`simulate`. Arrays over all 2n dofs are in the seed's order.
+
+    ``reaction[k]`` is the mean contact reaction over the step ending at ``t[k]`` (row 0 is zero:
+    no step ends at t₀); it is zero off the contact dofs (reactions at fixed dofs are not computed).
+    ``v`` is None in the viscous regime (a first-order system has no velocity state).
+    Energies exclude the work of external loads; ``kinetic`` is None in the viscous regime.
+    ``contact``/``contact_sign``: the contact dofs (global numbers) and their obstacle signs;
+    ``steps``: steps taken (every ``save_every``-th is stored); ``qp_solves``: steps that needed
+    Clarabel (the others were settled by the active-set iteration from the last step's set).
+    """
+    t: np.ndarray
+    u: np.ndarray
+    v: np.ndarray | None
+    reaction: np.ndarray
+    elastic: np.ndarray
+    kinetic: np.ndarray | None
+    contact: np.ndarray
+    contact_sign: np.ndarray
+    regime: str
+    scheme: str
+    dt: float
+    theta: float
+    steps: int
+    qp_solves: int
+
+    @property
+    def energy(self) -> np.ndarray:
+        """½vᵀMv + ½uᵀKu (½uᵀKu in the viscous regime) at every stored time."""
+        return self.elastic if self.kinetic is None else self.elastic + self.kinetic
+
+    def gap(self) -> np.ndarray:
+        """sign·u at the contact dofs, (nt, |C|): never negative (no penetration)."""
+        return self.u[:, self.contact] * self.contact_sign
+
+    def normal_reaction(self) -> np.ndarray:
+        """sign·R at the contact dofs, (nt, |C|): never negative (no tension)."""
+        return self.reaction[:, self.contact] * self.contact_sign
+
+    def __repr__(self) -> str:
+        return (f"Trajectory({self.scheme}, regime={self.regime!r}, dt={self.dt:g}, steps={self.steps}, "
+                f"stored={self.t.size}, qp_solves={self.qp_solves})")
+
+
+# -- input checks -----------------------------------------------------------------------------
+def dof_vector(x, n: int, name: str, allow_none: bool = False):
+    """x as a float vector over all n dofs, finite; InputError naming ``name`` otherwise."""
+    if x is None:
+        if allow_none:
+            return None
+        raise InputError(f"{name} is required: a vector of length 2n = {n} (all dofs, u1x, u1y, ...).")
+    try:
+        x = np.array(x, dtype=np.float64).ravel()
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be a real vector: {exc}") from None
+    if x.size != n:
+        raise InputError(f"{name} must have length 2n = {n} (all dofs, u1x, u1y, ...), got {x.size}.")
+    if not np.all(np.isfinite(x)):
+        raise InputError(f"{name} has NaN or Inf entries: every entry must be finite.")
+    return x
+
+
+def _positive(x, name: str, allow_zero: bool = False) -> float:
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {x!r}.") from None
+    ok = np.isfinite(x) and (x >= 0 if allow_zero else x > 0)
+    if not ok:
+        raise InputError(f"{name} must be a finite number {'>= 0' if allow_zero else '> 0'}, got {x}.")
+    return x
+
+
+def _matrix(scene, attr: str, regime: str):
+    M = getattr(scene, attr, None)
+    if M is None:
+        raise InputError(f"the {regime} regime needs the scene's {attr} matrix, and the scene has none.")
+    return M
+
+
+def _load(force, n: int):
+    """The load as a function t → checked vector over all dofs (or None)."""
+    if force is None:
+        return None
+    if callable(force):
+        def f(t):
+            return dof_vector(force(t), n, f"force({t:g})")
+        return f
+    F = dof_vector(force, n, "force")
+    return lambda t: F
+
+
+def _reduce(boundary, x):
+    return boundary.sign * x[boundary.kept]
+
+
+def _expand_rows(boundary, Z):
+    out = np.zeros((Z.shape[0], boundary.n_dofs))
+    out[:, boundary.kept] = Z * boundary.sign
+    return out
+
+
+def _is_symmetric(S) -> bool:
+    D = S - S.T
+    return (abs(D).max() if D.nnz else 0.0) <= 1e-12 * abs(S).max()
+
+
+def _spd_factor(S, regime, dt, theta):
+    """The factorisation of S (meicp.factorize, symmetric LDLᵀ) after checking that S is symmetric
+    positive definite: its inertia says so for the cost of the factorisation the first step needs
+    anyway."""
+    if not _is_symmetric(S):
+        raise InputError("the step matrix is not symmetric (a nonsymmetric K, e.g. friction): the step "
+                         "is then no convex QP and simulate does not handle it.")
+    try:
+        factor = factorize(S, "symmetric")
+    except SingularMatrix:                     # exactly singular
+        factor = None
+    spd = factor is not None and (factor.inertia[1:] == (0, 0) if factor.inertia is not None else is_spd(S))
+    if not spd:
+        what = "M/dt² + θC/dt + θ²K" if regime != "viscous" else "C/dt + θK"
+        rate = "s² the largest eigenvalue of (−K, M)" if regime != "viscous" else \
+            "s the largest eigenvalue of (−K, C)"
+        raise InputError(
+            f"the step matrix {what} (dt = {dt:g}, θ = {theta:g}) is not positive definite on the kept "
+            f"dofs, so the contact step is no convex QP. K is unstable and the step is too long: "
+            f"reduce dt until θ·s·dt < 1 ({rate}, contact ignored); or the model is a mechanism "
+            "(fix more dofs).")
+    return factor
+
+
+# -- the integrator ------------------------------------------------------------------------------
+def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, save_every: int = 1,
+             progress=None, reuse_active_set: bool = True) -> Trajectory:
+    """Integrate M ü + C u̇ + K u = F + R with unilateral contact from (u0, v0) to ``t_end``.
+
+    ``u0``, ``v0``: vectors over all 2n dofs (zero at fixed dofs; u0 must not penetrate;
+    ``v0=None`` means at rest; the viscous regime takes no v0). ``dt`` > 0; the last time is
+    ``t_end`` rounded up to a whole number of steps. ``force``: None, a 2n vector or a function
+    t → 2n vector (evaluated at t_k + θ·dt, and once at t = 0 to check it; values at fixed dofs
+    are taken by the supports). ``theta`` in [½, 1]: default ½ (trapezoidal, Newmark average
+    acceleration) with inertia, 1 (backward Euler) in the viscous regime. ``regime`` overrides
+    the scene's. Every ``save_every``-th step is stored. ``progress``: True/False, or None for a
+    bar on a terminal for runs of at least PROGRESS_MIN_STEPS steps. ``reuse_active_set=False``
+    sends every contact step to Clarabel (same answer, slower; for checks). The scheme and its
+    QP are in the module docstring.
+    """
+    if not all(hasattr(scene, a) for a in ("boundary", "stiffness")):
+        raise InputError(f"simulate takes a scene (meicp.scenes.build(...) or meicp.scenes.Scene), got "
+                         f"{type(scene).__name__}: it needs the boundary and the stiffness matrix.")
+    regime = regime or getattr(scene, "regime", None)
+    if regime not in REGIMES:
+        raise InputError(f"unknown regime {regime!r}: choose one of {', '.join(REGIMES)}.")
+    boundary = scene.boundary
+    n = boundary.n_dofs
+    dt = _positive(dt, "dt")
+    t_end = _positive(t_end, "t_end", allow_zero=True)
+    viscous = regime == "viscous"
+    theta = (1.0 if viscous else 0.5) if theta is None else float(theta)
+    if not (0.5 <= theta <= 1.0):
+        raise InputError(f"theta must lie in [0.5, 1] (0.5 trapezoidal, 1 backward Euler), got {theta}.")
+    save_every = int(save_every)
+    if save_every < 1:
+        raise InputError(f"save_every must be a positive integer, got {save_every}.")
+    u0 = dof_vector(u0, n, "u0")
+    v0 = dof_vector(v0, n, "v0", allow_none=True)
+    if viscous and v0 is not None and np.any(v0):
+        raise InputError("the viscous regime is first order: the velocity follows from u "
+                         "(C u̇ = F + R − K u); pass v0=None.")
+    if v0 is None:
+        v0 = np.zeros(n)
+    for name, x in (("u0", u0), ("v0", v0)):
+        if np.any(x[boundary.fixed]):
+            bad = boundary.fixed[x[boundary.fixed] != 0][:5].tolist()
+            raise InputError(f"{name} is nonzero at fixed dofs {bad}: fixed dofs stay at 0; "
+                             "set those entries to 0.")
+    z0, zd0 = _reduce(boundary, u0), _reduce(boundary, v0)
+    contact = np.flatnonzero(~boundary.free_reduced)
+    gap0 = z0[contact]
+    if np.any(gap0 < -1e-12 * np.abs(z0).max(initial=0.0)):
+        k = contact[int(np.argmin(gap0))]
+        raise InputError(f"u0 penetrates an obstacle at dof {int(boundary.kept[k])} "
+                         f"(sign·u = {gap0.min():.3g}): start from a state with sign·u >= 0 at every "
+                         "contact dof.")
+    z0[contact] = np.maximum(gap0, 0.0)
+    load = _load(force, n)
+    if load is not None:
+        load(0.0)                                  # a bad load function fails here, not mid-run
+    steps = int(np.ceil(t_end / dt - 1e-9)) if t_end > 0 else 0
+    stored = steps // save_every + 1
+    if stored * n * 3 > MAX_STORED:
+        raise InputError(f"{steps} steps of {n} dofs would store {stored * n * 3:.2e} floats: "
+                         "raise save_every or shorten the run.")
+
+    K = boundary.reduce(scene.stiffness)
+    if viscous:
+        C = boundary.reduce(_matrix(scene, "viscosity", regime))
+        S = (C / dt + theta * K).tocsr()
+        G = (C / dt - (1.0 - theta) * K).tocsr()              # b = G z + f̄
+        M = None
+    else:
+        M = boundary.reduce(_matrix(scene, "mass", regime))
+        S = M / dt**2 + theta**2 * K
+        if regime == "visco-elastic":
+            S = S + theta / dt * boundary.reduce(_matrix(scene, "viscosity", regime))
+        S = sp.csr_matrix(S)
+        G = (S - theta * K).tocsr()                           # b = G z + (M/dt) ż + θ f̄
+        Mdt = (M / dt).tocsr()
+    lu = _spd_factor(S, regime, dt, theta)
+    qp = ContactQP(S, contact, reuse_active_set, lu)
+    qp.active = z0[contact] == 0.0                 # first guess: the dofs that start on their obstacle
+
+    Z = np.empty((stored, boundary.n_kept))
+    Zd = None if viscous else np.empty_like(Z)
+    Y = np.zeros((stored, contact.size))
+    Z[0] = z0
+    if Zd is not None:
+        Zd[0] = zd0
+    z, zd = z0, zd0
+    qp_solves = 0
+    show = progress if progress is not None else (steps >= PROGRESS_MIN_STEPS and sys.stderr.isatty())
+    bar = None
+    if show:
+        from tqdm import tqdm  # only for long runs on a terminal
+        bar = tqdm(total=steps, desc=f"simulate ({regime})", unit="step")
+    for k in range(1, steps + 1):
+        f = _reduce(boundary, load((k - 1 + theta) * dt)) if load is not None else None
+        if viscous:
+            b = G @ z if f is None else G @ z + f
+        else:
+            b = G @ z + Mdt @ zd
+            if f is not None:
+                b += theta * f
+        z_new, y, used = qp.solve(b)
+        qp_solves += used
+        if not viscous:
+            zd = (z_new - z) / (theta * dt) - (1.0 - theta) / theta * zd
+            zd[contact[z_new[contact] == 0.0]] = 0.0       # on the obstacle: impact, restitution 0
+        z = z_new
+        if k % save_every == 0:
+            j = k // save_every
+            Z[j] = z
+            Y[j] = y if viscous else y / theta               # y = θ·r̄ with inertia
+            if Zd is not None:
+                Zd[j] = zd
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
+
+    t = np.arange(stored) * (save_every * dt)
+    elastic = 0.5 * np.einsum("ij,ij->i", Z, (K @ Z.T).T)
+    kinetic = None if viscous else 0.5 * np.einsum("ij,ij->i", Zd, (M @ Zd.T).T)
+    R = np.zeros_like(Z)
+    R[:, contact] = Y
+    if viscous:
+        scheme = "backward Euler" if theta == 1 else f"θ-method (θ = {theta:g})"
+    else:
+        scheme = "trapezoidal (Newmark average acceleration)" if theta == 0.5 else f"θ-method (θ = {theta:g})"
+    return Trajectory(t=t, u=_expand_rows(boundary, Z), v=None if viscous else _expand_rows(boundary, Zd),
+                      reaction=_expand_rows(boundary, R), elastic=elastic, kinetic=kinetic,
+                      contact=boundary.kept[contact], contact_sign=boundary.sign[contact],
+                      regime=regime, scheme=scheme, dt=dt, theta=theta, steps=steps,
+                      qp_solves=int(qp_solves))

@@ -1,0 +1,242 @@
+"""Stability of a loaded body: the largest growth rate and the critical loading.
+
+Since K(s) = K_e + s·G₁ (G₁ the geometric stiffness of unit shortening), the body is stable
+(no λ ≥ 0 in any regime) exactly while K(s) stays copositive on the contact cone: the critical
+shortening is the same in all three regimes and equals 1/θ, θ the largest eigenvalue of the
+EiCP (A = −G₁, B = K_e). :func:`critical_shortening` finds it by bisection on the stability
+verdict (meicp._verdict: a growth mode proves instability, a proven bound < 0 stability; else
+undecided), and says whether its bracket is proven at both ends or only an upper bound;
+:func:`critical_shortening_eicp` from that EiCP directly, by a local solver (an upper bound).
+Each uses the other's modes as starts.
+
+The loads themselves (far-field strains, bond forces) are in meicp.assembly._loading.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._errors import InputError, MEiCPError, NotSolved
+from .._linalg import largest_eigpair
+from .._problem import MEiCP
+from .._solution import Solution
+from .._solve import solve
+from .._verdict import stability
+from ..registry import get
+from ..scenes import build
+
+#: seconds of proof search (meicp.largest's bounds) per loading in critical_shortening
+PROOF_SECONDS = 30.0
+
+
+@dataclass
+class CriticalLoad:
+    """The loading at which the body turns unstable, bracketed by a stable and an unstable value.
+
+    Every loading tried has a verdict (meicp._verdict.stability). ``unstable`` is always proven
+    (a growth mode); ``stable`` is proven when ``stable_proven``, and ``bracketed`` says both are:
+    the threshold then lies in [stable, unstable] by proof. Otherwise some step was undecided
+    (no λ >= 0 found, no bound < 0 proven) and treated as stable, so ``unstable`` is an upper
+    bound on the threshold and ``proven_stable`` (the largest loading proven stable, NaN when
+    none) a proven lower one: the stable loadings form an interval (K(s) = K_e + s·G₁ is linear
+    in s, and copositivity is a convex condition)."""
+    value: float                      # the midpoint of the final bracket
+    stable: float                     # largest loading found stable (largest λ < 0)
+    unstable: float                   # smallest loading found unstable (largest λ >= 0)
+    parameter: str                    # the scene parameter that was varied
+    regime: str
+    evaluations: list = field(default_factory=list)   # (loading, largest λ) in the order tried
+    verdicts: list = field(default_factory=list)      # (loading, verdict, λ, bound) in that order
+    stable_proven: bool = False       # the verdict at ``stable`` is "stable" (a bound < 0)
+    unstable_proven: bool = False     # the verdict at ``unstable`` is "unstable" (a growth mode)
+    proven_stable: float = float("nan")   # the largest loading proven stable
+
+    @property
+    def bracketed(self) -> bool:
+        """The threshold lies in [stable, unstable] by proof at both ends."""
+        return self.stable_proven and self.unstable_proven
+
+    def __repr__(self) -> str:
+        proof = "proven bracket" if self.bracketed else (
+            f"upper bound; proven stable up to {self.proven_stable:.6g}")
+        return (f"CriticalLoad({self.parameter} = {self.value:.6g}, bracket [{self.stable:.6g}, "
+                f"{self.unstable:.6g}] ({proof}), regime {self.regime!r}, "
+                f"{len(self.evaluations)} evaluations)")
+
+
+def _builder(scene, params: dict, parameter: str):
+    if callable(scene):
+        if params:
+            raise InputError("scene parameters go into the callable itself when scene is a callable.")
+        return scene
+    if parameter in params:
+        raise InputError(f"{parameter!r} is the value being searched: do not also pass it as a parameter.")
+    return lambda value: build(scene, **{parameter: value}, **params)
+
+
+def held_contact_start(problem: MEiCP) -> np.ndarray | None:
+    """A start for local solvers: the top eigenvector of the face with every contact dof held
+    (x_C = 0), i.e. the fastest mode of the body pressed against all its obstacles. It lies on
+    the cone; None when there are no free dofs or the pencil is not symmetric definite."""
+    if problem.free_idx.size == 0 or problem.comp_idx.size == 0:
+        return None
+    if not (problem.is_symmetric and problem.B_is_spd):
+        return None
+    A_ff, B_ff, face = problem.face(np.array([], dtype=np.int64))
+    _, v, _ = largest_eigpair(A_ff, B_ff)
+    x = np.zeros(problem.n)
+    x[face] = v
+    return x
+
+
+def _best_solution(problem, *, method: str, tol: float, starts: int, seed, extra_starts=(),
+                   found: Solution | None = None):
+    """solve() from its default start(s) (unless ``found`` is that result already) and, when
+    the method takes a start, from each of ``extra_starts`` too (None entries skipped); the
+    valid solution with the largest λ."""
+    sol = found if found is not None else solve(problem, method=method, tol=tol, starts=starts,
+                                                seed=seed)
+    if not get(sol.method).uses_start:
+        return sol
+    for x0 in extra_starts:
+        if x0 is None:
+            continue
+        x0 = np.asarray(x0, dtype=np.float64)
+        if x0.size * 2 == problem.n:       # a displacement start for the 2n form: z = (v, 0)
+            x0 = np.concatenate([x0, np.zeros(x0.size)])
+        alt = solve(problem, method=sol.method, tol=tol, x0=x0, seed=seed)
+        if alt.success and (not sol.success or alt.lam > sol.lam):
+            sol = alt
+    return sol
+
+
+def largest_growth(scene, regime: str | None = None, *, method: str = "auto", tol: float = 1e-10,
+                   starts: int = 1, seed=0, extra_starts=()) -> Solution | None:
+    """The solution with the largest λ of the scene's problem (in ``regime``), judged.
+
+    A local method (one that takes a start) runs from its default start(s), from
+    :func:`held_contact_start` and from ``extra_starts``; the larger valid λ is kept: on
+    "layer-in-matrix" each start alone misses the largest λ at some loadings. Returns None when
+    an exact method (enumeration, dense eig) finds no real λ at all (an underdamped
+    visco-elastic body: no real growth). Raises NotSolved when no run reaches ``tol`` (the
+    sign of λ would be a guess)."""
+    problem = scene.problem(regime)
+    sol = _best_solution(problem, method=method, tol=tol, starts=starts, seed=seed,
+                         extra_starts=(held_contact_start(problem), *extra_starts))
+    if sol.status == "no_solution":
+        return None  # an exact method (enumerate, eig) found no real eigenvalue at all
+    if not sol.success:
+        raise NotSolved(f"the solver did not reach tol {tol:g} on {problem.name} ({sol.message}): "
+                         "the stability of this state is undecided; try more starts or another method.")
+    return sol
+
+
+def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening", lo: float = 0.0,
+                        hi: float | None = None, rtol: float = 1e-3, max_load: float = 1.0,
+                        regime: str | None = None, method: str = "auto", tol: float = 1e-10,
+                        starts: int = 1, seed=0, time_limit: float | None = PROOF_SECONDS,
+                        **params) -> CriticalLoad:
+    """The critical shortening (or any loading ``parameter`` of the scene) by bisection on the
+    stability verdict: below it every λ < 0 (stable), above it some λ >= 0 (growth).
+
+    ``scene`` is a scene name (``params`` are its other parameters) or a callable value → Scene.
+    ``lo`` must be stable; without ``hi`` the loading is doubled from max(2·lo, 0.01) until the
+    body is unstable (at most ``max_load``). Stops when the bracket is narrower than rtol·value.
+    The threshold is the same in every regime (module docstring); the viscous and elastic ones
+    are symmetric with B positive definite, so "auto" solves them at any size.
+
+    Each loading gets a verdict (meicp._verdict.stability): the local solver runs first from its
+    default start, the held-contact start, the buckling mode (:func:`buckling_mode`) and the
+    last growth mode found (on "layer-in-matrix" single starts miss the largest λ); a growth
+    mode proves instability; otherwise the bounds of meicp.largest are sought, for at most
+    ``time_limit`` seconds a step (None: no limit). An undecided step counts as stable, so the
+    result is a proven bracket when ``bracketed``, else an upper bound (CriticalLoad says which).
+    """
+    if not (0 < rtol < 1):
+        raise InputError(f"rtol must lie in (0, 1), got {rtol}.")
+    if lo < 0 or (hi is not None and hi <= lo):
+        raise InputError(f"need 0 <= lo < hi, got lo={lo}, hi={hi}.")
+    make = _builder(scene, params, parameter)
+    evaluations, verdicts = [], []
+    used_regime = []
+    try:          # the mode that buckles first: the best start near the threshold
+        buckled = [buckling_mode(make, method=method, tol=tol, seed=seed)[1]]
+    except MEiCPError:
+        buckled = []  # no positive definite K_e (a purely viscous body): no buckling EiCP
+    grown = []        # the growth mode (displacement part) of the last unstable state
+
+    def unstable(value: float) -> bool:
+        sc = make(value)
+        used_regime.append(regime or sc.regime)
+        problem = sc.problem(regime)
+        try:
+            sol = largest_growth(sc, regime, method=method, tol=tol, starts=starts, seed=seed)
+        except NotSolved:
+            sol = None      # no local solution: the verdict runs its own search
+        if sol is not None and sol.lam < 0:
+            # any λ >= 0 a local solver finds is a real growth mode, but a stable verdict may
+            # have missed one: re-check it from the buckling mode and the last growth mode
+            sol = _best_solution(problem, method=method, tol=tol, starts=starts,
+                                 seed=seed, extra_starts=buckled + grown, found=sol)
+        verdict = stability(problem, found=[sol] if sol is not None else [], tol=tol, seed=seed,
+                            time_limit=time_limit)
+        if verdict.unstable:
+            grown[:] = [sc.expand(verdict.solution.x)[sc.boundary.kept] * sc.boundary.sign]
+        evaluations.append((float(value), float(verdict.lam)))
+        verdicts.append((float(value), verdict.verdict, float(verdict.lam), float(verdict.upper_bound)))
+        return verdict.unstable
+
+    if unstable(lo):
+        raise InputError(f"the body is already unstable at {parameter} = {lo:g} (largest λ = "
+                         f"{evaluations[-1][1]:.3g} >= 0): choose a smaller lo.")
+    if hi is None:
+        hi = max(2.0 * lo, 0.01)
+        while not unstable(hi):
+            lo, hi = hi, 2.0 * hi
+            if hi > max_load:
+                raise NotSolved(f"no instability up to {parameter} = {lo:g} (max_load = {max_load:g}): "
+                                 "the body stays stable; raise max_load or soften the matrix.")
+    elif not unstable(hi):
+        raise InputError(f"the body is still stable at hi = {hi:g}: choose a larger hi or leave it out.")
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        if unstable(mid):
+            hi = mid
+        else:
+            lo = mid
+    said = {value: verdict for value, verdict, _, _ in verdicts}
+    proven = [value for value, verdict, _, _ in verdicts if verdict == "stable" and value <= lo]
+    return CriticalLoad(0.5 * (lo + hi), lo, hi, parameter, used_regime[-1], evaluations, verdicts,
+                        stable_proven=said[lo] == "stable", unstable_proven=said[hi] == "unstable",
+                        proven_stable=max(proven, default=float("nan")))
+
+
+def buckling_mode(scene="layer-in-matrix", *, parameter: str = "shortening", method: str = "auto",
+                  tol: float = 1e-10, starts: int = 1, seed=0, **params):
+    """(θ, v): the largest eigenvalue and its eigenvector of the buckling EiCP (A = −G₁, B = K_e)
+    on the scene's free and contact dofs, G₁ the geometric stiffness at unit loading (the
+    scene at ``parameter`` = 1) and K_e the elastic stiffness (positive definite on the kept
+    dofs, else InputError). Solved from the default and the held-contact starts."""
+    sc = _builder(scene, params, parameter)(1.0)
+    b = sc.boundary
+    problem = MEiCP(-b.reduce(sc.geometric_stiffness), b.reduce(sc.elastic_stiffness),
+                    b.free_reduced, name=f"{sc.name}: geometric vs elastic stiffness")
+    sol = _best_solution(problem, method=method, tol=tol, starts=starts, seed=seed,
+                         extra_starts=(held_contact_start(problem),))
+    if not sol.success:
+        raise NotSolved(f"the buckling EiCP was not solved to tol {tol:g} ({sol.message}).")
+    return sol.lam, sol.x
+
+
+def critical_shortening_eicp(scene="layer-in-matrix", *, parameter: str = "shortening",
+                             method: str = "auto", tol: float = 1e-10, starts: int = 1, seed=0,
+                             **params) -> float:
+    """The critical loading directly: K(s) = K_e + s·G₁, so the body is stable while
+    s·max(−vᵀG₁v / vᵀK_e v) < 1 on the cone, and s_cr = 1/θ with θ from :func:`buckling_mode`
+    (inf when θ <= 0: no loading of this kind destabilises the body). Any θ found certifies
+    instability beyond 1/θ; a larger θ missed by the local solver would lower it, so this is an
+    upper bound, like :func:`critical_shortening`."""
+    theta, _ = buckling_mode(scene, parameter=parameter, method=method, tol=tol, starts=starts,
+                             seed=seed, **params)
+    return 1.0 / theta if theta > 0 else float("inf")
