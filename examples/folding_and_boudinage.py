@@ -76,7 +76,8 @@ def main(out: Path) -> None:
         phase = shape.kind if sol.lam >= 0 else "stable"
         bar.update()
         line(f"   {load}: largest λ = {sol.lam:+.5f} → {phase} (leading mode: {shape.kind})")
-    line("   Extension never gives boudinage here: with linear (Newtonian / Hookean) bonds a stretched\n"
+    line("   Extension never gives boudinage here: with linear (Newtonian / Hookean) bonds a "
+         "stretched\n"
          "   layer is stabilised; pinch-and-swell needs a softening or power-law rheology.")
     # by the buckling EiCP: bisection would need every stable sheared state solved to 1e-10,
     # and on some (γ ≈ 0.1–0.25) the leading modes are nearly degenerate and spg stalls near
@@ -85,7 +86,8 @@ def main(out: Path) -> None:
         value = physics.critical_shortening_eicp("layer-in-matrix", parameter=parameter)
         bar.update()
         line(f"   critical {parameter}: {value:.4f} (buckling EiCP)")
-    line("   (simple shear folds the layer once γ ≈ 0.29: its shortening axis is at 45° to the layer;\n"
+    line("   (simple shear folds the layer once γ ≈ 0.29: its shortening axis is at 45° to the "
+         "layer;\n"
          "   the critical extension lies far outside the small-strain range)")
 
     line("\n4. The three regimes on a small copy (nx = 6, 2 + 2 + 2 rows; |C| = 8)")
@@ -103,7 +105,8 @@ def main(out: Path) -> None:
             rates.append(f"{regime} λ = {sol.lam:+.4g} (growth {scene.growth_rate(sol):.4g})")
         line(f"   s = {s:.4f}: " + "; ".join(rates))
 
-    line("\n5. Viscous limit: Biot's growth-rate curve of a viscous layer (2 rows) in a viscous matrix")
+    line("\n5. Viscous limit: Biot's growth-rate curve of a viscous layer (2 rows) in a viscous "
+         "matrix")
     fig = Figure(figsize=(7, 4), layout="tight")      # no pyplot: writing a file needs no backend
     ax = fig.subplots()
     for c, wl, rows, colour in ((100, range(10, 60, 2), 16, "tab:blue"),
@@ -125,7 +128,8 @@ def main(out: Path) -> None:
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="meicp-out/folding", help="folder for the figures")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar (on stderr)")
     args = ap.parse_args()

@@ -27,8 +27,10 @@ from meicp.assembly import (
 )
 from meicp.scenes import Scene
 
-ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-ap.add_argument("out", nargs="?", default="meicp-out", help="folder for the figure (default meicp-out)")
+ap = argparse.ArgumentParser(description=__doc__,
+                             formatter_class=argparse.RawDescriptionHelpFormatter)
+ap.add_argument("out", nargs="?", default="meicp-out",
+                help="folder for the figure (default meicp-out)")
 out = Path(ap.parse_args().out)
 np.set_printoptions(precision=3, suppress=True, linewidth=110)
 
@@ -51,7 +53,8 @@ M = mass_matrix(point_masses(points, labels, [1.0]))
 print("4. K annihilates a rigid translation:", np.abs(K @ np.tile([1.0, 0.0], 6)).max())
 
 # 5. point 0 pinned, point 2 on a vertical guide, point 1 rests on the base (u_y >= 0)
-boundary = Boundary(len(points), fixed=[dof(0, "x"), dof(0, "y"), dof(2, "x")], contact=[dof(1, "y")])
+boundary = Boundary(len(points), fixed=[dof(0, "x"), dof(0, "y"), dof(2, "x")],
+                    contact=[dof(1, "y")])
 print("5.", boundary)
 
 # 6. the elastic regime: (λ²M + K)v = w, i.e. MEiCP(A = −K, B = M) with eigenvalue μ = λ²
@@ -62,8 +65,10 @@ print("6.", problem)
 sol = meicp.solve(problem, method="auto")
 print("7.", sol)
 check = meicp.residual(problem, sol.lam, sol.x)
-print(f"   residual recomputed: {check:.2e}; x_C = {sol.x[problem.comp_idx]}, w_C = {sol.w[problem.comp_idx]}")
-assert check <= 1e-10 and np.all(sol.x[problem.comp_idx] >= 0) and np.all(sol.w[problem.comp_idx] >= -1e-12)
+print(f"   residual recomputed: {check:.2e}; x_C = {sol.x[problem.comp_idx]}, w_C = "
+      f"{sol.w[problem.comp_idx]}")
+assert check <= 1e-10 and np.all(sol.x[problem.comp_idx] >= 0) \
+    and np.all(sol.w[problem.comp_idx] >= -1e-12)
 print(f"   μ = {sol.lam:.6g} < 0: stable, unilateral frequency ω = {np.sqrt(-sol.lam):.6g}")
 
 # 8. the mode over the mesh (the Scene wrapper knows how to draw itself)

@@ -32,7 +32,8 @@ EPS = 1e-6
 CASES = [
     ("elastic", "lattice", dict(nx=20, ny=3, shortening=0.4, lid=False, regime="elastic"),
      dict(lam_dt=(0.8, 0.4, 0.2, 0.1)), 10.0),
-    ("visco-elastic", "lattice", dict(nx=12, ny=2, shortening=0.4, lid=False, regime="visco-elastic"),
+    ("visco-elastic", "lattice",
+     dict(nx=12, ny=2, shortening=0.4, lid=False, regime="visco-elastic"),
      dict(lam_dt=(0.8, 0.4, 0.2, 0.1)), 10.0),
     # the seed's 16 points, base and lid; the contact-free instability (rate 45) is 150× faster
     # than the contact mode, and it bounds the step (dt < 1/45) for a convex QP
@@ -72,7 +73,8 @@ def run_case(label, name, params, steps, length, quick):
         err = (rate - lam) / lam
         rows.append({"regime": label, "scene": f"{name} ({scene.boundary.n_kept} dofs, "
                                                f"{lifted}/{n_contact} contact dofs lift)",
-                     "scheme": tr.scheme.split(" (")[0], "dt": dt, "λ·dt": lam * dt, "steps": tr.steps,
+                     "scheme": tr.scheme.split(" (")[0], "dt": dt, "λ·dt": lam * dt,
+                     "steps": tr.steps,
                      "measured rate": rate, "predicted λ": lam, "relative error": err,
                      "observed order": (np.log2(last_err / err) if last_err else ""),
                      "scheme's rate − measured": dyn.scheme_growth_rate(lam, dt, tr.theta) - rate,
@@ -84,7 +86,8 @@ def run_case(label, name, params, steps, length, quick):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="meicp-out/dynamics", help="folder for the figures")
     ap.add_argument("--quick", action="store_true", help="two time steps per regime")
     ap.add_argument("--no-gif", action="store_true", help="skip the animation")
@@ -93,7 +96,8 @@ def main(argv=None):
 
     all_rows, figures, worst = [], [], np.inf
     for label, name, params, steps, length in CASES:
-        scene, sol, lam, x, rows, curves, tr, check = run_case(label, name, params, steps, length, args.quick)
+        scene, sol, lam, x, rows, curves, tr, check = run_case(label, name, params, steps,
+                                                               length, args.quick)
         all_rows += rows
         worst = min(worst, check)
         fig = plot.plot_growth(curves, rate=lam, eps=EPS,
@@ -104,7 +108,8 @@ def main(argv=None):
     columns = ["regime", "scene", "scheme", "dt", "λ·dt", "steps", "measured rate", "predicted λ",
                "relative error", "observed order", "scheme's rate − measured"]
     print(table(all_rows, columns))
-    print(f"\nsmallest gap sign·u_C or reaction sign·R_C over every run and step: {worst:.3g} (>= 0: no "
+    print(f"\nsmallest gap sign·u_C or reaction sign·R_C over every run and step: {worst:.3g} (>= "
+          "0: no "
           f"penetration, no tension); Clarabel calls per run: "
           f"{sorted({r['QP solves'] for r in all_rows})}, wall time per run "
           f"{min(r['seconds'] for r in all_rows):.2f}-{max(r['seconds'] for r in all_rows):.2f} s")
@@ -140,18 +145,23 @@ def main(argv=None):
     print(f"\nelastic {scene.name}, λ = {lam:.6g}, dt = {dt:.4g}:")
     print(f"  from rest (u0 = ε·x, v0 = 0): rate over the second half {rate_rest:.6g} "
           f"(relative error {(rate_rest - lam) / lam:.2e})")
-    print(f"  from a random perturbation in the cone (dt = {dt_rand:.4g}): M-norm rate over the last "
+    print(f"  from a random perturbation in the cone (dt = {dt_rand:.4g}): M-norm rate over the "
+          "last "
           f"third {rate_rand:.6g} (relative to λ {(rate_rand - lam) / lam:.2e}). Its final shape, "
-          f"polished, is another complementarity eigenpair, μ = {mu_pol:.6g} (residual {res_pol:.1e}; "
+          f"polished, is another complementarity eigenpair, μ = {mu_pol:.6g} (residual "
+          f"{res_pol:.1e}; "
           f"the largest is μ = {sol.lam:.6g}): √μ = {np.sqrt(mu_pol):.6g}, measured/√μ − 1 = "
           f"{rate_rand / np.sqrt(mu_pol) - 1:.1e}")
     print(f"  without shortening (stable, largest μ = {stable_sol.lam:.4g} < 0): K-norm of the "
           f"perturbation at most {k_norm.max() / k_norm[0]:.12f} × its start")
     fig = plot.plot_growth(
-        [dict(t=tr.t, amplitude=dyn.mode_amplitude(tr, x, scene.mass), label="mode + growing velocity"),
+        [dict(t=tr.t, amplitude=dyn.mode_amplitude(tr, x, scene.mass),
+              label="mode + growing velocity"),
          dict(t=rest.t, amplitude=a_rest, label="mode, from rest"),
          dict(t=rand.t, amplitude=m_norm, label="random perturbation (M-norm)"),
-         dict(t=stable.t, amplitude=np.sqrt(np.einsum("ij,ij->i", stable.u, (stable_scene.mass @ stable.u.T).T)),
+         dict(t=stable.t,
+              amplitude=np.sqrt(np.einsum("ij,ij->i", stable.u,
+                                          (stable_scene.mass @ stable.u.T).T)),
               label="no shortening: stable (M-norm)")],
         rate=lam, eps=EPS, deviation=False,
         title=f"elastic {scene.name}: growth from several starts (λ = {lam:.4g})")

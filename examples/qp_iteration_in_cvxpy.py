@@ -23,7 +23,8 @@ from meicp._formulations import qp, qp_cvxpy
 from meicp._linalg import largest_eigpair
 
 argparse.ArgumentParser(description=__doc__,
-                        formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()   # --help
+                        # --help
+                        formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
 
 # 1. A small problem: the seed's 16 points, unilateral vibration modes (A = −K, B = M);
 #    22 free dofs and 7 contact dofs (base and lid).
@@ -62,7 +63,8 @@ for k in range(1, 61):
     lam = (x_next @ (A @ x_next)) / (x_next @ (B @ x_next))   # Rayleigh quotient
     res = meicp.residual(problem, lam, x_next)
     if k % 5 == 0 or res < 1e-9:
-        print(f"step {k:2d}: λ = {lam:.10f}   σ − 1/c = {sigma - 1 / c:.10f}   residual = {res:.1e}")
+        print(f"step {k:2d}: λ = {lam:.10f}   σ − 1/c = {sigma - 1 / c:.10f}   "
+              f"residual = {res:.1e}")
     xk = x_next
     if res < 1e-9:
         break
@@ -72,8 +74,10 @@ for k in range(1, 61):
 direct = qp.run(problem, tol=1e-9, record=True)
 modelled = qp_cvxpy.run(problem, tol=1e-9, record=True)
 gap = np.abs(direct.extras["iterates"] - modelled.extras["iterates"]).max()
-print(f"\n'clarabel': {direct.nit} QPs, λ = {direct.lam:.12f}, {direct.extras['seconds_per_qp'] * 1e3:.2f} ms per QP")
-print(f"'cvxpy':    {modelled.nit} QPs, λ = {modelled.lam:.12f}, {modelled.extras['seconds_per_qp'] * 1e3:.2f} ms per QP "
+print(f"\n'clarabel': {direct.nit} QPs, λ = {direct.lam:.12f}, "
+      f"{direct.extras['seconds_per_qp'] * 1e3:.2f} ms per QP")
+print(f"'cvxpy':    {modelled.nit} QPs, λ = {modelled.lam:.12f}, "
+      f"{modelled.extras['seconds_per_qp'] * 1e3:.2f} ms per QP "
       f"(+ {modelled.stats.setup_seconds:.2f} s to compile)")
 print(f"largest difference between their iterates: {gap:.1e}")
 

@@ -15,8 +15,10 @@ import numpy as np
 from meicp import plot, scenes
 from meicp.assembly import degrees
 
-ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-ap.add_argument("out", nargs="?", default="meicp-out", help="folder for the figures (default meicp-out)")
+ap = argparse.ArgumentParser(description=__doc__,
+                             formatter_class=argparse.RawDescriptionHelpFormatter)
+ap.add_argument("out", nargs="?", default="meicp-out",
+                help="folder for the figures (default meicp-out)")
 out = Path(ap.parse_args().out)
 cell = scenes.build("seed-quad4")
 sixteen = scenes.build("seed-16")
@@ -27,7 +29,8 @@ np.set_printoptions(precision=4, suppress=True, linewidth=120)
 print("its adjacency matrix A (8×8):\n", cell.adjacency.toarray())
 
 A = sixteen.adjacency.toarray()
-print(f"\n16 points: {len(sixteen.in_range_pairs)} pairs in range, {len(sixteen.bonds)} bonds after the "
+print(f"\n16 points: {len(sixteen.in_range_pairs)} pairs in range, {len(sixteen.bonds)} bonds "
+      "after the "
       f"reduction; degrees {degrees(16, sixteen.bonds).tolist()}")
 print("first 8×8 block of the 32×32 adjacency matrix (seed equation (4)):\n", A[:8, :8])
 for i in range(4):
@@ -38,7 +41,8 @@ traces = [A[2 * i, 2 * i] + A[2 * i + 1, 2 * i + 1] for i in range(4)]
 print("traces of the diagonal blocks P, Q, R, S:", np.round(traces, 12).tolist(),
       "= numbers of bonds", degrees(16, sixteen.bonds)[:4].tolist())
 
-# each figure function returns a matplotlib Figure (pass ax= to draw into your own); save_figure writes it
+# each figure function returns a matplotlib Figure (pass ax= to draw into your own); save_figure
+# writes it
 for fig, name in ((plot.figure1(sixteen), "seed-16-figure1.png"),
                   (plot.figure2(layers), "two-layer-figure2.png"),
                   (plot.spy(sixteen), "seed-16-adjacency-spy.png")):

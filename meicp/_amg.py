@@ -62,7 +62,10 @@ def lowest_eigpair(K, M, near_null, *, rtol: float = 1e-10, x0=None, seed: int =
     hierarchy = pyamg.smoothed_aggregation_solver(K, B=np.asarray(near_null, dtype=np.float64),
                                                   symmetry="hermitian", max_coarse=500)
     setup = time.perf_counter() - t
-    x = np.random.default_rng(seed).standard_normal(n) if x0 is None else np.asarray(x0, dtype=np.float64)
+    if x0 is None:
+        x = np.random.default_rng(seed).standard_normal(n)
+    else:
+        x = np.asarray(x0, dtype=np.float64)
     # LOBPCG stops on ‖Kx − μMx‖₂ with xᵀMx = 1 (then ‖x‖₂ >= 1/√max M_ii); the ∞-norm asked
     # for is up to √n times smaller: try √n/3 (asked 1e-10 at 10⁵ and 10⁶ unknowns of the lattice,
     # √n/10 gave 2e-11 and 4e-12), check, and go on from the result more tightly if it fell short
@@ -72,7 +75,8 @@ def lowest_eigpair(K, M, near_null, *, rtol: float = 1e-10, x0=None, seed: int =
         tol = rtol * (norm_K + abs(mu) * norm_M) * relax / 30.0 ** attempt
         with warnings.catch_warnings():     # non-convergence is judged below, not warned about
             warnings.simplefilter("ignore", UserWarning)
-            vals, vecs, history = spla.lobpcg(K, x.reshape(n, 1), B=M, M=hierarchy.aspreconditioner(),
+            vals, vecs, history = spla.lobpcg(K, x.reshape(n, 1), B=M,
+                                              M=hierarchy.aspreconditioner(),
                                               tol=tol, maxiter=MAX_ITERATIONS, largest=False,
                                               retResidualNormsHistory=True)
         iterations += len(history)

@@ -111,7 +111,8 @@ def make_pencil(A, B, comp_idx) -> Pencil | None:
 
 
 def pencil(problem) -> Pencil | None:
-    """The Pencil of an MEiCP's symmetric parts, or None when B_s is not proven positive definite."""
+    """The Pencil of an MEiCP's symmetric parts, or None when B_s is not proven positive
+    definite."""
     e = problem.scale_exponent
     return make_pencil(symmetric_part(problem.A, e), symmetric_part(problem.B, e), problem.comp_idx)
 
@@ -143,7 +144,8 @@ def proves_psd(P: Pencil, U: float, N=None, kind: str = "bound", a_priori: bool 
             C = P.comp_idx
             M[np.ix_(C, C)] -= N
             T[np.ix_(C, C)] += N
-    ok, hint = prove_psd(M, FORMING * row_sums(T), hint="a priori" if a_priori else P.hints.get(kind))
+    ok, hint = prove_psd(M, FORMING * row_sums(T),
+                         hint="a priori" if a_priori else P.hints.get(kind))
     if hint is not None:
         P.hints[kind] = hint
     return ok
@@ -212,7 +214,8 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None) -> 
     dual multiplier N ≥ 0 of X_CC ≥ 0 turned into a proven bound. With a solution (λ, x) at hand
     (x in the problem's coordinates), N is first made complementary to it (N_SS = 0 and
     N_ZS·x_S = w_Z on the support S and its complement Z in C): then (A_s + N)x = λB_s x exactly
-    and, when the relaxation is tight, the proven bound is λ itself to round-off (SCS: time_limit)."""
+    and, when the relaxation is tight, the proven bound is λ itself to round-off (SCS:
+    time_limit)."""
     import cvxpy as cp
     n, C = P.n, P.comp_idx
     if n > DNN_MAX_N or C.size < 2:
@@ -222,7 +225,8 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None) -> 
     y = None if x is None else P.to_pencil(x)
     if multiplier is not None:      # the relaxation solved before: only a new (λ, x) to fit
         Nc = complementary(P, multiplier, lam, y)
-        return proven_bound(P, max(_top(A, B, Nc, C), lam), Nc, kind="dnn"), dict(dnn="SCS", multiplier=multiplier)
+        bound = proven_bound(P, max(_top(A, B, Nc, C), lam), Nc, kind="dnn")
+        return bound, dict(dnn="SCS", multiplier=multiplier)
     X = cp.Variable((n, n), PSD=True)
     cone = X[np.ix_(C, C)] >= 0 if C.size < n else X >= 0
     prob = cp.Problem(cp.Maximize(cp.trace(A @ X)), [cp.trace(B @ X) == 1, cone])
@@ -304,7 +308,8 @@ def _schur_multiplier(A, B, C, U, limit=None):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            prob.solve(solver="SCS", eps_abs=1e-10, eps_rel=1e-10, max_iters=100_000, **(limit or {}))
+            prob.solve(solver="SCS", eps_abs=1e-10, eps_rel=1e-10, max_iters=100_000,
+                       **(limit or {}))
     except Exception:  # noqa: BLE001  (a solver failure only means no bound)
         return None
     if N.value is None:

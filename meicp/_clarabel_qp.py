@@ -84,4 +84,5 @@ class BoundQP:
             self.settings.time_limit = time_limit
             self.solver.update(settings=self.settings)
         sol = self.solver.solve()
-        return str(sol.status), np.asarray(sol.x, dtype=np.float64), np.asarray(sol.z), int(sol.iterations)
+        return str(sol.status), np.asarray(sol.x,
+                                           dtype=np.float64), np.asarray(sol.z), int(sol.iterations)

@@ -63,7 +63,8 @@ def write_figures(scene, out: Path, solution=None) -> list[Path]:
         figures["figure2"] = plot.figure2(scene)
     if solution is not None:
         figures["mode"] = plot.mode(scene, solution.x,
-                                    title=f"{scene.name}: largest λ = {solution.lam:.6g} ({solution.method}), "
+                                    title=f"{scene.name}: largest λ = {solution.lam:.6g} "
+                                          f"({solution.method}), "
                                           f"residual {solution.residual:.1e}")
     return [plot.save_figure(fig, out / f"{stem}-{what}.png") for what, fig in figures.items()]
 
@@ -110,7 +111,8 @@ def cmd_solve(args):
     figure = None
     if args.out:
         from . import plot
-        figure = plot.save_figure(plot.mode(scene, sol.x), Path(args.out) / f"{scene.name}-mode.png")
+        figure = plot.save_figure(plot.mode(scene, sol.x),
+                                  Path(args.out) / f"{scene.name}-mode.png")
     if args.json:
         print(solution_json(scene, sol, rate, figure, with_x=args.x))
     else:
@@ -130,8 +132,10 @@ def finite(value):
 
 def solution_json(scene, sol, rate, figure=None, with_x=False) -> str:
     """The solution of `meicp solve --json` as one JSON document (x only when asked)."""
-    doc = dict(scene=scene.name, params=scene.params, lam=finite(sol.lam), success=bool(sol.success),
-               status=sol.status, residual=finite(sol.residual), upper_bound=finite(sol.upper_bound),
+    doc = dict(scene=scene.name, params=scene.params, lam=finite(sol.lam),
+               success=bool(sol.success),
+               status=sol.status, residual=finite(sol.residual),
+               upper_bound=finite(sol.upper_bound),
                certified=bool(sol.certified), method=sol.method, time=sol.time, nit=int(sol.nit),
                message=sol.message, growth_rate=finite(rate))
     if figure is not None:
@@ -177,7 +181,8 @@ def scenes_json() -> str:
         signature = scenes.parameters(name)
         params = {p.name: dict(default=p.default, type=getattr(expected(p)[0], "__name__", None))
                   for p in signature.parameters.values()}
-        doc.append(dict(name=name, description=scenes.describe(name).split("\n", 1)[1], parameters=params))
+        doc.append(dict(name=name, description=scenes.describe(name).split("\n", 1)[1],
+                        parameters=params))
     return json.dumps(doc, default=str)
 
 
@@ -228,13 +233,15 @@ def check_tol(tol: float) -> None:
         raise InputError(f"--tol must be a positive number, got {tol!r}.")
     if tol < TOL_FLOOR:
         raise InputError(f"--tol {tol:g} is below what double precision can reach: the residual of "
-                         f"an exact pair rounds to a few units of 2.2e-16; give --tol >= {TOL_FLOOR:g} "
+                         "an exact pair rounds to a few units of 2.2e-16; give --tol >= "
+                         f"{TOL_FLOOR:g} "
                          "(default 1e-10).")
 
 
 def check_usage(args) -> None:
     """The checks every subcommand gets, from the options it has: --param values of the right
-    types, counts at least 1, seeds at least 0, a reachable --tol, the optional package the subcommand needs, and
+    types, counts at least 1, seeds at least 0, a reachable --tol, the optional package the
+    subcommand needs, and
     last (it makes the folder) a writable --out."""
     if getattr(args, "param", None) and getattr(args, "scene", None):
         scene_params(args)
@@ -282,20 +289,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the solution as one JSON document")
     p.add_argument("--x", action="store_true", help="with --json: include x")
     p.set_defaults(func=cmd_solve)
-    p = sub.add_parser("bench", help="run time against error for every method (see meicp bench --help)",
-                       description=runner.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser("bench",
+                       help="run time against error for every method (see meicp bench --help)",
+                       description=runner.__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     runner.add_arguments(p)
     p.set_defaults(func=cmd_bench)
-    p = sub.add_parser("methods", help="the registered methods: what each accepts, its cost, its accuracy")
+    p = sub.add_parser("methods",
+                       help="the registered methods: what each accepts, its cost, its accuracy")
     p.add_argument("--options", nargs="?", const="", default=None, metavar="NAME",
-                   help="the options of method NAME (of every method without NAME) and their meaning")
-    p.add_argument("--json", action="store_true", help="the methods and their options as one JSON document")
+                   help="the options of method NAME (of every method without NAME) and their "
+                        "meaning")
+    p.add_argument("--json", action="store_true",
+                   help="the methods and their options as one JSON document")
     p.set_defaults(func=cmd_methods)
     p = sub.add_parser("scenes", help="list the scenes and their parameters")
-    p.add_argument("--json", action="store_true", help="the scenes and their parameters as one JSON document")
+    p.add_argument("--json", action="store_true",
+                   help="the scenes and their parameters as one JSON document")
     p.set_defaults(func=cmd_scenes)
-    p = sub.add_parser("sweep", help="sweep scene parameters on dask.distributed: table, phase diagram",
-                       description=sweep.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser("sweep",
+                       help="sweep scene parameters on dask.distributed: table, phase diagram",
+                       description=sweep.__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     sweep.add_arguments(p)
     p.set_defaults(func=sweep.main)
     return ap
@@ -305,7 +320,8 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     level = max(logging.DEBUG, logging.WARNING + 10 * (args.quiet - args.verbose))
     stderr = logging.StreamHandler()           # meicp's messages at -v/-q's level, others' warnings
-    stderr.addFilter(lambda r: r.name.split(".")[0] == "meicp" or r.levelno >= max(level, logging.WARNING))
+    stderr.addFilter(lambda r: r.name.split(".")[0] == "meicp"
+                     or r.levelno >= max(level, logging.WARNING))
     logging.basicConfig(format="%(name)s: %(message)s", handlers=[stderr])
     logging.getLogger("meicp").setLevel(level)
     try:

@@ -73,7 +73,8 @@ class OutOfTime(Exception):
         self.time_limit = deadline.time_limit
         super().__init__(f"time limit: needs about {needed:.2g} s for the {stage} at n = {n}, "
                          f"time_limit = {deadline.time_limit:g} s "
-                         f"({max(deadline.end - time.perf_counter(), 0.0):.2g} s of it left); not started")
+                         f"({max(deadline.end - time.perf_counter(), 0.0):.2g} s of it left); not "
+                         "started")
 
 
 class Deadline:
@@ -84,7 +85,9 @@ class Deadline:
                  at: float | None = None, _speed: list | None = None):
         self.start = time.perf_counter() if start is None else start
         self.time_limit = time_limit
-        self.at = at if at is not None else (None if time_limit is None else self.start + time_limit)
+        if at is None and time_limit is not None:
+            at = self.start + time_limit
+        self.at = at
         #: the end of T itself (a part made by :meth:`before` ends earlier, at ``at``) and of
         #: the promise, max(1.5·T, T + 1 s) after the start
         self.end = None if time_limit is None else self.start + time_limit

@@ -36,7 +36,8 @@ def as_matrix(M, name: str):
         except InputError:
             raise
         except (TypeError, ValueError) as exc:
-            raise InputError(f"{name} must be a real matrix (numpy array or scipy.sparse): {exc}") from None
+            raise InputError(
+                f"{name} must be a real matrix (numpy array or scipy.sparse): {exc}") from None
         if M.ndim != 2:
             raise InputError(f"{name} must be a 2-D matrix, got shape {M.shape}.")
         values = M
@@ -46,7 +47,8 @@ def as_matrix(M, name: str):
         raise InputError(f"{name} is empty (0×0): a problem needs at least one unknown.")
     bad = ~np.isfinite(values)
     if bad.any():
-        raise InputError(f"{name} has {int(bad.sum())} NaN or Inf entries: every entry must be finite.")
+        raise InputError(f"{name} has {int(bad.sum())} NaN or Inf entries: every entry must be "
+                         "finite.")
     return M
 
 
@@ -69,7 +71,8 @@ def free_mask(free, n: int) -> np.ndarray:
     arr = np.asarray(free)
     if arr.dtype == bool:
         if arr.shape != (n,):
-            raise InputError(f"free as a boolean mask must have length n = {n}, got shape {arr.shape}.")
+            raise InputError(f"free as a boolean mask must have length n = {n}, got shape "
+                             f"{arr.shape}.")
         return arr.copy()
     arr = arr.ravel()
     if arr.size == 0:
@@ -78,7 +81,8 @@ def free_mask(free, n: int) -> np.ndarray:
         if np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr)):
             arr = arr.astype(np.int64)
         else:
-            raise InputError(f"free must be a boolean mask or integer indices, got dtype {arr.dtype}.")
+            raise InputError("free must be a boolean mask or integer indices, got dtype "
+                             f"{arr.dtype}.")
     if arr.min() < 0 or arr.max() >= n:
         raise InputError(
             f"free indices must lie in [0, {n - 1}], got range [{arr.min()}, {arr.max()}]: "
@@ -89,7 +93,8 @@ def free_mask(free, n: int) -> np.ndarray:
 
 
 def exponent(value: float) -> int:
-    """e with value = m·2^e, 0.5 <= m < 1 (0 for 0): the power of two that scales value to order one."""
+    """e with value = m·2^e, 0.5 <= m < 1 (0 for 0): the power of two that scales value to order
+    one."""
     return int(np.frexp(value)[1]) if value > 0 else 0
 
 

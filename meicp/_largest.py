@@ -65,7 +65,8 @@ def largest(problem, *, time_limit: float | None = None, tol: float = 1e-10, sta
     as its time_limit_secs: an inaccurate multiplier still gives a proven bound, or none) and the
     branch and bound, so that largest() ends within max(1.5·T, T + 1 s) like solve()."""
     if not isinstance(problem, MEiCP | QuadraticMEiCP):
-        raise InputError(f"largest() takes an MEiCP or a QuadraticMEiCP, got {type(problem).__name__}.")
+        raise InputError("largest() takes an MEiCP or a QuadraticMEiCP, got "
+                         f"{type(problem).__name__}.")
     if time_limit is not None and not time_limit > 0:
         raise InputError(f"time_limit must be positive seconds or None, got {time_limit}.")
     # one BLAS thread, as in solve(): dense eigensolves and Cholesky factorisations of a few
@@ -82,9 +83,11 @@ def _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, ver
     best = solve(problem, tol=tol, starts=starts, seed=seed, time_limit=deadline)
     notes = []
     if quadratic is not None:
-        U = _quadratic_bounds(quadratic, best, tol, notes, dnn, branch, max_nodes, deadline, verbose)
+        U = _quadratic_bounds(quadratic, best, tol, notes, dnn, branch, max_nodes, deadline,
+                              verbose)
     else:
-        U, best = _linear_bounds(linear, best, tol, notes, dnn, branch, max_nodes, deadline, verbose)
+        U, best = _linear_bounds(linear, best, tol, notes, dnn, branch, max_nodes, deadline,
+                                 verbose)
     best.upper_bound = U
     best.certified = bool(best.success and best.lam >= U - certify_gap(linear, best.lam, tol))
     best.time = time.perf_counter() - t0
@@ -141,9 +144,9 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
     max_c = BNB_MAX_C if (problem.is_symmetric and problem.B_is_spd) else BNB_MAX_C_NONSYMMETRIC
     if branch and nc <= max_c and problem.n <= BNB_MAX_N and not deadline.expired():
         Ub, best, stats = _branch_and_bound(problem, P, best, tol, max_nodes, deadline, verbose)
-        notes.append(f"branch and bound {Ub:.12g} ({stats['faces']} faces"
-                     f"{'' if stats['complete'] else ', stopped early'}"
-                     f"{', %d exclusions unproven' % stats['unproven'] if stats['unproven'] else ''})")
+        early = "" if stats["complete"] else ", stopped early"
+        unproven = f", {stats['unproven']} exclusions unproven" if stats["unproven"] else ""
+        notes.append(f"branch and bound {Ub:.12g} ({stats['faces']} faces{early}{unproven})")
         U = min(U, Ub)
     return U, best
 
@@ -266,11 +269,13 @@ def _quadratic_bounds(quadratic: QuadraticMEiCP, best: Solution, tol, notes, dnn
         z = reduction.to_reduction(quadratic, best.lam, best.x)
         red_best = judge(red, best.lam, z, tol=tol, method=best.method)
         # the reduction's gap no wider than the quadratic's, so that its bound certifies here too
-        red_tol = tol * min(1.0, certify_gap(linear, best.lam, 1.0) / certify_gap(red, best.lam, 1.0))
+        ratio = certify_gap(linear, best.lam, 1.0) / certify_gap(red, best.lam, 1.0)
+        red_tol = tol * min(1.0, ratio)
     else:
         red_best = judge(red, math.nan, np.ones(red.n), tol=tol, method="none")
         red_tol = tol
     red_notes = []
-    Ur, _ = _linear_bounds(red, red_best, red_tol, red_notes, dnn, branch, max_nodes, deadline, verbose)
+    Ur, _ = _linear_bounds(red, red_best, red_tol, red_notes, dnn, branch, max_nodes, deadline,
+                           verbose)
     notes.append(f"reduction {Ur:.12g} ({', '.join(red_notes)})")
     return min(U, max(Ur, 0.0))

@@ -151,7 +151,8 @@ def largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | Non
         found = lowest_eigpair(-A, B, near_null, rtol=rtol)
         if found is not None:
             mu, x, info = found
-            return -mu, x, EigInfo("AMG-preconditioned LOBPCG", backend=f"pyamg, {info.iterations} iterations")
+            return -mu, x, EigInfo("AMG-preconditioned LOBPCG",
+                                   backend=f"pyamg, {info.iterations} iterations")
     scale = float(abs(A).sum(axis=0).max() / max(abs(B).sum(axis=0).max(), 1e-300))
     sigma = 0.0 if sigma_hint is None else float(sigma_hint)
     factorizations = 0
@@ -164,13 +165,16 @@ def largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | Non
         if above == 0:
             vals, vecs = spla.eigsh(A, k=1, M=B, sigma=sigma, which="LM", OPinv=factor.operator(),
                                        v0=arpack_start(n))
-            return float(vals[0]), unit(vecs[:, 0]), EigInfo(how, sigma, factorizations, factor.backend)
+            info = EigInfo(how, sigma, factorizations, factor.backend)
+            return float(vals[0]), unit(vecs[:, 0]), info
         if above is not None and above <= MAX_ABOVE and above < n - 1:
             # in shift-invert mode `which` refers to ν = 1/(λ − σ): 'LA' gives the λ above σ
-            vals, vecs = spla.eigsh(A, k=above, M=B, sigma=sigma, which="LA", OPinv=factor.operator(),
+            vals, vecs = spla.eigsh(A, k=above, M=B, sigma=sigma, which="LA",
+                                    OPinv=factor.operator(),
                                        v0=arpack_start(n))
             i = int(np.argmax(vals))
-            return float(vals[i]), unit(vecs[:, i]), EigInfo(how, sigma, factorizations, factor.backend)
+            info = EigInfo(how, sigma, factorizations, factor.backend)
+            return float(vals[i]), unit(vecs[:, i]), info
         del factor       # release it (gigabytes at 10⁶ unknowns) before the next one
         if theta is None:  # a lower bound on λ_max from plain Lanczos, then step above it
             theta = float(spla.eigsh(A, k=1, M=B, Minv=_inverse_operator(B), which="LA", tol=1e-6,
@@ -219,7 +223,8 @@ class FaceEigensolver:
         row = np.repeat(np.arange(n, dtype=np.int32), np.diff(A.indptr))
         diag = A.indices == row
         b_diagonal = B.nnz == np.count_nonzero(B.diagonal())
-        if b_diagonal and np.count_nonzero(diag) == n:   # a lumped B, A's diagonal stored: A's pattern
+        # a lumped B, A's diagonal stored: A's pattern
+        if b_diagonal and np.count_nonzero(diag) == n:
             self._pattern = A
             self._a = A.data
             self._b = np.zeros(A.nnz)
@@ -228,8 +233,10 @@ class FaceEigensolver:
             d = np.arange(n)
             Ac, Bc = A.tocoo(), B.tocoo()
             rows, cols = np.concatenate([Ac.row, Bc.row, d]), np.concatenate([Ac.col, Bc.col, d])
-            a = sp.csr_matrix((np.concatenate([Ac.data, np.zeros(Bc.nnz + n)]), (rows, cols)), shape=(n, n))
-            b = sp.csr_matrix((np.concatenate([np.zeros(Ac.nnz), Bc.data, np.zeros(n)]), (rows, cols)),
+            a = sp.csr_matrix((np.concatenate([Ac.data, np.zeros(Bc.nnz + n)]), (rows, cols)),
+                              shape=(n, n))
+            values = np.concatenate([np.zeros(Ac.nnz), Bc.data, np.zeros(n)])
+            b = sp.csr_matrix((values, (rows, cols)),
                               shape=(n, n))
             a.sort_indices()
             b.sort_indices()
@@ -351,9 +358,11 @@ def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3):
             try:
                 if symmetric:  # symmetric LDLᵀ: less fill than eigsh's own (COLAMD) LU
                     inv = factorize((A - shift * B).tocsr(), "symmetric").operator()
-                    vals, vecs = spla.eigsh(A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv, v0=arpack_start(n))
+                    vals, vecs = spla.eigsh(A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv,
+                                            v0=arpack_start(n))
                 else:
-                    vals, vecs = spla.eigs(A, k=kk, M=B, sigma=shift, which="LM", v0=arpack_start(n))
+                    vals, vecs = spla.eigs(A, k=kk, M=B, sigma=shift, which="LM",
+                                           v0=arpack_start(n))
                     real = real_eigenvalues(vals)
                     vals, vecs = vals[real].real, vecs[:, real].real
                 break

@@ -39,11 +39,13 @@ _ERRORS = {-1: "input inconsistent", -2: "not enough memory", -3: "reordering pr
 
 
 class PardisoError(SolverError):
-    """PARDISO returned an error code (a zero pivot in SPD mode, -4, means: not positive definite)."""
+    """PARDISO returned an error code (a zero pivot in SPD mode, -4, means: not positive
+    definite)."""
 
     def __init__(self, code: int, phase: int):
         self.code = code
-        super().__init__(f"MKL PARDISO error {code} in phase {phase}: {_ERRORS.get(code, 'unknown')}")
+        super().__init__(f"MKL PARDISO error {code} in phase {phase}: "
+                         f"{_ERRORS.get(code, 'unknown')}")
 
 
 def _candidates():
@@ -86,7 +88,8 @@ def _call(pt, mtype, phase, n, data, indptr, indices, iparm, b=None, x=None):
     one = ctypes.c_int32(1)
     nrhs = ctypes.c_int32(1 if b is None or b.ndim == 1 else b.shape[1])
     dummy = np.zeros(1)
-    _PARDISO(pt.ctypes.data, ctypes.byref(one), ctypes.byref(one), ctypes.byref(ctypes.c_int32(mtype)),
+    _PARDISO(pt.ctypes.data, ctypes.byref(one), ctypes.byref(one),
+             ctypes.byref(ctypes.c_int32(mtype)),
              ctypes.byref(ctypes.c_int32(phase)), ctypes.byref(ctypes.c_int32(n)), data.ctypes.data,
              indptr.ctypes.data, indices.ctypes.data, None, ctypes.byref(nrhs), iparm.ctypes.data,
              ctypes.byref(ctypes.c_int32(0)), (dummy if b is None else b).ctypes.data,
@@ -150,7 +153,8 @@ class Handle:
         if values is not None:
             values = np.asarray(values, dtype=np.float64)
             if values.shape != self.data.shape:
-                raise InputError(f"refactorisation needs {self.data.size} values on the same pattern, "
+                raise InputError(f"refactorisation needs {self.data.size} values on the same "
+                                 "pattern, "
                                  f"got {values.size}")
             self.data[:] = values     # in place: the finalizer holds this array
         _call(self.pt, self.mtype, 22, self.n, self.data, self.indptr, self.indices, self.iparm)
@@ -160,7 +164,8 @@ class Handle:
         squeeze = b.ndim == 1
         b = np.asfortranarray(b.reshape(self.n, -1))
         x = np.empty_like(b, order="F")
-        _call(self.pt, self.mtype, 33, self.n, self.data, self.indptr, self.indices, self.iparm, b, x)
+        _call(self.pt, self.mtype, 33, self.n, self.data, self.indptr, self.indices, self.iparm, b,
+              x)
         return x[:, 0].copy() if squeeze else np.ascontiguousarray(x)
 
     @property

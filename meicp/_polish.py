@@ -54,7 +54,8 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: in
         guesses.append(C[wc < 1e-3 * max(wc.max(), 0.0)])
     best, tried = None, set()
     faces = None   # one FaceEigensolver for every large face of this polish
-    if problem.n >= FACE_KRYLOV_MIN and problem.is_sparse and problem.is_symmetric and problem.B_is_spd:
+    if (problem.n >= FACE_KRYLOV_MIN and problem.is_sparse and problem.is_symmetric
+            and problem.B_is_spd):
         faces = FaceEigensolver(problem.A, problem.B)
     for support in guesses:
         if support.tobytes() in tried:
@@ -119,7 +120,8 @@ def _active_set(problem, lam0, x, support, scale, max_rounds, seen, deadline=Non
         exact = [c for c in cands if c[0] <= EXACT]
         res, lam_new, x_new = exact[0] if exact else cands[0]
         if res < best_res:
-            best_res, best = res, (res, lam_new, x_new, dict(polish_rounds=rounds, support=int(support.size)))
+            best_res, best = res, (res, lam_new, x_new,
+                                   dict(polish_rounds=rounds, support=int(support.size)))
             stalled = 0
         else:
             stalled += 1

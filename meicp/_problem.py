@@ -1,4 +1,5 @@
-"""The canonical problem MEiCP(A, B, free), its Solution and the one residual (formulations/conventions.md §2).
+"""The canonical problem MEiCP(A, B, free), its Solution and the one residual
+(formulations/conventions.md §2).
 
     w = λ·B·x − A·x,   w_F = 0,   x_C ≥ 0,   w_C ≥ 0,   x_Cᵀ w_C = 0,   x ≠ 0.
 
@@ -46,7 +47,8 @@ class MEiCP:
         self.A = as_matrix(A, "A")
         self.B = as_matrix(B, "B")
         if self.A.shape != self.B.shape:
-            raise InputError(f"A and B must have the same shape, got {self.A.shape} and {self.B.shape}.")
+            raise InputError(f"A and B must have the same shape, got {self.A.shape} and "
+                             f"{self.B.shape}.")
         self.n = self.A.shape[0]
         self.free = free_mask(free, self.n)
         self.free_idx = np.flatnonzero(self.free)
@@ -59,8 +61,10 @@ class MEiCP:
         if top_a > 0.0 and top_b > 0.0 and abs(exponent(top_a) - exponent(top_b)) > MAX_SCALE_GAP:
             raise InputError(
                 f"A and B differ in scale by about 2^{abs(exponent(top_a) - exponent(top_b))} "
-                f"(largest entries {top_a:.1e} and {top_b:.1e}): eigenvalues of order ‖A‖/‖B‖ would "
-                "leave the float range, so no solution could be judged; rescale the unknowns or the "
+                f"(largest entries {top_a:.1e} and {top_b:.1e}): eigenvalues of order ‖A‖/‖B‖ "
+                "would "
+                "leave the float range, so no solution could be judged; rescale the unknowns or "
+                "the "
                 "units of one of them.")
         #: the residual works in units of 2^scale_exponent ≈ the largest |entry| of A and B, so
         #: that no product or norm leaves the float range (formulations/conventions.md §2)
@@ -85,7 +89,8 @@ class MEiCP:
     @cached_property
     def scaled_norms(self) -> tuple[float, float]:
         """(‖A‖₁, ‖B‖₁)·2^−scale_exponent: finite and at most n, whatever the entries' size."""
-        return (scaled_norm1(self.A, self.scale_exponent), scaled_norm1(self.B, self.scale_exponent))
+        return (scaled_norm1(self.A, self.scale_exponent),
+                scaled_norm1(self.B, self.scale_exponent))
 
     @cached_property
     def norm_A(self) -> float:
@@ -105,7 +110,8 @@ class MEiCP:
     def B_is_spd(self) -> bool:
         return is_symmetric_to(self.B, self.norm_B) and is_spd(self.B)
 
-    def require_symmetric_spd(self, method: str, alternatives: str = "'ipopt' or 'enumerate'") -> None:
+    def require_symmetric_spd(self, method: str,
+                              alternatives: str = "'ipopt' or 'enumerate'") -> None:
         """Raise InputError unless A, B are symmetric and B is positive definite."""
         if not self.is_symmetric:
             which = "A" if not is_symmetric_to(self.A, self.norm_A) else "B"
@@ -157,7 +163,8 @@ class MEiCP:
             x = self.project(x0)
             if np.any(x):
                 return x, "x0"
-        cands = [c for c in (self.project(v), self.project(-v)) if np.any(c)] if v is not None else []
+        cands = [c for c in (self.project(v),
+                             self.project(-v)) if np.any(c)] if v is not None else []
         if not cands:
             return None, ""
         return max(cands, key=self.rayleigh), "projected top eigenvector"
@@ -180,10 +187,11 @@ class QuadraticMEiCP:
     """The quadratic (visco-elastic) problem (λ²M + λC + K)v = w, w_F = 0, 0 ≤ v_C ⟂ w_C ≥ 0.
 
     M is the mass, C the damping (viscosity) and K the stiffness matrix; a subscript C is the
-    complementarity set, whose indices are ``comp_idx``, as for MEiCP. It is judged on its 2n linearization of formulations/conventions.md §1, z = (v, λv):
-    Ã = [[−K, 0], [0, I]], B̃ = [[C, M], [I, 0]], complementarity on v_C only. A method that
-    takes the quadratic form natively (flag ``quadratic`` in the registry) gets this object; every
-    other method gets ``linearized()``. Solutions carry z (length 2n); ``v = z[:n]``.
+    complementarity set, whose indices are ``comp_idx``, as for MEiCP. It is judged on its 2n
+    linearization of formulations/conventions.md §1, z = (v, λv): Ã = [[−K, 0], [0, I]], B̃ = [[C,
+    M], [I, 0]], complementarity on v_C only. A method that takes the quadratic form natively (flag
+    ``quadratic`` in the registry) gets this object; every other method gets ``linearized()``.
+    Solutions carry z (length 2n); ``v = z[:n]``.
     """
 
     def __init__(self, M, C, K, free=None, name: str | None = None):
@@ -209,7 +217,8 @@ class QuadraticMEiCP:
         if any(sp.issparse(M) for M in (self.M, self.C, self.K)):
             eye = sp.identity(n, format="csr")
             A2 = sp.block_array([[-sp.csr_matrix(self.K), None], [None, eye]], format="csr")
-            B2 = sp.block_array([[sp.csr_matrix(self.C), sp.csr_matrix(self.M)], [eye, None]], format="csr")
+            B2 = sp.block_array([[sp.csr_matrix(self.C), sp.csr_matrix(self.M)], [eye, None]],
+                                format="csr")
         else:
             Z, eye = np.zeros((n, n)), np.eye(n)
             A2 = np.block([[-self.K, Z], [Z, eye]])
@@ -225,8 +234,8 @@ class QuadraticMEiCP:
 
     def symmetric_reduction(self, shift: float = 0.0):
         """(G, D), CSR: the symmetric 2n reduction in z = (v, v/λ), shifted by μ (λ_G = λ + μ), of a
-        problem with M, −K symmetric positive definite and C symmetric: G = [[μM − C, −K], [−K, −μK]],
-        D = [[M, 0], [0, −K]]. Its first block row is (λ²M + λC + K)v/λ = w/λ, the second
+        problem with M, −K symmetric positive definite and C symmetric: G = [[μM − C, −K], [−K,
+        −μK]], D = [[M, 0], [0, −K]]. Its first block row is (λ²M + λC + K)v/λ = w/λ, the second
         −K(v − λ·v/λ) = 0: with the second block free its solutions with λ > 0 are the quadratic's
         (ipopt's predictor, μ = 0); with M = I, μ > 0, all complementary, the peer's RANDQEICP."""
         M, C, K = (sp.csr_matrix(P) for P in (self.M, self.C, self.K))

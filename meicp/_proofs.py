@@ -74,7 +74,8 @@ class _Layout:
             first = np.arange(n)
             np.minimum.at(first, Mp.row[low], Mp.col[low])
             band = int(np.max(np.arange(n) - first, initial=0))
-            self.banded = (band + 1) * n <= BANDED_MAX_ENTRIES and (n > DENSE_MAX or 3 * band * band < n * n)
+            self.banded = ((band + 1) * n <= BANDED_MAX_ENTRIES
+                           and (n > DENSE_MAX or 3 * band * band < n * n))
             self.feasible = self.banded or n <= DENSE_MAX
             self.perm, self.first, self.band = perm, first, band
             self.matrix = Mp
@@ -119,7 +120,8 @@ class _Layout:
         """γ_{t_i+3}·(|R̂ᵀ||R̂|·1)_i, rounded up: the backward error's row sums, a posteriori."""
         if self.banded:
             b = self.band
-            Rabs = sp.dia_matrix((np.abs(R[::-1]), np.arange(b + 1)), shape=(self.n, self.n)).tocsr()
+            Rabs = sp.dia_matrix((np.abs(R[::-1]), np.arange(b + 1)),
+                                 shape=(self.n, self.n)).tocsr()
         else:
             Rabs = np.abs(R)
         rows = np.asarray(Rabs @ np.ones(self.n)).ravel()

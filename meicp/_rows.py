@@ -64,7 +64,8 @@ def claim_folder(out, outputs, overwrite: bool, option: str = "--out") -> Path:
         raise InputError(f"{option} {out} is a file: give a folder for {', '.join(outputs)}.")
     held = [name for name in outputs if (out / name).exists()]
     if held and not overwrite:
-        raise InputError(f"{option} {out} already holds results ({', '.join(held)}): choose another "
+        raise InputError(f"{option} {out} already holds results ({', '.join(held)}): choose "
+                         "another "
                          "folder or pass --overwrite to replace them.")
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -87,5 +87,7 @@ class Solution:
     certified: bool = False
 
     def __repr__(self) -> str:
-        return (f"Solution(method={self.method!r}, lam={self.lam:.12g}, residual={self.residual:.2e}, "
-                f"success={self.success}, nit={self.nit}, time={self.time:.3g}s, message={self.message!r})")
+        return (f"Solution(method={self.method!r}, lam={self.lam:.12g}, "
+                f"residual={self.residual:.2e}, "
+                f"success={self.success}, nit={self.nit}, time={self.time:.3g}s, "
+                f"message={self.message!r})")

@@ -12,7 +12,8 @@ Options beyond the common ones go to the method, which declares them (``show_opt
 option it does not have is an InputError.
 ``time_limit=T`` is a promise: the solve ends within max(1.5·T, T + 1 s) of the call. One clock
 (meicp._deadline) goes down to every stage; a stage that does not fit is not started and the best
-pair so far is returned, or, when even the first cannot fit, a Solution with no pair and the estimate.
+pair so far is returned, or, when even the first cannot fit, a Solution with no pair and the
+estimate.
 """
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from . import _formulations as formulations  # noqa: F401  (importing the package registers every method)
+# importing the package registers every method
+from . import _formulations as formulations  # noqa: F401
 from . import _reduction as reduction
 from . import _start_set as start_set
 from . import registry
@@ -64,7 +66,8 @@ def choose(problem: MEiCP, quadratic: bool = False) -> tuple[str, str]:
     if nc == 0 and not quadratic:
         return "eig", "no complementarity dofs: a generalized eigenproblem"
     if nc <= AUTO_ENUMERATE_MAX_C and problem.n <= AUTO_ENUMERATE_MAX_N:
-        return "enumerate", f"small (n = {problem.n}, |C| = {nc}): exact enumeration of the 2^{nc} faces"
+        return "enumerate", (f"small (n = {problem.n}, |C| = {nc}): exact enumeration of the "
+                             f"2^{nc} faces")
     if quadratic and "ipopt" in avail:
         return "ipopt", "a quadratic problem: the NLP formulation takes it directly"
     if nc == 0:
@@ -81,7 +84,8 @@ def choose(problem: MEiCP, quadratic: bool = False) -> tuple[str, str]:
 
 def _check_args(problem, tol, x0, maxiter, time_limit, starts, seed=None):
     if not isinstance(problem, MEiCP):
-        raise InputError(f"solve() takes an MEiCP or a QuadraticMEiCP, got {type(problem).__name__}: "
+        raise InputError("solve() takes an MEiCP or a QuadraticMEiCP, got "
+                         f"{type(problem).__name__}: "
                          "build one with meicp.MEiCP(A, B, free) or scene.problem().")
     if not (np.isfinite(tol) and tol > 0):
         raise InputError(f"tol must be a positive number, got {tol}.")
@@ -95,7 +99,8 @@ def _check_args(problem, tol, x0, maxiter, time_limit, starts, seed=None):
         raise InputError(f"time_limit must be positive seconds or None, got {time_limit!r}.")
     if seed is not None and not isinstance(seed, np.random.Generator) and (
             isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise InputError(f"seed must be a nonnegative integer, a numpy Generator or None, got {seed!r}.")
+        raise InputError("seed must be a nonnegative integer, a numpy Generator or None, got "
+                         f"{seed!r}.")
     if x0 is not None:
         x0 = np.asarray(x0, dtype=np.float64).ravel()
         if x0.size != problem.n:
@@ -146,7 +151,10 @@ def solve(problem: MEiCP, method: str = "auto", tol: float = 1e-10, x0=None, max
     """
     t_call = time.perf_counter()        # the promise counts every stage from here
     # a QuadraticMEiCP, or the 2n linearization of one (a visco-elastic scene's problem())
-    quadratic = problem if isinstance(problem, QuadraticMEiCP) else getattr(problem, "quadratic", None)
+    if isinstance(problem, QuadraticMEiCP):
+        quadratic = problem
+    else:
+        quadratic = getattr(problem, "quadratic", None)
     linear = quadratic.linearized() if quadratic is not None else problem
     if quadratic is not None and x0 is not None:
         x0 = quadratic.lift(0.0, x0) if np.asarray(x0).size == quadratic.n else x0
@@ -277,7 +285,8 @@ def _via_reduction(problem, quadratic, method, tol, starts, seed, clock=None) ->
         return start_set.StartSet()
     z = reduction.to_quadratic(quadratic, red.lam, red.x)
     sol = judge(problem, red.lam, z, tol=tol, method=method, nit=red.nit,
-                message=f"spg on the symmetric 2n reduction, mapped back to z = (v, λv) ({red.message})")
+                message="spg on the symmetric 2n reduction, mapped back to z = (v, λv) "
+                        f"({red.message})")
     if not sol.success:
         return start_set.StartSet(z, [None])
     if red.certified:
@@ -350,7 +359,8 @@ def _take_candidates(problem, run: _Run, candidates, deadline=None) -> _Run:
     return run
 
 
-def _run_one(m, problem, given, start, tol, polish, deadline, rng, maxiter, verbose, options) -> _Run:
+def _run_one(m, problem, given, start, tol, polish, deadline, rng, maxiter, verbose,
+             options) -> _Run:
     """One start: run (to the method's coarse tolerance when it has one), polish, and refine with
     the method itself, a hundredfold tighter per stage, only while the polished pair still misses
     tol. ``problem`` is the MEiCP that judges; ``given`` is what the method receives (the same, or

@@ -6,8 +6,9 @@ find the largest λ on the public sets where one start did not, at a small multi
   extra ones: the other projection, |v|, and x_C = 1 (independent of v, which a multiple or
   clustered top eigenvalue leaves arbitrary: NEP ck400, ck656). An extra start runs only to the
   method's coarse tolerance, without polish, capped at max(200, 2×) the first start's
-  iterations; it is polished and refined only when its coarse λ is above the best one. No extra start runs once the best λ is the top eigenvalue of
-  (A, B) to within tol: no solution lies above it.
+  iterations; it is polished and refined only when its coarse λ is above the best one. No extra
+  start runs once the best λ is the top eigenvalue of (A, B) to within tol: no solution lies above
+  it.
 - a quadratic problem with M_s and −K_s positive definite (RANDQEICP): spg, with its own start
   set, on the symmetric 2n reduction (meicp._reduction), whose pairs with λ > 0 map back to
   z = (v, λv); when the pair is a solution of the quadratic problem it is the answer (with the
@@ -49,7 +50,8 @@ class StartSet:
     via_reduction: bool = False         # a quadratic problem: solve() tries its 2n reduction first
 
 
-def default_starts(problem: MEiCP, method: str, quadratic=None, deadline: Deadline | None = None) -> StartSet:
+def default_starts(problem: MEiCP, method: str, quadratic=None,
+                   deadline: Deadline | None = None) -> StartSet:
     """The start set of ``method`` on ``problem`` (the module docstring); for a quadratic problem
     on ipopt, the request to try its reduction first (meicp.solve runs it). Its eigensolve starts
     only when it fits in ``deadline`` (meicp._deadline.OutOfTime otherwise)."""

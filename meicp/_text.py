@@ -50,7 +50,8 @@ def parse_value(text: str):
 #: the words read as a bool (case-insensitive): lid=False, lid=false, lid=no, lid=0 all mean no
 TRUE_WORDS = ("true", "yes", "on", "1")
 FALSE_WORDS = ("false", "no", "off", "0")
-#: the annotations read as a type (also as text: modules with ``from __future__ import annotations``)
+#: the annotations read as a type (also as text: modules with ``from __future__ import
+#annotations``)
 KINDS = {"bool": bool, "int": int, "float": float, "str": str}
 
 
@@ -59,7 +60,8 @@ def expected(param: inspect.Parameter):
     as the default holds) from its annotation, else from its default; None when neither says."""
     note = param.annotation
     if note is not inspect.Parameter.empty:
-        words = [w.strip() for w in (note if isinstance(note, str) else getattr(note, "__name__", "")).split("|")]
+        text = note if isinstance(note, str) else getattr(note, "__name__", "")
+        words = [w.strip() for w in text.split("|")]
         optional = "None" in words
         kinds = [KINDS[w] for w in words if w in KINDS]
         if len(kinds) == 1:
@@ -81,7 +83,8 @@ def describe_kind(kind, default) -> str:
 
 
 def convert(kind, value, default):
-    """``value`` (a text or an already parsed JSON value) as ``kind``; ValueError if it is not one."""
+    """``value`` (a text or an already parsed JSON value) as ``kind``; ValueError if it is not
+    one."""
     if kind is bool:
         if isinstance(value, bool):
             return value
@@ -106,7 +109,8 @@ def convert(kind, value, default):
     if kind is int:
         if number != int(number):
             raise ValueError
-        return int(value.strip()) if isinstance(value, str) and value.strip().lstrip("+-").isdigit() \
+        return int(value.strip()) if isinstance(value,
+                                                str) and value.strip().lstrip("+-").isdigit() \
             else int(number)
     return number
 
@@ -116,19 +120,22 @@ def typed(name: str, value, signature: inspect.Signature | None = None, what: st
     (else its default) says: "False", "no", "0" → False; "1e3" → 1000.0; "2.5" for an int, "abc"
     for a number or "maybe" for a bool → InputError naming the parameter and the type it takes.
     "none" / "null" is None where the annotation allows None. A text for a parameter whose type
-    neither says (or that ``signature`` lacks) is read as JSON where it parses (:func:`parse_value`).
+    neither says (or that ``signature`` lacks) is read as JSON where it parses
+    (:func:`parse_value`).
     Ranges are the target function's own checks."""
     param = None if signature is None else signature.parameters.get(name)
     kind, optional = (None, False) if param is None else expected(param)
     if kind is None:
         return parse_value(value) if isinstance(value, str) else value
-    if optional and (value is None or (isinstance(value, str) and value.strip().lower() in ("none", "null"))):
+    spelled_none = isinstance(value, str) and value.strip().lower() in ("none", "null")
+    if optional and (value is None or spelled_none):
         return None
     try:
         return convert(kind, value, param.default)
     except (ValueError, TypeError, OverflowError):
         shown = repr(value) if isinstance(value, str) else str(value)
-        default = "" if param.default is inspect.Parameter.empty else f" (default {param.default!r})"
+        default = ("" if param.default is inspect.Parameter.empty
+                   else f" (default {param.default!r})")
         raise InputError(f"{what} {name} is {describe_kind(kind, param.default)}{default}, "
                          f"got {shown}.") from None
 

@@ -96,7 +96,8 @@ def stability(problem, *, time_limit: float | None = None, tol: float = 1e-10, f
     DNN relaxations, for which SCS needs minutes there). ``starts``, ``seed``, ``dnn``,
     ``branch``, ``max_nodes``, ``blas_threads`` go to meicp.largest."""
     if not isinstance(problem, MEiCP | QuadraticMEiCP):
-        raise InputError(f"stability() takes an MEiCP or a QuadraticMEiCP, got {type(problem).__name__}.")
+        raise InputError("stability() takes an MEiCP or a QuadraticMEiCP, got "
+                         f"{type(problem).__name__}.")
     if time_limit is not None and not time_limit > 0:
         raise InputError(f"time_limit must be positive seconds or None, got {time_limit}.")
     t0 = time.perf_counter()
@@ -109,7 +110,8 @@ def stability(problem, *, time_limit: float | None = None, tol: float = 1e-10, f
     if best is None or not best.success:
         best = _better(best, solve(problem, tol=tol, seed=seed, time_limit=deadline.seconds_left()))
     if _grows(best):
-        return _verdict("unstable", best, math.inf, t0, _mode_proof(problem, best, tol), "growth mode")
+        return _verdict("unstable", best, math.inf, t0, _mode_proof(problem, best, tol),
+                        "growth mode")
 
     U, how = _cheap_bound(problem, quadratic, best, dnn, limited=deadline.limited)
     if U < 0:
@@ -170,7 +172,8 @@ def _lam(sol: Solution | None) -> float:
 
 def _mode_proof(problem, sol: Solution, tol: float) -> str:
     delta = bounds.certify_gap(problem, sol.lam, tol)
-    marginal = f"; marginal: λ < δ = {delta:.3g}, the residual's tol in λ" if sol.lam < delta else ""
+    marginal = (f"; marginal: λ < δ = {delta:.3g}, the residual's tol in λ"
+                if sol.lam < delta else "")
     return (f"a growth mode: λ = {sol.lam:.6g} >= 0 with residual {sol.residual:.3g} <= tol "
             f"{tol:g} ({sol.method}){marginal}")
 
@@ -206,7 +209,8 @@ def _viscous_bound(quadratic: QuadraticMEiCP, deadline, options) -> tuple[float,
     diagonal = M.diagonal() if hasattr(M, "diagonal") else np.diagonal(M)
     if not (bounds.is_diagonal(M) and np.all(diagonal >= 0)):
         return math.inf, "M not diagonal: not tried"
-    viscous = MEiCP(-quadratic.K, quadratic.C, quadratic.free, name=f"{quadratic.name} (viscous pencil)")
+    viscous = MEiCP(-quadratic.K, quadratic.C, quadratic.free,
+                    name=f"{quadratic.name} (viscous pencil)")
     try:
         verdict = stability(viscous, time_limit=deadline.seconds_left(), **options)
     except MEiCPError as exc:      # e.g. C not definite: this proof does not apply

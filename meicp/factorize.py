@@ -20,8 +20,9 @@ Back-ends, chosen per problem (``backend=None``; the environment variable MEICP_
 Below PARDISO_MIN unknowns SuperLU is used even when PARDISO is installed. Measured on the
 `lattice` scene's K − σM, one core, factorisation + inertia + 20 solves, SuperLU / PARDISO:
 n = 440: 0.010 / 0.007 s; 2,400: 0.034 / 0.039 s; 4,830: 0.086 / 0.075 s; 9,800: 0.28 / 0.17 s;
-24,648: 1.0 / 0.59 s; 99,224: 5.0 / 2.4 s (factor entries 22 M / 8.6 M). When a problem of at least PARDISO_MIN unknowns
-falls back to SuperLU because PARDISO is not installed, the "meicp" logger says so once.
+24,648: 1.0 / 0.59 s; 99,224: 5.0 / 2.4 s (factor entries 22 M / 8.6 M). When a problem of at least
+PARDISO_MIN unknowns falls back to SuperLU because PARDISO is not installed, the "meicp" logger says
+so once.
 """
 from __future__ import annotations
 
@@ -65,9 +66,11 @@ def choose(n: int, backend: str | None = None) -> str:
     backend = backend or _forced or os.environ.get(ENV) or None
     if backend is not None:
         if backend not in BACKENDS:
-            raise InputError(f"unknown factorisation back-end {backend!r}: choose one of {', '.join(BACKENDS)}")
+            raise InputError(f"unknown factorisation back-end {backend!r}: choose one of "
+                             f"{', '.join(BACKENDS)}")
         if backend == "pardiso" and not mkl_pardiso.available():
-            raise BackendUnavailable("MKL PARDISO was asked for but is not installed: pip install 'meicp[fast]'")
+            raise BackendUnavailable("MKL PARDISO was asked for but is not installed: pip install "
+                                     "'meicp[fast]'")
         return backend
     if n < PARDISO_MIN:
         return "superlu"
@@ -184,8 +187,9 @@ class PardisoFactor(_Factor):
             self.handle.factor(values)
         except mkl_pardiso.PardisoError as exc:
             if exc.code == -4:
-                raise SingularMatrix("the matrix is not positive definite (PARDISO: zero or "
-                                     "negative pivot)" if self.kind == "spd" else str(exc)) from None
+                why = ("the matrix is not positive definite (PARDISO: zero or negative pivot)"
+                       if self.kind == "spd" else str(exc))
+                raise SingularMatrix(why) from None
             raise
 
     def refactorize(self, M) -> None:

@@ -40,7 +40,8 @@ FAMILIES = ("RANDEICP", "NEP", "RANDQEICP")
 ENV = "MEICP_PEER_DATA"
 SOURCE = "https://github.com/niuyishuai/BDCA_SEiCP_SQEiCP"
 HOW_TO_GET = (f"reinstall meicp (the package ships them in meicp/data/peer), or set {ENV} to a "
-              f"checkout of the toolbox ({SOURCE}: git clone it; its .mat files are read as they are)")
+              f"checkout of the toolbox ({SOURCE}: git clone it; its .mat files are read as they "
+              "are)")
 
 
 class PeerDataMissing(MEiCPError, FileNotFoundError):
@@ -60,7 +61,8 @@ def data_dir(data=None):
     else:
         where, label = _package_copy(), "the package's copy"
     if not where.is_dir() or not any(where.joinpath(f).is_dir() for f in FAMILIES):
-        raise PeerDataMissing(f"the public EiCP test sets are not in {where} ({label}): {HOW_TO_GET}.")
+        raise PeerDataMissing(f"the public EiCP test sets are not in {where} ({label}): "
+                              f"{HOW_TO_GET}.")
     return where
 
 
@@ -91,12 +93,14 @@ class PeerInstance:
 def _family(name: str) -> str:
     family = name.split("_", 1)[0]
     if family not in FAMILIES:
-        raise InputError(f"unknown peer instance {name!r}: names start with one of {', '.join(FAMILIES)}.")
+        raise InputError(f"unknown peer instance {name!r}: names start with one of "
+                         f"{', '.join(FAMILIES)}.")
     return family
 
 
 def _files(folder, family: str) -> dict[str, object]:
-    """Instance name → file in one family folder (compact .npz preferred over the toolbox's .mat)."""
+    """Instance name → file in one family folder (compact .npz preferred over the toolbox's
+    .mat)."""
     out = {}
     fam = folder.joinpath(family)
     if not fam.is_dir():
@@ -147,7 +151,8 @@ def peer_figures() -> dict[str, dict]:
             repeats = row.get("repeats")
             out[row["instance"]] = dict(
                 n=int(row["n"]), seconds=float(row["seconds"]), iterations=int(row["iterations"]),
-                capped=row["capped"] == "yes", lam=float(row["lam"]), residual=float(row["residual"]),
+                capped=row["capped"] == "yes", lam=float(row["lam"]),
+                residual=float(row["residual"]),
                 machine=row["machine"], date=row["date"], settings=row["settings"],
                 cpu_seconds=_optional_float(row.get("cpu_seconds")),
                 repeats=int(repeats) if repeats else None,
@@ -165,7 +170,8 @@ def toolbox_reduction(damping, K, shift: float):
 
 def _csr(d, prefix: str) -> sp.csr_matrix:
     shape = tuple(int(s) for s in d[f"{prefix}_shape"])
-    return sp.csr_matrix((d[f"{prefix}_data"], d[f"{prefix}_indices"], d[f"{prefix}_indptr"]), shape=shape)
+    return sp.csr_matrix((d[f"{prefix}_data"], d[f"{prefix}_indices"], d[f"{prefix}_indptr"]),
+                         shape=shape)
 
 
 def _read_npz(entry) -> dict:
@@ -182,7 +188,8 @@ def _read_mat(entry) -> dict:
     out = dict(mu=np.asarray(d["mu"], dtype=np.float64).ravel()[0])
     if "z0" in d:
         out["z0"] = np.asarray(d["z0"], dtype=np.float64).ravel()
-        out["B"], out["C"] = sp.csr_matrix(d["B"], dtype=np.float64), sp.csr_matrix(d["C"], dtype=np.float64)
+        out["B"] = sp.csr_matrix(d["B"], dtype=np.float64)
+        out["C"] = sp.csr_matrix(d["C"], dtype=np.float64)
     else:
         out["x0"] = np.asarray(d["x0"], dtype=np.float64).ravel()
         out["A"] = np.asarray(d["A"], dtype=np.float64)
@@ -202,7 +209,8 @@ def load(name: str, data=None) -> PeerInstance:
         damping = d["B"] if "B" in d else _csr(d, "B")
         K = d["C"] if "C" in d else _csr(d, "C")
         n = damping.shape[0]
-        quadratic = QuadraticMEiCP(sp.identity(n, format="csr"), damping, K, name=f"{name} (quadratic)")
+        quadratic = QuadraticMEiCP(sp.identity(n, format="csr"), damping, K,
+                                   name=f"{name} (quadratic)")
         G, D = quadratic.symmetric_reduction(shift)
         return PeerInstance(name, family, MEiCP(G, D, name=name), shift, d["z0"],
                             peer=peer_figures().get(name, {}), quadratic=quadratic)

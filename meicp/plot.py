@@ -36,7 +36,8 @@ def new_axes(ax, nrows: int = 1, ncols: int = 1, *, figsize=(7, 4.5), what: str 
     if axes is None or len(axes) != count or not all(isinstance(a, Axes) for a in axes):
         got = type(ax).__name__ if axes is None else f"{len(axes)} item(s)"
         raise InputError(f"{what} draws {count} panel(s): pass ax= as "
-                         f"{'one Axes' if count == 1 else f'a sequence of {count} Axes'} (or leave it "
+                         f"{'one Axes' if count == 1 else f'a sequence of {count} Axes'} (or leave "
+                         "it "
                          f"out for a new figure), got {got}.")
     return axes[0].figure, axes
 
@@ -50,7 +51,8 @@ def _draw_points(ax, scene, numbers: bool):
     a = lab == MATERIAL_A
     ax.scatter(pts[a, 0], pts[a, 1], s=30, marker="o", c="tab:red", zorder=3, label="material A")
     if (~a).any():
-        ax.scatter(pts[~a, 0], pts[~a, 1], s=30, marker="s", c="tab:blue", zorder=3, label="material B")
+        ax.scatter(pts[~a, 0], pts[~a, 1], s=30, marker="s", c="tab:blue", zorder=3,
+                   label="material B")
     if numbers and len(pts) <= 60:
         for k, (x, y) in enumerate(pts):
             ax.annotate(str(k + 1), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
@@ -63,9 +65,12 @@ def figure1(scene, *, ax=None) -> Figure:
     fig, axes = new_axes(ax, 1, 2, figsize=(10, 4.8), what="figure1")
     deg_range = np.bincount(scene.in_range_pairs.ravel(), minlength=scene.n_points)
     deg = np.bincount(scene.bonds.ravel(), minlength=scene.n_points)
-    for panel, pairs, title, d in ((axes[0], scene.in_range_pairs, "(A) all pairs within range", deg_range),
-                                   (axes[1], scene.bonds, f"(B) reduced to <= {scene.max_bonds} bonds", deg)):
-        panel.add_collection(LineCollection(_segments(scene.points, pairs), colors="0.4", linewidths=0.8))
+    for panel, pairs, title, d in ((axes[0], scene.in_range_pairs, "(A) all pairs within range",
+                                    deg_range),
+                                   (axes[1], scene.bonds,
+                                    f"(B) reduced to <= {scene.max_bonds} bonds", deg)):
+        panel.add_collection(LineCollection(_segments(scene.points, pairs), colors="0.4",
+                                            linewidths=0.8))
         _draw_points(panel, scene, numbers=True)
         panel.set_title(f"{title}: {len(pairs)} links, max degree {d.max()}")
     if ax is None:                                # the caller's figure keeps the caller's title
@@ -78,8 +83,10 @@ def figure2(scene, *, ax=None) -> Figure:
     fig, (ax,) = new_axes(ax, figsize=(9, 4.5), what="figure2")
     inter = scene.interface_bonds()
     seg = _segments(scene.points, scene.bonds)
-    ax.add_collection(LineCollection(seg[~inter], colors="0.6", linewidths=0.7, linestyles="dashed"))
-    ax.add_collection(LineCollection(seg[inter], colors="k", linewidths=1.4, label="A–B interface bonds"))
+    ax.add_collection(LineCollection(seg[~inter], colors="0.6", linewidths=0.7,
+                                     linestyles="dashed"))
+    ax.add_collection(LineCollection(seg[inter], colors="k", linewidths=1.4,
+                                     label="A–B interface bonds"))
     _draw_points(ax, scene, numbers=False)
     _draw_boundary(ax, scene)
     ax.legend(loc="upper right", fontsize=8)
@@ -93,7 +100,8 @@ def _draw_boundary(ax, scene):
     contact_pts = np.unique(b.contact // 2)
     pts = scene.points
     if fixed_pts.size:
-        ax.scatter(pts[fixed_pts, 0], pts[fixed_pts, 1], s=90, marker="x", c="k", zorder=4, label="fixed dof")
+        ax.scatter(pts[fixed_pts, 0], pts[fixed_pts, 1], s=90, marker="x", c="k", zorder=4,
+                   label="fixed dof")
     if contact_pts.size:
         ax.scatter(pts[contact_pts, 0], pts[contact_pts, 1], s=90, marker="^", facecolors="none",
                    edgecolors="tab:green", zorder=4, label="contact dof")
@@ -124,12 +132,14 @@ def mode(scene, x, *, ax=None, title=None, amplitude=None) -> Figure:
     ax.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.85", linewidths=0.6))
     ax.add_collection(LineCollection(_segments(pts + amp * u, scene.bonds), colors="tab:purple",
                                      linewidths=0.9))
-    ax.quiver(pts[:, 0], pts[:, 1], u[:, 0], u[:, 1], angles="xy", scale_units="xy", scale=1 / amp if amp else 1,
+    ax.quiver(pts[:, 0], pts[:, 1], u[:, 0], u[:, 1], angles="xy", scale_units="xy",
+              scale=1 / amp if amp else 1,
               width=0.003, color="tab:orange", zorder=3)
     _draw_boundary(ax, scene)
     ax.set_aspect("equal")
     ax.autoscale_view()
-    ax.set_title(title or f"{scene.name}: mode (grey: rest, purple: deformed ×{amp:.3g})", fontsize=9)
+    ax.set_title(title or f"{scene.name}: mode (grey: rest, purple: deformed ×{amp:.3g})",
+                 fontsize=9)
     return fig
 
 
@@ -186,20 +196,23 @@ def layer_mode(scene, x, shape, *, ax=None, title=None, amplitude=None) -> Figur
     return fig
 
 
-# -- trajectories (meicp.dynamics) ------------------------------------------------------------------
+# -- trajectories (meicp.dynamics)
+# ------------------------------------------------------------------
 def _magnification(scene, U, magnify):
     span = max(np.ptp(scene.points[:, 0]), np.ptp(scene.points[:, 1]), 1e-12)
     peak = np.abs(U).max()
     return magnify if magnify is not None else (0.15 * span / peak if peak > 0 else 1.0)
 
 
-def plot_growth(curves, *, ax=None, rate=None, eps=None, deviation: bool = True, title=None) -> Figure:
+def plot_growth(curves, *, ax=None, rate=None, eps=None, deviation: bool = True,
+                title=None) -> Figure:
     """|amplitude| against time on a log axis beside the predicted ε·e^{λt} (``rate`` = λ,
     ``eps`` = ε, default the first curve's a(0)); with ``deviation`` a second panel shows
     a(t)/(ε·e^{λt}) − 1 for every curve, where the differences between time steps show.
     ``curves``: dicts with keys t, amplitude and label; ``ax``: one Axes per panel."""
     panels = 2 if (deviation and rate is not None) else 1
-    what = "plot_growth with its deviation panel (deviation=False for one)" if panels == 2 else "plot_growth"
+    what = ("plot_growth with its deviation panel (deviation=False for one)" if panels == 2
+            else "plot_growth")
     fig, axes = new_axes(ax, panels, 1, figsize=(7, 4.5 if panels == 1 else 6.5), sharex=True,
                          height_ratios=[2, 1][:panels], what=what)
     ax = axes[0]
@@ -242,7 +255,8 @@ def plot_frames(scene, traj, *, ax=None, frames: int = 6, magnify: float | None 
     hi = np.maximum(shapes.max(axis=(0, 1)), pts.max(axis=0)) + 0.05 * span
     fig, axes = new_axes(ax, len(idx), 1, figsize=(8, 1.2 + 1.6 * len(idx)), what="plot_frames")
     for panel, k, shape in zip(axes, idx, shapes):
-        panel.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.85", linewidths=0.5))
+        panel.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.85",
+                                            linewidths=0.5))
         panel.add_collection(LineCollection(_segments(shape, scene.bonds), colors="tab:purple",
                                             linewidths=0.8))
         _draw_boundary(panel, scene)
@@ -252,12 +266,14 @@ def plot_frames(scene, traj, *, ax=None, frames: int = 6, magnify: float | None 
         panel.set_title(f"t = {traj.t[k]:.3g}", fontsize=8)
         panel.tick_params(labelsize=6)
     if ax is None:                                # the caller's figure keeps the caller's title
-        fig.suptitle(title or f"{scene.name}: deformed mesh (displacements ×{mag:.3g})", fontsize=10)
+        fig.suptitle(title or f"{scene.name}: deformed mesh (displacements ×{mag:.3g})",
+                     fontsize=10)
     return fig
 
 
 def frame_indices(traj, frames: int) -> np.ndarray:
-    """``frames`` evenly spaced indices into the trajectory's stored times (fewer when it has fewer)."""
+    """``frames`` evenly spaced indices into the trajectory's stored times (fewer when it has
+    fewer)."""
     return np.unique(np.linspace(0, traj.t.size - 1, max(int(frames), 1)).round().astype(int))
 
 

@@ -67,7 +67,8 @@ def install_hint(module: str) -> str:
     extra = EXTRAS.get(module)
     if extra is not None:
         return f'pip install "meicp[{extra}]"'
-    return f"pip install {module.split('.')[0]} (a core dependency of meicp: the installation is incomplete)"
+    return (f"pip install {module.split('.')[0]} (a core dependency of meicp: the installation "
+            "is incomplete)")
 
 
 def require(module: str, needed_by: str) -> None:
@@ -215,7 +216,8 @@ def get(name: str) -> Method:
     """The registered method ``name``: InputError listing the others when there is none,
     BackendUnavailable naming what to install when its package is missing."""
     if name not in _METHODS:
-        raise InputError(f"unknown method {name!r}: choose one of {', '.join(all_methods())} or 'auto'.")
+        raise InputError(f"unknown method {name!r}: choose one of {', '.join(all_methods())} or "
+                         "'auto'.")
     method = _METHODS[name]
     if method.package is not None:
         require(method.package, f"method {name!r}")

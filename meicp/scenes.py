@@ -53,7 +53,8 @@ class Scene:
     Material constants per material pair: ``stiffness_constants``, ``viscosity_constants`` as (A–A,
     B–B), the A–B value their series combination (``stiffness``, ``viscosity`` are the matrices);
     ``density`` as (A, B). ``strain`` is the far-field small strain (2×2) that pre-stresses the
-    springs, ``strain_rate`` the strain rate that pre-stresses the dashpots (meicp.assembly._loading).
+    springs, ``strain_rate`` the strain rate that pre-stresses the dashpots
+    (meicp.assembly._loading).
     """
 
     def __init__(self, name: str, points, labels, radius: float, *, fixed=(), contact=(),
@@ -75,7 +76,8 @@ class Scene:
         self.viscosity_constants = tuple(map(float, viscosity_constants))
         self.density = tuple(map(float, density))
         self.strain = None if strain is None else np.asarray(strain, dtype=np.float64)
-        self.strain_rate = None if strain_rate is None else np.asarray(strain_rate, dtype=np.float64)
+        self.strain_rate = (None if strain_rate is None
+                            else np.asarray(strain_rate, dtype=np.float64))
 
     def __repr__(self) -> str:
         return (f"Scene({self.name!r}, points={len(self.points)}, bonds={len(self.bonds)}, "
@@ -159,7 +161,8 @@ class Scene:
                 mass=self.mass if needs_mass else None,
                 viscosity=self.viscosity if needs_visc else None,
                 name=f"{self.name} ({regime})")
-            if problem.n == self.boundary.n_kept:   # A = −K on the kept dofs (not a 2n linearization)
+            # A = −K on the kept dofs (not a 2n linearization)
+            if problem.n == self.boundary.n_kept:
                 problem.near_null_space = rigid_body_modes(self.points, self.boundary.kept,
                                                            self.boundary.sign)
             self.__dict__[key] = problem
@@ -235,7 +238,8 @@ def build(name: str, **params) -> Scene:
     if unknown:
         raise InputError(f"scene {name!r} has no parameter {', '.join(unknown)}: "
                          f"it accepts {', '.join(accepted)}.")
-    return _SCENES[name](**{k: typed(k, v, signature, what="scene parameter") for k, v in params.items()})
+    return _SCENES[name](**{k: typed(k, v, signature, what="scene parameter") for k,
+                            v in params.items()})
 
 
 def parameters(name: str) -> inspect.Signature:
@@ -307,7 +311,8 @@ def _seed_16(seed: int = 7, radius: float = 0.6, regime: str = "elastic", stiffn
     fixed = [2 * pin, 2 * pin + 1, 2 * guide]
     contact = [2 * p + 1 for p in resting] + [2 * p + 1 for p in lidded]
     sign = [1.0] * len(resting) + [-1.0] * len(lidded)
-    return Scene("seed-16", pts, labels, radius=radius, fixed=fixed, contact=contact, contact_sign=sign,
+    return Scene("seed-16", pts, labels, radius=radius, fixed=fixed, contact=contact,
+                 contact_sign=sign,
                  regime=regime, stiffness_constants=stiffness, viscosity_constants=viscosity,
                  density=density,
                  strain=pure_shear(shortening) if shortening else None,
@@ -342,7 +347,8 @@ def _load(scene: Scene, shortening=0.0, extension=0.0, shear=0.0) -> Scene:
 
 
 @_scene("layer-in-matrix")
-def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6, rows_layer: int = 2,
+def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
+                     rows_layer: int = 2,
                      rows_above: int = 6, stiffness_contrast: float = 100.0,
                      viscosity_contrast: float = 1000.0, regime: str = "viscous",
                      extension: float = 0.0, shear: float = 0.0, lid: bool = True,
@@ -364,7 +370,8 @@ def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
     for name, value in (("nx", nx), ("rows_below", rows_below), ("rows_layer", rows_layer),
                         ("rows_above", rows_above)):
         if int(value) != value or value < (3 if name == "nx" else 1):
-            raise InputError(f"{name} must be an integer >= {3 if name == 'nx' else 1}, got {value!r}.")
+            raise InputError(f"{name} must be an integer >= {3 if name == 'nx' else 1}, got "
+                             f"{value!r}.")
     for name, value in (("stiffness_contrast", stiffness_contrast),
                         ("viscosity_contrast", viscosity_contrast)):
         if not (np.isfinite(value) and value > 0):
@@ -395,7 +402,8 @@ def _fold_cell(wavelength: int = 24, rows_layer: int = 2, rows_matrix: int = 12,
     fold of that wavelength is the cell's mode whose layer-normal displacement changes sign
     once; growth rates come out in units of the shortening rate. Regime: viscous."""
     if int(wavelength) != wavelength or wavelength < 4 or wavelength % 2:
-        raise InputError(f"wavelength must be an even integer >= 4 (lattice spacings), got {wavelength!r}.")
+        raise InputError("wavelength must be an even integer >= 4 (lattice spacings), got "
+                         f"{wavelength!r}.")
     if not (np.isfinite(shortening_rate) and shortening_rate > 0):
         raise InputError(f"shortening_rate must be positive, got {shortening_rate!r}.")
     nx = int(wavelength) // 2 + 1
@@ -408,13 +416,15 @@ def _fold_cell(wavelength: int = 24, rows_layer: int = 2, rows_matrix: int = 12,
     scene = Scene("fold-cell", pts, labels, radius=1.5, fixed=fixed, regime="viscous",
                   stiffness_constants=(0.0, 0.0), viscosity_constants=(viscosity_contrast, 1.0),
                   params=dict(wavelength=wavelength, rows_layer=rows_layer, rows_matrix=rows_matrix,
-                              viscosity_contrast=viscosity_contrast, shortening_rate=shortening_rate))
+                              viscosity_contrast=viscosity_contrast,
+                              shortening_rate=shortening_rate))
     scene.strain_rate = shortening_strain(shortening_rate)
     return scene
 
 
 @_scene("column")
-def _column(ny: int = 5, slenderness: float = 20.0, shortening: float = 0.0, regime: str = "elastic",
+def _column(ny: int = 5, slenderness: float = 20.0, shortening: float = 0.0,
+            regime: str = "elastic",
             stiffness: float = 1.0, viscosity: float = 1.0, density: float = 1.0):
     """A slender lattice column for Euler's buckling load: ny rows (odd) of spacing 1, thickness
     h = ny − 1, length L = slenderness·h, pinned at the middle point of its left end (both dofs)
@@ -439,7 +449,8 @@ def _column(ny: int = 5, slenderness: float = 20.0, shortening: float = 0.0, reg
 
 @_scene("lattice")
 def _lattice(nx: int = 20, ny: int = 10, regime: str = "elastic", shortening: float = 0.0,
-             lid: bool = True, stiffness: float = 1.0, viscosity: float = 1.0, density: float = 1.0):
+             lid: bool = True, stiffness: float = 1.0, viscosity: float = 1.0,
+             density: float = 1.0):
     """A regular nx × ny square lattice (8 bonds per interior node), one material, for
     benchmarks: 2·nx·ny dofs before the side walls are clamped; the bottom row on a rigid base
     and, with ``lid``, the top row under a rigid lid, so that the lowest unilateral mode can

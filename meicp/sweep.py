@@ -127,7 +127,8 @@ def run_point(scene: str, params: dict, regime: str | None = None, method: str =
     try:
         sc = build(scene, **params)
         try:
-            sol = physics.largest_growth(sc, regime, method=method, tol=tol, starts=starts, seed=seed)
+            sol = physics.largest_growth(sc, regime, method=method, tol=tol, starts=starts,
+                                         seed=seed)
         except NotSolved:        # no local solution: the verdict searches on its own
             sol = None
         verdict = sc.stability(regime, found=[sol] if sol is not None else [], tol=tol, seed=seed,
@@ -160,14 +161,16 @@ def _client(scheduler: str | None, n_workers: int | None):
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError as exc:
-        raise BackendUnavailable(f"the sweep runs on dask.distributed, which is not importable ({exc}): "
+        raise BackendUnavailable("the sweep runs on dask.distributed, which is not importable "
+                                 f"({exc}): "
                          "pip install \"meicp[sweep]\".") from None
     if scheduler:
         try:
             return Client(scheduler, timeout="10s"), None
         except (OSError, TimeoutError) as exc:
             raise InputError(f"no dask scheduler answers at {scheduler!r} ({exc}): start one with "
-                             "`dask scheduler` or leave --scheduler out for a local cluster.") from None
+                             "`dask scheduler` or leave --scheduler out for a local "
+                             "cluster.") from None
     workers = n_workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=logging.ERROR)
@@ -219,7 +222,8 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
     try:
         from tqdm.auto import tqdm
     except ImportError as exc:
-        raise BackendUnavailable(f"the sweep's progress bar needs tqdm ({exc}): pip install tqdm.") from None
+        raise BackendUnavailable(
+            f"the sweep's progress bar needs tqdm ({exc}): pip install tqdm.") from None
     client, cluster = _client(scheduler, n_workers)
     writer, futures = None, []
     try:
@@ -231,7 +235,8 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
                                  retries=int(retries)) for p in points]
         index = {f.key: k for k, f in enumerate(futures)}
         rows = [None] * len(points)
-        with tqdm(total=len(points), desc=f"sweep {scene}", unit="point", disable=not progress) as bar:
+        with tqdm(total=len(points), desc=f"sweep {scene}", unit="point",
+                  disable=not progress) as bar:
             for fut in as_completed(futures):
                 k = index[fut.key]
                 try:
@@ -282,7 +287,8 @@ def phase_diagram(rows: list[dict], path, x: str | None = None, y: str | None = 
         y = next(k for k in swept if k != x)
     for name in (x, y):
         if name is not None and name not in params:
-            raise InputError(f"{name!r} is not a parameter of this sweep: choose from {', '.join(params)}.")
+            raise InputError(f"{name!r} is not a parameter of this sweep: choose from "
+                             f"{', '.join(params)}.")
     others = [k for k in swept if k not in (x, y)]
     groups: dict[str, list[dict]] = {}
     for r in rows:
@@ -292,11 +298,13 @@ def phase_diagram(rows: list[dict], path, x: str | None = None, y: str | None = 
                          f"{MAX_PANELS}; sweep fewer parameters or choose x and y.")
     ncol = min(3, len(groups))
     nrow = -(-len(groups) // ncol)
-    fig, axes = new_axes(None, nrow, ncol, figsize=(4.6 * ncol, 3.8 * nrow))   # no pyplot, no backend
+    # no pyplot, no backend
+    fig, axes = new_axes(None, nrow, ncol, figsize=(4.6 * ncol, 3.8 * nrow))
     for ax, (label, group) in zip(axes, groups.items()):
         xs = np.array([float(r[x]) for r in group])
         if y is None:
-            ys = np.array([r["growth_rate"] if np.isfinite(r["growth_rate"]) else 0.0 for r in group])
+            ys = np.array([r["growth_rate"] if np.isfinite(r["growth_rate"]) else 0.0
+                           for r in group])
             ax.plot(xs, ys, color="0.7", lw=0.8, zorder=1)
             ax.set_ylabel("growth rate (0: stable)")
         else:
@@ -336,7 +344,8 @@ def add_arguments(parser) -> None:
     """The options of `meicp sweep`."""
     parser.add_argument("--grid", nargs="+", required=True, metavar="NAME=VALUES",
                         help="parameters to sweep: NAME=v1,v2,... or NAME=START:STOP:COUNT")
-    parser.add_argument("--scene", default="layer-in-matrix", help="scene (default layer-in-matrix)")
+    parser.add_argument("--scene", default="layer-in-matrix",
+                        help="scene (default layer-in-matrix)")
     parser.add_argument("--param", nargs="*", metavar="KEY=VALUE", help="fixed scene parameters")
     parser.add_argument("--regime", default=None, choices=["elastic", "viscous", "visco-elastic"],
                         help="regime (default: the scene's own)")
@@ -348,8 +357,10 @@ def add_arguments(parser) -> None:
                         help="use the dask scheduler at ADDRESS (default: a LocalCluster here)")
     parser.add_argument("--workers", type=int, default=None,
                         help="LocalCluster workers (default: one per core)")
-    parser.add_argument("--x", default=None, help="phase-diagram x parameter (default: first swept)")
-    parser.add_argument("--y", default=None, help="phase-diagram y parameter (default: second swept)")
+    parser.add_argument("--x", default=None,
+                        help="phase-diagram x parameter (default: first swept)")
+    parser.add_argument("--y", default=None,
+                        help="phase-diagram y parameter (default: second swept)")
     parser.add_argument("--out", default="meicp-out",
                         help="folder for sweep.csv (written row by row) and phase-diagram.png; "
                              "refused if it already holds them, unless --overwrite")
@@ -388,6 +399,8 @@ def main(args) -> int:
         print(f"error at {', '.join(f'{k}={r[k]}' for k in grid)}: {r['error']}")
     print(f"\ntable: {csv_path}")
     if _swept(rows, list(grid)):
-        print(f"phase diagram: {phase_diagram(rows, out / 'phase-diagram.png', args.x, args.y, title=f'{args.scene}: phase by parameter')}")
+        figure = phase_diagram(rows, out / "phase-diagram.png", args.x, args.y,
+                               title=f"{args.scene}: phase by parameter")
+        print(f"phase diagram: {figure}")
     return 1 if errors else 0
 

@@ -12,8 +12,10 @@ LIMIT = 400
 
 #: the floors of ARCHITECTURE.md, lowest first: a module (or package prefix) → its floor
 FLOORS = {
-    "meicp._errors": 0, "meicp._text": 0, "meicp._solution": 0, "meicp._rows": 0, "meicp._deadline": 0,
-    "meicp._linalg": 1, "meicp._inputs": 1, "meicp.factorize": 1, "meicp._mkl_pardiso": 1, "meicp._amg": 1,
+    "meicp._errors": 0, "meicp._text": 0, "meicp._solution": 0, "meicp._rows": 0,
+    "meicp._deadline": 0,
+    "meicp._linalg": 1, "meicp._inputs": 1, "meicp.factorize": 1, "meicp._mkl_pardiso": 1,
+    "meicp._amg": 1,
     "meicp._proofs": 1,
     "meicp._problem": 2, "meicp._clarabel_qp": 2,
     "meicp.registry": 3, "meicp._polish": 3, "meicp.assembly": 3, "meicp.peer": 3,
@@ -48,13 +50,16 @@ def imported(name: str, f: Path, node) -> list[tuple[str, int]]:
         return [(a.name, node.lineno) for a in node.names if a.name.split(".")[0] == "meicp"]
     if node.level:
         package = name.split(".") if f.name == "__init__.py" else name.split(".")[:-1]
-        base = ".".join(package[:len(package) - node.level + 1] + ([node.module] if node.module else []))
+        tail = [node.module] if node.module else []
+        base = ".".join(package[:len(package) - node.level + 1] + tail)
     else:
         base = node.module or ""
     if base.split(".")[0] != "meicp":
         return []
-    assert base in MODULES, f"{f}:{node.lineno}: 'from {'.' * node.level}{node.module or ''}' is no module"
-    return [(f"{base}.{a.name}" if f"{base}.{a.name}" in MODULES else base, node.lineno) for a in node.names]
+    assert base in MODULES, \
+        f"{f}:{node.lineno}: 'from {'.' * node.level}{node.module or ''}' is no module"
+    return [(f"{base}.{a.name}" if f"{base}.{a.name}" in MODULES else base,
+             node.lineno) for a in node.names]
 
 
 def graph() -> dict[str, dict[str, int]]:
@@ -108,7 +113,8 @@ def test_no_import_circle_counting_function_level_imports():
 
 def test_nothing_imports_the_command_line():
     """Only ``python -m meicp`` (meicp/__main__.py) runs it."""
-    assert [m for m, targets in graph().items() if "meicp._cli" in targets and m != "meicp.__main__"] == []
+    assert [m for m,
+            targets in graph().items() if "meicp._cli" in targets and m != "meicp.__main__"] == []
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))
@@ -118,7 +124,8 @@ def test_a_long_module_says_why(name):
     if lines > LIMIT:
         doc = ast.get_docstring(ast.parse(text)) or ""
         assert f"over {LIMIT} lines" in doc.lower(), \
-            f"{name} has {lines} lines: split it by concern, or say in its docstring why it is over {LIMIT} lines"
+            f"{name} has {lines} lines: split it by concern, or say in its docstring why it is " \
+            f"over {LIMIT} lines"
 
 
 def test_the_checks_see_what_they_check():

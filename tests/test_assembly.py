@@ -239,7 +239,8 @@ def test_bonds_match_the_sequential_rule_on_ties_on_both_paths(loops):
             continue
         L = np.linalg.norm(np.diff(pts[in_range_pairs(pts, radius)], axis=1)[:, 0], axis=1)
         ties += len(np.unique(np.round(L / radius, 12))) < len(L)
-        assert np.array_equal(bonds(pts, radius, max_bonds), sequential_greedy(pts, radius, max_bonds))
+        assert np.array_equal(bonds(pts, radius, max_bonds),
+                              sequential_greedy(pts, radius, max_bonds))
         checked += 1
     assert checked > 100 and ties > 80
 
@@ -267,8 +268,10 @@ def test_greedy_reduction_paths_agree_on_a_large_random_cloud(monkeypatch):
 def test_in_range_pairs_are_the_default_kd_trees_pairs():
     from scipy.spatial import cKDTree
     rng = np.random.default_rng(3)
-    for pts, radius in [(rng.random((3000, 2)) * 50, 1.5), (lattice(40, 30), 1.0), (lattice(40, 30), 2.0),
-                        (lattice(25, 25, 0.1), 0.2), (jittered_lattice(30, 30, 1.0, 0.2, seed=1), 1.5)]:
+    for pts, radius in [(rng.random((3000, 2)) * 50, 1.5), (lattice(40, 30), 1.0),
+                        (lattice(40, 30), 2.0),
+                        (lattice(25, 25, 0.1), 0.2),
+                        (jittered_lattice(30, 30, 1.0, 0.2, seed=1), 1.5)]:
         ours = {tuple(p) for p in in_range_pairs(pts, radius).tolist()}
         default = cKDTree(pts).query_pairs(radius)
         assert ours == default and len(ours) > 0
@@ -443,7 +446,8 @@ def test_viscous_regime_without_fixed_dofs_is_refused_clearly():
 def test_a_scene_builds_only_what_its_regime_needs():
     sc = scenes.build("two-layer", regime="elastic")
     sc.problem()
-    assert "mass" in sc.__dict__ and "viscosity" not in sc.__dict__ and "adjacency" not in sc.__dict__
+    assert "mass" in sc.__dict__
+    assert "viscosity" not in sc.__dict__ and "adjacency" not in sc.__dict__
     sv = scenes.build("two-layer", regime="viscous")
     sv.problem()
     assert "viscosity" in sv.__dict__ and "mass" not in sv.__dict__

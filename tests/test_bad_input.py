@@ -35,9 +35,11 @@ CASES = {
     "x0 of the wrong length": (lambda: meicp.solve(SYM, x0=np.ones(2)), "x0 must have length"),
     "negative tolerance": (lambda: meicp.solve(SYM, tol=-1), "tol must be"),
     "negative seed": (lambda: meicp.solve(SYM, seed=-1), "seed must be a nonnegative integer"),
-    "seed not an integer": (lambda: meicp.solve(SYM, seed="abc"), "seed must be a nonnegative integer"),
+    "seed not an integer": (lambda: meicp.solve(SYM, seed="abc"),
+                            "seed must be a nonnegative integer"),
     "too large for the CVXPY teaching version": (
-        lambda: meicp.solve(scenes.build("lattice", nx=60, ny=50).problem(), method="cvxpy"), "use 'clarabel'"),
+        lambda: meicp.solve(scenes.build("lattice", nx=60, ny=50).problem(), method="cvxpy"),
+        "use 'clarabel'"),
 }
 
 

@@ -30,7 +30,8 @@ def test_files_and_columns(bench_dir):
     assert any(r["polish"] == "False" for r in rows)                  # the work-precision runs
     assert any(r["family"] == "scaling" for r in rows)
     meta = json.loads((bench_dir / "results.json").read_text())["machine"]
-    assert meta["cpus"] >= 1 and meta["versions"]["numpy"] and meta["blas_threads_during_solves"] == 1
+    assert meta["cpus"] >= 1 and meta["versions"]["numpy"]
+    assert meta["blas_threads_during_solves"] == 1
 
 
 def test_stored_residuals_are_recomputed_from_lambda_and_x(bench_dir):
@@ -56,7 +57,8 @@ def test_stress_suite_quick_table(capsys):
     from meicp.bench import stress
     stress.main(["--quick", "--methods", "spg", "enumerate"])
     out = capsys.readouterr().out
-    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| ") and "---" not in line][1:]
+    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| ")
+            and "---" not in line][1:]
     assert {r[0].strip("| ") for r in rows} == set(stress.CASES)
     enumerate_cells = [r[4].strip(" |") for r in rows]
     assert all(c == "refused" or c.startswith("100% ·") for c in enumerate_cells)
@@ -76,7 +78,8 @@ def test_assembly_bench_reports_both_point_kinds():
 
 
 def test_scaling_budgets_are_checked(capsys, tmp_path):
-    assert main(["bench", "--suite", "scaling", "--max-memory-gb", "0", "--out", str(tmp_path)]) == 2
+    assert main(["bench", "--suite", "scaling", "--max-memory-gb", "0", "--out",
+                 str(tmp_path)]) == 2
     assert main(["bench", "--suite", "scaling", "--max-n", "0", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "--max-memory-gb must be a positive" in err and "--max-n must be a positive" in err

@@ -39,8 +39,10 @@ class FakeToolbox:
             raise PeerTimeout(f"Octave did not finish solving {name} in time")
         inst = peer.load(name)
         sol = solve(inst.problem, method="spg", x0=inst.x0)
-        return PeerRun(name, inst.family, inst.n, 0.5, 0.25, (0.5,) * repeats, (0.25,) * repeats, 0.0, 77,
-                       False, sol.lam - inst.shift, sol.x, sol.residual, None, float(inst.n), "fake")
+        return PeerRun(name, inst.family, inst.n, 0.5, 0.25, (0.5,) * repeats, (0.25,) * repeats,
+                       0.0, 77,
+                       False, sol.lam - inst.shift, sol.x, sol.residual, None, float(inst.n),
+                       "fake")
 
 
 def read_csv(path):
@@ -50,10 +52,12 @@ def read_csv(path):
 
 def test_the_peer_runs_interleaved_in_the_same_table(tmp_path, small_peer_suite):
     toolbox = FakeToolbox()
-    rows = runner.run(["spg"], ("peer",), quick=True, out=tmp_path, progress=False, peer_toolbox=toolbox,
+    rows = runner.run(["spg"], ("peer",), quick=True, out=tmp_path, progress=False,
+                      peer_toolbox=toolbox,
                       bound_time_limit=5.0)
     assert toolbox.calls == [(n, 1) for n in NAMES]
-    first = [(r.instance, r.method) for r in rows if r.polish or r.method in ("peer-bdca", "largest")]
+    first = [(r.instance, r.method) for r in rows
+             if r.polish or r.method in ("peer-bdca", "largest")]
     # per instance: the peer, then the method, then the bound
     assert first == [(n, m) for n in NAMES for m in ("peer-bdca", "spg", "largest")]
     on_disk = read_csv(tmp_path / "results.csv")
@@ -64,7 +68,8 @@ def test_the_peer_runs_interleaved_in_the_same_table(tmp_path, small_peer_suite)
             assert r.seconds == 0.5 and r.cpu_seconds == 0.25 and r.iterations == 77
             assert r.message == "this run: a stand-in toolbox"
             x = np.load(tmp_path / "results.npz")[f"x{rows.index(r)}"]
-            assert r.residual == pytest.approx(residual(inst.problem, r.lam + inst.shift, x), rel=1e-9, abs=1e-18)
+            assert r.residual == pytest.approx(residual(inst.problem, r.lam + inst.shift, x),
+                                               rel=1e-9, abs=1e-18)
         if r.method == "largest":
             assert r.certified and r.upper_bound >= r.lam - 1e-9 * abs(r.lam)
     text = (tmp_path / "peer.md").read_text()
@@ -82,7 +87,8 @@ def test_a_peer_failure_is_a_row_and_the_run_goes_on(tmp_path, small_peer_suite)
 
 
 def test_without_a_toolbox_the_stored_figures_are_labelled(tmp_path, small_peer_suite):
-    rows = runner.run(["spg"], ("peer",), quick=True, out=tmp_path, progress=False, bound_time_limit=None,
+    rows = runner.run(["spg"], ("peer",), quick=True, out=tmp_path, progress=False,
+                      bound_time_limit=None,
                       toolbox_start=True)
     stored = [r for r in rows if r.method == "peer-bdca (stored)"]
     figures = peer.peer_figures()
@@ -119,10 +125,12 @@ def test_an_out_folder_holding_results_is_refused_before_any_work(tmp_path, caps
 def test_overwrite_replaces_the_old_run(tmp_path, small_peer_suite):
     (tmp_path / "results.csv").write_text("instance\nold\n")
     (tmp_path / "scaling.png").write_text("an older run's plot")
-    assert main(["bench", "--suite", "peer", "--quick", "--methods", "spg", "--bound-time-limit", "0",
+    assert main(["bench", "--suite", "peer", "--quick", "--methods", "spg", "--bound-time-limit",
+                 "0",
                  "--out", str(tmp_path), "--overwrite"]) == 0
     assert {d["instance"] for d in read_csv(tmp_path / "results.csv")} == set(NAMES)
-    assert not (tmp_path / "scaling.png").exists(), "no file of the older run is left beside the new one"
+    assert not (tmp_path
+                / "scaling.png").exists(), "no file of the older run is left beside the new one"
 
 
 def test_ctrl_c_keeps_the_finished_rows(tmp_path, capsys, monkeypatch, small_peer_suite):
@@ -134,7 +142,8 @@ def test_ctrl_c_keeps_the_finished_rows(tmp_path, capsys, monkeypatch, small_pee
         return real(inst, method, *args, **kw)
 
     monkeypatch.setattr(measure, "run_method", interrupted_on_the_second_instance)
-    code = main(["bench", "--suite", "peer", "--quick", "--methods", "spg", "--bound-time-limit", "0",
+    code = main(["bench", "--suite", "peer", "--quick", "--methods", "spg", "--bound-time-limit",
+                 "0",
                  "--out", str(tmp_path)])
     assert code == 130
     err = capsys.readouterr().err
@@ -144,22 +153,27 @@ def test_ctrl_c_keeps_the_finished_rows(tmp_path, capsys, monkeypatch, small_pee
     kept = read_csv(tmp_path / "results.csv")
     # the first instance's rows (stored peer, spg, two baselines) and the second's stored peer row
     assert [(d["instance"], d["method"]) for d in kept] == [
-        (NAMES[0], "peer-bdca (stored)"), (NAMES[0], "spg"), (NAMES[0], "eigsh"), (NAMES[0], "eigh"),
+        (NAMES[0], "peer-bdca (stored)"), (NAMES[0], "spg"), (NAMES[0], "eigsh"),
+        (NAMES[0], "eigh"),
         (NAMES[1], "peer-bdca (stored)")]
-    assert (tmp_path / "results.json").exists(), "the other files are written from the finished rows"
+    assert (tmp_path
+            / "results.json").exists(), "the other files are written from the finished rows"
 
 
-def test_a_crash_keeps_the_finished_rows_and_exits_1(tmp_path, capsys, monkeypatch, small_peer_suite):
+def test_a_crash_keeps_the_finished_rows_and_exits_1(tmp_path, capsys, monkeypatch,
+                                                     small_peer_suite):
     def crash(inst, name, repeats, warmup=True):
         raise MemoryError("out of memory")
     monkeypatch.setattr(measure, "run_baseline", crash)
-    code = main(["bench", "--suite", "peer", "--quick", "--methods", "spg", "--bound-time-limit", "0",
+    code = main(["bench", "--suite", "peer", "--quick", "--methods", "spg", "--bound-time-limit",
+                 "0",
                  "--out", str(tmp_path)])
     assert code == 1
     line = capsys.readouterr().err.strip().splitlines()[-1]
-    assert line == f"meicp bench stopped by MemoryError: out of memory; the 2 finished rows are in " \
-                   f"{tmp_path / 'results.csv'}"
-    assert [d["method"] for d in read_csv(tmp_path / "results.csv")] == ["peer-bdca (stored)", "spg"]
+    assert line == ("meicp bench stopped by MemoryError: out of memory; the 2 finished rows "
+                    f"are in {tmp_path / 'results.csv'}")
+    methods = [d["method"] for d in read_csv(tmp_path / "results.csv")]
+    assert methods == ["peer-bdca (stored)", "spg"]
 
 
 def test_rows_are_flushed_as_they_come(tmp_path):
@@ -173,7 +187,9 @@ def test_rows_are_flushed_as_they_come(tmp_path):
 
 def test_a_folder_that_is_not_the_toolbox_is_refused_before_any_work(tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["bench", "--suite", "peer", "--peer-toolbox", str(tmp_path / "absent"), "--out", str(out)]) == 2
+    assert main(["bench", "--suite", "peer", "--peer-toolbox", str(tmp_path / "absent"), "--out",
+                 str(out)]) == 2
     err = capsys.readouterr().err
-    assert "is not a folder" in err and "git clone https://github.com/niuyishuai/BDCA_SEiCP_SQEiCP" in err
+    assert "is not a folder" in err
+    assert "git clone https://github.com/niuyishuai/BDCA_SEiCP_SQEiCP" in err
     assert "Traceback" not in err and not out.exists()

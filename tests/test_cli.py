@@ -68,7 +68,8 @@ def test_the_version_is_written_once():
 @pytest.mark.parametrize("scene, param, expect", [
     ("lattice", "nx=abc", "scene parameter nx is an integer (default 20), got 'abc'"),
     ("lattice", "nx=2.5", "scene parameter nx is an integer (default 20), got '2.5'"),
-    ("lattice", "lid=maybe", "scene parameter lid is true/false, yes/no or 1/0 (default True), got 'maybe'"),
+    ("lattice", "lid=maybe",
+     "scene parameter lid is true/false, yes/no or 1/0 (default True), got 'maybe'"),
     ("lattice", "shortening=nan", "scene parameter shortening is a finite number"),
     ("seed-16", "stiffness=1", "scene parameter stiffness is 2 numbers, comma-separated"),
     ("seed-16", "seed=-1", "seed must be an integer >= 0, got -1"),
@@ -89,7 +90,8 @@ def test_a_bad_scene_parameter_is_one_line_naming_it(capsys, scene, param, expec
 def test_every_way_of_saying_no_means_no(capsys):
     docs = []
     for word in ("False", "false", "no", "0", "NO", "off"):
-        code, out, _ = run(capsys, "solve", "lattice", "--param", "nx=6", "ny=3", f"lid={word}", "--json")
+        code, out, _ = run(capsys, "solve", "lattice", "--param", "nx=6", "ny=3", f"lid={word}",
+                           "--json")
         assert code == 0
         docs.append(json.loads(out))
     assert all(d["params"]["lid"] is False for d in docs)
@@ -101,7 +103,8 @@ def test_every_way_of_saying_no_means_no(capsys):
 def test_python_callers_get_the_same_typing():
     assert scenes.build("lattice", nx=6.0, ny="3", lid="no").params == \
         dict(nx=6, ny=3, regime="elastic", shortening=0.0, lid=False)
-    with pytest.raises(InputError, match=r"scene parameter nx is an integer \(default 20\), got 2.5"):
+    with pytest.raises(InputError,
+                       match=r"scene parameter nx is an integer \(default 20\), got 2.5"):
         scenes.build("lattice", nx=2.5)
 
 
@@ -109,7 +112,8 @@ def test_scene_parameters_are_typed_from_annotations_and_defaults():
     sig = scenes.parameters("seed-16")
     got = cli.parse_assignments(["seed=3", "radius=1", "stiffness=10,1", "density=[2, 1]",
                                  "regime=viscous"], sig)
-    assert got == dict(seed=3, radius=1.0, stiffness=(10.0, 1.0), density=(2.0, 1.0), regime="viscous")
+    assert got == dict(seed=3, radius=1.0, stiffness=(10.0, 1.0), density=(2.0, 1.0),
+                       regime="viscous")
     assert type(got["radius"]) is float and type(got["seed"]) is int
 
 
@@ -142,7 +146,8 @@ def test_a_bad_out_is_refused_before_any_work(capsys, tmp_path, no_work, command
 
 
 def test_a_bad_param_is_refused_before_the_out_folder_is_made(capsys, tmp_path, no_work):
-    code, _, err = run(capsys, "plot", "lattice", "--param", "nx=abc", "--out", str(tmp_path / "figs"))
+    code, _, err = run(capsys, "plot", "lattice", "--param", "nx=abc", "--out",
+                       str(tmp_path / "figs"))
     assert code == 2 and "nx is an integer" in one_error_line(err)
     assert not (tmp_path / "figs").exists()
 
@@ -159,9 +164,11 @@ def test_a_new_out_folder_is_tried_up_front_and_left_to_the_command(tmp_path):
     (["bench", "--quick", "--repeats", "0"], "--repeats must be at least 1, got 0"),
     (["solve", "lattice", "--starts", "0"], "--starts must be at least 1, got 0"),
     (["sweep", "--grid", "shortening=0", "--workers", "0"], "--workers must be at least 1"),
-    (["solve", "lattice", "--seed", "-1"], "--seed must be an integer >= 0 (a random seed), got -1"),
+    (["solve", "lattice", "--seed", "-1"],
+     "--seed must be an integer >= 0 (a random seed), got -1"),
     (["sweep", "--grid", "shortening=0", "--seed", "-2"], "--seed must be an integer >= 0"),
-    (["solve", "lattice", "--tol", "1e-30"], "--tol 1e-30 is below what double precision can reach"),
+    (["solve", "lattice", "--tol", "1e-30"],
+     "--tol 1e-30 is below what double precision can reach"),
     (["demo", "--tol", "0"], "--tol must be a positive number, got 0.0"),
     (["sweep", "--grid", "shortening=0", "--tol", "-1"], "--tol must be a positive number"),
 ])
@@ -240,13 +247,15 @@ def test_methods_and_scenes_json(capsys):
 
 
 # -- optional packages -------------------------------------------------------------------------
-def test_a_method_whose_package_is_missing_is_not_listed_and_says_what_to_install(monkeypatch, capsys):
+def test_a_method_whose_package_is_missing_is_not_listed_and_says_what_to_install(monkeypatch,
+                                                                                  capsys):
     assert "cvxpy" in meicp.methods() and "ipopt" in meicp.methods()
     monkeypatch.setitem(sys.modules, "cvxpy", None)
     monkeypatch.setitem(sys.modules, "casadi", None)
     assert "cvxpy" not in meicp.methods() and "ipopt" not in meicp.methods()
     problem = scenes.build("lattice", nx=6, ny=3).problem()
-    with pytest.raises(BackendUnavailable, match=r"method 'cvxpy' needs cvxpy, which is not installed: "
+    with pytest.raises(BackendUnavailable,
+                       match=r"method 'cvxpy' needs cvxpy, which is not installed: "
                                                  r"pip install cvxpy"):
         meicp.solve(problem, method="cvxpy")
     code, out, _ = run(capsys, "methods", "--json")

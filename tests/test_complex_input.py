@@ -37,7 +37,8 @@ def _with_imaginary(M, sparse, size=1e-9):
 def test_meicp_refuses_a_nonzero_imaginary_part(name, sparse):
     given = {k: (sp.csr_matrix(v) if sparse else v) for k, v in DENSE.items()}
     given[name] = _with_imaginary(DENSE[name], sparse)
-    with pytest.raises(InputError, match=rf"^{name} is complex with 1 entries of nonzero imaginary"):
+    with pytest.raises(InputError,
+                       match=rf"^{name} is complex with 1 entries of nonzero imaginary"):
         MEiCP(given["A"], given["B"])
 
 

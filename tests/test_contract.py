@@ -73,7 +73,8 @@ def test_status_is_solved_exactly_when_success(method):
         for kwargs in (dict(), dict(tol=1e-300, polish=False), dict(maxiter=1, polish=False)):
             sol = meicp.solve(p, method=method, **kwargs)
             assert sol.status in STATUSES
-            assert (sol.status == "solved") == sol.success == (sol.residual <= kwargs.get("tol", 1e-10))
+            within = sol.residual <= kwargs.get("tol", 1e-10)
+            assert (sol.status == "solved") == sol.success == within
 
 
 def test_statuses_say_why_a_pair_falls_short():
@@ -82,7 +83,8 @@ def test_statuses_say_why_a_pair_falls_short():
     assert meicp.solve(p, method="clarabel", maxiter=1, polish=False).status == "max_iter"
     assert meicp.solve(p, method="ipopt", maxiter=2, polish=False).status == "max_iter"
     assert meicp.solve(p, method="ipopt", time_limit=1e-3, polish=False).status == "time_limit"
-    assert meicp.solve(p, method="spg", time_limit=1e-4, polish=False, start="ones").status == "time_limit"
+    assert meicp.solve(p, method="spg", time_limit=1e-4, polish=False,
+                       start="ones").status == "time_limit"
     rotation = MEiCP(np.array([[0.0, 1.0], [-1.0, 0.0]]), np.eye(2), free=[0, 1])  # no real λ
     sol = meicp.solve(rotation, method="eig")
     assert sol.status == "no_solution" and not sol.success

@@ -45,7 +45,8 @@ def family(name, count=6):
     raise KeyError(name)
 
 
-FAMILIES = ["symmetric-pure", "symmetric-mixed", "symmetric-diagonal-B", "nonsymmetric", "scenes", "peer"]
+FAMILIES = ["symmetric-pure", "symmetric-mixed", "symmetric-diagonal-B", "nonsymmetric", "scenes",
+            "peer"]
 
 
 def spectrum_of(p):
@@ -74,7 +75,8 @@ def test_method_on_family(method, fam):
         sol = meicp.solve(p, method=method, tol=TOL, seed=0)
         assert sol.method == method
         assert sol.success == (sol.residual <= TOL)
-        assert meicp.residual(p, sol.lam, sol.x) == pytest.approx(sol.residual, rel=1e-6, abs=1e-300)
+        assert meicp.residual(p, sol.lam, sol.x) == pytest.approx(sol.residual, rel=1e-6,
+                                                                  abs=1e-300)
         spec = spectrum_of(p)
         if sol.success and spec is not None:
             assert any(abs(sol.lam - s.lam) <= 1e-7 * (1 + abs(s.lam)) for s in spec), (method, sol)

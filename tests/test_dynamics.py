@@ -95,13 +95,15 @@ def small():
     (dict(force=lambda t: np.full(20, np.nan)), "NaN"),
 ])
 def test_bad_input_is_refused_before_the_back_end(small, monkeypatch, change, words):
-    monkeypatch.setattr(dyn._integrator, "ContactQP", lambda *a, **k: pytest.fail("back-end reached"))
+    monkeypatch.setattr(dyn._integrator, "ContactQP", lambda *a,
+                        **k: pytest.fail("back-end reached"))
     args = dict(u0=np.zeros(20), v0=None, t_end=1.0, dt=0.1)
     args.update(change)
     if isinstance(args["u0"], str):
         args["u0"] = np.full(20, np.nan)
     with pytest.raises(MEiCPError, match=words):
-        dyn.simulate(small, args.pop("u0"), args.pop("v0"), args.pop("t_end"), args.pop("dt"), **args)
+        dyn.simulate(small, args.pop("u0"), args.pop("v0"), args.pop("t_end"), args.pop("dt"),
+                     **args)
 
 
 def test_state_errors_name_the_dofs(small):
@@ -119,7 +121,8 @@ def test_state_errors_name_the_dofs(small):
 
 def test_a_scene_without_the_regime_s_matrix_is_refused(small):
     from types import SimpleNamespace
-    bare = SimpleNamespace(boundary=small.boundary, stiffness=small.stiffness, regime="elastic", mass=None)
+    bare = SimpleNamespace(boundary=small.boundary, stiffness=small.stiffness, regime="elastic",
+                           mass=None)
     with pytest.raises(MEiCPError, match="needs the scene's mass matrix"):
         dyn.simulate(bare, np.zeros(20), None, 1.0, 0.1)
     with pytest.raises(MEiCPError, match="needs the scene's viscosity matrix"):
@@ -205,13 +208,15 @@ def test_second_order_convergence_to_the_exact_solution():
     assert np.all((ratios > 3.7) & (ratios < 4.3)), ratios
 
 
-@pytest.mark.parametrize("regime, theta", [("visco-elastic", 0.5), ("elastic", 0.5), ("elastic", 1.0),
+@pytest.mark.parametrize("regime, theta", [("visco-elastic", 0.5), ("elastic", 0.5),
+                                           ("elastic", 1.0),
                                            ("viscous", 1.0), ("viscous", 0.5)])
 def test_discrete_energy_law_with_contact(regime, theta):
     """E₊ − E = viscous + numerical dissipation − zᵀr̄ (module docstring), exactly, through
     impacts and releases; every term is <= 0 for a stable scene, so E never grows."""
     if regime == "viscous":  # the lattice's C is proportional to K: it would relax without contact
-        scene = scenes.build("two-layer", nx=7, rows_a=1, rows_b=2, regime=regime, viscosity=(100.0, 1.0))
+        scene = scenes.build("two-layer", nx=7, rows_a=1, rows_b=2, regime=regime,
+                             viscosity=(100.0, 1.0))
     else:
         scene = scenes.build("lattice", nx=6, ny=3, regime=regime, lid=True)
     rng = np.random.default_rng(3)
@@ -227,7 +232,8 @@ def test_discrete_energy_law_with_contact(regime, theta):
         assert E[-1] < 0.5 * E[0]                    # viscosity or numerical damping: decay
 
 
-@pytest.mark.parametrize("regime, theta", [("visco-elastic", 0.5), ("elastic", 0.75), ("viscous", 1.0)])
+@pytest.mark.parametrize("regime, theta",
+                         [("visco-elastic", 0.5), ("elastic", 0.75), ("viscous", 1.0)])
 def test_discrete_energy_law_with_a_time_dependent_load(regime, theta):
     scene = scenes.build("lattice", nx=6, ny=3, regime=regime, lid=True)
     pattern = np.random.default_rng(6).standard_normal(scene.boundary.n_dofs)
@@ -293,7 +299,8 @@ def test_contact_qp_on_random_problems(monkeypatch, rounds):
     qp = dyn.ContactQP(S, contact)
     z = cp.Variable(n)
     b = cp.Parameter(n)
-    ref = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(S.toarray())) - b @ z), [z[contact] >= 0])
+    ref = cp.Problem(cp.Minimize(0.5 * cp.quad_form(z, cp.psd_wrap(S.toarray())) - b @ z),
+                     [z[contact] >= 0])
     used = 0
     for _ in range(12):
         b.value = rng.standard_normal(n)
@@ -302,11 +309,13 @@ def test_contact_qp_on_random_problems(monkeypatch, rounds):
         used += clarabel
         assert np.abs(x - z.value).max() <= 1e-7 * np.abs(z.value).max()
         assert x[contact].min() >= 0 and y.min() >= 0 and np.abs(x[contact] * y).max() == 0
-        assert np.allclose(S @ x - b.value, np.bincount(contact, y, n), atol=1e-12 * np.abs(b.value).max())
+        assert np.allclose(S @ x - b.value, np.bincount(contact, y, n),
+                           atol=1e-12 * np.abs(b.value).max())
     assert used >= (6 if rounds == 1 else 0)
 
 
-@pytest.mark.parametrize("regime, t_end, dt", [("viscous", 1e7, 1e5), ("visco-elastic", 300.0, 0.5)])
+@pytest.mark.parametrize("regime, t_end, dt",
+                         [("viscous", 1e7, 1e5), ("visco-elastic", 300.0, 0.5)])
 def test_static_limit_is_the_contact_equilibrium(regime, t_end, dt):
     """Under a constant load the damped motion settles on the static contact problem
     min ½uᵀKu − Fᵀu, sign·u_C >= 0, solved independently by CVXPY (backward Euler with a
@@ -335,7 +344,8 @@ def test_static_limit_is_the_contact_equilibrium(regime, t_end, dt):
 # -- growth rates against λ -----------------------------------------------------------------------
 UNSTABLE = [  # scene, λ·dt of the runs; each regime's mode has a partial contact set
     ("lattice", dict(nx=8, ny=2, shortening=0.4, lid=False, regime="elastic"), (0.4, 0.2, 0.1)),
-    ("lattice", dict(nx=8, ny=2, shortening=0.4, lid=False, regime="visco-elastic"), (0.4, 0.2, 0.1)),
+    ("lattice", dict(nx=8, ny=2, shortening=0.4, lid=False, regime="visco-elastic"),
+     (0.4, 0.2, 0.1)),
     # base and lid (contact signs ±1); the contact-free instability is 150 times faster than λ,
     # so dt must stay below 1/45 for a convex step
     ("seed-16", dict(shortening=0.3, regime="viscous"), (0.006, 0.003, 0.0015)),
@@ -352,7 +362,8 @@ def mode_start(name, params):
     return scene, sol, lam, x
 
 
-@pytest.mark.parametrize("name, params, lam_dts", UNSTABLE, ids=["elastic", "visco-elastic", "viscous"])
+@pytest.mark.parametrize("name, params, lam_dts", UNSTABLE,
+                         ids=["elastic", "visco-elastic", "viscous"])
 def test_growth_rate_matches_lambda(name, params, lam_dts):
     """From ε·(mode) the amplitude grows as e^{λt}: exactly at the scheme's discrete rate, hence
     within 1 % of λ for a fine enough dt, converging at the scheme's order."""
@@ -415,7 +426,8 @@ def test_figures_are_written(tmp_path):
     scene, _, lam, x = mode_start(*UNSTABLE[0][:2])
     tr = dyn.simulate(scene, 1e-6 * x, 1e-6 * lam * x, 10.0, 1.0)
     a = dyn.mode_amplitude(tr, x, scene.mass)
-    paths = [plot.save_figure(plot.plot_growth([dict(t=tr.t, amplitude=a, label="dt = 1")], rate=lam),
+    curve = dict(t=tr.t, amplitude=a, label="dt = 1")
+    paths = [plot.save_figure(plot.plot_growth([curve], rate=lam),
                               tmp_path / "g.png"),
              plot.save_figure(plot.plot_frames(scene, tr, frames=3), tmp_path / "f.png")]
     plot.animate(scene, tr, tmp_path / "m.gif", frames=3)

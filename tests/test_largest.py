@@ -18,7 +18,8 @@ from meicp.bench.certify import FAMILIES, check
 @pytest.mark.parametrize("family", FAMILIES)
 def test_no_wrong_bound_or_certificate_against_enumeration(family):
     k = FAMILIES.index(family)
-    rows = [check(seed) for seed in range(k, len(FAMILIES) * 24, len(FAMILIES))]   # 24 of the family
+    # 24 of the family
+    rows = [check(seed) for seed in range(k, len(FAMILIES) * 24, len(FAMILIES))]
     assert not [r for r in rows if r["wrong_bound"] or r["wrong_certificate"]]
     assert all(np.isfinite(r["bound"]) for r in rows)
     if family.startswith("symmetric"):   # the largest found and certified every time
@@ -47,7 +48,8 @@ def _prove_psd_cases(sparse):
     rng = np.random.default_rng(5)
     n = 300
     if sparse:       # a permuted band: the proof's margin is that of the band, not of n
-        M = sp.diags([-np.ones(n - 1), 2.0 + rng.random(n), -np.ones(n - 1)], [-1, 0, 1], format="csr")
+        M = sp.diags([-np.ones(n - 1), 2.0 + rng.random(n), -np.ones(n - 1)], [-1, 0, 1],
+                     format="csr")
         p = rng.permutation(n)
         M = M[p][:, p]
     else:
@@ -72,15 +74,18 @@ def test_top_eigenvector_signs_are_proven_only_for_a_simple_top_eigenvalue():
     Q = np.linalg.qr(np.array([[1.0, 1, 0], [-1, 1, 0], [0, 0, 1]]))[0]   # v₁ = (1, −1, 0)/√2
     A = Q @ A @ Q.T
     vals, vecs = np.linalg.eigh(A)
-    assert proofs.top_eigenvector_has_both_signs(A, np.eye(3), vals[-1], vecs[:, -1], vals[-2], rest, 1.0, 1.0)
+    assert proofs.top_eigenvector_has_both_signs(A, np.eye(3), vals[-1], vecs[:, -1], vals[-2],
+                                                 rest, 1.0, 1.0)
     # a double top eigenvalue: the computed vector is one of many, nothing is proven
     A2 = Q @ np.diag([1.0, 1.0, 0.0]) @ Q.T
     vals, vecs = np.linalg.eigh(A2)
-    assert not proofs.top_eigenvector_has_both_signs(A2, np.eye(3), vals[-1], vecs[:, -1], vals[-2], rest, 1.0, 1.0)
+    assert not proofs.top_eigenvector_has_both_signs(A2, np.eye(3), vals[-1], vecs[:, -1],
+                                                     vals[-2], rest, 1.0, 1.0)
     # a cluster 1e-14 apart: the eigenvector is not determined well enough to prove its signs
     A3 = Q @ np.diag([1.0, 1.0 - 1e-14, 0.0]) @ Q.T
     vals, vecs = np.linalg.eigh(A3)
-    assert not proofs.top_eigenvector_has_both_signs(A3, np.eye(3), vals[-1], vecs[:, -1], vals[-2], rest, 1.0, 1.0)
+    assert not proofs.top_eigenvector_has_both_signs(A3, np.eye(3), vals[-1], vecs[:, -1],
+                                                     vals[-2], rest, 1.0, 1.0)
 
 
 @pytest.mark.parametrize("name", scenes.names())

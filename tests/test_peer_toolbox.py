@@ -32,13 +32,15 @@ def stand_in_toolbox(root: Path, names=("RANDEICP_-1_1_50",), shift_error=0.0) -
         path = root / f
         path.parent.mkdir(parents=True, exist_ok=True)
         is_class = f in pt.CLASSES
-        body = f"classdef {path.stem} < matlab.mixin.Copyable\nend\n" if is_class else "function f\nend\n"
+        body = (f"classdef {path.stem} < matlab.mixin.Copyable\nend\n" if is_class
+                else "function f\nend\n")
         path.write_text(body)
     for name in names:
         inst = peer.load(name)
         (root / inst.family).mkdir(exist_ok=True)
         sio.savemat(root / inst.family / f"{name}.mat",
-                    dict(A=dense(inst.problem.A), B=dense(inst.problem.B), mu=inst.shift + shift_error,
+                    dict(A=dense(inst.problem.A), B=dense(inst.problem.B),
+                         mu=inst.shift + shift_error,
                          n=float(inst.n), x0=inst.x0.reshape(-1, 1)))
     return root
 
@@ -53,17 +55,20 @@ def stand_in_octave(tmp_path: Path, body: str) -> Path:
 def test_missing_octave_is_named_with_the_fix(tmp_path, monkeypatch):
     toolbox = stand_in_toolbox(tmp_path / "toolbox")
     monkeypatch.setenv("PATH", str(tmp_path / "nothing-here"))
-    with pytest.raises(pt.OctaveMissing, match="octave-cli was not found on PATH.*apt-get install octave"):
+    with pytest.raises(pt.OctaveMissing,
+                       match="octave-cli was not found on PATH.*apt-get install octave"):
         pt.PeerToolbox(toolbox)
     with pytest.raises(pt.OctaveMissing, match="is not an executable"):
         pt.PeerToolbox(toolbox, octave=tmp_path / "no-octave-cli")
 
 
 def test_a_folder_that_is_not_the_toolbox_is_refused(tmp_path):
-    with pytest.raises(pt.NotAToolbox, match="is not a folder.*git clone https://github.com/niuyishuai"):
+    with pytest.raises(pt.NotAToolbox,
+                       match="is not a folder.*git clone https://github.com/niuyishuai"):
         pt.check_toolbox(tmp_path / "absent")
     (tmp_path / "empty").mkdir()
-    with pytest.raises(pt.NotAToolbox, match=r"not a checkout of the BDCA_SEiCP_SQEiCP toolbox.*@dca/dca\.m"):
+    with pytest.raises(pt.NotAToolbox,
+                       match=r"not a checkout of the BDCA_SEiCP_SQEiCP toolbox.*@dca/dca\.m"):
         pt.check_toolbox(tmp_path / "empty")
     assert pt.check_toolbox(stand_in_toolbox(tmp_path / "toolbox")) == tmp_path / "toolbox"
 
@@ -84,7 +89,8 @@ def test_an_instance_file_missing_or_different_is_refused_before_octave_starts(t
     with pytest.raises(pt.NotAToolbox, match="no file for RANDEICP_-1_1_50"):
         bare.run("RANDEICP_-1_1_50")
     other = pt.PeerToolbox(stand_in_toolbox(tmp_path / "other", shift_error=1e-12), octave=octave)
-    with pytest.raises(pt.NotAToolbox, match=r"not hold the numbers of meicp's RANDEICP_-1_1_50 \(mu differ\)"):
+    with pytest.raises(pt.NotAToolbox,
+                       match=r"not hold the numbers of meicp's RANDEICP_-1_1_50 \(mu differ\)"):
         other.run("RANDEICP_-1_1_50")
     with pytest.raises(pt.MEiCPError, match="repeats must be at least 1"):
         other.run("RANDEICP_-1_1_50", repeats=0)
@@ -95,25 +101,33 @@ def test_an_octave_that_fails_is_reported_with_its_stderr(tmp_path):
     octave = stand_in_octave(tmp_path, "echo 'error: parse error near line 3 of dca.m' >&2; exit 3")
     toolbox = pt.PeerToolbox(stand_in_toolbox(tmp_path / "toolbox"), octave=octave)
     try:
-        with pytest.raises(pt.OctaveFailed, match=r"(?s)stopped \(exit code 3\) while starting up.*parse error"):
+        with pytest.raises(pt.OctaveFailed,
+                           match=r"(?s)stopped \(exit code 3\) while starting up.*parse error"):
             toolbox.run("RANDEICP_-1_1_50")
     finally:
         toolbox.close()
     # and one that answers with an error keeps its message
-    octave = stand_in_octave(tmp_path, "printf 'meicp-ready\\t7.3.0\\tBLAS\\tLAPACK\\n'; read line; read line; "
-                                       "printf 'meicp-error\\t1\\tout of memory or dimension too large\\n'; "
+    octave = stand_in_octave(tmp_path,
+                             "printf 'meicp-ready\\t7.3.0\\tBLAS\\tLAPACK\\n'; read line; read "
+                             "line; "
+                                       "printf 'meicp-error\\t1\\tout of memory or dimension too "
+                                       "large\\n'; "
                                        "read line")
     with pt.PeerToolbox(stand_in_toolbox(tmp_path / "toolbox2"), octave=octave) as toolbox:
-        with pytest.raises(pt.OctaveFailed, match="error while solving RANDEICP_-1_1_50.*out of memory"):
+        with pytest.raises(pt.OctaveFailed,
+                           match="error while solving RANDEICP_-1_1_50.*out of memory"):
             toolbox.run("RANDEICP_-1_1_50")
 
 
 @posix_only
 def test_an_instance_past_its_timeout_stops_octave(tmp_path):
-    octave = stand_in_octave(tmp_path, "printf 'meicp-ready\\t7.3.0\\tBLAS\\tLAPACK\\n'; exec sleep 60")
-    with pt.PeerToolbox(stand_in_toolbox(tmp_path / "toolbox"), octave=octave, timeout=0.5) as toolbox:
+    octave = stand_in_octave(tmp_path,
+                             "printf 'meicp-ready\\t7.3.0\\tBLAS\\tLAPACK\\n'; exec sleep 60")
+    with pt.PeerToolbox(stand_in_toolbox(tmp_path / "toolbox"), octave=octave,
+                        timeout=0.5) as toolbox:
         assert toolbox.octave_version == "7.3.0"
-        with pytest.raises(pt.PeerTimeout, match=r"did not finish solving RANDEICP_-1_1_50.*timeout=\.\.\."):
+        with pytest.raises(pt.PeerTimeout,
+                           match=r"did not finish solving RANDEICP_-1_1_50.*timeout=\.\.\."):
             toolbox.run("RANDEICP_-1_1_50")
         assert not toolbox.running, "the hung process was stopped"
 
@@ -126,7 +140,8 @@ def _toolbox_or_skip() -> Path:
     if not where:
         missing.append(f"{TOOLBOX_ENV} is not set (git clone {pt.SOURCE} and set it to the folder)")
     if missing:
-        pytest.skip("an optional outside tool is absent, so the run through Octave is skipped: " + "; ".join(missing))
+        pytest.skip("an optional outside tool is absent, so the run through Octave is skipped: "
+                    + "; ".join(missing))
     return Path(where)
 
 
@@ -140,7 +155,8 @@ def test_the_toolbox_through_octave_agrees_with_its_stored_figures():
     figures = peer.peer_figures()
     with pt.PeerToolbox(checkout) as toolbox:
         work = toolbox.folder
-        runs = [toolbox.run("RANDEICP_-1_1_50", repeats=2), toolbox.run("RANDQEICP_0.05_50", warmup=False)]
+        runs = [toolbox.run("RANDEICP_-1_1_50", repeats=2),
+                toolbox.run("RANDQEICP_0.05_50", warmup=False)]
     assert not work.exists(), "the temporary copy is removed"
     assert _digest(checkout) == before, "the checkout itself is not patched"
     for run in runs:
@@ -168,7 +184,8 @@ def test_one_instance_through_the_bench_path(tmp_path, monkeypatch):
     quick = peer_suite.instances
     monkeypatch.setattr(peer_suite, "instances",
                         lambda q: [i for i in quick(True) if i.name == "RANDEICP_-1_1_50"])
-    assert main(["bench", "--suite", "peer", "--quick", "--methods", "spg", "--bound-time-limit", "0",
+    assert main(["bench", "--suite", "peer", "--quick", "--methods", "spg", "--bound-time-limit",
+                 "0",
                  "--peer-toolbox", str(checkout), "--out", str(tmp_path)]) == 0
     with open(tmp_path / "results.csv", newline="") as f:
         rows = [r for r in csv.DictReader(f) if r["polish"] == "True" or r["method"] == "peer-bdca"]

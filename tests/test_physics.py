@@ -120,7 +120,8 @@ def test_bond_forces_agree_with_assembly():
     from meicp.assembly import bond_forces_from_strain
     scene = meicp.scenes.build("layer-in-matrix", nx=8, rows_below=2, rows_above=2, shortening=0.02,
                                shear=0.01, jitter=0.2)
-    expected = bond_forces_from_strain(scene.points, scene.bonds, scene.bond_stiffness, scene.strain)
+    expected = bond_forces_from_strain(scene.points, scene.bonds, scene.bond_stiffness,
+                                       scene.strain)
     assert np.allclose(scene.bond_forces, expected, rtol=1e-14, atol=1e-16)
 
 
@@ -156,7 +157,8 @@ def test_one_dof_underdamped_has_no_real_growth_rate():
 @pytest.mark.parametrize("s", [0.0, 0.1, 0.3, 0.45])
 def test_two_dof_every_regime(regime, s):
     scene = two_dof(s, regime, contact=True)
-    expected = sorted(set(closed_form(K_V - K_H * s, regime)) | set(closed_form(K_V - 2 * K_H * s, regime)))
+    expected = sorted(set(closed_form(K_V - K_H * s, regime))
+                      | set(closed_form(K_V - 2 * K_H * s, regime)))
     got = np.unique(np.round(eigenvalues(scene.problem()), 10))
     assert np.allclose(got, np.round(expected, 10), atol=1e-9), (got, expected)
     free = two_dof(s, regime, contact=False)
@@ -195,7 +197,8 @@ def test_scene_builds_only_what_its_regime_needs():
                                  shortening=0.02, regime="elastic")
     elastic.problem()
     assert "mass" in elastic.__dict__ and "viscosity" not in elastic.__dict__
-    viscous = meicp.scenes.build("layer-in-matrix", nx=6, rows_below=2, rows_above=2, shortening=0.02)
+    viscous = meicp.scenes.build("layer-in-matrix", nx=6, rows_below=2, rows_above=2,
+                                 shortening=0.02)
     viscous.problem()
     assert "viscosity" in viscous.__dict__ and "mass" not in viscous.__dict__
     full = meicp.scenes.build("layer-in-matrix", nx=6, rows_below=2, rows_above=2,
@@ -410,7 +413,8 @@ def test_fold_cell_mode_is_a_half_wave_fold():
 def test_direct_nlp_agrees_with_the_2n_reduction(shortening):
     """(λ²M + λC + K)v = w solved by 'ipopt' on the quadratic form directly, against exact
     enumeration of the 2n linearization of formulations/conventions.md §1: the same largest λ."""
-    scene = meicp.scenes.build("layer-in-matrix", **TINY, shortening=shortening, regime="visco-elastic")
+    scene = meicp.scenes.build("layer-in-matrix", **TINY, shortening=shortening,
+                               regime="visco-elastic")
     q = scene.quadratic_problem()
     exact = meicp.spectrum(q.linearized())
     direct = meicp.solve(q, method="ipopt", starts=5, seed=0)
@@ -443,7 +447,8 @@ def test_visco_elastic_scene_problem_is_solved_through_its_quadratic_form():
     solve() hands that to ipopt (with its predictor), which finds the largest λ that exact
     enumeration finds. On the 2n form alone ipopt ended at λ = −0.263 (a valid but smaller
     solution), calling the unstable scene stable."""
-    sc = meicp.scenes.build("lattice", nx=12, ny=2, shortening=0.4, lid=False, regime="visco-elastic")
+    sc = meicp.scenes.build("lattice", nx=12, ny=2, shortening=0.4, lid=False,
+                            regime="visco-elastic")
     p = sc.problem()
     assert p.quadratic is not None and p.quadratic.linearized() is p
     exact = meicp.solve(p, method="enumerate")

@@ -48,7 +48,8 @@ def drawings():
         ("mode", lambda ax: plot.mode(seed, sol.x, ax=ax), 1),
         ("layer_mode", lambda ax: plot.layer_mode(layered, lsol.x, shape, ax=ax), 2),
         ("plot_growth", lambda ax: plot.plot_growth(curves, ax=ax, rate=rate), 2),
-        ("plot_growth-one-panel", lambda ax: plot.plot_growth(curves, ax=ax, rate=rate, deviation=False), 1),
+        ("plot_growth-one-panel",
+         lambda ax: plot.plot_growth(curves, ax=ax, rate=rate, deviation=False), 1),
         ("plot_frames", lambda ax: plot.plot_frames(lattice, tr, ax=ax, frames=3), 3),
     ]
 

@@ -60,7 +60,8 @@ def check_maps_back(sol, spec, to_original, largest=True):
         return
     assert sol.residual <= 1e-10
     lam = to_original(sol.lam)
-    assert any(abs(lam - s.lam) <= 1e-7 * (1 + abs(s.lam)) for s in spec), (lam, [s.lam for s in spec])
+    assert any(abs(lam - s.lam) <= 1e-7 * (1 + abs(s.lam)) for s in spec), \
+        (lam, [s.lam for s in spec])
     if largest:
         assert lam == pytest.approx(spec[-1].lam, rel=1e-7, abs=1e-7)
 

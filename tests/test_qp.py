@@ -26,10 +26,12 @@ def random_instance(seed: int, n: int, n_free: int) -> MEiCP:
     A = (A + A.T) / 2
     M = rng.uniform(-1.0, 1.0, (n, n))
     B = M @ M.T / n + np.eye(n)
-    return MEiCP(A, B, free=np.arange(n - n_free, n), name=f"random(seed={seed}, n={n}, |F|={n_free})")
+    return MEiCP(A, B, free=np.arange(n - n_free, n),
+                 name=f"random(seed={seed}, n={n}, |F|={n_free})")
 
 
-SHAPES = [(6, 0), (8, 0), (9, 0), (7, 2), (9, 3), (10, 4)]                  # (n, |F|): pure and mixed
+# (n, |F|): pure and mixed
+SHAPES = [(6, 0), (8, 0), (9, 0), (7, 2), (9, 3), (10, 4)]
 SMALL = [random_instance(seed, n, f) for seed, (n, f) in enumerate(SHAPES)]
 SMALL.append(scenes.build("seed-16").problem())            # mixed: |F| = 22, |C| = 7, sparse
 
@@ -84,7 +86,8 @@ def test_every_solution_is_a_fixed_point_with_lambda_from_sigma_and_scale(proble
         c = (x_plus @ s.x) / (s.x @ s.x)
         assert c > 0
         assert np.abs(x_plus / c - s.x).max() <= 1e-6
-        assert abs((sigma - 1.0 / c) - s.lam) <= 1e-6 * (problem.norm_A + abs(s.lam) * problem.norm_B)
+        scale = problem.norm_A + abs(s.lam) * problem.norm_B
+        assert abs((sigma - 1.0 / c) - s.lam) <= 1e-6 * scale
 
 
 @pytest.mark.parametrize("line_search", [True, False])
@@ -107,8 +110,8 @@ def test_cvxpy_iterates_equal_direct_iterates(which):
     X, Y = direct.extras["iterates"], modelled.extras["iterates"]
     assert X.shape == Y.shape == (direct.nit + 1, problem.n)
     assert np.abs(X - Y).max() <= 1e-8
-    assert [h[2] for h in direct.extras["history"]] == pytest.approx([h[2] for h in modelled.extras["history"]],
-                                                                   rel=1e-12)
+    modelled_costs = [h[2] for h in modelled.extras["history"]]
+    assert [h[2] for h in direct.extras["history"]] == pytest.approx(modelled_costs, rel=1e-12)
 
 
 @pytest.mark.parametrize("name", ["RANDEICP_-1_1_50", "RANDEICP_-10_10_50", "NEP_tub100"])
@@ -219,7 +222,8 @@ def test_nonsymmetric_input_is_refused_before_the_back_end(method, monkeypatch):
     not_spd = MEiCP(np.eye(2), np.diag([1.0, -1.0]))
     with pytest.raises(MEiCPError, match="positive definite"):
         meicp.solve(not_spd, method=method)
-    quadratic = QuadraticMEiCP(np.eye(2), np.eye(2), -np.eye(2))   # judged on a nonsymmetric 2n pencil
+    # judged on a nonsymmetric 2n pencil
+    quadratic = QuadraticMEiCP(np.eye(2), np.eye(2), -np.eye(2))
     with pytest.raises(MEiCPError, match="symmetric"):
         meicp.solve(quadratic, method=method)
 

@@ -121,7 +121,8 @@ def test_polish_starts_no_face_that_does_not_fit_its_deadline(monkeypatch):
     import meicp._polish as polish_module
     calls = []
     real = polish_module.eigpairs_near
-    monkeypatch.setattr(polish_module, "eigpairs_near", lambda *a, **k: calls.append(1) or real(*a, **k))
+    monkeypatch.setattr(polish_module, "eigpairs_near",
+                        lambda *a, **k: calls.append(1) or real(*a, **k))
     monkeypatch.setattr(deadline_module, "NEGLIGIBLE", 0.0)
     rng = np.random.default_rng(11)
     counts = []
@@ -130,7 +131,8 @@ def test_polish_starts_no_face_that_does_not_fit_its_deadline(monkeypatch):
         s = meicp.spectrum(p)[-1]
         x = s.x.copy()
         x[np.flatnonzero(s.x > 1e-8)[:1]] = 0.0
-        x[p.comp_idx] += 0.3                       # a wrong support: several faces without a deadline
+        # a wrong support: several faces without a deadline
+        x[p.comp_idx] += 0.3
         calls.clear()
         polish(p, s.lam, x)
         free_run = len(calls)

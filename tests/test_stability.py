@@ -119,7 +119,8 @@ def test_critical_shortening_brackets_by_proofs():
     assert found.value == pytest.approx(K_V / (2 * K_H), rel=1e-4)
     assert found.bracketed and found.stable_proven and found.unstable_proven
     assert found.proven_stable == found.stable
-    assert all(v in VERDICTS for _, v, _, _ in found.verdicts) and len(found.verdicts) == len(found.evaluations)
+    assert all(v in VERDICTS for _, v, _,
+               _ in found.verdicts) and len(found.verdicts) == len(found.evaluations)
     assert "proven bracket" in repr(found)
 
 
@@ -156,7 +157,8 @@ def test_phase_diagram_marks_undecided_points(tmp_path, monkeypatch):
     import meicp.plot
     figures = []
     monkeypatch.setattr(meicp.plot, "save_figure", lambda fig, path: figures.append(fig) or path)
-    base = dict(lam=-0.1, growth_rate=math.nan, mode="", wavelength=math.nan, normal_fraction=math.nan,
+    base = dict(lam=-0.1, growth_rate=math.nan, mode="", wavelength=math.nan,
+                normal_fraction=math.nan,
                 upper_bound=-0.05, residual=0.0, success=True, method="spg", seconds=0.1, error="")
     rows = [dict(base, a=a, b=b, phase=phase, verdict=phase)
             for (a, b), phase in zip([(0, 0), (0, 1), (1, 0), (1, 1)],

@@ -23,7 +23,8 @@ def test_parse_values_and_grid():
     with pytest.raises(MEiCPError, match="empty value"):
         sweep.parse_values("1,,2")
     points = sweep.grid_points({"a": [1, 2], "b": [3, 4]}, {"c": 0})
-    assert points == [dict(c=0, a=1, b=3), dict(c=0, a=1, b=4), dict(c=0, a=2, b=3), dict(c=0, a=2, b=4)]
+    assert points == [dict(c=0, a=1, b=3), dict(c=0, a=1, b=4), dict(c=0, a=2, b=3),
+                      dict(c=0, a=2, b=4)]
     with pytest.raises(MEiCPError, match="both swept and fixed"):
         sweep.grid_points({"a": [1]}, {"a": 2})
 
@@ -37,7 +38,8 @@ def test_bad_parameter_fails_before_any_cluster_starts():
 
 def test_run_point_reports_errors_as_rows():
     row = sweep.run_point("layer-in-matrix", dict(TINY, rows_layer=0))
-    assert row["phase"] == "error" and "InputError: rows_layer must be an integer >= 1" in row["error"]
+    assert row["phase"] == "error"
+    assert "InputError: rows_layer must be an integer >= 1" in row["error"]
     assert math.isnan(row["lam"])
 
 
@@ -79,12 +81,14 @@ def test_cli_sweep_help_documents_the_options(capsys):
         cli.main(["sweep", "--help"])
     assert done.value.code == 0
     text = capsys.readouterr().out
-    for option in ("--grid", "--scheduler", "--workers", "--param", "LocalCluster", "phase diagram"):
+    for option in ("--grid", "--scheduler", "--workers", "--param", "LocalCluster",
+                   "phase diagram"):
         assert option in text
 
 
 # -- the driver never loses work -------------------------------------------------------------
-GRID = ["--grid", "shortening=0,0.25", "stiffness_contrast=10,100", "--param", "nx=8", "rows_below=2",
+GRID = ["--grid", "shortening=0,0.25", "stiffness_contrast=10,100", "--param", "nx=8",
+        "rows_below=2",
         "rows_above=2", "--no-progress"]
 
 
@@ -99,7 +103,8 @@ def threads_cluster():
 def _raising_at(shortening, stiffness_contrast, original=sweep.run_point):
     """run_point with one grid point made to raise an exception that run_point does not catch."""
     def run(scene, params, *args):
-        if params["shortening"] == shortening and params["stiffness_contrast"] == stiffness_contrast:
+        if (params["shortening"] == shortening
+                and params["stiffness_contrast"] == stiffness_contrast):
             raise ZeroDivisionError("made to fail")
         return original(scene, params, *args)
     return run
@@ -126,7 +131,8 @@ def test_a_failing_task_becomes_an_error_row_and_the_others_are_kept(tmp_path, m
 
 def test_an_existing_out_is_refused_unless_overwrite(tmp_path, threads_cluster, capsys):
     (tmp_path / "sweep.csv").write_text("an earlier run\n")
-    args = ["sweep", *GRID, "--scheduler", threads_cluster.scheduler_address, "--out", str(tmp_path)]
+    args = ["sweep", *GRID, "--scheduler", threads_cluster.scheduler_address, "--out",
+            str(tmp_path)]
     assert cli.main(args) == 2
     err = capsys.readouterr().err
     assert "already holds results (sweep.csv)" in err and "--overwrite" in err
@@ -151,7 +157,8 @@ def test_a_bad_grid_value_is_refused_before_any_work(tmp_path, capsys, monkeypat
     assert not (tmp_path / "out" / "sweep.csv").exists()
 
 
-def test_ctrl_c_keeps_the_finished_rows_and_says_where(tmp_path, monkeypatch, threads_cluster, capsys):
+def test_ctrl_c_keeps_the_finished_rows_and_says_where(tmp_path, monkeypatch, threads_cluster,
+                                                       capsys):
     write = sweep.RowWriter.write
 
     def interrupted_after_two(self, row):

@@ -19,7 +19,8 @@ def test_assignments_are_json_where_they_parse_and_typed_from_a_signature():
     # a true string, so lid=False meant a lid)
     assert parse_assignments(["lid=False", "shortening=.5"], sig) == dict(lid=False, shortening=0.5)
     assert parse_assignments(["lid=False"]) == dict(lid="False")          # no signature: as it is
-    with pytest.raises(InputError, match=r"lid is true/false, yes/no or 1/0 \(default True\), got 'maybe'"):
+    with pytest.raises(InputError,
+                       match=r"lid is true/false, yes/no or 1/0 \(default True\), got 'maybe'"):
         parse_assignments(["lid=maybe"], sig)
     with pytest.raises(InputError, match="nx is an integer"):
         parse_assignments(["nx=wide"], sig)
@@ -32,7 +33,8 @@ def test_values_are_typed_from_annotations_then_defaults_and_refused_naming_the_
 
     from meicp._text import typed
 
-    def target(n: int = 3, x: float = 1.0, flag: bool = False, pair=(1.0, 2.0), cap: "float | None" = None,
+    def target(n: int = 3, x: float = 1.0, flag: bool = False, pair=(1.0, 2.0),
+               cap: "float | None" = None,
                name: str = "a", anything=None):
         pass
     sig = inspect.signature(target)

@@ -36,7 +36,8 @@ def test_the_promise():
     assert promise(0.5) == 1.5 and promise(1.0) == 2.0 and promise(5.0) == 7.5
     d = Deadline(0.5)
     assert d.limited and 0.4 < d.left() <= 0.5 and d.hard_at - d.start == pytest.approx(1.5)
-    assert not Deadline().limited and Deadline().left() == math.inf and Deadline().fits("face", 10**9)
+    assert not Deadline().limited and Deadline().left() == math.inf
+    assert Deadline().fits("face", 10**9)
     assert Deadline.of(d) is d and 0.4 < float(d) <= 0.5
     part = d.before(10.0)            # never less than half of what is left
     assert d.at - 0.5 * 0.5 - 1e-3 <= part.at <= d.at and part.hard_at == d.hard_at

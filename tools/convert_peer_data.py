@@ -54,7 +54,8 @@ def convert(path: Path, family: str) -> dict:
             stored = sp.csr_matrix(d[name], dtype=np.float64)
             if (rebuilt != stored).nnz:
                 raise SystemExit(f"{path}: the rebuilt {name} differs from the stored one")
-        return dict(mu=mu, z0=np.asarray(d["z0"], dtype=np.float64).ravel(), **_csr("B", B), **_csr("C", C))
+        return dict(mu=mu, z0=np.asarray(d["z0"], dtype=np.float64).ravel(), **_csr("B", B),
+                    **_csr("C", C))
     A = np.asarray(d["A"], dtype=np.float64)
     if not np.array_equal(np.asarray(d["B"], dtype=np.float64), np.eye(A.shape[0])):
         raise SystemExit(f"{path}: B is not the identity")
@@ -67,10 +68,13 @@ def convert(path: Path, family: str) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("toolbox", type=Path, help="a checkout of niuyishuai/BDCA_SEiCP_SQEiCP")
-    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "meicp" / "data" / "peer")
-    ap.add_argument("--max-dense-n", type=int, default=600, help="largest dense (RANDEICP) instance "
+    ap.add_argument("--out", type=Path,
+                    default=Path(__file__).resolve().parents[1] / "meicp" / "data" / "peer")
+    ap.add_argument("--max-dense-n", type=int, default=600,
+                    help="largest dense (RANDEICP) instance "
                     "kept (default 600: the two n = 800 files, 5 MB even packed, are left out)")
     args = ap.parse_args(argv)
     for family in FAMILIES:

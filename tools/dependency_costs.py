@@ -1,4 +1,5 @@
-"""What each heavy dependency costs: its size on disk (with what it alone pulls in) and its import time.
+"""What each heavy dependency costs: its size on disk (with what it alone pulls in) and its
+import time.
 
     python tools/dependency_costs.py
 
@@ -6,8 +7,8 @@ For each top-level dependency, the size is the installed files of its distributi
 every distribution it requires that neither the core nor another listed package already needs
 (so the figure is what leaving it out would save); the import time is the median of 5 fresh
 interpreters of ``import numpy, scipy.sparse`` then ``import MODULE``, timed from after numpy
-and scipy.sparse (those are paid by ``import meicp`` anyway). Reads the installed environment; prints
-a Markdown table (the README's "Dependencies" table).
+and scipy.sparse (those are paid by ``import meicp`` anyway). Reads the installed environment;
+prints a Markdown table (the README's "Dependencies" table).
 """
 from __future__ import annotations
 

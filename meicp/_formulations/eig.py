@@ -21,7 +21,8 @@ DENSE_NONSYMMETRIC_MAX = 3000
 def _check(problem: MEiCP) -> None:
     if problem.comp_idx.size:
         raise InputError(f"method 'eig' needs every dof free (C empty); this problem has "
-                         f"|C| = {problem.comp_idx.size}: use 'auto', 'spg', 'enumerate' or 'ipopt'.")
+                         f"|C| = {problem.comp_idx.size}: use 'auto', 'spg', 'enumerate' or "
+                         "'ipopt'.")
     if not (problem.is_symmetric and problem.B_is_spd) and problem.n > DENSE_NONSYMMETRIC_MAX:
         raise InputError(f"'eig' solves nonsymmetric or indefinite pencils densely, up to n = "
                          f"{DENSE_NONSYMMETRIC_MAX}; this one has n = {problem.n}: use 'ipopt'.")

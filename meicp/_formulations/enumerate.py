@@ -3,7 +3,8 @@
 A solution with support S (x_S > 0, x_{C∖S} = 0) is an eigenpair of (A_JJ, B_JJ), J = F ∪ S,
 whose eigenvector is positive on S and whose w = λBx − Ax is nonnegative on C∖S. Visiting all
 2^|C| faces finds every solution with simple eigenvalues on its face. Symmetric pencils with B
-positive definite use LAPACK's eigh; others eig, real eigenvalues only. See formulations/enumerate.md.
+positive definite use LAPACK's eigh; others eig, real eigenvalues only. See
+formulations/enumerate.md.
 """
 from __future__ import annotations
 
@@ -29,11 +30,13 @@ def _check(problem: MEiCP, max_flops: float = MAX_FLOPS) -> None:
         raise InputError(f"enumerate visits 2^|C| faces and |C| = {nc} > {MAX_C}: "
                          "use 'spg' (symmetric) or 'ipopt' (any problem).")
     if problem.n > MAX_N:
-        raise InputError(f"enumerate solves dense face eigenproblems and n = {problem.n} > {MAX_N}: "
+        raise InputError(f"enumerate solves dense face eigenproblems and n = {problem.n} > "
+                         f"{MAX_N}: "
                          "use 'spg' or 'ipopt'.")
     flops = 2.0 ** nc * 10.0 * problem.n ** 3
     if flops > max_flops:
-        raise InputError(f"enumerate would solve 2^{nc} dense face eigenproblems of up to {problem.n} "
+        raise InputError(f"enumerate would solve 2^{nc} dense face eigenproblems of up to "
+                         f"{problem.n} "
                          f"unknowns (about {flops:.0e} flops, over the {max_flops:.0e} budget): "
                          "use 'spg' or 'ipopt'.")
 
@@ -75,7 +78,8 @@ def _faces(problem: MEiCP, accept: float):
                 vals, V = np.concatenate([vals, vals]), np.hstack([V, -V])
             else:
                 V = V * np.where(V[pos_S].sum(axis=0) < 0, -1.0, 1.0)
-                inside = V[pos_S].min(axis=0) > 1e-12 * np.abs(V).max(axis=0)  # strictly in the face
+                # strictly in the face
+                inside = V[pos_S].min(axis=0) > 1e-12 * np.abs(V).max(axis=0)
                 vals, V = vals[inside], V[:, inside]
                 if vals.size == 0:
                     continue

@@ -111,7 +111,8 @@ class ShiftedQP:
         return self.h0_values + self.tau(sigma) * self.b_values
 
     def upper(self, sigma: float) -> sp.csc_matrix:
-        """triu(H(σ)) as CSC with sorted indices, the form Clarabel takes (formulations/conventions.md §5)."""
+        """triu(H(σ)) as CSC with sorted indices, the form Clarabel takes
+        (formulations/conventions.md §5)."""
         return sp.csc_matrix((self.upper_values(sigma), self.pattern.indices, self.pattern.indptr),
                              shape=self.pattern.shape)
 
@@ -126,7 +127,8 @@ def _entries(M, rows, cols) -> np.ndarray:
     return M[rows, cols]
 
 
-def shifted_qp(problem: MEiCP, lam_max: float, margin: float = MARGIN, theta: float = THETA) -> ShiftedQP:
+def shifted_qp(problem: MEiCP, lam_max: float, margin: float = MARGIN,
+               theta: float = THETA) -> ShiftedQP:
     """The QP data around λ_max, the largest eigenvalue of the pencil (A, B): σB − A is positive
     definite for every σ >= σ_floor = λ_max + margin·(|λ_max| + ‖A‖₁/‖B‖₁)."""
     unit = abs(lam_max) + problem.norm_A / problem.norm_B
@@ -187,8 +189,10 @@ class QPStep:
 
 def total_costs(steps) -> dict:
     """Set-up and per-QP seconds over the QP steps used (more than one if the floor was raised)."""
-    out = dict(setup_seconds=sum(s.setup_seconds for s in steps), qp_seconds=sum(s.qp_seconds for s in steps),
-               qp_solves=sum(s.solves for s in steps), ipm_iterations=sum(s.ipm_iterations for s in steps))
+    out = dict(setup_seconds=sum(s.setup_seconds for s in steps),
+               qp_seconds=sum(s.qp_seconds for s in steps),
+               qp_solves=sum(s.solves for s in steps),
+               ipm_iterations=sum(s.ipm_iterations for s in steps))
     timed = sum(s.timed_solves for s in steps)
     out["seconds_per_qp"] = out["qp_seconds"] / timed if timed else float("nan")
     return out
@@ -202,7 +206,8 @@ class ClarabelStep(QPStep):
     """The QP handed to Clarabel directly (meicp._clarabel_qp.BoundQP). P's pattern, the cone
     and the solver object are built once; a step changes q, and P's values when σ moved."""
 
-    def __init__(self, data: ShiftedQP, *, reuse_solver: bool = True, linear_solver: str | None = None):
+    def __init__(self, data: ShiftedQP, *, reuse_solver: bool = True,
+                 linear_solver: str | None = None):
         super().__init__(data)
         import_clarabel(**CLARABEL_NEEDED)
         t = CLOCK()
@@ -356,7 +361,8 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
     if record:
         extras["iterates"] = np.array(iterates)
     code = next(v for k, v in STATUS_MAP.items() if status.startswith(k))
-    return Raw(lam, x, it, f"{label} {status} after {it} QPs (last σ = λ_max + {sigma - lam_max:.2e}, "
+    return Raw(lam, x, it,
+               f"{label} {status} after {it} QPs (last σ = λ_max + {sigma - lam_max:.2e}, "
                f"start: {how})", status=code, stats=Stats(setup_seconds=costs["setup_seconds"]),
                extras=extras)
 
@@ -365,13 +371,16 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
           domain="symmetric A, symmetric positive definite B, any free set",
           cost="one eigensolve (the shift), then per iteration one convex QP: Clarabel interior "
                "point, ~15 sparse LDLᵀ factorisations of an (n + |C|) KKT matrix",
-          accuracy="monotone, linear convergence to 1e-4 (QPs accurate to ~1e-10), then face polish "
+          accuracy="monotone, linear convergence to 1e-4 (QPs accurate to ~1e-10), then face "
+                   "polish "
                    "to ~1e-16",
           coarse_tol=COARSE_TOL)
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
-        margin: float = MARGIN, theta: float = THETA, line_search: bool = True, record: bool = False,
+        margin: float = MARGIN, theta: float = THETA, line_search: bool = True,
+        record: bool = False,
         reuse_solver: bool = True, linear_solver: str | None = None):
-    """Shifted inverse iteration on the cone, each step a QP solved by Clarabel (formulations/qp.md).
+    """Shifted inverse iteration on the cone, each step a QP solved by Clarabel
+    (formulations/qp.md).
 
     Options:
         margin: the shift's floor above λ_max, relative to |λ_max| + ‖A‖₁/‖B‖₁ (raised 100-fold,
@@ -387,6 +396,7 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
     _check(problem)
     import_clarabel(**CLARABEL_NEEDED)
     return cone_inverse_iteration(
-        problem, lambda data: ClarabelStep(data, reuse_solver=reuse_solver, linear_solver=linear_solver),
+        problem,
+        lambda data: ClarabelStep(data, reuse_solver=reuse_solver, linear_solver=linear_solver),
         tol=tol, x0=x0, maxiter=maxiter, time_limit=time_limit, verbose=verbose, margin=margin,
         theta=theta, line_search=line_search, record=record, label="clarabel")

@@ -54,10 +54,12 @@ def _import_cvxpy():
     try:
         import cvxpy as cp
     except ImportError as exc:
-        raise BackendUnavailable(f"method 'cvxpy' needs the cvxpy package ({exc}): pip install cvxpy, "
-                         "or use 'clarabel' (the same iteration, Clarabel called directly).") from None
+        raise BackendUnavailable(
+            f"method 'cvxpy' needs the cvxpy package ({exc}): pip install cvxpy, or use "
+            "'clarabel' (the same iteration, Clarabel called directly).") from None
     if "CLARABEL" not in cp.installed_solvers():
-        raise BackendUnavailable("method 'cvxpy' solves its QPs with CLARABEL, which CVXPY does not find: "
+        raise BackendUnavailable("method 'cvxpy' solves its QPs with CLARABEL, which CVXPY does "
+                                 "not find: "
                          "pip install clarabel.")
     return cp
 
@@ -134,5 +136,6 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
     _check(problem)
     _import_cvxpy()
     return cone_inverse_iteration(problem, CvxpyStep, tol=tol, x0=x0, maxiter=maxiter,
-                                  time_limit=time_limit, verbose=verbose, margin=margin, theta=theta,
+                                  time_limit=time_limit, verbose=verbose, margin=margin,
+                                  theta=theta,
                                   line_search=line_search, record=record, label="cvxpy")

@@ -78,7 +78,8 @@ def _best_step(lam, a1, a2, b1, b2, R):
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
         start: str = "eig", memory: int = 10, gamma: float = 1e-4, refresh: int = 50,
         equilibrate: bool = True):
-    """Spectral projected gradient ascent of the Rayleigh quotient on the cone (formulations/spg.md).
+    """Spectral projected gradient ascent of the Rayleigh quotient on the cone
+    (formulations/spg.md).
 
     Options:
         start: the start without x0: "eig" (the projected top eigenvector of (A, B), one
@@ -103,7 +104,8 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
                                       memory=memory, gamma=gamma, refresh=refresh)
     note = "" if d is None else f", equilibrated (diagonal spread {d.max() / d.min():.1e})"
     return Raw(lam, x if d is None else d * x, it,
-               f"spg {status} after {it} iterations (start: {how}{note})", status=STATUS_MAP[status],
+               f"spg {status} after {it} iterations (start: {how}{note})",
+               status=STATUS_MAP[status],
                extras=dict(spg_residual=float(res), start=how, equilibrated=d is not None))
 
 
@@ -127,7 +129,8 @@ def scaled(problem: MEiCP, d) -> MEiCP:
     """MEiCP(DAD, DBD, F) with D = diag(d) (and the near-null space D⁻¹N)."""
     if sp.issparse(problem.A) or sp.issparse(problem.B):
         D = sp.diags_array(d, format="csr")
-        out = MEiCP(D @ sp.csr_matrix(problem.A) @ D, D @ sp.csr_matrix(problem.B) @ D, problem.free)
+        out = MEiCP(D @ sp.csr_matrix(problem.A) @ D, D @ sp.csr_matrix(problem.B) @ D,
+                    problem.free)
     else:
         out = MEiCP(d[:, None] * problem.A * d, d[:, None] * problem.B * d, problem.free)
     if problem.near_null_space is not None:   # A's low-energy v become D⁻¹v for DAD

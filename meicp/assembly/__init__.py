@@ -33,9 +33,11 @@ from ._points import (
 )
 
 __all__ = [
-    "bonds", "degrees", "in_range_pairs", "REGIMES", "Boundary", "canonical_problem", "dof", "quadratic_problem",
+    "bonds", "degrees", "in_range_pairs", "REGIMES", "Boundary", "canonical_problem", "dof",
+    "quadratic_problem",
     "bond_forces", "bond_forces_from_strain", "extension_strain", "far_field_strain", "pure_shear",
-    "shortening_strain", "simple_shear_strain", "BondGraph", "adjacency_matrix", "geometric_stiffness",
+    "shortening_strain", "simple_shear_strain", "BondGraph", "adjacency_matrix",
+    "geometric_stiffness",
     "mass_matrix", "pair_constants", "stiffness_matrix", "viscosity_matrix", "MATERIAL_A",
     "MATERIAL_B", "jittered_lattice", "lattice", "layer_in_matrix", "mean_spacing", "point_masses",
     "random_points", "two_layers",

@@ -53,12 +53,15 @@ class Boundary:
         sign = sign[first]
         for name, idx in (("fixed", fixed), ("contact", contact)):
             if idx.size and (idx.min() < 0 or idx.max() >= ndof):
-                raise InputError(f"{name} dofs must lie in [0, {ndof - 1}] (dof 2i is u_ix, 2i+1 is u_iy).")
+                raise InputError(f"{name} dofs must lie in [0, {ndof - 1}] (dof 2i is u_ix, 2i+1 "
+                                 "is u_iy).")
         both = np.intersect1d(fixed, contact)
         if both.size:
-            raise InputError(f"dofs {both[:5].tolist()} are both fixed and contact: give each dof one role.")
+            raise InputError(f"dofs {both[:5].tolist()} are both fixed and contact: give each dof "
+                             "one role.")
         if fixed.size == ndof:
-            raise InputError("every dof is fixed: nothing is left to move; free or contact some dofs.")
+            raise InputError("every dof is fixed: nothing is left to move; free or contact some "
+                             "dofs.")
         self.fixed = fixed
         self.contact = contact
         role = np.full(ndof, FREE, dtype=np.int8)
@@ -108,7 +111,8 @@ def _require_spd_on_kept(M, what: str, hint: str):
 
 
 #: what to fix when a viscous regime's viscosity matrix is singular on the kept dofs
-_VISCOSITY_HINT = ("fix enough dofs to remove rigid motions and make sure every point is in a rigid "
+_VISCOSITY_HINT = ("fix enough dofs to remove rigid motions and make sure every point is in a "
+                   "rigid "
                    "bond network with positive viscosities (no floating points or mechanisms).")
 
 
@@ -154,4 +158,5 @@ def quadratic_problem(boundary: Boundary, K, mass, viscosity, name: str | None =
     Cr = boundary.reduce(viscosity)
     if check:
         _require_spd_on_kept(Cr, "viscosity", _VISCOSITY_HINT)
-    return QuadraticMEiCP(boundary.reduce(mass), Cr, boundary.reduce(K), boundary.free_reduced, name=name)
+    return QuadraticMEiCP(boundary.reduce(mass), Cr, boundary.reduce(K), boundary.free_reduced,
+                          name=name)

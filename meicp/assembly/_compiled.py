@@ -1,4 +1,5 @@
-"""The assembly's sequential loops, compiled by numba (installed with ``pip install "meicp[fast]"``).
+"""The assembly's sequential loops, compiled by numba (installed with
+``pip install "meicp[fast]"``).
 
 Each function is the plain loop over pairs or bonds, O(m + n). ``bonding.compiled_loops`` hands
 this module out only when numba imports and the input is large enough to repay numba's first

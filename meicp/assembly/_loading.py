@@ -7,8 +7,9 @@ L·tᵀεt, so it carries the axial force (tension > 0)
     N = k·L·tᵀεt + μ·L·tᵀε̇t,
 
 and the geometric stiffness of that pre-stress, Σ (N/L)·[[P, −P], [−P, P]] with P = I − ttᵀ,
-is added to K (meicp/assembly/matrices.py). The perturbed motion then obeys formulations/conventions.md §3 in one
-of three regimes: elastic (λ²M + K), viscous (λC + K) or visco-elastic (λ²M + λC + K).
+is added to K (meicp/assembly/matrices.py). The perturbed motion then obeys
+formulations/conventions.md §3 in one of three regimes: elastic (λ²M + K), viscous (λC + K) or
+visco-elastic (λ²M + λC + K).
 
 Far-field strains (the x axis is layer-parallel):
 
@@ -34,8 +35,8 @@ unbalanced layer-parallel forces of order (k_layer − k_matrix)·γ. The stabil
 only the bond forces N, so the shear results are those of the affine pre-stress.
 
 The stability of the loaded body is in meicp.physics; here only the loads, below the scenes that
-impose them. ``bond_forces`` works on a :class:`BondGraph` (graph order), ``bond_forces_from_strain``
-on a point set and bond list (the caller's order).
+impose them. ``bond_forces`` works on a :class:`BondGraph` (graph order),
+``bond_forces_from_strain`` on a point set and bond list (the caller's order).
 """
 from __future__ import annotations
 
@@ -98,13 +99,16 @@ def bond_forces(graph, strain=None, stiffness=None, strain_rate=None, viscosity=
     and per-bond ``viscosity``. Either may be absent; with neither the forces are zero.
     """
     forces = np.zeros(graph.m)
-    for rate, const, what in ((strain, stiffness, "stiffness"), (strain_rate, viscosity, "viscosity")):
+    for rate, const, what in ((strain, stiffness, "stiffness"),
+                              (strain_rate, viscosity, "viscosity")):
         if rate is None:
             continue
         if const is None:
-            raise InputError(f"a pre-stress from {'strain' if what == 'stiffness' else 'strain rate'} "
+            raise InputError("a pre-stress from "
+                             f"{'strain' if what == 'stiffness' else 'strain rate'} "
                              f"needs the bond {what} constants.")
-        forces += graph.per_bond(const, what, nonnegative=True) * graph.length * graph.axial_strain(rate)
+        forces += graph.per_bond(const, what,
+                                 nonnegative=True) * graph.length * graph.axial_strain(rate)
     return forces
 
 

@@ -32,7 +32,8 @@ def check_bonds(points, bond_array) -> tuple[np.ndarray, np.ndarray]:
     if b.size == 0:
         b = b.reshape(0, 2)
     if b.ndim != 2 or b.shape[1] != 2:
-        raise InputError(f"bonds must be an (m, 2) integer array of point index pairs, got shape {b.shape}.")
+        raise InputError("bonds must be an (m, 2) integer array of point index pairs, got shape "
+                         f"{b.shape}.")
     if not np.issubdtype(b.dtype, np.integer):
         raise InputError(f"bonds must hold integer point indices, got dtype {b.dtype}.")
     b = b.astype(np.int64, copy=False)
@@ -49,7 +50,8 @@ def _per_bond(values, m: int, name: str, nonnegative: bool) -> np.ndarray:
     if v.ndim == 0:
         v = np.full(m, float(v))
     if v.shape != (m,):
-        raise InputError(f"{name} must be a scalar or one value per bond ({m}), got shape {v.shape}.")
+        raise InputError(f"{name} must be a scalar or one value per bond ({m}), got shape "
+                         f"{v.shape}.")
     if not np.all(np.isfinite(v)):
         raise InputError(f"{name} has NaN or Inf values: every bond constant must be finite.")
     if nonnegative and np.any(v < 0):
@@ -77,7 +79,8 @@ class BondGraph:
             key = key[self.order]
             if m > 1 and np.any(key[1:] == key[:-1]):
                 k = int(np.argmax(key[1:] == key[:-1]))
-                raise InputError(f"bond {key[k] // n}–{key[k] % n} is listed twice: list each pair once.")
+                raise InputError(f"bond {key[k] // n}–{key[k] % n} is listed twice: list each pair "
+                                 "once.")
             lo, hi = key // n, key % n
         self.points, self.n, self.m = pts, n, m
         self.i, self.j = np.ascontiguousarray(lo), np.ascontiguousarray(hi)
@@ -86,7 +89,8 @@ class BondGraph:
         self.length = np.hypot(dx, dy)
         if np.any(self.length == 0.0):
             k = int(np.argmax(self.length == 0.0))
-            raise InputError(f"points {lo[k]} and {hi[k]} coincide: a bond needs two distinct points; "
+            raise InputError(f"points {lo[k]} and {hi[k]} coincide: a bond needs two distinct "
+                             "points; "
                              "remove duplicate points.")
         self.c, self.s = dx / self.length, dy / self.length
         self._layout()
@@ -203,7 +207,8 @@ class BondGraph:
         z *= off_sign
         pairs[lo1] = z
         pairs[up1] = z
-        dxx, dxy, dyy = (np.bincount(i, v, minlength=n) + np.bincount(j, v, minlength=n) for v in (xx, xy, yy))
+        dxx, dxy, dyy = (np.bincount(i, v, minlength=n) + np.bincount(j, v, minlength=n)
+                         for v in (xx, xy, yy))
         pairs[d0] = dxx + 1j * dxy
         pairs[d1] = dxy + 1j * dyy
         A = sp.csr_matrix((data, self._indices, self._indptr), shape=(2 * n, 2 * n))
@@ -274,7 +279,8 @@ def stiffness_matrix(points, bond_array, k):
 
 
 def viscosity_matrix(points, bond_array, mu):
-    """Viscosity (dashpot) matrix Σ μ_ij·[[O, −O], [−O, O]] (mu: scalar or one value per bond, >= 0)."""
+    """Viscosity (dashpot) matrix Σ μ_ij·[[O, −O], [−O, O]] (mu: scalar or one value per bond,
+    >= 0)."""
     return BondGraph.of(points, bond_array).viscosity(mu)
 
 

@@ -18,7 +18,8 @@ def check_points(points) -> np.ndarray:
     """Points as a float (n, 2) array, finite, n >= 1; raise InputError otherwise."""
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 2:
-        raise InputError(f"points must be an (n, 2) array of x, y coordinates, got shape {pts.shape}.")
+        raise InputError("points must be an (n, 2) array of x, y coordinates, got shape "
+                         f"{pts.shape}.")
     if pts.shape[0] == 0:
         raise InputError("points is empty: the model needs at least one point.")
     if not np.all(np.isfinite(pts)):
@@ -62,7 +63,8 @@ def random_points(n: int, box=(1.0, 1.0), min_spacing: float = 0.0, seed=0,
             cand = cand[keep]
         accepted = np.vstack([accepted, cand[:need]])
     if accepted.shape[0] < n:
-        raise InputError(f"placed only {accepted.shape[0]} of {n} points at spacing {min_spacing:g}: "
+        raise InputError(f"placed only {accepted.shape[0]} of {n} points at spacing "
+                         f"{min_spacing:g}: "
                          "enlarge the box or reduce min_spacing.")
     return accepted
 
@@ -125,7 +127,8 @@ def point_masses(points, labels, densities) -> np.ndarray:
     if labels.shape != (np.asarray(points).shape[0],):
         raise InputError("labels must hold one material label per point.")
     if labels.size and (labels.min() < 0 or labels.max() >= dens.size):
-        raise InputError(f"material labels must lie in [0, {dens.size - 1}] (one density per material).")
+        raise InputError(f"material labels must lie in [0, {dens.size - 1}] (one density per "
+                         "material).")
     if not np.all(dens > 0):
         raise InputError(f"densities must be positive, got {dens}.")
     return dens[labels] * mean_spacing(points) ** 3

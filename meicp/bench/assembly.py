@@ -110,12 +110,16 @@ def _row(kind, pts, repeats, tick):
 
 def table(rows) -> str:
     parts = ["bonds", "layout", "A", "K", "C", "M"]
-    lines = [header(["points", "kind", "bonds", "loops", "query_pairs (s)", *(f"{p} / qp" for p in parts),
-                     "assembly / qp", "total / qp", "write-only floor / qp", "matrix bytes per bond"])]
+    lines = [header(["points", "kind", "bonds", "loops", "query_pairs (s)",
+                     *(f"{p} / qp" for p in parts),
+                     "assembly / qp", "total / qp", "write-only floor / qp",
+                     "matrix bytes per bond"])]
     for r in rows:
         x = r["ratio"]
-        lines.append(row([f"{r['points']:,}", r["kind"], f"{r['bonds']:,}", r["loops"], f"{r['pairs_s']:.3f}",
-                          *(f"{x[p]:.2f}" for p in parts), f"**{x['assembly']:.2f}**", f"{x['total']:.2f}",
+        lines.append(row([f"{r['points']:,}", r["kind"], f"{r['bonds']:,}", r["loops"],
+                          f"{r['pairs_s']:.3f}",
+                          *(f"{x[p]:.2f}" for p in parts), f"**{x['assembly']:.2f}**",
+                          f"{x['total']:.2f}",
                           f"{x['floor']:.2f}", f"{r['bytes_per_bond']:.0f}"]))
     return "\n".join(lines)
 
@@ -151,7 +155,8 @@ def memory(sizes=(100_000, 1_000_000), kinds=("random", "lattice"), numpy_only=F
     rows = []
     for n in sizes:
         for kind in kinds:
-            out = subprocess.run([sys.executable, "-c", _MEMORY_CHILD, kind, str(n), str(int(numpy_only))],
+            out = subprocess.run([sys.executable, "-c", _MEMORY_CHILD, kind, str(n),
+                                  str(int(numpy_only))],
                                  check=True, capture_output=True, text=True).stdout
             r = json.loads(out.strip().splitlines()[-1])
             rows.append(dict(kind=kind, points=n, bonds=r["bonds"], peak_mb=r["peak"] / 2**20,
@@ -160,8 +165,10 @@ def memory(sizes=(100_000, 1_000_000), kinds=("random", "lattice"), numpy_only=F
 
 
 def memory_table(rows) -> str:
-    lines = [header(["points", "kind", "bonds", "peak RSS (MB)", "bytes per bond above the points"])]
-    lines += [row([f"{r['points']:,}", r["kind"], f"{r['bonds']:,}", f"{r['peak_mb']:.0f}", f"{r['per_bond']:.0f}"])
+    lines = [header(["points", "kind", "bonds", "peak RSS (MB)",
+                     "bytes per bond above the points"])]
+    lines += [row([f"{r['points']:,}", r["kind"], f"{r['bonds']:,}", f"{r['peak_mb']:.0f}",
+                   f"{r['per_bond']:.0f}"])
               for r in rows]
     return "\n".join(lines)
 
@@ -186,7 +193,8 @@ def parts(sizes=(200_000, 1_000_000), kind="random", repeats=3, clock="process")
         a, b = i[order], j[order]
         step = dict(kind=kind, points=n, pairs=len(P), contested=len(c) / len(P), qp_s=q,
                    search=median(lambda: assembly.in_range_pairs(pts, RADIUS)) / q,
-                   sort=median(lambda: assembly._bonding.shortest_first(i[c], j[c], L[c], RADIUS)) / q,
+                   sort=median(lambda: assembly._bonding.shortest_first(
+                       i[c], j[c], L[c], RADIUS)) / q,
                    rounds=median(lambda: assembly._bonding.greedy_rounds(a, b, 8)) / q,
                    compiled=np.nan, output=np.nan)
         if loops is not None:
@@ -197,8 +205,10 @@ def parts(sizes=(200_000, 1_000_000), kind="random", repeats=3, clock="process")
         rows.append(step)
     lines = [header(["points", "kind", "pairs", "contested", "pair search / qp", "sort / qp",
                      "compiled loop / qp", "numpy rounds / qp", "lexicographic output / qp"])]
-    lines += [row([f"{r['points']:,}", r["kind"], f"{r['pairs']:,}", f"{r['contested']:.0%}", f"{r['search']:.2f}",
-                   f"{r['sort']:.2f}", f"{r['compiled']:.3f}", f"{r['rounds']:.2f}", f"{r['output']:.2f}"])
+    lines += [row([f"{r['points']:,}", r["kind"], f"{r['pairs']:,}", f"{r['contested']:.0%}",
+                   f"{r['search']:.2f}",
+                   f"{r['sort']:.2f}", f"{r['compiled']:.3f}", f"{r['rounds']:.2f}",
+                   f"{r['output']:.2f}"])
               for r in rows]
     return "\n".join(lines)
 
@@ -215,9 +225,11 @@ def cache(sizes=(100_000, 1_000_000), kind="random", repeats=3, clock="process")
         tiny_pts, tiny_b = np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0, 1]])
 
         def documented():
-            assembly.adjacency_matrix(tiny_pts, tiny_b)  # evicts pts' graph: the next call lays it out
+            # evicts pts' graph: the next call lays it out
+            assembly.adjacency_matrix(tiny_pts, tiny_b)
             return (assembly.adjacency_matrix(pts, b), assembly.stiffness_matrix(pts, b, k),
-                    assembly.viscosity_matrix(pts, b, mu), assembly.geometric_stiffness(pts, b, forces))
+                    assembly.viscosity_matrix(pts, b, mu),
+                    assembly.geometric_stiffness(pts, b, forces))
 
         def one_graph_each():
             return (BondGraph(pts, b).adjacency(), BondGraph(pts, b).stiffness(k),
@@ -229,7 +241,8 @@ def cache(sizes=(100_000, 1_000_000), kind="random", repeats=3, clock="process")
 
 
 def cache_table(rows) -> str:
-    lines = [header(["points", "kind", "A, K, C, G with one cached graph (s)", "a graph per call (s)", "saved"])]
+    lines = [header(["points", "kind", "A, K, C, G with one cached graph (s)",
+                     "a graph per call (s)", "saved"])]
     lines += [row([f"{r['points']:,}", r["kind"], f"{r['cached_s']:.2f}", f"{r['uncached_s']:.2f}",
                    f"{1 - r['cached_s'] / r['uncached_s']:.0%}"]) for r in rows]
     return "\n".join(lines)
@@ -268,13 +281,16 @@ def first_call():
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=None,
                     help="point counts (default 10⁴ 10⁵ 10⁶; 10⁵ 10⁶ with --memory)")
-    ap.add_argument("--kinds", nargs="+", choices=["random", "lattice"], default=["random", "lattice"])
+    ap.add_argument("--kinds", nargs="+", choices=["random", "lattice"],
+                    default=["random", "lattice"])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--clock", choices=sorted(CLOCKS), default="process")
-    ap.add_argument("--numpy", action="store_true", help="the numpy paths even when numba is installed")
+    ap.add_argument("--numpy", action="store_true",
+                    help="the numpy paths even when numba is installed")
     ap.add_argument("--memory", action="store_true", help="peak memory per bond instead of times")
     ap.add_argument("--cache", action="store_true",
                     help="what the documented functions' shared graph saves (random points)")
@@ -287,7 +303,8 @@ def main(argv=None):
     elif args.first_call:
         print(first_call())
     elif args.cache:
-        print(cache_table(cache(args.sizes or [100_000, 1_000_000], repeats=args.repeats, clock=args.clock)))
+        print(cache_table(cache(args.sizes or [100_000, 1_000_000], repeats=args.repeats,
+                                clock=args.clock)))
     elif args.memory:
         print(memory_table(memory(args.sizes or [100_000, 1_000_000], args.kinds, args.numpy)))
     else:

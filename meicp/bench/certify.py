@@ -12,8 +12,9 @@ M, C positive definite and K symmetric indefinite. The exact λ come from meicp.
 face). A bound is wrong when an exact λ exceeds it, a certificate when an exact λ exceeds the
 certified λ by more than its δ; both with an allowance of 1e-12 in units of ‖A‖₁/‖B‖₁ + |λ|
 (enumeration's own round-off; tol is 1e-10). Every other round of the families runs without
-the DNN bound (column ``bounds``), so that branch and bound carries the certificates there. ``--seed`` offsets the seeds, so that a long run
-goes in pieces; ``--out`` appends every row to a CSV.
+the DNN bound (column ``bounds``), so that branch and bound carries the certificates there.
+``--seed`` offsets the seeds, so that a long run goes in pieces; ``--out`` appends every row to a
+CSV.
 
 ``--public``: meicp.largest on every seed scene (default parameters) and every RANDEICP/NEP
 instance (and RANDQEICP with ``--quadratic``), one table per family (split at n = 100) and one
@@ -62,7 +63,8 @@ def instance(seed: int):
     m = int(rng.integers(2, 5))
     S1, S2 = rng.standard_normal((m, m)), rng.standard_normal((m, m))
     K = rng.standard_normal((m, m))
-    return family, QuadraticMEiCP(S1 @ S1.T / m + np.eye(m), S2 @ S2.T / m + 0.1 * np.eye(m), (K + K.T) / 2)
+    return family, QuadraticMEiCP(S1 @ S1.T / m + np.eye(m), S2 @ S2.T / m + 0.1 * np.eye(m),
+                                  (K + K.T) / 2)
 
 
 def bounds_used(seed: int) -> str:
@@ -80,7 +82,8 @@ def check(seed: int, tol: float = 1e-10) -> dict:
     slack = certify_gap(p, top if np.isfinite(top) else 0.0, 1e-12)
     wrong_bound = bool(top > sol.upper_bound + slack)
     wrong_cert = bool(sol.certified and top > sol.lam + certify_gap(p, sol.lam, tol) + slack)
-    return dict(seed=seed, family=family, bounds=mode, n=p.n, top=top, lam=sol.lam, bound=sol.upper_bound,
+    return dict(seed=seed, family=family, bounds=mode, n=p.n, top=top, lam=sol.lam,
+                bound=sol.upper_bound,
                 certified=sol.certified, wrong_bound=wrong_bound, wrong_certificate=wrong_cert,
                 found_top=bool(sol.success and abs(sol.lam - top) <= certify_gap(p, top, 1e-8))
                 or bool(not np.isfinite(top) and not sol.success))     # none exists, none found
@@ -107,7 +110,8 @@ def run(count: int, seed: int = 0, out: Path | None = None, progress: int = 500)
             if progress and (k + 1) % progress == 0:
                 bad = sum(r["wrong_bound"] or r["wrong_certificate"] for r in rows)
                 print(f"certify: {k + 1}/{count} (seeds {seed}…{seed + k}), "
-                      f"{time.perf_counter() - t0:.0f} s, wrong: {bad}", file=sys.stderr, flush=True)
+                      f"{time.perf_counter() - t0:.0f} s, wrong: {bad}", file=sys.stderr,
+                      flush=True)
                 if handle is not None:
                     handle.flush()
     finally:
@@ -126,10 +130,14 @@ def summary(rows):
             out.append(dict(family=fam, bounds=mode, problems=len(r),
                             certified=f"{np.mean([_true(x['certified']) for x in r]):.1%}",
                             found_largest=f"{np.mean([_true(x['found_top']) for x in r]):.1%}",
-                            finite_bound=f"{np.mean([np.isfinite(float(x['bound'])) for x in r]):.1%}",
+                            finite_bound=f"{np.mean([_finite(x['bound']) for x in r]):.1%}",
                             wrong_bounds=sum(_true(x["wrong_bound"]) for x in r),
                             wrong_certificates=sum(_true(x["wrong_certificate"]) for x in r)))
     return out
+
+
+def _finite(value) -> bool:
+    return bool(np.isfinite(float(value)))
 
 
 def _true(v) -> bool:
@@ -138,7 +146,8 @@ def _true(v) -> bool:
 
 # -- the seed scenes and the public sets -----------------------------------------------------------
 def public(time_limit: float = 120.0, quadratic: bool = False, names=None):
-    """meicp.largest on every seed scene and public instance: (per-family rows, per-instance rows)."""
+    """meicp.largest on every seed scene and public instance: (per-family rows, per-instance
+    rows)."""
     from .. import peer, scenes
     cases = [("seed scenes", name, lambda name=name: scenes.build(name).problem(), 0.0)
              for name in scenes.names()]
@@ -163,7 +172,8 @@ def public(time_limit: float = 120.0, quadratic: bool = False, names=None):
         unit = certify_gap(lin, sol.lam, 1.0) if sol.success else math.nan
         gap = (sol.upper_bound - sol.lam) / unit if sol.success else math.nan
         rows.append(dict(family=fam, instance=name, n=lin.n, C=lin.comp_idx.size,
-                         lam=f"{sol.lam - shift:.10g}", bound=f"{sol.upper_bound - shift:.10g}", gap=gap,
+                         lam=f"{sol.lam - shift:.10g}", bound=f"{sol.upper_bound - shift:.10g}",
+                         gap=gap,
                          certified="yes" if sol.certified else "no", seconds=seconds,
                          how="; ".join(sol.extras.get("bounds", []))))
         print(rows[-1], file=sys.stderr, flush=True)
@@ -180,7 +190,8 @@ def public(time_limit: float = 120.0, quadratic: bool = False, names=None):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--count", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, help="append every row to this CSV")
@@ -196,7 +207,9 @@ def main(argv=None):
         fams, rows = public(args.time_limit, args.quadratic, args.names)
         print(table(fams, list(fams[0])))
         print()
-        print(table(rows, ["family", "instance", "n", "C", "lam", "bound", "gap", "certified", "seconds"]))
+        print(table(rows,
+                    ["family", "instance", "n", "C", "lam", "bound", "gap", "certified",
+                     "seconds"]))
         print(f"{len(rows)} problems in {time.perf_counter() - t:.0f} s")
         return
     if args.summarise:
@@ -207,7 +220,8 @@ def main(argv=None):
     print(table(out, ["family", "bounds", "problems", "certified", "found_largest", "finite_bound",
                       "wrong_bounds", "wrong_certificates"]))
     bad = [r for r in rows if _true(r["wrong_bound"]) or _true(r["wrong_certificate"])]
-    print(f"{len(rows)} problems in {time.perf_counter() - t:.0f} s; wrong bounds or certificates: {len(bad)}")
+    print(f"{len(rows)} problems in {time.perf_counter() - t:.0f} s; wrong bounds or certificates: "
+          f"{len(bad)}")
     for r in bad[:20]:
         print(r)
 

@@ -44,7 +44,8 @@ def instance(spec: str) -> Instance:
     if kind == "peerq":
         inst = peer.load(rest)
         if inst.quadratic is None:
-            raise InputError(f"peerq:{rest}: not a quadratic (RANDQEICP) instance; use peer:{rest}.")
+            raise InputError(
+                f"peerq:{rest}: not a quadratic (RANDQEICP) instance; use peer:{rest}.")
         problem = inst.quadratic
         # no x0: the toolbox's z0 belongs to its 2n reduction; the method picks its own start
         return Instance(rest + " (quadratic)", inst.family, problem, 0.0, None)
@@ -54,8 +55,10 @@ def instance(spec: str) -> Instance:
         mu = params.pop("friction", None)
         sc = scenes.build(name, **params)
         label = name + (f"({kv})" if kv else "")
-        return Instance(label, "scene", sc.problem() if mu is None else sliding_friction(sc, float(mu)))
-    raise InputError(f"instance spec {spec!r}: use peer:NAME, peerq:NAME or scene:NAME[:key=value,...].")
+        return Instance(label, "scene",
+                        sc.problem() if mu is None else sliding_friction(sc, float(mu)))
+    raise InputError(f"instance spec {spec!r}: use peer:NAME, peerq:NAME or "
+                     "scene:NAME[:key=value,...].")
 
 
 def reference_pencil(problem):
@@ -94,7 +97,8 @@ def run(methods, specs, repeats=3, tol=1e-10, starts=1, clock="wall", **options)
         inst = instance(spec)
         p = inst.problem
         pencil = reference_pencil(p)
-        t_eig = timed(lambda: largest_eigpair(*pencil), repeats, clock=tick)[0] if pencil else np.nan
+        t_eig = timed(lambda: largest_eigpair(*pencil), repeats,
+                      clock=tick)[0] if pencil else np.nan
         t_first = None
         for m in methods:
             name, own = method_spec(m)
@@ -123,7 +127,8 @@ def run(methods, specs, repeats=3, tol=1e-10, starts=1, clock="wall", **options)
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--methods", nargs="+", default=["spg"])
     ap.add_argument("--instances", nargs="+", required=True)
     ap.add_argument("--repeats", type=int, default=3)
@@ -133,7 +138,8 @@ def main(argv=None):
                     help="wall seconds (default) or CPU seconds of this process")
     args = ap.parse_args(argv)
     rows = run(args.methods, args.instances, args.repeats, args.tol, args.starts, args.clock)
-    columns = ["instance", "n", "method", "seconds", "ratio_eig", "ratio_first", "iterations", "lam",
+    columns = ["instance", "n", "method", "seconds", "ratio_eig", "ratio_first", "iterations",
+               "lam",
                "residual", "success"]
     if any("qps" in r for r in rows):
         columns += ["setup_s", "qps", "per_qp_s"]

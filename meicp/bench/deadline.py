@@ -59,7 +59,8 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
     rows = run(args.nx, args.ny, args.limits, args.methods, args.repeats)
-    print(table(rows, ["method", "n", "time_limit", "promise", "median_s", "max_s", "kept", "status",
+    print(table(rows, ["method", "n", "time_limit", "promise", "median_s", "max_s", "kept",
+                       "status",
                        "residual", "how"]))
 
 

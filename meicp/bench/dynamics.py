@@ -38,16 +38,19 @@ def run(sizes=((40, 10), (100, 20)), steps=300, dt=0.1, clarabel_first=False):
             seconds, tr = timed(lambda: dynamics.simulate(scene, u0, None, steps * dt, dt,
                                                           reuse_active_set=reuse), 1, warmup=False)
             on = tr.gap() == 0
-            diff = "" if first is None else f"{np.abs(tr.u - first.u).max() / np.abs(first.u).max():.1e}"
+            diff = ("" if first is None
+                    else f"{np.abs(tr.u - first.u).max() / np.abs(first.u).max():.1e}")
             first = first or tr
             rows.append(dict(scene=f"lattice {nx}×{ny}", dofs=b.n_kept, mode=label, steps=tr.steps,
                              changes=int(np.any(on[1:] != on[:-1], axis=1).sum()),
-                             clarabel=tr.qp_solves, ms_per_step=1e3 * seconds / tr.steps, diff=diff))
+                             clarabel=tr.qp_solves, ms_per_step=1e3 * seconds / tr.steps,
+                             diff=diff))
     return rows
 
 
 def table(rows) -> str:
-    columns = ["scene", "kept dofs", "mode", "steps", "steps with a contact change", "Clarabel calls",
+    columns = ["scene", "kept dofs", "mode", "steps", "steps with a contact change",
+               "Clarabel calls",
                "ms per step", "max difference to the first mode (relative)"]
     return "\n".join([header(columns)] + [
         row([r["scene"], f"{r['dofs']:,}", r["mode"], str(r["steps"]), str(r["changes"]),
@@ -55,7 +58,8 @@ def table(rows) -> str:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", nargs="+", default=["40x10", "100x20"], help="lattices NXxNY")
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--clarabel-first", action="store_true", help="also time the check mode")

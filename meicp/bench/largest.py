@@ -21,7 +21,8 @@ from ..instances import random_symmetric
 
 def random_instance(seed: int, free_fraction: float) -> MEiCP:
     rng = np.random.default_rng(seed)
-    return random_symmetric(int(rng.integers(3, 9)), rng, free_fraction, "spd" if seed % 2 else "diag")
+    return random_symmetric(int(rng.integers(3, 9)), rng, free_fraction,
+                            "spd" if seed % 2 else "diag")
 
 
 def run(methods=("spg",), starts=(1, 5, 20), count=200, free_fractions=(0.0, 0.3)):
@@ -45,7 +46,8 @@ def run(methods=("spg",), starts=(1, 5, 20), count=200, free_fractions=(0.0, 0.3
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--methods", nargs="+", default=["spg"])
     ap.add_argument("--starts", type=int, nargs="+", default=[1, 5, 20])
     ap.add_argument("--count", type=int, default=200)

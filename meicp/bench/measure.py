@@ -27,9 +27,11 @@ from . import Instance, timed
 SHIFT_SECONDS = 0.01   # shift of the shifted geometric mean of times
 BASELINES = ("eigsh", "eigh")
 COLUMNS = ["instance", "family", "n", "nnz", "method", "tol", "polish", "seconds", "cpu_seconds",
-           "setup_seconds", "iterations", "lam", "lam_ref", "lam_error", "residual", "success", "repeats",
+           "setup_seconds", "iterations", "lam", "lam_ref", "lam_error", "residual", "success",
+           "repeats",
            "upper_bound", "certified", "memory_bytes", "message"]
-PEER_METHODS = ("peer-bdca", "peer-bdca (stored)")   # the toolbox run in this run; its stored figures
+# the toolbox run in this run; its stored figures
+PEER_METHODS = ("peer-bdca", "peer-bdca (stored)")
 FROM_STORED_START = "@x0"   # method-name suffix: the variant that starts from the instance's x0
 
 
@@ -52,9 +54,11 @@ class Row:
     residual: float = float("inf")
     success: bool = False
     repeats: int = 0
-    upper_bound: float = float("nan")    # the "largest" rows: meicp.largest's proven bound (unshifted)
+    # the "largest" rows: meicp.largest's proven bound (unshifted)
+    upper_bound: float = float("nan")
     certified: bool | None = None
-    memory_bytes: float = float("nan")   # peak resident memory above the process's at the start (scaling)
+    # peak resident memory above the process's at the start (scaling)
+    memory_bytes: float = float("nan")
     message: str = ""
     status: str = ""
 
@@ -72,7 +76,8 @@ def start_of(inst: Instance, method: str) -> tuple[str, np.ndarray | None]:
 
 
 def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on: bool = True,
-               time_limit: float | None = None, warmup: bool = True) -> tuple[Row, np.ndarray | None]:
+               time_limit: float | None = None,
+               warmup: bool = True) -> tuple[Row, np.ndarray | None]:
     p = inst.problem
     row = Row(inst.name, inst.family, p.n, nnz(p), method, tol, polish_on)
     registered, x0 = start_of(inst, method)
@@ -83,7 +88,8 @@ def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on:
 
     def call():   # CPU seconds beside the wall clock: the peer's are measured both ways too
         start = time.process_time()
-        sol = solve(p, method=registered, tol=tol, x0=x0, seed=0, polish=polish_on, time_limit=time_limit)
+        sol = solve(p, method=registered, tol=tol, x0=x0, seed=0, polish=polish_on,
+                    time_limit=time_limit)
         cpu.append(time.process_time() - start)
         return sol
 
@@ -124,7 +130,8 @@ def run_baseline(inst: Instance, name: str, repeats: int, warmup: bool = True) -
         As, Bs = sp.csr_matrix(p.A), sp.csr_matrix(p.B)
         fn = lambda: largest_eigpair(As, Bs, sparse=True)  # noqa: E731
     seconds, _ = timed(fn, repeats, warmup)
-    return Row(inst.name, inst.family, p.n, nnz(p), name, 0.0, False, seconds=seconds, repeats=repeats,
+    return Row(inst.name, inst.family, p.n, nnz(p), name, 0.0, False, seconds=seconds,
+               repeats=repeats,
                message="largest eigenpair, no complementarity")
 
 

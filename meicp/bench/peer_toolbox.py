@@ -57,7 +57,8 @@ HANDLE = re.compile(r"^\s*classdef\s+\w+\s*<\s*handle\b", re.MULTILINE)
 ONE_THREAD = {v: "1" for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                                "BLIS_NUM_THREADS", "GOTO_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")}
 SETTINGS = {
-    "EiCP": "BDCA LnP, tolx 1e-8, FISTA tol 1e-6, maxit 1e4, exact line search, etabar n, stored x0",
+    "EiCP": ("BDCA LnP, tolx 1e-8, FISTA tol 1e-6, maxit 1e4, exact line search, etabar n, "
+             "stored x0"),
     "RANDQEICP": ("BDCA LnP on the 2n reduction EiCP(G, D), tolx 1e-8, FISTA tol 1e-6, maxit 1e4, "
                   "exact line search, etabar 10·max(condest G, condest D), stored z0"),
 }
@@ -107,7 +108,8 @@ class PeerRun:
 
 
 def find_octave(octave=None) -> str:
-    """The octave-cli executable: ``octave`` if given (a path or a name on PATH), else octave-cli."""
+    """The octave-cli executable: ``octave`` if given (a path or a name on PATH), else
+    octave-cli."""
     wanted = str(octave) if octave is not None else "octave-cli"
     found = shutil.which(wanted)
     if found is None:
@@ -136,7 +138,8 @@ def patch_for_octave(text: str, where: str) -> str:
     patched, count = COPYABLE.subn(r"\1handle", text)
     if count == 0 and not HANDLE.search(text):
         raise NotAToolbox(f"{where} does not declare a class derived from matlab.mixin.Copyable or "
-                          f"handle: not the toolbox's DCAM class; use a pristine checkout of {SOURCE}.")
+                          "handle: not the toolbox's DCAM class; use a pristine checkout of "
+                          f"{SOURCE}.")
     return patched
 
 
@@ -171,11 +174,13 @@ class PeerToolbox:
     manager, or call ``close()``: that stops Octave and removes the temporary folder.
     """
 
-    def __init__(self, directory, octave=None, timeout: float = 900.0, start_timeout: float = 120.0):
+    def __init__(self, directory, octave=None, timeout: float = 900.0,
+                 start_timeout: float = 120.0):
         self.directory = check_toolbox(directory)
         self.octave = find_octave(octave)
         if not (timeout > 0 and start_timeout > 0):
-            raise MEiCPError(f"timeout and start_timeout must be positive seconds, got {timeout} and "
+            raise MEiCPError(f"timeout and start_timeout must be positive seconds, got {timeout} "
+                             "and "
                              f"{start_timeout}.")
         self.timeout = float(timeout)
         self.start_timeout = float(start_timeout)
@@ -198,9 +203,11 @@ class PeerToolbox:
                 shutil.copytree(self.directory / folder, work / folder)
             for cls in CLASSES:
                 path = work / cls
-                path.write_text(patch_for_octave(path.read_text(encoding="utf-8"), str(self.directory / cls)),
+                path.write_text(patch_for_octave(path.read_text(encoding="utf-8"),
+                                                 str(self.directory / cls)),
                                 encoding="utf-8")
-            (work / DRIVER).write_bytes(resources.files("meicp.bench").joinpath(DRIVER).read_bytes())
+            driver = resources.files("meicp.bench").joinpath(DRIVER)
+            (work / DRIVER).write_bytes(driver.read_bytes())
         return Path(self._workdir.name)
 
     def start(self) -> PeerToolbox:
@@ -216,12 +223,15 @@ class PeerToolbox:
         # with fgetl(stdin) would wait for a full buffer)
         self._proc = subprocess.Popen(
             [self.octave, "--norc", "--no-history", "--no-window-system", "--quiet"],
-            cwd=work, env={**os.environ, **ONE_THREAD}, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+            cwd=work, env={**os.environ, **ONE_THREAD}, stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
             stderr=self._stderr, text=True, bufsize=1)
         self._lines = queue.Queue()
-        threading.Thread(target=self._read, args=(self._proc.stdout, self._lines), daemon=True).start()
+        threading.Thread(target=self._read, args=(self._proc.stdout, self._lines),
+                         daemon=True).start()
         paths = ", ".join(_quoted(work / f) for f in ("", *CODE_FOLDERS))
-        self._send(f"more off; addpath({paths}); printf('meicp-ready\\t%s\\t%s\\t%s\\n', version(), "
+        self._send(f"more off; addpath({paths}); printf('meicp-ready\\t%s\\t%s\\t%s\\n', "
+                   "version(), "
                    f"version('-blas'), version('-lapack')); fflush(stdout);", "starting up")
         ready = self._answer("meicp-ready", time.monotonic() + self.start_timeout, "starting up")
         self.startup_seconds = time.perf_counter() - started
@@ -255,7 +265,8 @@ class PeerToolbox:
         tail = self._stderr.read().strip().splitlines()[-lines:]
         return ("\nOctave's stderr ends with:\n  " + "\n  ".join(tail)) if tail else ""
 
-    def _answer(self, tag: str, deadline: float, doing: str, request_id: str | None = None) -> list[str]:
+    def _answer(self, tag: str, deadline: float, doing: str,
+                request_id: str | None = None) -> list[str]:
         """The fields after ``tag`` (and the request id) of Octave's answer; raises on an error
         answer, on Octave's exit and past the deadline."""
         other = []
@@ -264,8 +275,10 @@ class PeerToolbox:
                 line = self._lines.get(timeout=max(deadline - time.monotonic(), 0.0))
             except queue.Empty:
                 self._stop()
-                raise PeerTimeout(f"Octave did not finish {doing} in time and was stopped; allow more "
-                                  f"with PeerToolbox(timeout=..., start_timeout=...) (now {self.timeout:g} s "
+                raise PeerTimeout(f"Octave did not finish {doing} in time and was stopped; allow "
+                                  "more "
+                                  "with PeerToolbox(timeout=..., start_timeout=...) (now "
+                                  f"{self.timeout:g} s "
                                   f"per instance, {self.start_timeout:g} s to start).") from None
             if line is None:
                 code = self._proc.wait()
@@ -347,12 +360,15 @@ class PeerToolbox:
             return
         d = sio.loadmat(path)
         quadratic = inst.family == "RANDQEICP"
-        pairs = [("G" if quadratic else "A", inst.problem.A), ("D" if quadratic else "B", inst.problem.B),
-                 ("z0" if quadratic else "x0", inst.x0.reshape(-1, 1)), ("mu", np.array([[inst.shift]]))]
+        pairs = [("G" if quadratic else "A", inst.problem.A),
+                 ("D" if quadratic else "B", inst.problem.B),
+                 ("z0" if quadratic else "x0", inst.x0.reshape(-1, 1)),
+                 ("mu", np.array([[inst.shift]]))]
         differ = [key for key, ours in pairs if key not in d or not _same(d[key], ours)]
         if differ:
             raise NotAToolbox(f"{path} does not hold the numbers of meicp's {inst.name} "
-                              f"({', '.join(differ)} differ): it is not the toolbox's published file; "
+                              f"({', '.join(differ)} differ): it is not the toolbox's published "
+                              "file; "
                               f"use a pristine checkout of {SOURCE}.")
         self._checked.add(inst.name)
 
@@ -373,7 +389,8 @@ class PeerToolbox:
                 str(repeats), str(int(bool(warmup)))]
         self._send(f"bdca_driver({', '.join(args)});", f"sending {name}")
         calls = repeats + int(bool(warmup))
-        self._answer("meicp-done", time.monotonic() + self.timeout, f"solving {name} ({calls} solver calls)",
+        self._answer("meicp-done", time.monotonic() + self.timeout,
+                     f"solving {name} ({calls} solver calls)",
                      request_id)
         d = sio.loadmat(out, squeeze_me=True)
         out.unlink()
@@ -381,7 +398,8 @@ class PeerToolbox:
         lam_stored = float(d["lam"])
         quadratic_residual = None
         if inst.quadratic is not None:
-            quadratic_residual = residual(inst.quadratic, lam_stored - inst.shift, x[inst.quadratic.n:])
+            quadratic_residual = residual(inst.quadratic, lam_stored - inst.shift,
+                                          x[inst.quadratic.n:])
         walls = tuple(float(t) for t in np.atleast_1d(d["walls"]))
         cpus = tuple(float(t) for t in np.atleast_1d(d["cpus"]))
         return PeerRun(
@@ -390,7 +408,8 @@ class PeerToolbox:
             setup_seconds=float(d["setup_seconds"]), iterations=int(d["iterations"]),
             capped=bool(d["capped"]), lam=lam_stored - inst.shift, x=x,
             residual=residual(inst.problem, lam_stored, x), quadratic_residual=quadratic_residual,
-            etabar=float(d["etabar"]), settings=SETTINGS["EiCP" if inst.quadratic is None else "RANDQEICP"])
+            etabar=float(d["etabar"]),
+            settings=SETTINGS["EiCP" if inst.quadratic is None else "RANDQEICP"])
 
     @property
     def machine(self) -> str:

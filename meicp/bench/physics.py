@@ -53,7 +53,8 @@ def critical(cases=({}, {"stiffness_contrast": 30}, {"stiffness_contrast": 300},
 
 def euler(slenderness=20.0, rows=(3, 5, 9, 17, 33)):
     s_e = np.pi ** 2 / (12 * slenderness ** 2)
-    print(f"pinned–pinned column, slenderness {slenderness:g}: Euler s_E = π²/(12·{slenderness:g}²) "
+    print(f"pinned–pinned column, slenderness {slenderness:g}: Euler s_E = "
+          f"π²/(12·{slenderness:g}²) "
           f"= {s_e:.6g}\n")
     out, values = [], []
     for ny in rows:
@@ -107,10 +108,12 @@ def starts(shortenings=(0.0, 0.03, 0.045, 0.0475, 0.05, 0.06, 0.08, 0.1, 0.15, 0
 
         def ok(lam):
             return "yes" if lam >= best - 1e-9 * max(1.0, abs(best)) else "no"
-        out.append([f"{s:.4f}", f"{d.lam:.6g}", ok(d.lam), f"{h.lam:.6g}", f"{b.lam:.6g}", ok(b.lam),
+        out.append([f"{s:.4f}", f"{d.lam:.6g}", ok(d.lam), f"{h.lam:.6g}", f"{b.lam:.6g}",
+                    ok(b.lam),
                     f"{best:.6g}"])
     _print_table(["shortening", "default start", "is best", "held-contact start",
-                  "largest_growth (both)", "is best", f"best of all and {random} random starts"], out)
+                  "largest_growth (both)", "is best", f"best of all and {random} random starts"],
+                 out)
 
 
 def exact(copies=(dict(nx=6, rows_below=3, rows_above=3), dict(nx=8, rows_below=3, rows_above=3)),
@@ -153,7 +156,8 @@ def verdicts(states=(("seed-quad4", {}), ("seed-16", {}), ("two-layer", {}), ("f
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("figure", choices=["critical", "euler", "biot", "starts", "exact", "verdicts"])
     args = ap.parse_args(argv)
     {"critical": critical, "euler": euler, "biot": biot, "starts": starts, "exact": exact,

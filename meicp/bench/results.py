@@ -77,7 +77,8 @@ def write(out: Path, rows, xs, methods, echo: bool = True):
 
 def summary_table(rows, methods) -> str:
     main = [r for r in rows if r.polish and r.tol == 1e-10 and r.family != "scaling"]
-    base = {(r.instance, r.method): r.seconds for r in rows if r.method in BASELINES and r.family != "scaling"}
+    base = {(r.instance,
+             r.method): r.seconds for r in rows if r.method in BASELINES and r.family != "scaling"}
     per = []
     for fam in dict.fromkeys(r.family for r in main):
         for m in methods:
@@ -85,11 +86,14 @@ def summary_table(rows, methods) -> str:
             ran = [r for r in rs if r.status != "refused"]
             if not rs:
                 continue
-            ratio = [r.seconds / base[(r.instance, "eigsh")] for r in ran if (r.instance, "eigsh") in base]
+            ratio = [r.seconds / base[(r.instance, "eigsh")] for r in ran
+                     if (r.instance, "eigsh") in base]
             per.append(dict(family=fam, method=m, ran=f"{len(ran)}/{len(rs)}",
                             success=f"{np.mean([r.success for r in ran]):.0%}" if ran else "-",
-                            median_residual=float(np.median([r.residual for r in ran])) if ran else np.nan,
-                            shifted_geomean_s=shifted_geomean([r.seconds for r in ran]) if ran else np.nan,
+                            median_residual=float(np.median([r.residual
+                                                             for r in ran])) if ran else np.nan,
+                            shifted_geomean_s=shifted_geomean([r.seconds
+                                                               for r in ran]) if ran else np.nan,
                             median_time_over_eigsh=float(np.median(ratio)) if ratio else np.nan))
     return table(per, ["family", "method", "ran", "success", "median_residual", "shifted_geomean_s",
                        "median_time_over_eigsh"])
@@ -97,13 +101,15 @@ def summary_table(rows, methods) -> str:
 
 def plots(out: Path, rows, methods):
     """The work-precision plot and the plots of the suites that ran."""
-    colors = {m: f"C{i % 10}" for i, m in enumerate(dict.fromkeys([*methods, *BASELINES, *PEER_METHODS]))}
+    colors = {m: f"C{i % 10}" for i,
+              m in enumerate(dict.fromkeys([*methods, *BASELINES, *PEER_METHODS]))}
     wp = [r for r in rows if not r.polish and r.method in methods and r.family != "scaling"
           and np.isfinite(r.seconds)]
     if wp:
         # the peer: one point (its own stopping rule), over the same instances
         on = {r.instance for r in wp}
-        peer = [r for r in rows if r.method in PEER_METHODS and r.instance in on and np.isfinite(r.seconds)]
+        peer = [r for r in rows if r.method in PEER_METHODS and r.instance in on
+                and np.isfinite(r.seconds)]
         _work_precision(out, wp, methods, colors, peer)
     for suite in SUITES.values():
         if hasattr(suite, "plots"):
@@ -116,7 +122,8 @@ def _work_precision(out, wp, methods, colors, peer=()):
     from ..plot import save_figure
     fig = Figure(figsize=(11, 4.2), layout="tight")
     axes = fig.subplots(1, 2)
-    for ax, key, label in ((axes[0], "residual", "residual"), (axes[1], "lam_error", "eigenvalue error")):
+    for ax, key, label in ((axes[0], "residual", "residual"),
+                           (axes[1], "lam_error", "eigenvalue error")):
         for m in methods:
             rs = [r for r in wp if r.method == m]
             tols = sorted({r.tol for r in rs}, reverse=True)

@@ -75,8 +75,10 @@ def run(methods=None, suites=tuple(SUITES), quick=False, out="meicp-bench",
         methods += [m + FROM_STORED_START for m in methods]
     repeats = (1 if quick else 3) if repeats is None else repeats
     chosen = [SUITES[name] for name in SUITES if name in suites]
-    instances = [i for suite in chosen if hasattr(suite, "instances") for i in suite.instances(quick)]
-    wp_instances = [i for i in instances if i.family in ("RANDEICP", "NEP", "scene")][: (1 if quick else 6)]
+    instances = [i for suite in chosen if hasattr(suite,
+                                                  "instances") for i in suite.instances(quick)]
+    wp_instances = [i for i in instances if i.family in ("RANDEICP", "NEP",
+                                                         "scene")][: (1 if quick else 6)]
     tols = [1e-4, 1e-8, 1e-12] if quick else [1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
     peer_rows = PeerRows(peer_toolbox, repeats, bound_time_limit)
     measured = [instance_rows(instances, methods, repeats, 60.0 if quick else 300.0, progress,
@@ -113,27 +115,34 @@ def main(argv=None):
 
 
 def add_arguments(ap):
-    ap.add_argument("--quick", action="store_true", help="a few small instances, one repeat (< 1 min)")
+    ap.add_argument("--quick", action="store_true",
+                    help="a few small instances, one repeat (< 1 min)")
     ap.add_argument("--suite", choices=[*SUITES, "all"], default="all")
     ap.add_argument("--methods", nargs="+", default=None, help="default: every registered method")
     ap.add_argument("--out", default="meicp-bench", help="output folder (default: meicp-bench)")
     ap.add_argument("--repeats", type=int, default=None, help="default: 3 (1 with --quick)")
     ap.add_argument("--max-n", type=int, default=None,
-                    help="scaling suite: largest lattice size in unknowns (default: 10⁶; 4000000 adds "
+                    help="scaling suite: largest lattice size in unknowns (default: 10⁶; 4000000 "
+                         "adds "
                          "the 4·10⁶ point)")
     ap.add_argument("--overwrite", action="store_true",
-                    help="replace the results already in --out (without it such a folder is refused)")
+                    help="replace the results already in --out (without it such a folder is "
+                         "refused)")
     ap.add_argument("--peer-toolbox", metavar="TOOLBOX", default=None,
                     help="peer suite: run the BDCA toolbox from this checkout of "
-                         "https://github.com/niuyishuai/BDCA_SEiCP_SQEiCP through octave-cli in this run "
+                         "https://github.com/niuyishuai/BDCA_SEiCP_SQEiCP through octave-cli in "
+                         "this run "
                          "(default: its stored figures, labelled as stored)")
     ap.add_argument("--toolbox-start", action="store_true",
-                    help="peer suite: also run each method from the toolbox's stored x0 (methods M@x0)")
+                    help="peer suite: also run each method from the toolbox's stored x0 (methods "
+                         "M@x0)")
     ap.add_argument("--bound-time-limit", type=float, default=BOUND_TIME_LIMIT,
-                    help=f"peer suite: seconds of meicp.largest per instance for the certified bound "
+                    help="peer suite: seconds of meicp.largest per instance for the certified "
+                         "bound "
                          f"(default {BOUND_TIME_LIMIT:g}; 0: no bound)")
     ap.add_argument("--max-memory-gb", type=float, default=8.0,
-                    help="scaling suite: a run goes on to the next size only while its memory projected "
+                    help="scaling suite: a run goes on to the next size only while its memory "
+                         "projected "
                          "there stays below this (default 8)")
 
 
@@ -146,7 +155,8 @@ def run_from_args(args):
     if args.max_n is not None and args.max_n < 1:
         raise InputError(f"--max-n must be a positive number of unknowns, got {args.max_n}.")
     if not args.max_memory_gb > 0:
-        raise InputError(f"--max-memory-gb must be a positive number of gigabytes, got {args.max_memory_gb}.")
+        raise InputError("--max-memory-gb must be a positive number of gigabytes, got "
+                         f"{args.max_memory_gb}.")
     if args.repeats is not None and args.repeats < 1:
         raise InputError(f"--repeats must be at least 1, got {args.repeats}.")
     if args.bound_time_limit < 0:

@@ -39,7 +39,8 @@ def run(repeats: int = 3, names=None, tol: float = 1e-12):
                          ratio=t2 / t1, peer_lam=f"{ref:.10g}",
                          at_least_peer="yes" if ok else "NO",
                          certified="yes" if s2.certified else "no"))
-        print({k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in rows[-1].items()}, flush=True)
+        print({k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in rows[-1].items()},
+              flush=True)
     return rows
 
 
@@ -56,7 +57,8 @@ def families(rows):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--names", nargs="*")
     args = ap.parse_args(argv)

@@ -69,7 +69,8 @@ def coincident(level, seed):
     M = mass_matrix(np.ones(len(pts)))
     left = np.flatnonzero(pts[:, 0] < 0.5)
     base = np.setdiff1d(np.flatnonzero(pts[:, 1] < 0.5), left)
-    bd = Boundary(len(pts), fixed=np.concatenate([dof(left, "x"), dof(left, "y")]), contact=dof(base, "y"))
+    bd = Boundary(len(pts), fixed=np.concatenate([dof(left, "x"), dof(left, "y")]),
+                  contact=dof(base, "y"))
     return canonical_problem("elastic", bd, K, mass=M, name=f"coincident {level:g}")
 
 
@@ -146,7 +147,8 @@ def run(methods, cases=None, seeds=(0, 1, 2), tol=1e-10, quick=False):
                         raise AssertionError(f"{m} claimed success at residual {sol.residual:g}")
                     results.append(sol)
                 if isinstance(results, str):
-                    rows.append(dict(case=name, level=level, method=m, message=f"refused: {results}"))
+                    rows.append(dict(case=name, level=level, method=m,
+                                     message=f"refused: {results}"))
                     continue
                 rows.append(dict(case=name, level=level, method=m, n=problems[0].n,
                                  valid=f"{np.mean([s.success for s in results]):.0%}",
@@ -155,11 +157,13 @@ def run(methods, cases=None, seeds=(0, 1, 2), tol=1e-10, quick=False):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--methods", nargs="+", default=None, help="default: every registered method")
     ap.add_argument("--cases", nargs="+", default=None, choices=list(CASES))
     ap.add_argument("--quick", action="store_true", help="every other level, one seed")
-    ap.add_argument("--long", action="store_true", help="one row per case, level and method, with messages")
+    ap.add_argument("--long", action="store_true",
+                    help="one row per case, level and method, with messages")
     args = ap.parse_args(argv)
     ms = args.methods or [m for m in all_methods() if m != "eig"]
     rows = run(ms, args.cases, seeds=(0,) if args.quick else (0, 1, 2), quick=args.quick)
@@ -183,7 +187,8 @@ def wide_table(rows, methods) -> str:
             cells[key][r["method"]] = "refused"
             notes.setdefault((r["method"], r["message"]), []).append(f"{r['case']}={r['level']:g}")
     text = table(list(cells.values()), ["case", "level", "n", *methods])
-    legend = ("\n\nEach cell: share of the seeded instances solved to tol 1e-10 (success is the residual), "
+    legend = ("\n\nEach cell: share of the seeded instances solved to tol 1e-10 (success is the "
+              "residual), "
               "and the median residual.")
     lines = [f"- {m} at {', '.join(where)}: {msg}" for (m, msg), where in notes.items()]
     return text + legend + ("\n\n" + "\n".join(lines) if lines else "")

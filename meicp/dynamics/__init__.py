@@ -13,5 +13,6 @@ from ._contact import ContactQP
 from ._growth import measured_growth_rate, mode_amplitude, scheme_growth_rate
 from ._integrator import Trajectory, simulate
 
-__all__ = ["ContactQP", "Trajectory", "measured_growth_rate", "mode_amplitude", "scheme_growth_rate",
+__all__ = ["ContactQP", "Trajectory", "measured_growth_rate", "mode_amplitude",
+           "scheme_growth_rate",
            "simulate"]

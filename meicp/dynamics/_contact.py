@@ -23,17 +23,18 @@ reactions (y ≥ 0) are the QP's feasibility and dual feasibility, so they hold 
 Solving it. The QP is set up once in Clarabel (meicp._clarabel_qp, shared with the QP
 iteration: CSC upper triangle of S, the bound as −E_C z + s = 0, s ≥ 0) and each step only
 changes the linear term (``solver.update(q=...)``, presolve off; formulations/conventions.md §5).
-The QP is positively homogeneous in b, so b is scaled to unit size before Clarabel sees it (its absolute tolerances would otherwise swamp a 1e-6 perturbation).
-Clarabel's interior-point answer (accurate to about 1e-10) gives the active set; a direct solve
-of S_JJ z_J = b_J on the inactive dofs J (a sparse LU cached per active set) then gives the exact
-minimiser, accepted only if the KKT conditions hold (z_C ≥ 0 on J, y ≥ 0 on the active set;
-sufficient for a convex QP); where they fail (a dof with z and y both tiny), primal-dual
-active-set corrections (release held dofs with y < 0, hold free ones with z < 0) fix the guess.
-Each step first runs those corrections from the last step's active set, which is usually right or
-one correction away, and calls Clarabel only when a few rounds do not reach the KKT conditions.
-Without contact dofs every step is one solve with the LU of S, which the positive-definiteness
-check (its inertia) computed. So the trajectory is exact to round-off, not to an interior-point
-tolerance; ``reuse_active_set=False`` sends every step to Clarabel first (a check: same answer).
+The QP is positively homogeneous in b, so b is scaled to unit size before Clarabel sees it (its
+absolute tolerances would otherwise swamp a 1e-6 perturbation). Clarabel's interior-point answer
+(accurate to about 1e-10) gives the active set; a direct solve of S_JJ z_J = b_J on the inactive
+dofs J (a sparse LU cached per active set) then gives the exact minimiser, accepted only if the KKT
+conditions hold (z_C ≥ 0 on J, y ≥ 0 on the active set; sufficient for a convex QP); where they fail
+(a dof with z and y both tiny), primal-dual active-set corrections (release held dofs with y < 0,
+hold free ones with z < 0) fix the guess. Each step first runs those corrections from the last
+step's active set, which is usually right or one correction away, and calls Clarabel only when a few
+rounds do not reach the KKT conditions. Without contact dofs every step is one solve with the LU of
+S, which the positive-definiteness check (its inertia) computed. So the trajectory is exact to
+round-off, not to an interior-point tolerance; ``reuse_active_set=False`` sends every step to
+Clarabel first (a check: same answer).
 
 """
 from __future__ import annotations

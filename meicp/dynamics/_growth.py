@@ -19,7 +19,10 @@ def mode_amplitude(traj: Trajectory, mode, weight=None, reference=None) -> np.nd
     """a(t) = xᵀW(u(t) − u_ref) / xᵀWx: the coordinate of u along the mode x (2n dofs), in the
     W inner product (default identity; the mass matrix gives the modal coordinate)."""
     x = dof_vector(mode, traj.u.shape[1], "mode")
-    U = traj.u if reference is None else traj.u - dof_vector(reference, traj.u.shape[1], "reference")
+    if reference is None:
+        U = traj.u
+    else:
+        U = traj.u - dof_vector(reference, traj.u.shape[1], "reference")
     Wx = x if weight is None else weight @ x
     return U @ Wx / (x @ Wx)
 

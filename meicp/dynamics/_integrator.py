@@ -49,12 +49,12 @@ Why the constraint is on displacements, not velocities
 ------------------------------------------------------
 The MEiCP constrains displacements (v_C ≥ 0, w_C ≥ 0), so a mode with its contact set is a
 solution of this discrete problem too: started on a mode, the scheme stays on it and grows by
-exactly ρ = (1 + (1 − θ)λdt)/(1 − θλdt) per step (see :func:`meicp.dynamics.scheme_growth_rate`), with the
-reactions proportional to the eigenvector's w. A velocity-level (Moreau–Jean) scheme would let
-contact dofs drift into the obstacle by O(dt) and would not have that property. Displacement
-constraints never penetrate, and they keep the scheme energy-stable: multiplying the step by Δ
-gives the discrete energy law (E = ½żᵀMż + ½zᵀKz; ½zᵀKz in the viscous regime; ż̃₊ the velocity
-before the impact projection)
+exactly ρ = (1 + (1 − θ)λdt)/(1 − θλdt) per step (see :func:`meicp.dynamics.scheme_growth_rate`),
+with the reactions proportional to the eigenvector's w. A velocity-level (Moreau–Jean) scheme would
+let contact dofs drift into the obstacle by O(dt) and would not have that property. Displacement
+constraints never penetrate, and they keep the scheme energy-stable: multiplying the step by Δ gives
+the discrete energy law (E = ½żᵀMż + ½zᵀKz; ½zᵀKz in the viscous regime; ż̃₊ the velocity before the
+impact projection)
 
     E₊ − E = −ΔᵀCΔ/dt − (θ − ½)(‖ż̃₊ − ż‖²_M + ‖Δ‖²_K) − zᵀr̄ + Δᵀf̄ − ½ Σ_{z₊,i = 0} M_ii ż̃²₊,i
 
@@ -126,7 +126,8 @@ class Trajectory:
         return self.reaction[:, self.contact] * self.contact_sign
 
     def __repr__(self) -> str:
-        return (f"Trajectory({self.scheme}, regime={self.regime!r}, dt={self.dt:g}, steps={self.steps}, "
+        return (f"Trajectory({self.scheme}, regime={self.regime!r}, dt={self.dt:g}, "
+                f"steps={self.steps}, "
                 f"stored={self.t.size}, qp_solves={self.qp_solves})")
 
 
@@ -136,13 +137,15 @@ def dof_vector(x, n: int, name: str, allow_none: bool = False):
     if x is None:
         if allow_none:
             return None
-        raise InputError(f"{name} is required: a vector of length 2n = {n} (all dofs, u1x, u1y, ...).")
+        raise InputError(f"{name} is required: a vector of length 2n = {n} (all dofs, u1x, u1y, "
+                         "...).")
     try:
         x = np.array(x, dtype=np.float64).ravel()
     except (TypeError, ValueError) as exc:
         raise InputError(f"{name} must be a real vector: {exc}") from None
     if x.size != n:
-        raise InputError(f"{name} must have length 2n = {n} (all dofs, u1x, u1y, ...), got {x.size}.")
+        raise InputError(f"{name} must have length 2n = {n} (all dofs, u1x, u1y, ...), got "
+                         f"{x.size}.")
     if not np.all(np.isfinite(x)):
         raise InputError(f"{name} has NaN or Inf entries: every entry must be finite.")
     return x
@@ -155,14 +158,16 @@ def _positive(x, name: str, allow_zero: bool = False) -> float:
         raise InputError(f"{name} must be a number, got {x!r}.") from None
     ok = np.isfinite(x) and (x >= 0 if allow_zero else x > 0)
     if not ok:
-        raise InputError(f"{name} must be a finite number {'>= 0' if allow_zero else '> 0'}, got {x}.")
+        raise InputError(f"{name} must be a finite number {'>= 0' if allow_zero else '> 0'}, got "
+                         f"{x}.")
     return x
 
 
 def _matrix(scene, attr: str, regime: str):
     M = getattr(scene, attr, None)
     if M is None:
-        raise InputError(f"the {regime} regime needs the scene's {attr} matrix, and the scene has none.")
+        raise InputError(f"the {regime} regime needs the scene's {attr} matrix, and the scene has "
+                         "none.")
     return M
 
 
@@ -198,19 +203,26 @@ def _spd_factor(S, regime, dt, theta):
     positive definite: its inertia says so for the cost of the factorisation the first step needs
     anyway."""
     if not _is_symmetric(S):
-        raise InputError("the step matrix is not symmetric (a nonsymmetric K, e.g. friction): the step "
+        raise InputError("the step matrix is not symmetric (a nonsymmetric K, e.g. friction): the "
+                         "step "
                          "is then no convex QP and simulate does not handle it.")
     try:
         factor = factorize(S, "symmetric")
     except SingularMatrix:                     # exactly singular
         factor = None
-    spd = factor is not None and (factor.inertia[1:] == (0, 0) if factor.inertia is not None else is_spd(S))
+    if factor is None:
+        spd = False
+    elif factor.inertia is not None:
+        spd = factor.inertia[1:] == (0, 0)
+    else:
+        spd = is_spd(S)
     if not spd:
         what = "M/dt² + θC/dt + θ²K" if regime != "viscous" else "C/dt + θK"
         rate = "s² the largest eigenvalue of (−K, M)" if regime != "viscous" else \
             "s the largest eigenvalue of (−K, C)"
         raise InputError(
-            f"the step matrix {what} (dt = {dt:g}, θ = {theta:g}) is not positive definite on the kept "
+            f"the step matrix {what} (dt = {dt:g}, θ = {theta:g}) is not positive definite on the "
+            "kept "
             f"dofs, so the contact step is no convex QP. K is unstable and the step is too long: "
             f"reduce dt until θ·s·dt < 1 ({rate}, contact ignored); or the model is a mechanism "
             "(fix more dofs).")
@@ -234,7 +246,8 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
     QP are in the module docstring.
     """
     if not all(hasattr(scene, a) for a in ("boundary", "stiffness")):
-        raise InputError(f"simulate takes a scene (meicp.scenes.build(...) or meicp.scenes.Scene), got "
+        raise InputError("simulate takes a scene (meicp.scenes.build(...) or meicp.scenes.Scene), "
+                         "got "
                          f"{type(scene).__name__}: it needs the boundary and the stiffness matrix.")
     regime = regime or getattr(scene, "regime", None)
     if regime not in REGIMES:
@@ -246,7 +259,8 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
     viscous = regime == "viscous"
     theta = (1.0 if viscous else 0.5) if theta is None else float(theta)
     if not (0.5 <= theta <= 1.0):
-        raise InputError(f"theta must lie in [0.5, 1] (0.5 trapezoidal, 1 backward Euler), got {theta}.")
+        raise InputError("theta must lie in [0.5, 1] (0.5 trapezoidal, 1 backward Euler), got "
+                         f"{theta}.")
     save_every = int(save_every)
     if save_every < 1:
         raise InputError(f"save_every must be a positive integer, got {save_every}.")
@@ -268,7 +282,8 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
     if np.any(gap0 < -1e-12 * np.abs(z0).max(initial=0.0)):
         k = contact[int(np.argmin(gap0))]
         raise InputError(f"u0 penetrates an obstacle at dof {int(boundary.kept[k])} "
-                         f"(sign·u = {gap0.min():.3g}): start from a state with sign·u >= 0 at every "
+                         f"(sign·u = {gap0.min():.3g}): start from a state with sign·u >= 0 at "
+                         "every "
                          "contact dof.")
     z0[contact] = np.maximum(gap0, 0.0)
     load = _load(force, n)
@@ -296,7 +311,8 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
         Mdt = (M / dt).tocsr()
     lu = _spd_factor(S, regime, dt, theta)
     qp = ContactQP(S, contact, reuse_active_set, lu)
-    qp.active = z0[contact] == 0.0                 # first guess: the dofs that start on their obstacle
+    # first guess: the dofs that start on their obstacle
+    qp.active = z0[contact] == 0.0
 
     Z = np.empty((stored, boundary.n_kept))
     Zd = None if viscous else np.empty_like(Z)
@@ -306,7 +322,9 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
         Zd[0] = zd0
     z, zd = z0, zd0
     qp_solves = 0
-    show = progress if progress is not None else (steps >= PROGRESS_MIN_STEPS and sys.stderr.isatty())
+    show = progress
+    if show is None:
+        show = steps >= PROGRESS_MIN_STEPS and sys.stderr.isatty()
     bar = None
     if show:
         from tqdm import tqdm  # only for long runs on a terminal
@@ -344,8 +362,10 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
     if viscous:
         scheme = "backward Euler" if theta == 1 else f"θ-method (θ = {theta:g})"
     else:
-        scheme = "trapezoidal (Newmark average acceleration)" if theta == 0.5 else f"θ-method (θ = {theta:g})"
-    return Trajectory(t=t, u=_expand_rows(boundary, Z), v=None if viscous else _expand_rows(boundary, Zd),
+        scheme = ("trapezoidal (Newmark average acceleration)" if theta == 0.5
+                  else f"θ-method (θ = {theta:g})")
+    return Trajectory(t=t, u=_expand_rows(boundary, Z),
+                      v=None if viscous else _expand_rows(boundary, Zd),
                       reaction=_expand_rows(boundary, R), elastic=elastic, kinetic=kinetic,
                       contact=boundary.kept[contact], contact_sign=boundary.sign[contact],
                       regime=regime, scheme=scheme, dt=dt, theta=theta, steps=steps,

@@ -83,7 +83,8 @@ def fold_growth_rate(wavelength: int, *, viscosity_contrast: float = 100.0, rows
     n = problem.n
     k = min(int(modes), n)
     if n > 10 * k:
-        vals, vecs = spla.eigsh(problem.A.tocsc(), k=k, M=problem.B.tocsc(), which="LA", v0=arpack_start(n))
+        vals, vecs = spla.eigsh(problem.A.tocsc(), k=k, M=problem.B.tocsc(), which="LA",
+                                v0=arpack_start(n))
         order = np.argsort(vals)
         vals, vecs = vals[order], vecs[:, order]
     else:

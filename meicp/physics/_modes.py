@@ -90,7 +90,8 @@ def classify_mode(scene, x, *, dominance: float = 0.5) -> ModeShape:
     f_normal = float(np.sum(count * w * w)) / energy
     f_parallel = float(np.sum(count * m * m)) / energy
     sd = np.std(stretch) * np.std(thick)
-    corr = float(np.mean((stretch - stretch.mean()) * (thick - thick.mean())) / sd) if sd > 0 else 0.0
+    corr = float(np.mean((stretch - stretch.mean()) * (thick - thick.mean()))
+                 / sd) if sd > 0 else 0.0
     kind, changes, wavelength = OTHER, 0, float("nan")
     if f_normal > dominance:
         changes, wavelength = _lobes(xc, w)

@@ -68,10 +68,12 @@ class CriticalLoad:
 def _builder(scene, params: dict, parameter: str):
     if callable(scene):
         if params:
-            raise InputError("scene parameters go into the callable itself when scene is a callable.")
+            raise InputError("scene parameters go into the callable itself when scene is a "
+                             "callable.")
         return scene
     if parameter in params:
-        raise InputError(f"{parameter!r} is the value being searched: do not also pass it as a parameter.")
+        raise InputError(f"{parameter!r} is the value being searched: do not also pass it as a "
+                         "parameter.")
     return lambda value: build(scene, **{parameter: value}, **params)
 
 
@@ -128,7 +130,8 @@ def largest_growth(scene, regime: str | None = None, *, method: str = "auto", to
         return None  # an exact method (enumerate, eig) found no real eigenvalue at all
     if not sol.success:
         raise NotSolved(f"the solver did not reach tol {tol:g} on {problem.name} ({sol.message}): "
-                         "the stability of this state is undecided; try more starts or another method.")
+                         "the stability of this state is undecided; try more starts or another "
+                         "method.")
     return sol
 
 
@@ -184,7 +187,8 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         if verdict.unstable:
             grown[:] = [sc.expand(verdict.solution.x)[sc.boundary.kept] * sc.boundary.sign]
         evaluations.append((float(value), float(verdict.lam)))
-        verdicts.append((float(value), verdict.verdict, float(verdict.lam), float(verdict.upper_bound)))
+        verdicts.append((float(value), verdict.verdict, float(verdict.lam),
+                         float(verdict.upper_bound)))
         return verdict.unstable
 
     if unstable(lo):
@@ -195,10 +199,12 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         while not unstable(hi):
             lo, hi = hi, 2.0 * hi
             if hi > max_load:
-                raise NotSolved(f"no instability up to {parameter} = {lo:g} (max_load = {max_load:g}): "
+                raise NotSolved(f"no instability up to {parameter} = {lo:g} (max_load = "
+                                f"{max_load:g}): "
                                  "the body stays stable; raise max_load or soften the matrix.")
     elif not unstable(hi):
-        raise InputError(f"the body is still stable at hi = {hi:g}: choose a larger hi or leave it out.")
+        raise InputError(f"the body is still stable at hi = {hi:g}: choose a larger hi or leave it "
+                         "out.")
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
         if unstable(mid):

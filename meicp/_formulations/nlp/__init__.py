@@ -34,12 +34,15 @@ from ..._solution import Stats
 from ...registry import Candidate, Raw, register
 from .predictor import lift_viscous, predictor_problem
 from .scaling import import_casadi, scaled, sorted_csc  # noqa: F401  (sorted_csc: nlp.sorted_csc)
-from .solver import clear_cache, require_first_iteration, run_ipopt, status_of, stuck_on_bound  # noqa: F401 # (nlp.clear_cache)
+
+# # (nlp.clear_cache
+from .solver import clear_cache, require_first_iteration, run_ipopt, status_of, stuck_on_bound  # noqa: F401
 from .start import starting_point
 
 FORMS = ("auto", "rayleigh", "gap", "fb")
 #: |λ'| <= LAM_FAR in the gap and fb forms (λ' = λ/s, about |λ|·‖B‖₁/‖A‖₁). Beyond it the
-#: residual of formulations/conventions.md §2, divided by ‖A‖₁ + |λ|‖B‖₁, tolerates violations of 1e-4·‖A‖₁ at
+#: residual of formulations/conventions.md §2, divided by ‖A‖₁ + |λ|‖B‖₁, tolerates violations of
+#1e-4·‖A‖₁ at
 #: tol 1e-10, and the 2n linearization of a quadratic problem has near-solutions "at infinity"
 #: that pass it: unbounded, IPOPT drifted to one at λ = 2.9e8 (seed-16, visco-elastic,
 #: shortening 0.1). A run ending on this bound returns no pair.
@@ -138,7 +141,8 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
     pieces = scaled(problem)
     lam_bounds_s = (max(lam_bounds[0] / pieces.s, -LAM_FAR), min(lam_bounds[1] / pieces.s, LAM_FAR))
     lam_s, x = starting_point(problem, pieces, x0, lam_bounds_s, deadline)
-    out = run_ipopt(ca, form, pieces, n, lam_s, x, lam_bounds_s, ipopt_tol, maxiter, verbose, deadline)
+    out = run_ipopt(ca, form, pieces, n, lam_s, x, lam_bounds_s, ipopt_tol, maxiter, verbose,
+                    deadline)
     iterations += out.iterations
     seconds += out.seconds
     built += out.built or 0.0

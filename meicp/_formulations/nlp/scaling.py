@@ -20,7 +20,8 @@ def import_casadi():
     try:
         import casadi
     except ImportError as exc:  # the package imports without CasADi; only this method needs it
-        raise BackendUnavailable(f"method 'ipopt' needs CasADi (pip install casadi): {exc}") from None
+        raise BackendUnavailable(
+            f"method 'ipopt' needs CasADi (pip install casadi): {exc}") from None
     return casadi
 
 
@@ -59,7 +60,8 @@ class Pieces:
 
 def scaled(problem) -> Pieces:
     """P_k scaled so that λ' = λ/s is of order one and the largest ‖s^k P_k‖₁ is one: IPOPT's
-    tolerances are absolute, and the residual of formulations/conventions.md §2 is relative to ‖A‖₁ + |λ|‖B‖₁."""
+    tolerances are absolute, and the residual of formulations/conventions.md §2 is relative to
+    ‖A‖₁ + |λ|‖B‖₁."""
     if isinstance(problem, QuadraticMEiCP):
         raw, quadratic = [problem.K, problem.C, problem.M], True
     else:

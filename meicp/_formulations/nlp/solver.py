@@ -240,7 +240,8 @@ def run_ipopt(ca, form, pieces: Pieces, n, lam_s, x, lam_bounds_s, tol, maxiter,
         finally:
             if entry.deadline.interrupted:
                 entry.deadline.interrupted = False
-                raise KeyboardInterrupt("Ctrl-C during an IPOPT solve (stopped at its next iteration)")
+                raise KeyboardInterrupt("Ctrl-C during an IPOPT solve (stopped at its next "
+                                        "iteration)")
         stats = entry.solver.stats()
         iterations += int(stats["iter_count"])
         seconds += float(stats.get("t_wall_total", 0.0))

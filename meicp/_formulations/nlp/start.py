@@ -19,7 +19,10 @@ def lam_from_x(pieces: Pieces, x, hint=None):
     a = [float(x @ (P @ x)) for P in pieces.coeffs]
     if len(a) == 2:
         return -a[0] / a[1] if abs(a[1]) > 1e-14 else hint
-    roots = np.roots(a[::-1]) if abs(a[2]) > 1e-14 else ([-a[0] / a[1]] if abs(a[1]) > 1e-14 else [])
+    if abs(a[2]) > 1e-14:
+        roots = np.roots(a[::-1])
+    else:
+        roots = [-a[0] / a[1]] if abs(a[1]) > 1e-14 else []
     roots = np.atleast_1d(roots)
     real = [float(r) for r in roots[real_eigenvalues(roots)].real]
     if not real:

@@ -61,7 +61,8 @@ class PeerRows:
     meicp.bench.peer_toolbox.PeerRun and a ``machine`` string (a PeerToolbox), or None for the
     stored figures. ``bound_time_limit``: seconds of meicp.largest per instance, None: no bound."""
 
-    def __init__(self, toolbox=None, repeats: int = 3, bound_time_limit: float | None = BOUND_TIME_LIMIT):
+    def __init__(self, toolbox=None, repeats: int = 3,
+                 bound_time_limit: float | None = BOUND_TIME_LIMIT):
         self.toolbox = toolbox
         self.repeats = max(int(repeats), 1)
         self.bound_time_limit = bound_time_limit
@@ -90,14 +91,16 @@ class PeerRows:
         lam = run.lam + inst.shift           # the stored (shifted) problem's λ
         ref = polish(p, lam, x, max_faces=16)   # None: no face to polish on (then λ itself)
         lam_ref = ref[0] if ref is not None else lam
-        row.seconds, row.cpu_seconds, row.setup_seconds = run.seconds, run.cpu_seconds, run.setup_seconds
+        row.seconds, row.cpu_seconds = run.seconds, run.cpu_seconds
+        row.setup_seconds = run.setup_seconds
         row.iterations, row.repeats = run.iterations, len(run.walls)
         row.residual = residual(p, lam, x)
         row.success = bool(row.residual <= PEER_TOL)
         row.lam, row.lam_ref = run.lam, lam_ref - inst.shift
         row.lam_error = abs(lam - lam_ref) / max(1.0, abs(lam_ref))
         row.status = "solved" if row.success else "stalled"
-        row.message = f"this run: {self._machine}" + (" (stopped at 10⁴ iterations)" if run.capped else "")
+        capped = " (stopped at 10⁴ iterations)" if run.capped else ""
+        row.message = f"this run: {self._machine}{capped}"
         return row, x
 
 
@@ -108,7 +111,8 @@ def _stored_row(inst: Instance) -> Row:
     if f is None:
         row.message, row.status = "refused: no stored figures for this instance", "refused"
         return row
-    row.seconds, row.iterations, row.lam, row.residual = f["seconds"], f["iterations"], f["lam"], f["residual"]
+    row.seconds, row.iterations = f["seconds"], f["iterations"]
+    row.lam, row.residual = f["lam"], f["residual"]
     row.cpu_seconds = f["cpu_seconds"] if f["cpu_seconds"] is not None else float("nan")
     row.repeats = f["repeats"] or 0
     row.success = bool(row.residual <= PEER_TOL)
@@ -147,7 +151,8 @@ def performance_profile(rows, methods, family_filter=FAMILIES):
     methods = [*methods, *_peer_methods(rows)]
     by_inst = {}
     for r in rows:
-        if r.family in family_filter and r.method in methods and (r.polish or r.method in PEER_METHODS):
+        if r.family in family_filter and r.method in methods \
+                and (r.polish or r.method in PEER_METHODS):
             by_inst.setdefault(r.instance, {})[r.method] = r.seconds if r.success else np.inf
     ratios = {m: [] for m in methods}
     for res in by_inst.values():
@@ -157,7 +162,8 @@ def performance_profile(rows, methods, family_filter=FAMILIES):
         for m in methods:
             ratios[m].append(res.get(m, np.inf) / best)
     tau = np.logspace(0, 3, 200)
-    return {m: (tau, np.array([(np.array(v) <= t).mean() if v else 0.0 for t in tau])) for m, v in ratios.items()}
+    return {m: (tau, np.array([(np.array(v) <= t).mean() if v else 0.0 for t in tau])) for m,
+            v in ratios.items()}
 
 
 def _allowance(b: float) -> float:
@@ -166,7 +172,8 @@ def _allowance(b: float) -> float:
 
 
 def peer_table(rows, methods) -> str:
-    main = [r for r in rows if r.family in FAMILIES and r.polish and r.tol == 1e-10 and r.method in methods]
+    main = [r for r in rows if r.family in FAMILIES and r.polish and r.tol == 1e-10
+            and r.method in methods]
     peers = {r.instance: r for r in rows if r.family in FAMILIES and r.method in PEER_METHODS}
     bounds = {r.instance: r for r in rows if r.family in FAMILIES and r.method == BOUND_METHOD}
     lines = []
@@ -176,8 +183,10 @@ def peer_table(rows, methods) -> str:
         bounded = br is not None and br.status != "refused"
         n = next(r.n for r in rows if r.instance == inst)
         line = dict(instance=inst, n=n, peer_s=pr.seconds if ran else "-",
-                    peer_cpu_s=pr.cpu_seconds if ran else "-", peer_it=pr.iterations if ran else "-",
-                    peer_lam=f"{pr.lam:.10g}" if ran else "-", peer_residual=pr.residual if ran else "-",
+                    peer_cpu_s=pr.cpu_seconds if ran else "-",
+                    peer_it=pr.iterations if ran else "-",
+                    peer_lam=f"{pr.lam:.10g}" if ran else "-",
+                    peer_residual=pr.residual if ran else "-",
                     upper_bound=f"{br.upper_bound:.10g}" if bounded else "-",
                     certified=("yes" if br.certified else "no") if bounded else "-")
         for r in main:
@@ -191,10 +200,12 @@ def peer_table(rows, methods) -> str:
             ok = "✓" if r.success and r.residual <= 1e-12 and at_peer else "✗"
             top = " ★" if (br is not None and br.certified and r.success
                            and r.lam >= br.upper_bound - _allowance(br.upper_bound)) else ""
-            line[r.method] = (f"{r.seconds:.3g} s ({speed:.0f}×), {r.iterations} it, λ {r.lam:.10g}, "
+            line[r.method] = (f"{r.seconds:.3g} s ({speed:.0f}×), {r.iterations} it, λ "
+                              f"{r.lam:.10g}, "
                               f"res {r.residual:.1e} {ok}{top}")
         lines.append(line)
-    out = table(lines, ["instance", "n", "peer_s", "peer_cpu_s", "peer_it", "peer_lam", "peer_residual",
+    out = table(lines,
+                ["instance", "n", "peer_s", "peer_cpu_s", "peer_it", "peer_lam", "peer_residual",
                         "upper_bound", "certified", *methods])
     per = []
     for fam in dict.fromkeys(r.family for r in main):
@@ -202,13 +213,15 @@ def peer_table(rows, methods) -> str:
             rs = [r for r in main if r.family == fam and r.method == m and r.status != "refused"]
             if not rs:
                 continue
-            with_peer = [r for r in rs if r.instance in peers and np.isfinite(peers[r.instance].seconds)]
+            with_peer = [r for r in rs if r.instance in peers
+                         and np.isfinite(peers[r.instance].seconds)]
             certified = [r for r in rs if r.instance in bounds and bounds[r.instance].certified]
             fast = sum(1 for r in with_peer if r.success and r.residual <= 1e-12
                        and r.seconds * 10 <= peers[r.instance].seconds)
             at_peer = sum(1 for r in with_peer if r.success and r.lam >= peers[r.instance].lam
                           - _allowance(peers[r.instance].lam))
-            at_bound = sum(1 for r in certified if r.success and r.lam >= bounds[r.instance].upper_bound
+            at_bound = sum(1 for r in certified if r.success and r.lam
+                           >= bounds[r.instance].upper_bound
                            - _allowance(bounds[r.instance].upper_bound))
             per.append(dict(family=fam, method=m, instances=len(rs),
                             success=f"{np.mean([r.success for r in rs]):.0%}",
@@ -216,15 +229,19 @@ def peer_table(rows, methods) -> str:
                             lam_ge_peer=f"{at_peer}/{len(with_peer)}",
                             lam_at_certified_bound=f"{at_bound}/{len(certified)}",
                             shifted_geomean_s=shifted_geomean([r.seconds for r in rs]),
-                            peer_shifted_geomean_s=shifted_geomean([peers[r.instance].seconds for r in with_peer]),
-                            cpu_shifted_geomean_s=shifted_geomean([r.cpu_seconds for r in with_peer]),
-                            peer_cpu_shifted_geomean_s=shifted_geomean([peers[r.instance].cpu_seconds
-                                                                        for r in with_peer]),
+                            peer_shifted_geomean_s=shifted_geomean(
+                                [peers[r.instance].seconds for r in with_peer]),
+                            cpu_shifted_geomean_s=shifted_geomean(
+                                [r.cpu_seconds for r in with_peer]),
+                            peer_cpu_shifted_geomean_s=shifted_geomean(
+                                [peers[r.instance].cpu_seconds for r in with_peer]),
                             at_least_10x_faster=f"{fast}/{len(with_peer)}"))
     return (_peer_note(peers.values(), bounds.values()) + "\n\n" +
-            table(per, ["family", "method", "instances", "success", "residual_le_1e12", "lam_ge_peer",
+            table(per,
+                  ["family", "method", "instances", "success", "residual_le_1e12", "lam_ge_peer",
                         "lam_at_certified_bound", "shifted_geomean_s", "peer_shifted_geomean_s",
-                        "cpu_shifted_geomean_s", "peer_cpu_shifted_geomean_s", "at_least_10x_faster"])
+                        "cpu_shifted_geomean_s", "peer_cpu_shifted_geomean_s",
+                   "at_least_10x_faster"])
             + "\n\n" + out)
 
 
@@ -235,14 +252,19 @@ def _peer_note(peer_rows, bound_rows) -> str:
     limits = sorted({f"{r.family}: {r.message.split(';')[0]}" for r in bound_rows
                      if r.message.startswith("time limit")})
     run_here = any(r.method == PEER_RUN for r in peer_rows)
-    return ("✓: residual ≤ 1e-12 and λ at least the peer's; ★: λ reaches the proven upper bound of an "
-            "instance meicp.largest certified (the largest λ, proven). Every method runs from its own "
-            "default start. Times are medians after a warm-up. The peer (BDCA toolbox, its published "
+    return ("✓: residual ≤ 1e-12 and λ at least the peer's; ★: λ reaches the proven upper bound of "
+            "an "
+            "instance meicp.largest certified (the largest λ, proven). Every method runs from its "
+            "own "
+            "default start. Times are medians after a warm-up. The peer (BDCA toolbox, its "
+            "published "
             "settings) was " + ("run in this run, interleaved with the methods, timed inside Octave"
                                 if run_here else "NOT run: these are its STORED figures "
                                 "(meicp/data/peer/peer_figures.csv)")
-            + "; " + " | ".join(sources) + ". peer_residual is meicp's residual of its x. upper_bound, "
-            "certified: meicp.largest once per instance (" + (", ".join(limits) or "not run") + ").")
+            + "; " + " | ".join(sources) + ". peer_residual is meicp's residual of its x. "
+                                           "upper_bound, "
+            "certified: meicp.largest once per instance (" + (", ".join(limits) or "not run")
+            + ").")
 
 
 def tables(rows, methods) -> dict[str, str]:

@@ -76,7 +76,8 @@ class PeakMemory:
         return self
 
     def __exit__(self, *exc):
-        self.extra_bytes = 1024.0 * (_rss_kb("VmHWM") - self.before) if np.isfinite(self.before) else np.nan
+        self.extra_bytes = 1024.0 * (_rss_kb("VmHWM")
+                                     - self.before) if np.isfinite(self.before) else np.nan
         self.peak_bytes = 1024.0 * _rss_kb("VmHWM") if np.isfinite(self.before) else np.nan
         return False
 
@@ -124,11 +125,13 @@ def rows(methods, quick: bool, progress: bool = True, max_n: int | None = None,
                 if m in FLOORS:
                     row = _floor_row(m, inst, repeats, single)
                 else:
-                    row, x = run_method(inst, m, 1e-10, repeats, time_limit=budget, warmup=not single)
+                    row, x = run_method(inst, m, 1e-10, repeats, time_limit=budget,
+                                        warmup=not single)
             row.memory_bytes = mem.extra_bytes
             yield row, x
             t_next = row.seconds * grow ** GROWTH
-            mem_next = (mem.peak_bytes if np.isfinite(mem.peak_bytes) else 0.0) * grow   # the problem too
+            # the problem too
+            mem_next = (mem.peak_bytes if np.isfinite(mem.peak_bytes) else 0.0) * grow
             if not (row.success and t_next <= budget and mem_next <= memory_budget):
                 active[m] = False
         del p, inst
@@ -153,7 +156,8 @@ def _floor_row(name, inst, repeats, single) -> Row:
 
 
 def _floors_at(sc, n):
-    return [r for r in sc if r.n == n and r.method in FLOORS and r.success and np.isfinite(r.seconds)]
+    return [r for r in sc if r.n == n and r.method in FLOORS and r.success
+            and np.isfinite(r.seconds)]
 
 
 def scaling_table(rows, methods) -> str:
@@ -177,7 +181,8 @@ def scaling_table(rows, methods) -> str:
             elif not np.isfinite(r.seconds):
                 line[r.method] = "failed"
             elif r.method in FLOORS:
-                line[r.method] = f"{r.seconds:.3g} s, res {r.residual:.0e}{'' if r.success else ' ✗'}{mem}"
+                mark = "" if r.success else " ✗"
+                line[r.method] = f"{r.seconds:.3g} s, res {r.residual:.0e}{mark}{mem}"
             else:
                 ratio = f" ({r.seconds / best.seconds:.1f}×)" if best else ""
                 line[r.method] = (f"{r.seconds:.3g} s{ratio}, res {r.residual:.0e}"
@@ -185,11 +190,15 @@ def scaling_table(rows, methods) -> str:
         lines.append(line)
     slopes = {m: _slope(sc, m) for m in [*floors, *shown]}
     fitted = ", ".join(f"{m} {v:.2f}" for m, v in slopes.items() if np.isfinite(v))
-    legend = ("floor: the fastest extreme eigensolve of the same pencil in this run (residual <= 1e-10, "
-              "no complementarity). Methods: seconds (ratio to the floor), residual, peak memory above "
-              "the problem per unknown; ✗: missed tol 1e-10; blank: not run (failed, or projected past "
+    legend = ("floor: the fastest extreme eigensolve of the same pencil in this run (residual <= "
+              "1e-10, "
+              "no complementarity). Methods: seconds (ratio to the floor), residual, peak memory "
+              "above "
+              "the problem per unknown; ✗: missed tol 1e-10; blank: not run (failed, or projected "
+              "past "
               "the time or memory budget, at a smaller size). Slopes of log seconds against log n "
-              "(n >= 1000, successful runs): " + (fitted or "none (fewer than two such sizes)") + ".")
+              "(n >= 1000, successful runs): " + (fitted
+                                                  or "none (fewer than two such sizes)") + ".")
     return md_table(lines, ["n", "floor", *floors, *shown]) + "\n\n" + legend
 
 
@@ -202,7 +211,9 @@ def _slope(rows, method) -> float:
 
 
 def tables(rows, methods) -> dict[str, str]:
-    return {"scaling.md": scaling_table(rows, methods)} if any(r.family == "scaling" for r in rows) else {}
+    if not any(r.family == "scaling" for r in rows):
+        return {}
+    return {"scaling.md": scaling_table(rows, methods)}
 
 
 def plots(out, rows, methods, colors):
@@ -229,7 +240,8 @@ def _scaling_plot(out, sc, methods, colors):
         label = f"{m} (slope {slope:.2f})" if np.isfinite(slope) else m
         ax.loglog([r.n for r in rs], [r.seconds for r in rs], label=label, **style)
     ns = sorted({r.n for r in sc if _floors_at(sc, r.n)})
-    ax.loglog(ns, [min(r.seconds for r in _floors_at(sc, n)) for n in ns], color="k", lw=2.5, alpha=0.35,
+    ax.loglog(ns, [min(r.seconds for r in _floors_at(sc, n)) for n in ns], color="k", lw=2.5,
+              alpha=0.35,
               label="floor (fastest eigensolve)")
     ax.set_xlabel("unknowns n (lattice scene, base and lid contact)")
     ax.set_ylabel("seconds")

@@ -8,7 +8,8 @@ from .. import Instance
 def instances(quick: bool) -> list[Instance]:
     specs = [("seed-16", {}), ("lattice", dict(nx=20, ny=10))]
     if not quick:
-        specs += [("two-layer", {}), ("layer-in-matrix", {}), ("two-layer", dict(nx=40, rows_a=6, rows_b=6)),
+        specs += [("two-layer", {}), ("layer-in-matrix", {}),
+                  ("two-layer", dict(nx=40, rows_a=6, rows_b=6)),
                   ("lattice", dict(nx=40, ny=20)), ("lattice", dict(nx=100, ny=50))]
     out = []
     for name, params in specs:
