@@ -29,6 +29,7 @@ import heapq
 import logging
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 import scipy.linalg as sla
@@ -88,14 +89,13 @@ def _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, ver
     else:
         U, best = _linear_bounds(linear, best, tol, notes, dnn, branch, max_nodes, deadline,
                                  verbose)
-    best.upper_bound = U
-    best.certified = bool(best.success and best.lam >= U - certify_gap(linear, best.lam, tol))
-    best.time = time.perf_counter() - t0
+    certified = bool(best.success and best.lam >= U - certify_gap(linear, best.lam, tol))
     gap = U - best.lam if best.success else math.nan
-    best.message += (f"; largest: upper bound {U:.12g} ({', '.join(notes) or 'none proven'}), "
-                     f"{'certified' if best.certified else f'gap {gap:.3g}, not certified'}")
-    best.extras["bounds"] = notes
-    return best
+    message = (f"{best.message}; largest: upper bound {U:.12g} "
+               f"({', '.join(notes) or 'none proven'}), "
+               f"{'certified' if certified else f'gap {gap:.3g}, not certified'}")
+    return replace(best, upper_bound=U, certified=certified, time=time.perf_counter() - t0,
+                   message=message, extras={**best.extras, "bounds": notes})
 
 
 # -- MEiCP(A, B) ---------------------------------------------------------------------------

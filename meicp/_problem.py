@@ -110,18 +110,17 @@ class MEiCP:
     def B_is_spd(self) -> bool:
         return is_symmetric_to(self.B, self.norm_B) and is_spd(self.B)
 
-    def require_symmetric_spd(self, method: str,
-                              alternatives: str = "'ipopt' or 'enumerate'") -> None:
-        """Raise InputError unless A, B are symmetric and B is positive definite."""
+    def require_symmetric_spd(self, method: str) -> None:
+        """Raise InputError unless A, B are symmetric and B is positive definite (what to use
+        instead is added by meicp.registry.Method.require)."""
         if not self.is_symmetric:
             which = "A" if not is_symmetric_to(self.A, self.norm_A) else "B"
             raise InputError(
-                f"method {method!r} needs symmetric A and B, but {which} is not symmetric; "
-                f"use {alternatives}, which accept nonsymmetric problems.")
+                f"method {method!r} needs symmetric A and B, but {which} is not symmetric")
         if not self.B_is_spd:
             raise InputError(
-                f"method {method!r} needs B symmetric positive definite, and B is not; "
-                f"use {alternatives}, or check the model (enough fixed dofs, positive masses).")
+                f"method {method!r} needs B symmetric positive definite, and B is not (check "
+                "the model: enough fixed dofs, positive masses)")
 
     def rescaled(self) -> "MEiCP":
         """The same problem with A and B divided by 2^scale_exponent when that exponent is

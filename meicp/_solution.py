@@ -46,7 +46,7 @@ def final_status(success: bool, method_status: str | None) -> str:
     return method_status
 
 
-@dataclass
+@dataclass(frozen=True)
 class Stats:
     """Figures every method may report, typed; method-specific ones go to ``Solution.extras``."""
     #: one-time set-up paid in this call (a CasADi build, a QP model); 0.0 when a set-up built
@@ -62,7 +62,7 @@ class Stats:
     starts: list = field(default_factory=list)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Solution:
     """One eigenpair (λ, x) with ‖x‖₂ = 1 and w = λBx − Ax, judged by meicp._problem.residual.
 

@@ -17,15 +17,14 @@ find the largest λ on the public sets where one start did not, at a small multi
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from ._bounds import certify_gap
 from ._deadline import Deadline
 from ._linalg import largest_eigpair
-from ._problem import MEiCP
+from ._problem import MEiCP, QuadraticMEiCP
 from ._solution import Solution
+from .registry import StartSet
 
 #: the start set is used up to this many unknowns; above it, one start as before (each extra
 #: start is a full run of the method: minutes at 10⁶ unknowns)
@@ -38,47 +37,42 @@ CAP_MIN, CAP_FACTOR = 50, 2
 LEVEL = 1e-12
 
 
-@dataclass
-class StartSet:
-    """What solve() runs when no x0 is given: ``first`` (None: the method's own default start),
-    then ``extras`` (screened at the coarse tolerance); or ``solution``, already found."""
-    first: np.ndarray | None = None
-    extras: list = field(default_factory=list)
-    top: float | None = None            # λ_max(A, B) when computed: no solution lies above it
-    top_vector: np.ndarray | None = None  # its eigenvector
-    solution: Solution | None = None
-    via_reduction: bool = False         # a quadratic problem: solve() tries its 2n reduction first
-
-
-def default_starts(problem: MEiCP, method: str, quadratic=None,
-                   deadline: Deadline | None = None) -> StartSet:
-    """The start set of ``method`` on ``problem`` (the module docstring); for a quadratic problem
-    on ipopt, the request to try its reduction first (meicp.solve runs it). Its eigensolve starts
-    only when it fits in ``deadline`` (meicp._deadline.OutOfTime otherwise)."""
-    if problem.n > START_SET_MAX_N:
+def eigenvector_starts(problem: MEiCP, quadratic: QuadraticMEiCP | None = None,
+                       deadline: Deadline | None = None) -> StartSet:
+    """spg's start set (the module docstring): the projections of ±v, v the top eigenvector of
+    (A, B), then x_C = 1 and |v|. Its eigensolve starts only when it fits in ``deadline``
+    (meicp._deadline.OutOfTime otherwise). None of it for a quadratic problem's linearization
+    (its pencil is not symmetric) or above START_SET_MAX_N unknowns."""
+    if problem.n > START_SET_MAX_N or quadratic is not None:
         return StartSet()
-    if method == "spg" and quadratic is None:
-        clock = Deadline.of(deadline)
-        nnz = getattr(problem.A, "nnz", None)
-        clock.require("eigensolve", problem.n, nnz, "start eigensolve (the default start set)")
-        with clock.timed("eigensolve", problem.n, nnz):
-            lam, v, _ = largest_eigpair(problem.A, problem.B)
-        plus, minus = problem.project(v), problem.project(-v)
-        if problem.rayleigh(minus) > problem.rayleigh(plus):   # the better one first, as before
-            plus, minus = minus, plus
-        ones = np.zeros(problem.n)
-        ones[problem.comp_idx] = 1.0
-        extra = dict(ones=ones, abs=np.abs(v), other=minus)
-        out = []
-        for c in [plus] + [extra[e] for e in EXTRAS]:
-            if np.any(c) and not any(np.array_equal(c, o) for o in out):
-                out.append(c)
-        if not out:
-            return StartSet(top=lam, top_vector=v)
-        return StartSet(out[0], out[1:], top=lam, top_vector=v)
-    if method == "ipopt" and quadratic is not None:
-        return StartSet(via_reduction=True)   # solve() runs spg on the reduction first
-    return StartSet()
+    clock = Deadline.of(deadline)
+    nnz = getattr(problem.A, "nnz", None)
+    clock.require("eigensolve", problem.n, nnz, "start eigensolve (the default start set)")
+    with clock.timed("eigensolve", problem.n, nnz):
+        lam, v, _ = largest_eigpair(problem.A, problem.B)
+    plus, minus = problem.project(v), problem.project(-v)
+    if problem.rayleigh(minus) > problem.rayleigh(plus):   # the better one first, as before
+        plus, minus = minus, plus
+    ones = np.zeros(problem.n)
+    ones[problem.comp_idx] = 1.0
+    extra = dict(ones=ones, abs=np.abs(v), other=minus)
+    out: list[np.ndarray] = []
+    for c in [plus] + [extra[e] for e in EXTRAS]:
+        if np.any(c) and not any(np.array_equal(c, o) for o in out):
+            out.append(c)
+    if not out:
+        return StartSet(top=lam, top_vector=v)
+    return StartSet(out[0], out[1:], top=lam, top_vector=v)
+
+
+def reduction_first(problem: MEiCP, quadratic: QuadraticMEiCP | None = None,
+                    deadline: Deadline | None = None) -> StartSet:
+    """The start set of a method that takes quadratic problems natively (ipopt's): for a
+    quadratic problem, the request to try its symmetric 2n reduction first (meicp._solve runs
+    spg there); nothing for a linear one (the method's own start)."""
+    if problem.n > START_SET_MAX_N or quadratic is None:
+        return StartSet()
+    return StartSet(via_reduction=True)
 
 
 def settled(problem: MEiCP, plan: StartSet, best: Solution | None, tol: float) -> bool:

@@ -51,7 +51,7 @@ def parse_value(text: str):
 TRUE_WORDS = ("true", "yes", "on", "1")
 FALSE_WORDS = ("false", "no", "off", "0")
 #: the annotations read as a type (also as text: modules with ``from __future__ import
-#annotations``)
+#: annotations``)
 KINDS = {"bool": bool, "int": int, "float": float, "str": str}
 
 

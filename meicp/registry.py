@@ -1,19 +1,37 @@
-"""The method registry and the contract between ``solve`` and its methods.
+"""The method registry: how a method plugs into ``solve``, and the contract between them.
 
-A method is one module of meicp/formulations/ with a function
+A method is one module of ``meicp/_formulations/`` (found and imported by that package) with a
+function
 
     run(problem, *, tol, x0, maxiter, time_limit, seed, verbose, <its options>) -> Raw
 
-registered by ``@register(name, check=..., domain=..., cost=..., accuracy=...)``. Its options
-are the keyword arguments after the common ones, each with a default; the docstring of ``run``
-says what each means in an ``Options:`` section (one ``name: meaning`` entry per option), which
-``show_options`` prints. ``check(problem)`` raises InputError (naming the methods to use
-instead) when the method cannot take the problem, or BackendUnavailable; ``accepts(problem)``
-is the same test as a predicate. A method whose back-end is an optional package declares it
-(``package="cvxpy"``): ``all_methods()`` (and so ``meicp.methods()`` and ``auto``) leaves it out
-while that package is not installed, and ``get`` raises BackendUnavailable naming the extra of
-meicp that installs it (``EXTRAS``). A method registered with ``quadratic=True`` also receives
-QuadraticMEiCP problems and returns x = z = (v, λv) (length 2n).
+registered by ``@register(name, check=..., domain=..., cost=..., accuracy=..., <traits>)``. The
+traits say everything ``solve`` and the benchmarks need to know about the method, so that no
+module outside the method's own names it in a decision:
+
+- ``auto``: the :class:`AutoRule` s by which ``method="auto"`` picks it (a priority and a
+  predicate that gives the reason, or None); :func:`choose` asks every method's rules in order
+  of priority;
+- ``starts``: its default start provider (``meicp._start_set``), called by ``solve`` when no x0
+  is given;
+- ``time_limit``: whether its ``run`` honours a time limit (stops at the deadline between
+  iterations);
+- ``complementarity``: whether it solves problems with complementarity dofs at all (the
+  eigensolver fast path does not: the benchmarks leave it out);
+- ``uses_start``, ``coarse_tol``, ``quadratic``, ``package`` (below).
+
+What to suggest instead when a method refuses a problem is not written by hand: ``check``
+raises an InputError saying why, and :meth:`Method.require` adds the names of the registered
+methods that take the problem.
+
+A method's options are the keyword arguments of ``run`` after the common ones, each with a
+default; its docstring documents each in an ``Options`` section, numpydoc style (``name : type``
+then the meaning indented below), which ``show_options`` prints. A method whose back-end is an
+optional package declares it (``package="cvxpy"``): ``all_methods()`` (and so
+``meicp.methods()`` and ``auto``) leaves it out while that package is not installed, and ``get``
+raises BackendUnavailable naming the extra of meicp that installs it (``EXTRAS``). A method
+registered with ``quadratic=True`` also receives QuadraticMEiCP problems and returns
+x = z = (v, λv) (length 2n).
 
 A method never judges itself: it returns its pair (λ, x), the reason it stopped (a
 ``METHOD_STATUSES`` entry), typed ``Stats``, its own ``extras`` and, optionally, candidate pairs
@@ -26,13 +44,19 @@ import inspect
 import re
 import sys
 import textwrap
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._errors import BackendUnavailable, InputError
-from ._solution import METHOD_STATUSES, Stats
+from ._solution import METHOD_STATUSES, Solution, Stats
+
+if TYPE_CHECKING:
+    from ._deadline import Deadline
+    from ._problem import MEiCP, QuadraticMEiCP
 
 #: the keyword arguments every run takes from solve; the others are the method's options
 COMMON = ("tol", "x0", "maxiter", "time_limit", "seed", "verbose")
@@ -100,7 +124,7 @@ class Raw:
     extras: dict[str, Any] = field(default_factory=dict)
     candidates: list[Candidate] = field(default_factory=list)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.status not in METHOD_STATUSES:
             raise ValueError(f"internal: a method returned status {self.status!r}, not one of "
                              f"{', '.join(METHOD_STATUSES)}")
@@ -108,13 +132,41 @@ class Raw:
 
 @dataclass(frozen=True)
 class Option:
+    """One option of a method: its name, default and documented meaning."""
     name: str
     default: Any
+    kind: str
     meaning: str
 
 
 @dataclass(frozen=True)
+class AutoRule:
+    """When ``method="auto"`` picks a method: ``when(problem, quadratic)`` gives the reason (a
+    phrase for the Solution's message) or None. Rules of every method are asked in order of
+    ``priority``, lowest first; the first reason wins."""
+    priority: int
+    when: Callable[[MEiCP, bool], str | None]
+
+
+@dataclass
+class StartSet:
+    """What solve() runs when no x0 is given: ``first`` (None: the method's own default start),
+    then ``extras`` (screened at the coarse tolerance); or ``solution``, already found."""
+    first: np.ndarray | None = None
+    extras: list = field(default_factory=list)
+    top: float | None = None            # λ_max(A, B) when computed: no solution lies above it
+    top_vector: np.ndarray | None = None  # its eigenvector
+    solution: Solution | None = None
+    via_reduction: bool = False         # a quadratic problem: solve() tries its 2n reduction first
+
+
+#: what a start provider is: (problem, its quadratic form or None, the clock) → the start set
+StartProvider = Callable[["MEiCP", "QuadraticMEiCP | None", "Deadline"], StartSet]
+
+
+@dataclass(frozen=True)
 class Method:
+    """A registered method and its traits (the module docstring says what each is for)."""
     name: str
     run: Callable[..., Raw]
     check: Callable[[Any], None]
@@ -126,13 +178,17 @@ class Method:
     quadratic: bool = False          # takes a QuadraticMEiCP natively (else gets its linearization)
     options: tuple[Option, ...] = ()
     package: str | None = None       # the optional package its back-end imports, if any
+    auto: tuple[AutoRule, ...] = ()  # when `auto` picks it
+    starts: StartProvider | None = None   # its default start set without x0
+    time_limit: bool = False         # its run stops at a time limit between iterations
+    complementarity: bool = True     # it takes problems with complementarity dofs
 
     @property
     def available(self) -> bool:
         """Whether the method's package (if it declares one) is installed."""
         return self.package is None or installed(self.package)
 
-    def accepts(self, problem) -> bool:
+    def accepts(self, problem: MEiCP | QuadraticMEiCP) -> bool:
         """Whether the method takes this problem (``check`` as a predicate)."""
         try:
             self.check(problem)
@@ -140,7 +196,18 @@ class Method:
             return False
         return True
 
-    def check_options(self, options: dict) -> None:
+    def require(self, problem: MEiCP | QuadraticMEiCP) -> None:
+        """``check``, with the methods that do take the problem named in the InputError."""
+        try:
+            self.check(problem)
+        except InputError as exc:
+            others = [m.name for m in all_methods().values()
+                      if m.name != self.name and m.accepts(problem)]
+            instead = (f"; use {' or '.join(repr(o) for o in others)}, which take it" if others
+                       else "; no registered method takes it")
+            raise InputError(f"{str(exc).rstrip('.')}{instead}.") from None
+
+    def check_options(self, options: dict[str, Any]) -> None:
         """InputError naming every unknown option and listing the method's own."""
         known = {o.name for o in self.options}
         unknown = [k for k in options if k not in known]
@@ -158,7 +225,7 @@ class Method:
             return f"{self.name}: no options"
         lines = [f"{self.name} options:"]
         for o in self.options:
-            lines.append(f"  {o.name} (default {o.default!r})")
+            lines.append(f"  {o.name} : {o.kind} (default {o.default!r})")
             lines.append(textwrap.fill(o.meaning, width=96, initial_indent=" " * 6,
                                        subsequent_indent=" " * 6))
         return "\n".join(lines)
@@ -167,57 +234,97 @@ class Method:
 _METHODS: dict[str, Method] = {}
 
 
-def documented_options(run) -> dict[str, str]:
-    """name → meaning from the ``Options:`` section of run's docstring: entries ``name: text``
-    indented under it, continuation lines indented deeper."""
+def documented_options(run: Callable[..., Any]) -> dict[str, tuple[str, str]]:
+    """name → (type, meaning) from the numpydoc ``Options`` section of run's docstring: entries
+    ``name : type`` with their meaning indented below."""
     doc = inspect.getdoc(run) or ""
-    match = re.search(r"^Options:\n((?:[ \t]+.*\n?|\n)*)", doc, flags=re.M)
-    out: dict[str, str] = {}
+    match = re.search(r"^Options\n-+\n((?:[^\n]*\n?)*?)(?=^\S[^\n]*\n-+\n|\Z)", doc, flags=re.M)
+    out: dict[str, tuple[str, str]] = {}
     if match is None:
         return out
     current = None
     for line in match.group(1).splitlines():
-        entry = re.match(r"^ {4}(\w+): (.*)$", line)
+        entry = re.match(r"^(\w+) : (.*)$", line)
         if entry:
             current = entry.group(1)
-            out[current] = entry.group(2).strip()
+            out[current] = (entry.group(2).strip(), "")
         elif line.strip() and current is not None:
-            out[current] += " " + line.strip()
+            kind, meaning = out[current]
+            out[current] = (kind, f"{meaning} {line.strip()}".strip())
     return out
 
 
-def read_options(name: str, run) -> tuple[Option, ...]:
-    """The options of run (its keyword arguments after COMMON) with their documented meaning;
-    a TypeError when the signature and the docstring disagree (a method must say what each of
-    its options does)."""
+def read_options(name: str, run: Callable[..., Any]) -> tuple[Option, ...]:
+    """The options of run (its keyword arguments after COMMON) with their documented type and
+    meaning; a TypeError when the signature and the docstring disagree (a method must say what
+    each of its options does)."""
     params = [p for p in inspect.signature(run).parameters.values()
               if p.kind is p.KEYWORD_ONLY and p.name not in COMMON]
-    meaning = documented_options(run)
+    documented = documented_options(run)
     names = [p.name for p in params]
-    if set(names) != set(meaning):
+    if set(names) != set(documented):
         raise TypeError(f"method {name!r}: the options of run ({', '.join(names) or 'none'}) and "
-                        f"the Options: section of its docstring ({', '.join(meaning) or 'none'}) "
-                        "must name the same options")
-    return tuple(Option(p.name, p.default, meaning[p.name]) for p in params)
+                        "the Options section of its docstring "
+                        f"({', '.join(documented) or 'none'}) must name the same options")
+    return tuple(Option(p.name, p.default, *documented[p.name]) for p in params)
 
 
-def register(name: str, *, check, domain: str, cost: str, accuracy: str, uses_start: bool = True,
-             coarse_tol: float | None = None, quadratic: bool = False, package: str | None = None):
-    """Decorator registering ``run`` as method ``name`` (``package``: the module its back-end
-    needs, when that may be missing)."""
-    def wrap(run):
+def register(name: str, *, check: Callable[[Any], None], domain: str, cost: str, accuracy: str,
+             uses_start: bool = True, coarse_tol: float | None = None, quadratic: bool = False,
+             package: str | None = None, auto: tuple[AutoRule, ...] = (),
+             starts: StartProvider | None = None, time_limit: bool = False,
+             complementarity: bool = True) -> Callable[[Callable[..., Raw]], Callable[..., Raw]]:
+    """Decorator registering ``run`` as method ``name`` with its traits (the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        The method's name (``solve(problem, method=name)``).
+    check : callable
+        ``check(problem)`` raises InputError saying why the method cannot take the problem
+        (or BackendUnavailable), before any back-end is called.
+    domain, cost, accuracy : str
+        What the method accepts, what it costs and how accurate it is, in words (the README's
+        table and ``meicp methods``).
+    uses_start, coarse_tol, quadratic, package, auto, starts, time_limit, complementarity
+        The traits of :class:`Method`.
+
+    Returns
+    -------
+    callable
+        The decorator; it returns ``run`` unchanged.
+    """
+    def wrap(run: Callable[..., Raw]) -> Callable[..., Raw]:
         _METHODS[name] = Method(name, run, check, domain, cost, accuracy, uses_start, coarse_tol,
-                                quadratic, read_options(name, run), package)
+                                quadratic, read_options(name, run), package, tuple(auto), starts,
+                                time_limit, complementarity)
         return run
     return wrap
+
+
+def unregister(name: str) -> None:
+    """Remove method ``name`` from the registry (a stand-in registered by a test)."""
+    _METHODS.pop(name, None)
+
+
+@contextmanager
+def registered(name: str, run: Callable[..., Raw], **traits: Any) -> Iterator[Method]:
+    """Method ``name`` registered for the block only (``traits`` as for :func:`register`)."""
+    if name in _METHODS:
+        raise ValueError(f"method {name!r} is registered already")
+    register(name, **traits)(run)
+    try:
+        yield _METHODS[name]
+    finally:
+        unregister(name)
 
 
 def get(name: str) -> Method:
     """The registered method ``name``: InputError listing the others when there is none,
     BackendUnavailable naming what to install when its package is missing."""
     if name not in _METHODS:
-        raise InputError(f"unknown method {name!r}: choose one of {', '.join(all_methods())} or "
-                         "'auto'.")
+        raise InputError(f"unknown method {name!r}: choose one of {', '.join(all_methods())} "
+                         "or 'auto'.")
     method = _METHODS[name]
     if method.package is not None:
         require(method.package, f"method {name!r}")
@@ -226,5 +333,20 @@ def get(name: str) -> Method:
 
 def all_methods() -> dict[str, Method]:
     """Every registered method whose package is installed, by name, in registration order
-    (meicp.solve imports them all)."""
+    (meicp._formulations imports them all)."""
     return {name: m for name, m in _METHODS.items() if m.available}
+
+
+def choose(problem: MEiCP, quadratic: bool = False) -> tuple[str, str]:
+    """The method ``auto`` picks for ``problem`` (the linear form; ``quadratic``: it is the
+    linearization of a QuadraticMEiCP), and why: the first rule, by priority, of the available
+    methods whose predicate gives a reason."""
+    rules = sorted(((rule.priority, k, m.name, rule) for k, m in enumerate(all_methods().values())
+                    for rule in m.auto), key=lambda r: r[:2])
+    for _, _, name, rule in rules:
+        why = rule.when(problem, quadratic)
+        if why:
+            return name, why
+    raise InputError("no registered method takes this problem (n = "
+                     f"{problem.n}, |C| = {problem.comp_idx.size}, symmetric = "
+                     f"{problem.is_symmetric}): `meicp methods` says what each accepts.")

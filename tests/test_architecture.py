@@ -130,7 +130,7 @@ def test_a_long_module_says_why(name):
 
 def test_the_checks_see_what_they_check():
     edges = graph()
-    assert "meicp._formulations.spg" in edges["meicp._formulations"]       # the registering imports
+    assert "meicp.registry" in edges["meicp._formulations.spg"]       # a method registers itself
     assert "meicp._linalg" in edges["meicp._problem"]
     assert len(MODULES) > 50 and floor("meicp.bench.suites.peer") == 9
 

@@ -1,6 +1,7 @@
 """The stability verdict (meicp._verdict, Scene.stability): stable and unstable only by proof,
 checked against exact enumeration; undecided where the proofs do not close; the proof flags of
 critical_shortening; the verdict column of a sweep row and the undecided marker of the plot."""
+import dataclasses
 import math
 
 import numpy as np
@@ -99,8 +100,8 @@ def test_quadratic_stability_by_the_viscous_pencil():
 
 def test_caller_candidates_are_judged_not_trusted():
     problem = meicp.MEiCP(-np.array([[1.0, 2.0], [2.0, 1.0]]), np.eye(2))
-    fake = meicp.solve(problem)
-    fake.lam, fake.success = 0.5, True          # a claimed growth mode that is no solution
+    # a claimed growth mode that is no solution
+    fake = dataclasses.replace(meicp.solve(problem), lam=0.5, success=True)
     v = stability(problem, found=[fake])
     assert v.stable and v.lam == pytest.approx(-1.0)
 

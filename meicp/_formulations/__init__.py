@@ -1,6 +1,11 @@
-"""One module per formulation, each registering its method with ``solve`` (meicp.registry).
+"""One module (or package) per formulation, each registering its method (meicp.registry).
 
-Importing this package registers all of them, in this order (the order of ``meicp.methods()``
-and of the README's table); a new formulation is one module here and one line below.
+Importing this package imports every module in it, in the order of their names, and so
+registers every method in that order (the order of ``meicp.methods()`` and of the README's
+table): a new formulation is one new module here and nothing else in the package.
 """
-from . import eig, enumerate, nlp, qp, qp_cvxpy, spg  # noqa: F401
+import importlib
+import pkgutil
+
+for _module in sorted(m.name for m in pkgutil.iter_modules(__path__)):
+    importlib.import_module(f"{__name__}.{_module}")

@@ -16,29 +16,41 @@ import scipy.linalg as sla
 from .._errors import InputError
 from .._linalg import dense, real_eigenvalues
 from .._problem import MEiCP, normalise, residual_formula
-from ..registry import Raw, register
+from ..registry import AutoRule, Raw, register
 
 MAX_C = 16
 MAX_N = 1500
 #: refuse when 2^|C| dense face eigensolves would cost more than this many flops (~10 s here)
 MAX_FLOPS = 1e10
+#: `auto` sends problems up to these sizes here (exact, and at this size as fast as any method)
+AUTO_MAX_C, AUTO_MAX_N = 10, 60
+
+
+def _small(problem: MEiCP, quadratic: bool) -> str | None:
+    nc = problem.comp_idx.size
+    if nc <= AUTO_MAX_C and problem.n <= AUTO_MAX_N:
+        return f"small (n = {problem.n}, |C| = {nc}): exact enumeration of the 2^{nc} faces"
+    return None
+
+
+def _last_resort(problem: MEiCP, quadratic: bool) -> str | None:
+    if problem.comp_idx.size <= MAX_C:
+        return "no other registered method takes this problem: exact enumeration"
+    return None
 
 
 def _check(problem: MEiCP, max_flops: float = MAX_FLOPS) -> None:
     nc = problem.comp_idx.size
     if nc > MAX_C:
-        raise InputError(f"enumerate visits 2^|C| faces and |C| = {nc} > {MAX_C}: "
-                         "use 'spg' (symmetric) or 'ipopt' (any problem).")
+        raise InputError(f"enumerate visits 2^|C| faces and |C| = {nc} > {MAX_C}")
     if problem.n > MAX_N:
         raise InputError(f"enumerate solves dense face eigenproblems and n = {problem.n} > "
-                         f"{MAX_N}: "
-                         "use 'spg' or 'ipopt'.")
+                         f"{MAX_N}")
     flops = 2.0 ** nc * 10.0 * problem.n ** 3
     if flops > max_flops:
         raise InputError(f"enumerate would solve 2^{nc} dense face eigenproblems of up to "
-                         f"{problem.n} "
-                         f"unknowns (about {flops:.0e} flops, over the {max_flops:.0e} budget): "
-                         "use 'spg' or 'ipopt'.")
+                         f"{problem.n} unknowns (about {flops:.0e} flops, over the "
+                         f"{max_flops:.0e} budget)")
 
 
 def all_solutions(problem: MEiCP, accept: float = 1e-9, max_flops: float = MAX_FLOPS):
@@ -109,7 +121,9 @@ def _unique(pairs):
 @register("enumerate", check=_check,
           domain="any A, B (symmetric: eigh; else eig, real λ); |C| <= 16",
           cost="2^|C| dense face eigensolves, O(2^|C|·n³)",
-          accuracy="exact to round-off (residual ~1e-16)", uses_start=False)
+          accuracy="exact to round-off (residual ~1e-16)", uses_start=False,
+          # small problems first (before any iterative method); the last resort otherwise
+          auto=(AutoRule(20, _small), AutoRule(70, _last_resort)))
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False):
     sols = all_solutions(problem)
     if not sols:

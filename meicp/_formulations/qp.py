@@ -372,9 +372,8 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
           cost="one eigensolve (the shift), then per iteration one convex QP: Clarabel interior "
                "point, ~15 sparse LDLᵀ factorisations of an (n + |C|) KKT matrix",
           accuracy="monotone, linear convergence to 1e-4 (QPs accurate to ~1e-10), then face "
-                   "polish "
-                   "to ~1e-16",
-          coarse_tol=COARSE_TOL)
+                   "polish to ~1e-16",
+          coarse_tol=COARSE_TOL, time_limit=True)
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
         margin: float = MARGIN, theta: float = THETA, line_search: bool = True,
         record: bool = False,
@@ -382,16 +381,22 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
     """Shifted inverse iteration on the cone, each step a QP solved by Clarabel
     (formulations/qp.md).
 
-    Options:
-        margin: the shift's floor above λ_max, relative to |λ_max| + ‖A‖₁/‖B‖₁ (raised 100-fold,
-            up to 1e-2, when a QP fails).
-        theta: the shift's margin in proportion to λ_max − λ_k (σ_k = λ_max + θ(λ_max − λ_k)).
-        line_search: the exact line search on the Rayleigh quotient along x⁺ − x_k.
-        record: keep every iterate in extras["iterates"].
-        reuse_solver: update one Clarabel solver object per step (False builds a new one each
-            step: what reuse saves, for the benchmark).
-        linear_solver: Clarabel's direct_solve_method (default "qdldl" for sparse, "faer" for
-            dense problems).
+    Options
+    -------
+    margin : float
+        The shift's floor above λ_max, relative to |λ_max| + ‖A‖₁/‖B‖₁ (raised 100-fold, up to 1e-2,
+        when a QP fails).
+    theta : float
+        The shift's margin in proportion to λ_max − λ_k (σ_k = λ_max + θ(λ_max − λ_k)).
+    line_search : bool
+        The exact line search on the Rayleigh quotient along x⁺ − x_k.
+    record : bool
+        Keep every iterate in extras["iterates"].
+    reuse_solver : bool
+        Update one Clarabel solver object per step (False builds a new one each step: what reuse
+        saves, for the benchmark).
+    linear_solver : str or None
+        Clarabel's direct_solve_method (default "qdldl" for sparse, "faer" for dense problems).
     """
     _check(problem)
     import_clarabel(**CLARABEL_NEEDED)

@@ -121,17 +121,22 @@ class CvxpyStep(QPStep):
           cost="as 'clarabel' (same iterates) plus CVXPY's modelling overhead: one DPP compile, "
                "then per QP a parameter substitution",
           accuracy="as 'clarabel' (the same iterates): 1e-4, then face polish to ~1e-16",
-          coarse_tol=COARSE_TOL, package="cvxpy")
+          coarse_tol=COARSE_TOL, package="cvxpy", time_limit=True)
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
         margin: float = MARGIN, theta: float = THETA, line_search: bool = True,
         record: bool = False) -> Raw:
     """The iteration of 'clarabel' with each QP a CVXPY model (formulations/qp_cvxpy.md).
 
-    Options:
-        margin: as for 'clarabel': the shift's floor above λ_max.
-        theta: as for 'clarabel': the shift's margin in proportion to λ_max − λ_k.
-        line_search: as for 'clarabel': the exact line search on the Rayleigh quotient.
-        record: keep every iterate in extras["iterates"].
+    Options
+    -------
+    margin : float
+        As for 'clarabel': the shift's floor above λ_max.
+    theta : float
+        As for 'clarabel': the shift's margin in proportion to λ_max − λ_k.
+    line_search : bool
+        As for 'clarabel': the exact line search on the Rayleigh quotient.
+    record : bool
+        Keep every iterate in extras["iterates"].
     """
     _check(problem)
     _import_cvxpy()

@@ -21,7 +21,8 @@ from .._deadline import Deadline
 from .._errors import InputError
 from .._linalg import largest_eigpair
 from .._problem import MEiCP, residual_formula
-from ..registry import Raw, register
+from .._start_set import eigenvector_starts
+from ..registry import AutoRule, Raw, register
 
 log = logging.getLogger(__name__)   # verbose iterations at INFO (meicp -v shows them)
 
@@ -36,6 +37,12 @@ STATUS_MAP = {"converged": "converged", "iteration limit": "max_iter", "time lim
 
 def _check(problem: MEiCP) -> None:
     problem.require_symmetric_spd("spg")
+
+
+def _symmetric_spd(problem: MEiCP, quadratic: bool) -> str | None:
+    if problem.is_symmetric and problem.B_is_spd:
+        return "symmetric A, B positive definite: spectral projected gradient + face polish"
+    return None
 
 
 def initial_point(problem: MEiCP, x0=None, start: str = "eig", deadline: Deadline | None = None):
@@ -74,22 +81,29 @@ def _best_step(lam, a1, a2, b1, b2, R):
           domain="symmetric A, symmetric positive definite B, any free set",
           cost="2 sparse mat-vecs + O(n) per iteration; the default start costs one eigensolve",
           accuracy="linear convergence to ~1e-6, then face polish to ~1e-15",
-          coarse_tol=1e-6)
+          coarse_tol=1e-6, time_limit=True, starts=eigenvector_starts,
+          auto=(AutoRule(50, _symmetric_spd),))
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
         start: str = "eig", memory: int = 10, gamma: float = 1e-4, refresh: int = 50,
         equilibrate: bool = True):
     """Spectral projected gradient ascent of the Rayleigh quotient on the cone
     (formulations/spg.md).
 
-    Options:
-        start: the start without x0: "eig" (the projected top eigenvector of (A, B), one
-            eigensolve) or "ones" (x_C = 1, x_F = 0).
-        memory: the nonmonotone line search compares with the smallest of the last ``memory``
-            values of λ (Grippo–Lampariello–Lucidi).
-        gamma: the sufficient-increase factor of that line search.
-        refresh: recompute Ax and Bx from x every ``refresh`` iterations (the updates drift).
-        equilibrate: balance the diagonals of A and B (a symmetric diagonal scaling, mapped
-            back) when they spread over more than a decade.
+    Options
+    -------
+    start : {"eig", "ones"}
+        The start without x0: "eig" (the projected top eigenvector of (A, B), one eigensolve) or
+        "ones" (x_C = 1, x_F = 0).
+    memory : int
+        The nonmonotone line search compares with the smallest of the last ``memory`` values of λ
+        (Grippo–Lampariello–Lucidi).
+    gamma : float
+        The sufficient-increase factor of that line search.
+    refresh : int
+        Recompute Ax and Bx from x every ``refresh`` iterations (the updates drift).
+    equilibrate : bool
+        Balance the diagonals of A and B (a symmetric diagonal scaling, mapped back) when they
+        spread over more than a decade.
     """
     if start not in STARTS:
         raise InputError(f"spg start must be one of {STARTS}, got {start!r}.")

@@ -31,7 +31,8 @@ from ..._deadline import Deadline
 from ..._errors import InputError
 from ..._problem import QuadraticMEiCP
 from ..._solution import Stats
-from ...registry import Candidate, Raw, register
+from ..._start_set import reduction_first
+from ...registry import AutoRule, Candidate, Raw, register
 from .predictor import lift_viscous, predictor_problem
 from .scaling import import_casadi, scaled, sorted_csc  # noqa: F401  (sorted_csc: nlp.sorted_csc)
 
@@ -41,11 +42,10 @@ from .start import starting_point
 
 FORMS = ("auto", "rayleigh", "gap", "fb")
 #: |λ'| <= LAM_FAR in the gap and fb forms (λ' = λ/s, about |λ|·‖B‖₁/‖A‖₁). Beyond it the
-#: residual of formulations/conventions.md §2, divided by ‖A‖₁ + |λ|‖B‖₁, tolerates violations of
-#1e-4·‖A‖₁ at
-#: tol 1e-10, and the 2n linearization of a quadratic problem has near-solutions "at infinity"
-#: that pass it: unbounded, IPOPT drifted to one at λ = 2.9e8 (seed-16, visco-elastic,
-#: shortening 0.1). A run ending on this bound returns no pair.
+#: residual of formulations/conventions.md §2, divided by ‖A‖₁ + |λ|‖B‖₁, tolerates violations
+#: of 1e-4·‖A‖₁ at tol 1e-10, and the 2n linearization of a quadratic problem has
+#: near-solutions "at infinity" that pass it: unbounded, IPOPT drifted to one at λ = 2.9e8
+#: (seed-16, visco-elastic, shortening 0.1). A run ending on this bound returns no pair.
 LAM_FAR = 1e6
 DEFAULT_MAXITER = 1000
 
@@ -54,6 +54,14 @@ DEFAULT_MAXITER = 1000
 def _check(problem) -> None:
     """Every MEiCP and QuadraticMEiCP is accepted; only a missing CasADi stops the method."""
     import_casadi()
+
+
+def _quadratic(problem, quadratic: bool) -> str | None:
+    return "a quadratic problem: the NLP formulation takes it directly" if quadratic else None
+
+
+def _any(problem, quadratic: bool) -> str | None:
+    return "nonsymmetric or B not positive definite: the NLP formulation"
 
 
 def _symmetric_spd(problem) -> bool:
@@ -101,21 +109,26 @@ def _options(problem, form, lam_min, lam_max, predictor):
           cost="IPOPT: one sparse (MUMPS) KKT factorisation per iteration, typically 10–60 "
                "iterations; the CasADi build (once per sparsity pattern) is cached",
           accuracy="IPOPT to ~1e-8, then face polish to ~1e-15", coarse_tol=1e-8, quadratic=True,
-          package="casadi")
+          package="casadi", time_limit=True, starts=reduction_first,
+          # a quadratic problem before every other iterative method; any other one last
+          auto=(AutoRule(30, _quadratic), AutoRule(60, _any)))
 def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
         form: str = "auto", lam_min=None, lam_max=None, predictor: bool = True):
     """Find (λ, x) as a nonlinear program with IPOPT (formulations/nlp.md).
 
-    Options:
-        form: "auto", "rayleigh", "gap" or "fb" (formulations/nlp.md); "auto" takes rayleigh for
-            a linear problem with symmetric A and positive definite B (and no λ bounds), gap
-            otherwise.
-        lam_min: a lower bound on λ (e.g. 0.0 for growing modes only; not with rayleigh).
-        lam_max: an upper bound on λ (not with rayleigh).
-        predictor: without x0, start a nonsymmetric or quadratic problem from the solution of a
-            symmetric relative (its symmetric part, its symmetric 2n reduction or its viscous
-            relative); the viscous relative's mode, lifted, is also handed to solve as a
-            candidate.
+    Options
+    -------
+    form : {"auto", "rayleigh", "gap", "fb"}
+        "auto", "rayleigh", "gap" or "fb" (formulations/nlp.md); "auto" takes rayleigh for a linear
+        problem with symmetric A and positive definite B (and no λ bounds), gap otherwise.
+    lam_min : float or None
+        A lower bound on λ (e.g. 0.0 for growing modes only; not with rayleigh).
+    lam_max : float or None
+        An upper bound on λ (not with rayleigh).
+    predictor : bool
+        Without x0, start a nonsymmetric or quadratic problem from the solution of a symmetric
+        relative (its symmetric part, its symmetric 2n reduction or its viscous relative); the
+        viscous relative's mode, lifted, is also handed to solve as a candidate.
     """
     form, lam_bounds = _options(problem, form, lam_min, lam_max, predictor)
     ca = import_casadi()
