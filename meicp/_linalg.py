@@ -20,9 +20,10 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from . import factorize as backends
 from ._amg import lowest_eigpair
 from ._errors import SolverError
-from .factorize import SingularMatrix, choose, factorize
+from .factorize import SingularMatrix, factorize
 
 #: Pencils up to this size are solved densely (LAPACK); larger sparse ones by shift-invert.
 DENSE_MAX = 800
@@ -267,7 +268,8 @@ class FaceEigensolver:
             except SingularMatrix:
                 if self.factor.kind == "symmetric":
                     raise
-        kind = "spd" if self.factor is None and choose(self.n) == "pardiso" else "symmetric"
+        proves = backends.get(backends.choose(self.n)).proves_definiteness
+        kind = "spd" if self.factor is None and proves else "symmetric"
         try:
             self.factor = factorize(N, kind)
         except SingularMatrix:         # not positive definite: σ is inside the spectrum

@@ -14,7 +14,7 @@ LIMIT = 400
 FLOORS = {
     "meicp._errors": 0, "meicp._text": 0, "meicp._solution": 0, "meicp._rows": 0,
     "meicp._deadline": 0,
-    "meicp._linalg": 1, "meicp._inputs": 1, "meicp.factorize": 1, "meicp._mkl_pardiso": 1,
+    "meicp._linalg": 1, "meicp._inputs": 1, "meicp.factorize": 1,
     "meicp._amg": 1,
     "meicp._proofs": 1,
     "meicp._problem": 2, "meicp._clarabel_qp": 2,

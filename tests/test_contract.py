@@ -144,7 +144,8 @@ def test_methods_options_command_prints_them(capsys):
     from meicp._cli import main
     assert main(["methods", "--options", "ipopt"]) == 0
     out = capsys.readouterr().out
-    assert "ipopt options:" in out and "lam_min : float or None (default None)" in out and "predictor" in out
+    assert "ipopt options:" in out and "predictor" in out
+    assert "lam_min : float or None (default None)" in out
     assert main(["methods", "--options", "nope"]) == 2
     assert "unknown method 'nope'" in capsys.readouterr().err
 

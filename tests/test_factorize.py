@@ -16,13 +16,14 @@ import scipy.sparse as sp
 import meicp
 from meicp import _amg as amg
 from meicp import _linalg as linalg
-from meicp import _mkl_pardiso as mkl_pardiso
 from meicp import factorize as fz
 from meicp import scenes
 from meicp.assembly import bonds, lattice, stiffness_matrix
+from meicp.factorize._backends.pardiso import PARDISO_MIN, PardisoFactor
 
 PARDISO = pytest.param("pardiso", marks=pytest.mark.skipif(
-    not mkl_pardiso.available(), reason="MKL PARDISO (the optional `fast` extra) is not installed"))
+    not PardisoFactor.available(),
+    reason="MKL PARDISO (the optional `fast` extra) is not installed"))
 BACKENDS = ["superlu", PARDISO]
 
 
@@ -110,7 +111,7 @@ def test_a_diagonal_with_unstored_zeros(backend, rng):
 
 
 def test_pardiso_spd_mode_refuses_an_indefinite_matrix(rng):
-    if not mkl_pardiso.available():
+    if not PardisoFactor.available():
         pytest.skip("MKL PARDISO (the optional `fast` extra) is not installed")
     S = random_symmetric_sparse(100, rng, shift=0.0)
     with pytest.raises(fz.SingularMatrix, match="not positive definite"):
@@ -121,11 +122,11 @@ def test_superlu_is_forced_by_the_environment_and_the_fallback_says_so_once(monk
     monkeypatch.setenv(fz.ENV, "superlu")
     assert fz.choose(10 ** 6) == "superlu"
     monkeypatch.delenv(fz.ENV)
-    assert fz.choose(fz.PARDISO_MIN - 1) == "superlu"               # small: SuperLU regardless
-    monkeypatch.setattr(mkl_pardiso, "available", lambda: False)
-    monkeypatch.setattr(fz, "_said_fallback", False)
+    assert fz.choose(PARDISO_MIN - 1) == "superlu"               # small: SuperLU regardless
+    monkeypatch.setattr(PardisoFactor, "available", classmethod(lambda cls: False))
+    monkeypatch.setattr(fz._core, "_said_missing", set())
     with caplog.at_level(logging.WARNING, logger="meicp"):
-        assert fz.choose(fz.PARDISO_MIN) == "superlu"
+        assert fz.choose(PARDISO_MIN) == "superlu"
         assert fz.choose(10 ** 6) == "superlu"
     notes = [r for r in caplog.records if "PARDISO is not installed" in r.message]
     assert len(notes) == 1 and "meicp[fast]" in notes[0].message

@@ -26,7 +26,7 @@ from ..registry import AutoRule, Raw, register
 
 log = logging.getLogger(__name__)   # verbose iterations at INFO (meicp -v shows them)
 
-STARTS = ("eig", "ones")
+STARTS = ("eigenvector", "ones")
 #: relative residual of the start eigenpair when AMG + LOBPCG computes it (large pencils with a
 #: near-null space): at 10⁵ and 10⁶ unknowns of the lattice, starts at 1e-5, 1e-6 and 1e-8 led to
 #: the same solution with the same spg iterations (±4 %); 1e-6 was the fastest overall
@@ -45,13 +45,14 @@ def _symmetric_spd(problem: MEiCP, quadratic: bool) -> str | None:
     return None
 
 
-def initial_point(problem: MEiCP, x0=None, start: str = "eig", deadline: Deadline | None = None):
+def initial_point(problem: MEiCP, x0=None, start: str = "eigenvector",
+                  deadline: Deadline | None = None):
     """The start on the cone: x0 projected, else the projected top eigenvector of (A, B)
-    ("eig", the better of ±v; by AMG + LOBPCG for large pencils with a near-null space) or
+    ("eigenvector", the better of ±v; by AMG + LOBPCG for large pencils with a near-null space) or
     x_C = 1, x_F = 0 ("ones"). The eigensolve starts only when it fits in ``deadline``
     (meicp._deadline.OutOfTime otherwise)."""
     x, how = problem.start_on_cone(x0, None)
-    if x is None and start == "eig":   # the eigensolve only when x0 gives no start
+    if x is None and start == "eigenvector":   # the eigensolve only when x0 gives no start
         clock = Deadline.of(deadline)
         nnz = getattr(problem.A, "nnz", None)
         clock.require("eigensolve", problem.n, nnz, "start eigensolve")
@@ -84,16 +85,16 @@ def _best_step(lam, a1, a2, b1, b2, R):
           coarse_tol=1e-6, time_limit=True, starts=eigenvector_starts,
           auto=(AutoRule(50, _symmetric_spd),))
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False,
-        start: str = "eig", memory: int = 10, gamma: float = 1e-4, refresh: int = 50,
+        start: str = "eigenvector", memory: int = 10, gamma: float = 1e-4, refresh: int = 50,
         equilibrate: bool = True):
     """Spectral projected gradient ascent of the Rayleigh quotient on the cone
     (formulations/spg.md).
 
     Options
     -------
-    start : {"eig", "ones"}
-        The start without x0: "eig" (the projected top eigenvector of (A, B), one eigensolve) or
-        "ones" (x_C = 1, x_F = 0).
+    start : {"eigenvector", "ones"}
+        The start without x0: "eigenvector" (the projected top eigenvector of (A, B), one
+        eigensolve) or "ones" (x_C = 1, x_F = 0).
     memory : int
         The nonmonotone line search compares with the smallest of the last ``memory`` values of λ
         (Grippo–Lampariello–Lucidi).

@@ -37,6 +37,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .. import registry
 from .._errors import InputError
 from .._solve import methods as registered_methods
 from . import results
@@ -70,7 +71,8 @@ def run(methods=None, suites=tuple(SUITES), quick=False, out="meicp-bench",
     Each row is appended to results.csv as it finishes. On Ctrl-C or an error the JSON, npz,
     tables and plots are written from the finished rows and :class:`Interrupted` is raised."""
     out = results.prepare(out, overwrite)
-    methods = [m for m in (methods or registered_methods()) if m != "eig"]
+    # the methods that take complementarity dofs (the eigensolver fast path is a baseline here)
+    methods = [m for m in (methods or registered_methods()) if registry.get(m).complementarity]
     if toolbox_start:
         methods += [m + FROM_STORED_START for m in methods]
     repeats = (1 if quick else 3) if repeats is None else repeats

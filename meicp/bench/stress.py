@@ -20,7 +20,7 @@ import argparse
 
 import numpy as np
 
-from .. import scenes
+from .. import registry, scenes
 from .._errors import InputError, MEiCPError
 from .._problem import MEiCP
 from .._solve import methods as all_methods
@@ -165,7 +165,7 @@ def main(argv=None):
     ap.add_argument("--long", action="store_true",
                     help="one row per case, level and method, with messages")
     args = ap.parse_args(argv)
-    ms = args.methods or [m for m in all_methods() if m != "eig"]
+    ms = args.methods or [m for m in all_methods() if registry.get(m).complementarity]
     rows = run(ms, args.cases, seeds=(0,) if args.quick else (0, 1, 2), quick=args.quick)
     if args.long:
         print(table(rows, ["case", "level", "n", "method", "valid", "median_residual", "message"]))

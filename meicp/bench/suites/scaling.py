@@ -29,9 +29,9 @@ import scipy.sparse as sp
 from ... import _amg as amg
 from ... import scenes
 from ..._linalg import largest_eigpair
-from ..._mkl_pardiso import available as pardiso_available
 from ..._problem import residual_formula
 from ..._text import table as md_table
+from ...factorize import available as available_backends
 from ...factorize import forced
 from .. import Instance, timed
 from ..measure import Row, nnz, run_method
@@ -110,7 +110,7 @@ def rows(methods, quick: bool, progress: bool = True, max_n: int | None = None,
     from tqdm import tqdm
     budget = (10.0 if quick else 300.0) if budget is None else budget
     memory_budget = max_memory_gb * 1e9
-    floors = [f for f in FLOORS if f != "eigsh (PARDISO)" or pardiso_available()]
+    floors = [f for f in FLOORS if f != "eigsh (PARDISO)" or "pardiso" in available_backends()]
     active = {m: True for m in [*floors, *methods]}
     sides = sizes(quick, max_n)
     for k, (nx, ny) in enumerate(tqdm(sides, desc="scaling", disable=not progress)):

@@ -2,8 +2,10 @@
 
 MKL comes from the ``mkl`` wheel (``pip install "meicp[fast]"``, x86_64: about 1 GB on disk),
 which puts ``libmkl_rt`` under ``sys.prefix/lib``; ``MEICP_MKL_RT`` may name the library instead.
-The library is loaded when this module is imported, so that a ``threadpool_limits`` block
-entered afterwards (``meicp.solve`` runs on one BLAS thread) caps MKL's threads too.
+The library is loaded when first asked for (:func:`available`, which meicp.factorize asks only
+for a problem large enough to use PARDISO), so that ``import meicp`` does not load it; it then
+takes the thread count the process's other BLAS has at that moment (``meicp.solve`` runs on one
+BLAS thread), and later ``threadpool_limits`` blocks cap it like any BLAS.
 
 Why a binding of our own rather than pypardiso, which wraps the same routine: its public
 interface is factorise-and-solve for one matrix (it hashes the whole matrix and copies its index
@@ -26,7 +28,7 @@ import weakref
 import numpy as np
 import scipy.sparse as sp
 
-from ._errors import BackendUnavailable, InputError, SolverError
+from ..._errors import BackendUnavailable, InputError, SolverError
 
 #: PARDISO's matrix types used here
 SPD, SYMMETRIC_INDEFINITE = 2, -2
@@ -76,11 +78,33 @@ def _load():
     return None, None
 
 
-_PARDISO, LIBRARY = _load()
+_LOADED: list = []          # [(pardiso function or None, path or None)] once loaded
+
+
+def _library():
+    """(the pardiso function, the library's path), loaded on first use; (None, None) without MKL."""
+    if not _LOADED:
+        fn, path = _load()
+        _LOADED.append((fn, path))
+        if fn is not None:
+            _threads_as_the_other_blas()
+    return _LOADED[0]
+
+
+def _threads_as_the_other_blas() -> None:
+    """MKL loaded inside a threadpool_limits block is not capped by it: give it the thread
+    count of the BLAS the block did cap (OpenBLAS here)."""
+    from threadpoolctl import ThreadpoolController
+    controller = ThreadpoolController()
+    others = [lib.num_threads for lib in controller.lib_controllers
+              if lib.user_api == "blas" and lib.internal_api != "mkl"]
+    if others:
+        controller.select(internal_api="mkl").limit(limits=min(others))
 
 
 def available() -> bool:
-    return _PARDISO is not None
+    """Whether MKL PARDISO can be loaded (loading it the first time)."""
+    return _library()[0] is not None
 
 
 def _call(pt, mtype, phase, n, data, indptr, indices, iparm, b=None, x=None):
@@ -88,12 +112,13 @@ def _call(pt, mtype, phase, n, data, indptr, indices, iparm, b=None, x=None):
     one = ctypes.c_int32(1)
     nrhs = ctypes.c_int32(1 if b is None or b.ndim == 1 else b.shape[1])
     dummy = np.zeros(1)
-    _PARDISO(pt.ctypes.data, ctypes.byref(one), ctypes.byref(one),
-             ctypes.byref(ctypes.c_int32(mtype)),
-             ctypes.byref(ctypes.c_int32(phase)), ctypes.byref(ctypes.c_int32(n)), data.ctypes.data,
-             indptr.ctypes.data, indices.ctypes.data, None, ctypes.byref(nrhs), iparm.ctypes.data,
-             ctypes.byref(ctypes.c_int32(0)), (dummy if b is None else b).ctypes.data,
-             (dummy if x is None else x).ctypes.data, ctypes.byref(err))
+    pardiso = _library()[0]
+    pardiso(pt.ctypes.data, ctypes.byref(one), ctypes.byref(one),
+            ctypes.byref(ctypes.c_int32(mtype)), ctypes.byref(ctypes.c_int32(phase)),
+            ctypes.byref(ctypes.c_int32(n)), data.ctypes.data, indptr.ctypes.data,
+            indices.ctypes.data, None, ctypes.byref(nrhs), iparm.ctypes.data,
+            ctypes.byref(ctypes.c_int32(0)), (dummy if b is None else b).ctypes.data,
+            (dummy if x is None else x).ctypes.data, ctypes.byref(err))
     if err.value != 0:
         raise PardisoError(err.value, phase)
 
@@ -123,7 +148,7 @@ class Handle:
     pattern, reusing the analysis (the fill-reducing ordering, most of the cost at 10⁶ unknowns)."""
 
     def __init__(self, U: sp.csr_matrix, mtype: int):
-        if _PARDISO is None:
+        if not available():
             raise BackendUnavailable("MKL PARDISO is not installed: pip install 'meicp[fast]'")
         self.n = U.shape[0]
         self.mtype = int(mtype)

@@ -1,0 +1,93 @@
+"""MKL PARDISO (the `fast` extra): Cholesky (kind "spd") or Bunch–Kaufman LDLᵀ with the inertia
+("symmetric"), METIS ordering. Its analysis (the ordering) is kept, so a refactorisation on the
+same pattern skips it. It is chosen from PARDISO_MIN unknowns, where it beats SuperLU
+(docs/sparse.md has the measurements). MKL itself is loaded only when a problem of that size
+first asks whether PARDISO is there (meicp.factorize._backends._mkl).
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._core import Factor, SingularMatrix, register_backend
+from . import _mkl
+
+#: from this many unknowns PARDISO, when installed, is chosen over SuperLU (docs/sparse.md)
+PARDISO_MIN = 5_000
+
+
+@register_backend
+class PardisoFactor(Factor):
+    name = "pardiso"
+    title = "MKL PARDISO"
+    min_n = PARDISO_MIN
+    proves_definiteness = True
+    missing = ("pip install 'meicp[fast]' (Linux or Windows on x86_64) for the fast back-end: "
+               "2-5x faster than SciPy's SuperLU from 10^5 unknowns, with half its memory")
+
+    @classmethod
+    def available(cls) -> bool:
+        return _mkl.available()
+
+    def __init__(self, M: Any, kind: str = "symmetric") -> None:
+        M = sp.csr_matrix(M)
+        M.sort_indices()
+        self.n, self.kind = M.shape[0], kind
+        self._keep_pattern(M)
+        # the upper triangle, and where its entries come from in M's data (for refactorisations)
+        U, self._upper = _upper_triangle(M)
+        mtype = _mkl.SPD if kind == "spd" else _mkl.SYMMETRIC_INDEFINITE
+        self.handle = _mkl.Handle(U, mtype)
+        self._factor()
+
+    def _factor(self, values: np.ndarray | None = None) -> None:
+        try:
+            self.handle.factor(values)
+        except _mkl.PardisoError as exc:
+            if exc.code == -4:
+                why = ("the matrix is not positive definite (PARDISO: zero or negative pivot)"
+                       if self.kind == "spd" else str(exc))
+                raise SingularMatrix(why) from None
+            raise
+
+    def refactorize(self, M: Any) -> None:
+        M = self._same_pattern(M)
+        values = np.zeros(self.handle.data.size)
+        take = self._upper >= 0
+        values[take] = M.data[self._upper[take]]
+        self._factor(values)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self.handle.solve(b)
+
+    @property
+    def inertia(self) -> tuple[int, int, int] | None:
+        if self.kind == "spd":
+            return (self.n, 0, 0)     # the Cholesky factorisation succeeded
+        return self.handle.inertia
+
+    @property
+    def factor_entries(self) -> int:
+        return self.handle.factor_entries
+
+
+def _upper_triangle(M: sp.csr_matrix) -> tuple[sp.csr_matrix, np.ndarray]:
+    """(U, positions): the upper triangle of M (sorted CSR) as PARDISO takes it, every diagonal
+    entry stored, and for each entry of U its index in M.data (−1 for a diagonal entry M does
+    not store)."""
+    n = M.shape[0]
+    row = np.repeat(np.arange(n, dtype=np.int32), np.diff(M.indptr))
+    upper = M.indices >= row
+    if np.count_nonzero(M.indices == row) == n:     # the diagonal is stored: a selection
+        counts = np.bincount(row[upper], minlength=n)
+        indptr = np.concatenate([[0], np.cumsum(counts)])
+        pos = np.flatnonzero(upper)
+        return sp.csr_matrix((M.data[pos], M.indices[pos], indptr), shape=(n, n)), pos
+    U = _mkl.upper_csr(M)
+    keys_m = row.astype(np.int64) * n + M.indices
+    row_u = np.repeat(np.arange(n), np.diff(U.indptr))
+    keys_u = row_u.astype(np.int64) * n + U.indices
+    pos = np.minimum(np.searchsorted(keys_m, keys_u), keys_m.size - 1)   # keys_m is sorted
+    return U, np.where(keys_m[pos] == keys_u, pos, -1)
