@@ -15,15 +15,15 @@ import numpy as np
 import meicp
 from meicp import plot
 from meicp.assembly import (
-                            Boundary,
-                            adjacency_matrix,
-                            bonds,
-                            canonical_problem,
-                            dof,
-                            jittered_lattice,
-                            mass_matrix,
-                            point_masses,
-                            stiffness_matrix,
+                             Boundary,
+                             adjacency_matrix,
+                             bonds,
+                             canonical_problem,
+                             dof,
+                             jittered_lattice,
+                             mass_matrix,
+                             point_masses,
+                             stiffness_matrix,
 )
 from meicp.scenes import Scene
 

@@ -41,9 +41,17 @@ class MEiCP:
     ``A``, ``B``: real n×n matrices, dense or scipy.sparse. ``free``: the index set F as an index
     array or a boolean mask (default: empty, the classical EiCP). C is every other index.
     Validation happens here, before any back-end sees the data.
+
+    Two hints may come with the problem, both for the solvers' speed only (never for the answer):
+    ``quadratic``, the QuadraticMEiCP this problem is the 2n linearization of (``solve`` hands
+    that form to the methods that take it natively), and ``near_null_space``, low-energy vectors
+    of −A as columns (a point model's rigid-body modes on its kept dofs), on which an AMG
+    preconditioner is built for large stiffness-like pencils (meicp._amg).
     """
 
-    def __init__(self, A, B, free=None, name: str | None = None):
+    def __init__(self, A, B, free=None, name: str | None = None, *,
+                 quadratic: QuadraticMEiCP | None = None,
+                 near_null_space: np.ndarray | None = None):
         self.A = as_matrix(A, "A")
         self.B = as_matrix(B, "B")
         if self.A.shape != self.B.shape:
@@ -62,20 +70,16 @@ class MEiCP:
             raise InputError(
                 f"A and B differ in scale by about 2^{abs(exponent(top_a) - exponent(top_b))} "
                 f"(largest entries {top_a:.1e} and {top_b:.1e}): eigenvalues of order ‖A‖/‖B‖ "
-                "would "
-                "leave the float range, so no solution could be judged; rescale the unknowns or "
-                "the "
-                "units of one of them.")
+                "would leave the float range, so no solution could be judged; rescale the "
+                "unknowns or the units of one of them.")
         #: the residual works in units of 2^scale_exponent ≈ the largest |entry| of A and B, so
         #: that no product or norm leaves the float range (formulations/conventions.md §2)
         self.scale_exponent = exponent(max(top_a, top_b))
-        #: the QuadraticMEiCP this is the 2n linearization of (set by QuadraticMEiCP.linear), so
-        #: that solve() can hand the quadratic form to the methods that take it natively
-        self.quadratic = None
-        #: low-energy vectors of −A as columns (a point model's rigid-body modes on its kept dofs,
-        #: set by Scene.problem()), or None: the near-null space an AMG preconditioner is built
-        #: on for large stiffness-like pencils (meicp._amg)
-        self.near_null_space = None
+        #: the QuadraticMEiCP this is the 2n linearization of, or None (a hint: the class
+        #: docstring)
+        self.quadratic = quadratic
+        #: low-energy vectors of −A as columns, or None (a hint: the class docstring)
+        self.near_null_space = near_null_space
 
     def __repr__(self) -> str:
         kind = "sparse" if self.is_sparse else "dense"
@@ -135,10 +139,8 @@ class MEiCP:
                 M.data = np.ldexp(M.data, -e)
                 return M
             return np.ldexp(M, -e)
-        out = MEiCP(scale(self.A), scale(self.B), self.free, name=f"{self.name} (·2^{-e})")
-        out.quadratic = self.quadratic
-        out.near_null_space = self.near_null_space
-        return out
+        return MEiCP(scale(self.A), scale(self.B), self.free, name=f"{self.name} (·2^{-e})",
+                     quadratic=self.quadratic, near_null_space=self.near_null_space)
 
     def w(self, lam: float, x: np.ndarray) -> np.ndarray:
         return lam * (self.B @ x) - self.A @ x
@@ -193,7 +195,8 @@ class QuadraticMEiCP:
     Solutions carry z (length 2n); ``v = z[:n]``.
     """
 
-    def __init__(self, M, C, K, free=None, name: str | None = None):
+    def __init__(self, M, C, K, free=None, name: str | None = None,
+                 linear_name: str | None = None):
         self.M = as_matrix(M, "M")
         self.C = as_matrix(C, "C (damping/viscosity)")
         self.K = as_matrix(K, "K")
@@ -205,6 +208,8 @@ class QuadraticMEiCP:
         self.free_idx = np.flatnonzero(self.free)
         self.comp_idx = np.flatnonzero(~self.free)
         self.name = name or f"QuadraticMEiCP(n={self.n}, |F|={self.free_idx.size})"
+        #: the name of its 2n linearization
+        self.linear_name = linear_name or f"{self.name} (2n linearization)"
 
     def __repr__(self) -> str:
         return (f"QuadraticMEiCP(n={self.n}, |F|={self.free_idx.size}, |C|={self.comp_idx.size}, "
@@ -223,9 +228,7 @@ class QuadraticMEiCP:
             A2 = np.block([[-self.K, Z], [Z, eye]])
             B2 = np.block([[self.C, self.M], [eye, Z]])
         free2 = np.concatenate([self.free, np.ones(n, dtype=bool)])
-        linear = MEiCP(A2, B2, free2, name=f"{self.name} (2n linearization)")
-        linear.quadratic = self
-        return linear
+        return MEiCP(A2, B2, free2, name=self.linear_name, quadratic=self)
 
     def linearized(self) -> MEiCP:
         """The 2n MEiCP(Ã, B̃, F ∪ {n, …, 2n−1}) of formulations/conventions.md §1."""

@@ -5,7 +5,7 @@ import pytest
 
 import meicp
 import meicp.scenes
-from meicp import MEiCPError, physics
+from meicp import MEiCPError, assembly, physics
 from meicp.assembly import MATERIAL_A, MATERIAL_B
 from meicp.scenes import Scene
 
@@ -40,7 +40,7 @@ def one_dof(shortening: float, regime: str, contact: bool = True) -> Scene:
     return Scene("one-dof", pts, labels, radius=1.2, fixed=[0, 1, 2, 4, 5],
                  contact=[3] if contact else [], regime=regime, stiffness_constants=(K_A, K_B),
                  viscosity_constants=(MU_A, MU_B), density=(RHO, 1.0),
-                 strain=physics.far_field_strain(shortening=shortening, ratio=0.5))
+                 strain=assembly.far_field_strain(shortening=shortening, ratio=0.5))
 
 
 def two_dof(shortening: float, regime: str, contact: bool = True) -> Scene:
@@ -55,7 +55,7 @@ def two_dof(shortening: float, regime: str, contact: bool = True) -> Scene:
     return Scene("two-dof", pts, labels, radius=1.2, fixed=fixed,
                  contact=moving if contact else [], regime=regime, stiffness_constants=(K_A, K_B),
                  viscosity_constants=(MU_A, MU_B), density=(RHO, 1.0),
-                 strain=physics.far_field_strain(shortening=shortening, ratio=0.5))
+                 strain=assembly.far_field_strain(shortening=shortening, ratio=0.5))
 
 
 def eigenvalues(problem) -> np.ndarray:
@@ -64,12 +64,12 @@ def eigenvalues(problem) -> np.ndarray:
 
 # -- pre-stress --------------------------------------------------------------------------------
 def test_far_field_strains():
-    assert np.array_equal(physics.shortening_strain(0.1), [[-0.1, 0], [0, 0.05]])
-    assert np.array_equal(physics.extension_strain(0.1, ratio=1.0), [[0.1, 0], [0, -0.1]])
-    assert np.array_equal(physics.simple_shear_strain(0.2), [[0, 0.1], [0.1, 0]])
-    assert physics.far_field_strain() is None
+    assert np.array_equal(assembly.shortening_strain(0.1), [[-0.1, 0], [0, 0.05]])
+    assert np.array_equal(assembly.extension_strain(0.1, ratio=1.0), [[0.1, 0], [0, -0.1]])
+    assert np.array_equal(assembly.simple_shear_strain(0.2), [[0, 0.1], [0.1, 0]])
+    assert assembly.far_field_strain() is None
     with pytest.raises(MEiCPError, match="only one"):
-        physics.far_field_strain(shortening=0.1, extension=0.1)
+        assembly.far_field_strain(shortening=0.1, extension=0.1)
     with pytest.raises(MEiCPError, match=">= 0"):
         meicp.scenes.build("layer-in-matrix", shortening=-0.01)
 
@@ -100,7 +100,7 @@ def test_prestress_is_in_equilibrium_across_the_interfaces(load):
 def test_pure_shear_would_not_be_in_equilibrium():
     """The reason for ν = 1/2: pure shear (ν = 1) pulls the stiff layer's rows off the matrix."""
     scene = meicp.scenes.build("layer-in-matrix", nx=10, rows_below=3, rows_above=3)
-    scene.strain = physics.shortening_strain(0.03, ratio=1.0)
+    scene.strain = assembly.shortening_strain(0.03, ratio=1.0)
     unbalanced, largest = _unbalanced_force(scene)
     assert unbalanced > 0.1 * largest
 

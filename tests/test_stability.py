@@ -9,7 +9,7 @@ import pytest
 
 import meicp
 import meicp.scenes
-from meicp import InputError, physics, sweep
+from meicp import InputError, assembly, physics, sweep
 from meicp._verdict import VERDICTS, Stability, stability
 from meicp.assembly import MATERIAL_A, MATERIAL_B
 from meicp.scenes import Scene
@@ -29,7 +29,7 @@ def two_dof(shortening: float, regime: str = "viscous", viscosity=(3.0, 0.5)) ->
     return Scene("two-dof", pts, [MATERIAL_A] * 4 + [MATERIAL_B] * 2, radius=1.2,
                  fixed=[d for d in range(12) if d not in moving], contact=moving, regime=regime,
                  stiffness_constants=(K_A, K_B), viscosity_constants=viscosity, density=(2.0, 1.0),
-                 strain=physics.far_field_strain(shortening=shortening, ratio=0.5))
+                 strain=assembly.far_field_strain(shortening=shortening, ratio=0.5))
 
 
 def exact_largest(problem) -> float:

@@ -142,15 +142,14 @@ def diagonal_scaling(problem: MEiCP, spread: float = 10.0):
 
 def scaled(problem: MEiCP, d) -> MEiCP:
     """MEiCP(DAD, DBD, F) with D = diag(d) (and the near-null space D⁻¹N)."""
+    # A's low-energy v become D⁻¹v for DAD
+    near = None if problem.near_null_space is None else problem.near_null_space / d[:, None]
     if sp.issparse(problem.A) or sp.issparse(problem.B):
         D = sp.diags_array(d, format="csr")
-        out = MEiCP(D @ sp.csr_matrix(problem.A) @ D, D @ sp.csr_matrix(problem.B) @ D,
-                    problem.free)
-    else:
-        out = MEiCP(d[:, None] * problem.A * d, d[:, None] * problem.B * d, problem.free)
-    if problem.near_null_space is not None:   # A's low-energy v become D⁻¹v for DAD
-        out.near_null_space = problem.near_null_space / d[:, None]
-    return out
+        return MEiCP(D @ sp.csr_matrix(problem.A) @ D, D @ sp.csr_matrix(problem.B) @ D,
+                     problem.free, near_null_space=near)
+    return MEiCP(d[:, None] * problem.A * d, d[:, None] * problem.B * d, problem.free,
+                 near_null_space=near)
 
 
 def _ascend(problem, x, *, tol, deadline, verbose, maxiter, memory, gamma, refresh):

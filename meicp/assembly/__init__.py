@@ -1,44 +1,46 @@
-"""Assembly: the point model, its loads, the bond graph and the 2n × 2n matrices. Assembly never
-solves."""
+"""Assembly: the point model, its loads, the bond graph, the boundary, the regimes and the
+2n × 2n matrices. Assembly never solves."""
 from ._bonding import bonds, degrees, in_range_pairs
-from ._boundary import REGIMES, Boundary, canonical_problem, dof, quadratic_problem
+from ._boundary import Boundary, canonical_problem, dof, quadratic_problem
 from ._loading import (
-                       bond_forces,
-                       bond_forces_from_strain,
-                       extension_strain,
-                       far_field_strain,
-                       pure_shear,
-                       shortening_strain,
-                       simple_shear_strain,
+    bond_forces,
+    bond_forces_from_strain,
+    extension_strain,
+    far_field_strain,
+    pure_shear,
+    shortening_strain,
+    simple_shear_strain,
 )
 from ._matrices import (
-                       BondGraph,
-                       adjacency_matrix,
-                       geometric_stiffness,
-                       mass_matrix,
-                       pair_constants,
-                       stiffness_matrix,
-                       viscosity_matrix,
+    BondGraph,
+    adjacency_matrix,
+    geometric_stiffness,
+    mass_matrix,
+    pair_constants,
+    stiffness_matrix,
+    viscosity_matrix,
 )
 from ._points import (
-                       MATERIAL_A,
-                       MATERIAL_B,
-                       jittered_lattice,
-                       lattice,
-                       layer_in_matrix,
-                       mean_spacing,
-                       point_masses,
-                       random_points,
-                       two_layers,
+    MATERIAL_A,
+    MATERIAL_B,
+    jittered_lattice,
+    lattice,
+    layer_in_matrix,
+    mean_spacing,
+    point_masses,
+    random_points,
+    two_layers,
 )
+from ._regimes import ELASTIC, REGIMES, VISCO_ELASTIC, VISCOUS, Regime, regime
 
 __all__ = [
-    "bonds", "degrees", "in_range_pairs", "REGIMES", "Boundary", "canonical_problem", "dof",
-    "quadratic_problem",
-    "bond_forces", "bond_forces_from_strain", "extension_strain", "far_field_strain", "pure_shear",
-    "shortening_strain", "simple_shear_strain", "BondGraph", "adjacency_matrix",
-    "geometric_stiffness",
-    "mass_matrix", "pair_constants", "stiffness_matrix", "viscosity_matrix", "MATERIAL_A",
-    "MATERIAL_B", "jittered_lattice", "lattice", "layer_in_matrix", "mean_spacing", "point_masses",
-    "random_points", "two_layers",
+    "bonds", "degrees", "in_range_pairs",
+    "Boundary", "canonical_problem", "dof", "quadratic_problem",
+    "bond_forces", "bond_forces_from_strain", "extension_strain", "far_field_strain",
+    "pure_shear", "shortening_strain", "simple_shear_strain",
+    "BondGraph", "adjacency_matrix", "geometric_stiffness", "mass_matrix", "pair_constants",
+    "stiffness_matrix", "viscosity_matrix",
+    "MATERIAL_A", "MATERIAL_B", "jittered_lattice", "lattice", "layer_in_matrix", "mean_spacing",
+    "point_masses", "random_points", "two_layers",
+    "ELASTIC", "REGIMES", "VISCO_ELASTIC", "VISCOUS", "Regime", "regime",
 ]

@@ -18,8 +18,9 @@ import scipy.sparse as sp
 from .._errors import InputError
 from .._linalg import is_spd
 from .._problem import MEiCP, QuadraticMEiCP
+from ._regimes import Regime
+from ._regimes import regime as regime_of
 
-REGIMES = ("elastic", "viscous", "visco-elastic")
 FIXED, FREE, CONTACT = 0, 1, 2
 
 
@@ -112,42 +113,44 @@ def _require_spd_on_kept(M, what: str, hint: str):
 
 #: what to fix when a viscous regime's viscosity matrix is singular on the kept dofs
 _VISCOSITY_HINT = ("fix enough dofs to remove rigid motions and make sure every point is in a "
-                   "rigid "
-                   "bond network with positive viscosities (no floating points or mechanisms).")
+                   "rigid bond network with positive viscosities (no floating points or "
+                   "mechanisms).")
 
 
-def canonical_problem(regime: str, boundary: Boundary, K, mass=None, viscosity=None,
-                      name: str | None = None, check: bool = True) -> MEiCP:
+def canonical_problem(regime: str | Regime, boundary: Boundary, K, mass=None, viscosity=None,
+                      name: str | None = None, check: bool = True,
+                      near_null_space: np.ndarray | None = None) -> MEiCP:
     """The canonical MEiCP of a regime, fixed dofs eliminated (see the module table).
 
     K is the total stiffness (elastic plus geometric), 2n × 2n; ``mass`` and ``viscosity`` are
-    needed only by the regimes that use them. With ``check`` the regime's B is verified positive
-    definite on the kept dofs (the viscous regimes fail this without enough fixed dofs: a
-    dashpot network alone has rigid-motion null vectors).
+    needed only by the regimes that use them. With ``check`` the viscosity matrix is verified
+    positive definite on the kept dofs (it fails without enough fixed dofs: a dashpot network
+    alone has rigid-motion null vectors). ``near_null_space``: low-energy vectors of K on the
+    kept dofs (the rigid-body modes), a hint for AMG (meicp._amg) on the regimes whose problem
+    is K's own size.
     """
-    if regime not in REGIMES:
-        raise InputError(f"unknown regime {regime!r}: choose one of {', '.join(REGIMES)}.")
-    if regime == "elastic":
-        if mass is None:
-            raise InputError("the elastic regime needs the mass matrix.")
-        return MEiCP(-boundary.reduce(K), boundary.reduce(mass), boundary.free_reduced, name=name)
-    if viscosity is None:
-        raise InputError(f"the {regime} regime needs the viscosity matrix.")
-    if regime == "viscous":
-        Cr = boundary.reduce(viscosity)
+    r = regime_of(regime)
+    if r.inertia and mass is None:
+        raise InputError(f"the {r} regime needs the mass matrix.")
+    if r.viscosity and viscosity is None:
+        raise InputError(f"the {r} regime needs the viscosity matrix.")
+    if r.quadratic:
+        # the 2n linearization of (λ²M + λC + K)v = w, remembering its quadratic form (solve()
+        # gives that to the methods that take it natively)
+        return quadratic_problem(boundary, K, mass, viscosity, name=name, check=check,
+                                 linear_name=name).linearized()
+    if r.viscosity:
+        B = boundary.reduce(viscosity)
         if check:
-            _require_spd_on_kept(Cr, "viscosity", _VISCOSITY_HINT)
-        return MEiCP(-boundary.reduce(K), Cr, boundary.free_reduced, name=name)
-    # the 2n linearization of (λ²M + λC + K)v = w, remembering its quadratic form (solve() gives
-    # that to the methods that take it natively)
-    linear = quadratic_problem(boundary, K, mass, viscosity, name=name, check=check).linearized()
-    if name is not None:
-        linear.name = name
-    return linear
+            _require_spd_on_kept(B, "viscosity", _VISCOSITY_HINT)
+    else:
+        B = boundary.reduce(mass)
+    return MEiCP(-boundary.reduce(K), B, boundary.free_reduced, name=name,
+                 near_null_space=near_null_space)
 
 
 def quadratic_problem(boundary: Boundary, K, mass, viscosity, name: str | None = None,
-                      check: bool = True) -> QuadraticMEiCP:
+                      check: bool = True, linear_name: str | None = None) -> QuadraticMEiCP:
     """The visco-elastic problem (λ²M + λC + K)v = w in its direct quadratic form, fixed dofs
     eliminated: QuadraticMEiCP(M_r, C_r, K_r, free); with ``check`` C_r is verified positive
     definite. Its linearization is canonical_problem("visco-elastic", ...)."""
@@ -159,4 +162,4 @@ def quadratic_problem(boundary: Boundary, K, mass, viscosity, name: str | None =
     if check:
         _require_spd_on_kept(Cr, "viscosity", _VISCOSITY_HINT)
     return QuadraticMEiCP(boundary.reduce(mass), Cr, boundary.reduce(K), boundary.free_reduced,
-                          name=name)
+                          name=name, linear_name=linear_name)

@@ -75,7 +75,8 @@ import scipy.sparse as sp
 
 from .._errors import InputError
 from .._linalg import is_spd
-from ..assembly import REGIMES
+from ..assembly import Regime
+from ..assembly import regime as regime_of
 from ..factorize import SingularMatrix, factorize
 from ._contact import ContactQP
 
@@ -198,14 +199,13 @@ def _is_symmetric(S) -> bool:
     return (abs(D).max() if D.nnz else 0.0) <= 1e-12 * abs(S).max()
 
 
-def _spd_factor(S, regime, dt, theta):
+def _spd_factor(S, regime: Regime, dt, theta):
     """The factorisation of S (meicp.factorize, symmetric LDLᵀ) after checking that S is symmetric
     positive definite: its inertia says so for the cost of the factorisation the first step needs
     anyway."""
     if not _is_symmetric(S):
         raise InputError("the step matrix is not symmetric (a nonsymmetric K, e.g. friction): the "
-                         "step "
-                         "is then no convex QP and simulate does not handle it.")
+                         "step is then no convex QP and simulate does not handle it.")
     try:
         factor = factorize(S, "symmetric")
     except SingularMatrix:                     # exactly singular
@@ -217,15 +217,14 @@ def _spd_factor(S, regime, dt, theta):
     else:
         spd = is_spd(S)
     if not spd:
-        what = "M/dt² + θC/dt + θ²K" if regime != "viscous" else "C/dt + θK"
-        rate = "s² the largest eigenvalue of (−K, M)" if regime != "viscous" else \
-            "s the largest eigenvalue of (−K, C)"
+        what = "C/dt + θK" if regime.first_order else "M/dt² + θC/dt + θ²K"
+        rate = ("s the largest eigenvalue of (−K, C)" if regime.first_order
+                else "s² the largest eigenvalue of (−K, M)")
         raise InputError(
             f"the step matrix {what} (dt = {dt:g}, θ = {theta:g}) is not positive definite on the "
-            "kept "
-            f"dofs, so the contact step is no convex QP. K is unstable and the step is too long: "
-            f"reduce dt until θ·s·dt < 1 ({rate}, contact ignored); or the model is a mechanism "
-            "(fix more dofs).")
+            "kept dofs, so the contact step is no convex QP. K is unstable and the step is too "
+            f"long: reduce dt until θ·s·dt < 1 ({rate}, contact ignored); or the model is a "
+            "mechanism (fix more dofs).")
     return factor
 
 
@@ -247,16 +246,15 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
     """
     if not all(hasattr(scene, a) for a in ("boundary", "stiffness")):
         raise InputError("simulate takes a scene (meicp.scenes.build(...) or meicp.scenes.Scene), "
-                         "got "
-                         f"{type(scene).__name__}: it needs the boundary and the stiffness matrix.")
-    regime = regime or getattr(scene, "regime", None)
-    if regime not in REGIMES:
-        raise InputError(f"unknown regime {regime!r}: choose one of {', '.join(REGIMES)}.")
+                         f"got {type(scene).__name__}: it needs the boundary and the stiffness "
+                         "matrix.")
+    r = regime_of(regime or getattr(scene, "regime", None))
+    regime = r.name
     boundary = scene.boundary
     n = boundary.n_dofs
     dt = _positive(dt, "dt")
     t_end = _positive(t_end, "t_end", allow_zero=True)
-    viscous = regime == "viscous"
+    viscous = r.first_order
     theta = (1.0 if viscous else 0.5) if theta is None else float(theta)
     if not (0.5 <= theta <= 1.0):
         raise InputError("theta must lie in [0.5, 1] (0.5 trapezoidal, 1 backward Euler), got "
@@ -283,8 +281,7 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
         k = contact[int(np.argmin(gap0))]
         raise InputError(f"u0 penetrates an obstacle at dof {int(boundary.kept[k])} "
                          f"(sign·u = {gap0.min():.3g}): start from a state with sign·u >= 0 at "
-                         "every "
-                         "contact dof.")
+                         "every contact dof.")
     z0[contact] = np.maximum(gap0, 0.0)
     load = _load(force, n)
     if load is not None:
@@ -304,12 +301,12 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
     else:
         M = boundary.reduce(_matrix(scene, "mass", regime))
         S = M / dt**2 + theta**2 * K
-        if regime == "visco-elastic":
+        if r.viscosity:
             S = S + theta / dt * boundary.reduce(_matrix(scene, "viscosity", regime))
         S = sp.csr_matrix(S)
         G = (S - theta * K).tocsr()                           # b = G z + (M/dt) ż + θ f̄
         Mdt = (M / dt).tocsr()
-    lu = _spd_factor(S, regime, dt, theta)
+    lu = _spd_factor(S, r, dt, theta)
     qp = ContactQP(S, contact, reuse_active_set, lu)
     # first guess: the dofs that start on their obstacle
     qp.active = z0[contact] == 0.0

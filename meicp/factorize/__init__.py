@@ -15,19 +15,19 @@ formulations/ADDING.md.
 """
 from . import _backends  # noqa: F401  (registers every back-end)
 from ._core import (
-                    ENV,
-                    KINDS,
-                    Factor,
-                    SingularMatrix,
-                    available,
-                    backends,
-                    choose,
-                    factorize,
-                    forced,
-                    get,
-                    register_backend,
-                    registered_backend,
-                    unregister_backend,
+           ENV,
+           KINDS,
+           Factor,
+           SingularMatrix,
+           available,
+           backends,
+           choose,
+           factorize,
+           forced,
+           get,
+           register_backend,
+           registered_backend,
+           unregister_backend,
 )
 
 __all__ = ["ENV", "KINDS", "Factor", "SingularMatrix", "available", "backends", "choose",

@@ -1,0 +1,228 @@
+"""The built-in scenes: one builder each, registered by name (meicp.scenes.register), whose
+docstring says what it models (``meicp scenes`` prints it) and whose signature is its
+parameters. Each builder checks its parameters (InputError) and returns a Scene with its loads
+given at construction.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .._errors import InputError
+from ..assembly import (
+    MATERIAL_A,
+    MATERIAL_B,
+    dof,
+    far_field_strain,
+    lattice,
+    layer_in_matrix,
+    pure_shear,
+    random_points,
+    shortening_strain,
+    two_layers,
+)
+from ._registry import register
+from ._scene import Scene
+
+
+def _whole(low: int, **values) -> None:
+    """InputError unless every value is an integer >= low (seeds, lattice sizes)."""
+    for name, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer, float)) \
+                or int(value) != value or value < low:
+            raise InputError(f"{name} must be an integer >= {low}, got {value!r}.")
+
+
+def _walls_and_base(nx: int, ny: int, lid: bool = False) -> dict:
+    """Boundary of a lattice numbered row by row (x fastest): clamped side walls (both dofs of
+    the first and last column fixed), a rigid frictionless base under the bottom row
+    (u_y >= 0, contact dofs) and, with ``lid``, a rigid lid on the top row (u_y <= 0)."""
+    ix, iy = np.arange(nx * ny) % nx, np.arange(nx * ny) // nx
+    inner = (ix > 0) & (ix < nx - 1)
+    walls = np.flatnonzero(~inner)
+    base = np.flatnonzero(inner & (iy == 0))
+    top = np.flatnonzero(inner & (iy == ny - 1)) if lid and ny > 1 else np.array([], dtype=np.int64)
+    return dict(fixed=np.concatenate([dof(walls, "x"), dof(walls, "y")]),
+                contact=np.concatenate([dof(base, "y"), dof(top, "y")]),
+                contact_sign=np.concatenate([np.ones(base.size), -np.ones(top.size)]))
+
+
+@register("seed-quad4")
+def _seed_quad4(regime: str = "elastic", stiffness=(1.0, 1.0), viscosity=(1.0, 1.0),
+                density=(1.0, 1.0), shortening: float = 0.0):
+    """The seed's 4-node cell (Figures 2B and 3): a quadrilateral with its 6 bonds
+    α (1–2), β (2–3), γ (1–3), θ (2–4), φ (3–4), δ (1–4). Nodes 1, 2 are material B (below the
+    interface), 3, 4 material A. Node 1 is pinned; node 2 runs on a guide (x fixed) and rests on
+    the base (u_y ≥ 0, a contact dof)."""
+    pts = np.array([[0.0, 0.0], [1.0, 0.15], [1.1, 1.05], [-0.05, 0.9]])
+    labels = np.array([MATERIAL_B, MATERIAL_B, MATERIAL_A, MATERIAL_A])
+    return Scene("seed-quad4", pts, labels, radius=2.0, fixed=[0, 1, 2], contact=[3],
+                 regime=regime, stiffness_constants=stiffness, viscosity_constants=viscosity,
+                 density=density,
+                 strain=pure_shear(shortening) if shortening else None,
+                 params=dict(regime=regime, shortening=shortening))
+
+
+@register("seed-16")
+def _seed_16(seed: int = 7, radius: float = 0.6, regime: str = "elastic", stiffness=(1.0, 1.0),
+             viscosity=(1.0, 1.0), density=(1.0, 1.0), shortening: float = 0.0):
+    """16 random points in the unit square (seed Figure 1), at least 0.12 apart, bonded within
+    ``radius`` and reduced to at most 8 bonds per node. One material (A). The lowest-left point is
+    pinned, the lowest-right point runs on a vertical guide (x fixed), the four lowest other
+    points rest on a rigid base (u_y >= 0) and the three highest touch a rigid lid (u_y <= 0)."""
+    _whole(0, seed=seed)
+    pts = random_points(16, (1.0, 1.0), min_spacing=0.12, seed=seed)
+    labels = np.full(16, MATERIAL_A)
+    by_height = np.argsort(pts[:, 1])
+    low = by_height[:6]
+    pin = low[np.argmin(pts[low, 0])]
+    guide = low[np.argmax(pts[low, 0])]
+    resting = [p for p in by_height if p != pin][:4]
+    lidded = by_height[-3:]
+    fixed = [2 * pin, 2 * pin + 1, 2 * guide]
+    contact = [2 * p + 1 for p in resting] + [2 * p + 1 for p in lidded]
+    sign = [1.0] * len(resting) + [-1.0] * len(lidded)
+    return Scene("seed-16", pts, labels, radius=radius, fixed=fixed, contact=contact,
+                 contact_sign=sign,
+                 regime=regime, stiffness_constants=stiffness, viscosity_constants=viscosity,
+                 density=density,
+                 strain=pure_shear(shortening) if shortening else None,
+                 params=dict(seed=seed, radius=radius, regime=regime, shortening=shortening))
+
+
+@register("two-layer")
+def _two_layer(nx: int = 12, rows_a: int = 3, rows_b: int = 3, jitter: float = 0.1, seed: int = 0,
+               regime: str = "elastic", stiffness=(10.0, 1.0), viscosity=(10.0, 1.0),
+               density=(1.0, 1.0), shortening: float = 0.0):
+    """Seed Figure 2A: material A (rows_a rows, stiffer by default) over material B, on a
+    jittered square lattice bonded to its 8 nearest neighbours. Side walls clamped, the bottom
+    row rests on a rigid base (u_y ≥ 0)."""
+    _whole(0, seed=seed)
+    _whole(3, nx=nx)            # the side walls are clamped: nx <= 2 leaves nothing to move
+    _whole(1, rows_a=rows_a, rows_b=rows_b)
+    pts, labels = two_layers(nx, rows_a, rows_b, 1.0, jitter, seed)
+    return Scene("two-layer", pts, labels, radius=1.5, **_walls_and_base(nx, rows_a + rows_b),
+                 regime=regime,
+                 stiffness_constants=stiffness, viscosity_constants=viscosity, density=density,
+                 strain=pure_shear(shortening) if shortening else None,
+                 params=dict(nx=nx, rows_a=rows_a, rows_b=rows_b, jitter=jitter, seed=seed,
+                             regime=regime, shortening=shortening))
+
+
+@register("layer-in-matrix")
+def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
+                     rows_layer: int = 2, rows_above: int = 6, stiffness_contrast: float = 100.0,
+                     viscosity_contrast: float = 1000.0, regime: str = "viscous",
+                     extension: float = 0.0, shear: float = 0.0, lid: bool = True,
+                     jitter: float = 0.0, seed: int = 0, density=(1.0, 1.0)):
+    """A competent layer (material A, ``rows_layer`` rows) in a soft matrix (material B) between a
+    rigid base (u_y >= 0) and, with ``lid``, a rigid lid (u_y <= 0); side walls clamped. Bonds are
+    Kelvin–Voigt (spring ∥ dashpot); the layer is ``stiffness_contrast`` times stiffer and
+    ``viscosity_contrast`` times more viscous than the matrix (A–B bonds: series values).
+
+    Loading (meicp.physics): layer-parallel ``shortening`` s >= 0 or ``extension`` e >= 0, with
+    the layer-normal strain that leaves no layer-normal stress (ε = [[−s, 0], [0, s/2]] here, so
+    the pre-stress is in equilibrium across the interfaces), plus simple ``shear`` γ.
+
+    Defaults (48 × 14 points, layer 2 rows in 6 + 6 matrix rows, contrasts 100 and 1000): stable
+    at s = 0, folding past the critical shortening s_cr = 0.0490 (meicp.physics.
+    critical_shortening), with a wavelength of about 23. The lid and base confine the matrix, so
+    the layer folds inside it; without the lid the whole slab bows off the base at s = 0.018.
+    Default regime: viscous (the geological limit, (λC_v + K)v = w)."""
+    for name, value in (("nx", nx), ("rows_below", rows_below), ("rows_layer", rows_layer),
+                        ("rows_above", rows_above)):
+        if int(value) != value or value < (3 if name == "nx" else 1):
+            raise InputError(f"{name} must be an integer >= {3 if name == 'nx' else 1}, got "
+                             f"{value!r}.")
+    for name, value in (("stiffness_contrast", stiffness_contrast),
+                        ("viscosity_contrast", viscosity_contrast)):
+        if not (np.isfinite(value) and value > 0):
+            raise InputError(f"{name} must be a positive number (layer / matrix), got {value!r}.")
+    _whole(0, seed=seed)
+    pts, labels = layer_in_matrix(int(nx), int(rows_below), int(rows_layer), int(rows_above), 1.0,
+                                  jitter, seed)
+    # layer-parallel shortening or extension with the layer-normal strain that leaves no
+    # layer-normal stress on the square lattice, plus simple shear (meicp.assembly)
+    return Scene("layer-in-matrix", pts, labels, radius=1.5,
+                 **_walls_and_base(int(nx), int(rows_below + rows_layer + rows_above), lid),
+                 regime=regime, stiffness_constants=(stiffness_contrast, 1.0),
+                 viscosity_constants=(viscosity_contrast, 1.0), density=density,
+                 strain=far_field_strain(shortening, extension, shear),
+                 params=dict(shortening=shortening, extension=extension, shear=shear, nx=nx,
+                             rows_below=rows_below, rows_layer=rows_layer, rows_above=rows_above,
+                             stiffness_contrast=stiffness_contrast,
+                             viscosity_contrast=viscosity_contrast, regime=regime, lid=lid,
+                             jitter=jitter, seed=seed))
+
+
+@register("fold-cell")
+def _fold_cell(wavelength: int = 24, rows_layer: int = 2, rows_matrix: int = 12,
+               viscosity_contrast: float = 100.0, shortening_rate: float = 1.0):
+    """Half a fold wavelength of a viscous layer in a viscous matrix, for Biot's theory: a
+    purely viscous body (no springs; Newtonian dashpots, the layer ``viscosity_contrast`` times
+    the matrix) pre-stressed by layer-parallel shortening at ``shortening_rate`` (N = μ·L·tᵀε̇t).
+    The cell is wavelength/2 wide; its side walls are symmetry planes through a crest and a
+    trough (u_x = 0, u_y free) and the top and bottom matrix rows are held (the far field). The
+    fold of that wavelength is the cell's mode whose layer-normal displacement changes sign
+    once; growth rates come out in units of the shortening rate. Regime: viscous."""
+    if int(wavelength) != wavelength or wavelength < 4 or wavelength % 2:
+        raise InputError("wavelength must be an even integer >= 4 (lattice spacings), got "
+                         f"{wavelength!r}.")
+    if not (np.isfinite(shortening_rate) and shortening_rate > 0):
+        raise InputError(f"shortening_rate must be positive, got {shortening_rate!r}.")
+    nx = int(wavelength) // 2 + 1
+    ny = 2 * int(rows_matrix) + int(rows_layer)
+    pts, labels = layer_in_matrix(nx, int(rows_matrix), int(rows_layer), int(rows_matrix))
+    ix, iy = np.arange(nx * ny) % nx, np.arange(nx * ny) // nx
+    far = np.flatnonzero((iy == 0) | (iy == ny - 1))
+    sides = np.flatnonzero(((ix == 0) | (ix == nx - 1)) & (iy > 0) & (iy < ny - 1))
+    fixed = np.concatenate([dof(far, "x"), dof(far, "y"), dof(sides, "x")])
+    return Scene("fold-cell", pts, labels, radius=1.5, fixed=fixed, regime="viscous",
+                 stiffness_constants=(0.0, 0.0), viscosity_constants=(viscosity_contrast, 1.0),
+                 strain_rate=shortening_strain(shortening_rate),
+                 params=dict(wavelength=wavelength, rows_layer=rows_layer,
+                             rows_matrix=rows_matrix, viscosity_contrast=viscosity_contrast,
+                             shortening_rate=shortening_rate))
+
+
+@register("column")
+def _column(ny: int = 5, slenderness: float = 20.0, shortening: float = 0.0,
+            regime: str = "elastic", stiffness: float = 1.0, viscosity: float = 1.0,
+            density: float = 1.0):
+    """A slender lattice column for Euler's buckling load: ny rows (odd) of spacing 1, thickness
+    h = ny − 1, length L = slenderness·h, pinned at the middle point of its left end (both dofs)
+    and on a roller at the middle point of its right end (u_y fixed). Axial shortening s with
+    free lateral strain (no lateral stress). Euler: buckling at s_E = π²h²/(12L²) =
+    π²/(12·slenderness²) as the lattice is refined (ny grows at fixed slenderness)."""
+    if int(ny) != ny or ny < 3 or ny % 2 == 0:
+        raise InputError(f"ny must be an odd integer >= 3 (a middle row for the pins), got {ny!r}.")
+    nx = int(round(slenderness * (ny - 1))) + 1
+    if nx < ny:
+        raise InputError(f"slenderness must be >= 1 (length / thickness), got {slenderness!r}.")
+    pts = lattice(nx, int(ny))
+    mid = (int(ny) // 2) * nx
+    fixed = [2 * mid, 2 * mid + 1, 2 * (mid + nx - 1) + 1]
+    return Scene("column", pts, np.zeros(len(pts), dtype=np.int64), radius=1.5, fixed=fixed,
+                 regime=regime, stiffness_constants=(stiffness, stiffness),
+                 viscosity_constants=(viscosity, viscosity), density=(density, density),
+                 strain=far_field_strain(shortening),
+                 params=dict(ny=ny, slenderness=slenderness, shortening=shortening,
+                             regime=regime))
+
+
+@register("lattice")
+def _lattice(nx: int = 20, ny: int = 10, regime: str = "elastic", shortening: float = 0.0,
+             lid: bool = True, stiffness: float = 1.0, viscosity: float = 1.0,
+             density: float = 1.0):
+    """A regular nx × ny square lattice (8 bonds per interior node), one material, for
+    benchmarks: 2·nx·ny dofs before the side walls are clamped; the bottom row on a rigid base
+    and, with ``lid``, the top row under a rigid lid, so that the lowest unilateral mode can
+    neither bow up nor down as a whole and the contact set matters."""
+    _whole(3, nx=nx)            # the side walls are clamped: nx <= 2 leaves nothing to move
+    _whole(1, ny=ny)
+    pts = lattice(nx, ny)
+    return Scene("lattice", pts, np.zeros(len(pts), dtype=np.int64), radius=1.5,
+                 **_walls_and_base(nx, ny, lid), regime=regime,
+                 stiffness_constants=(stiffness, stiffness),
+                 viscosity_constants=(viscosity, viscosity), density=(density, density),
+                 strain=pure_shear(shortening) if shortening else None,
+                 params=dict(nx=nx, ny=ny, regime=regime, shortening=shortening, lid=lid))

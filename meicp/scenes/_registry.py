@@ -1,0 +1,82 @@
+"""The named scenes: a builder per name, registered by ``@register(name)``; ``build`` types and
+checks the parameters from the builder's signature before calling it."""
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+from typing import Any
+
+from .._errors import InputError
+from .._text import typed
+from ._scene import Scene
+
+_SCENES: dict[str, Callable[..., Scene]] = {}
+
+
+def register(name: str) -> Callable[[Callable[..., Scene]], Callable[..., Scene]]:
+    """Decorator registering a builder as the scene ``name`` (its docstring is what
+    ``meicp scenes`` prints, its signature the scene's parameters)."""
+    def wrap(builder: Callable[..., Scene]) -> Callable[..., Scene]:
+        _SCENES[name] = builder
+        return builder
+    return wrap
+
+
+def names() -> list[str]:
+    """The names of the built-in scenes.
+
+    Returns
+    -------
+    list of str
+        In registration order (the order ``meicp scenes`` lists them in).
+    """
+    return list(_SCENES)
+
+
+def build(name: str, **params: Any) -> Scene:
+    """Build the named scene.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`names`.
+    **params
+        Override the scene's defaults (:func:`describe`); each is typed from the builder's
+        annotation or default (meicp._text.typed: "8" or 8.0 → 8 for an int, 2.5 refused).
+        Ranges are the builder's own checks.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    InputError
+        An unknown scene or parameter, or a value of the wrong type or range.
+
+    Examples
+    --------
+    >>> scene = build("layer-in-matrix", shortening=0.06)
+    >>> scene.problem().n
+    1288
+    """
+    signature = parameters(name)
+    accepted = signature.parameters
+    unknown = sorted(set(params) - set(accepted))
+    if unknown:
+        raise InputError(f"scene {name!r} has no parameter {', '.join(unknown)}: "
+                         f"it accepts {', '.join(accepted)}.")
+    values = {k: typed(k, v, signature, what="scene parameter") for k, v in params.items()}
+    return _SCENES[name](**values)
+
+
+def parameters(name: str) -> inspect.Signature:
+    """The named scene's parameters with their defaults (the signature of its builder)."""
+    if name not in _SCENES:
+        raise InputError(f"unknown scene {name!r}: choose one of {', '.join(_SCENES)}.")
+    return inspect.signature(_SCENES[name])
+
+
+def describe(name: str) -> str:
+    """The scene's docstring and its parameters with their defaults."""
+    return f"{name}{parameters(name)}\n{inspect.getdoc(_SCENES[name])}"

@@ -1,0 +1,204 @@
+"""The Scene: a point model with its materials, bonds, boundary conditions, loads and regime.
+
+A scene assembles a matrix only when first asked, and only the ones its regime needs (the
+elastic regime never builds the viscosity matrix; the viscous one never builds the mass). What a
+regime needs and what its eigenvalue means come from its meicp.assembly.Regime.
+"""
+from __future__ import annotations
+
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from .._amg import rigid_body_modes
+from .._problem import MEiCP, QuadraticMEiCP
+from .._solution import Solution
+from .._verdict import Stability, stability
+from ..assembly import (
+    BondGraph,
+    Boundary,
+    bond_forces,
+    bonds,
+    canonical_problem,
+    in_range_pairs,
+    mass_matrix,
+    pair_constants,
+    point_masses,
+    quadratic_problem,
+)
+from ..assembly import regime as regime_of
+
+
+class Scene:
+    """A point model with materials, bonds, boundary conditions and a regime.
+
+    Material constants per material pair: ``stiffness_constants``, ``viscosity_constants`` as (A–A,
+    B–B), the A–B value their series combination (``stiffness``, ``viscosity`` are the matrices);
+    ``density`` as (A, B). ``strain`` is the far-field small strain (2×2) that pre-stresses the
+    springs, ``strain_rate`` the strain rate that pre-stresses the dashpots
+    (meicp.assembly._loading).
+    """
+
+    def __init__(self, name: str, points: Any, labels: Any, radius: float, *, fixed: Any = (),
+                 contact: Any = (), contact_sign: Any = None, regime: str = "elastic",
+                 stiffness_constants: tuple[float, float] = (1.0, 1.0),
+                 viscosity_constants: tuple[float, float] = (1.0, 1.0),
+                 density: tuple[float, float] = (1.0, 1.0), strain: Any = None,
+                 strain_rate: Any = None, max_bonds: int = 8,
+                 params: dict[str, Any] | None = None):
+        self.name = name
+        self.params = dict(params or {})
+        self.points = np.asarray(points, dtype=np.float64)
+        self.labels = np.asarray(labels, dtype=np.int64)
+        self.radius = float(radius)
+        self.max_bonds = int(max_bonds)
+        self.bonds = bonds(self.points, self.radius, self.max_bonds)
+        self.boundary = Boundary(len(self.points), fixed, contact, contact_sign)
+        #: the regime's name (meicp.assembly.REGIMES; InputError for any other)
+        self.regime = regime_of(regime).name
+        self.stiffness_constants = tuple(map(float, stiffness_constants))
+        self.viscosity_constants = tuple(map(float, viscosity_constants))
+        self.density = tuple(map(float, density))
+        self.strain = None if strain is None else np.asarray(strain, dtype=np.float64)
+        self.strain_rate = (None if strain_rate is None
+                            else np.asarray(strain_rate, dtype=np.float64))
+
+    def __repr__(self) -> str:
+        return (f"Scene({self.name!r}, points={len(self.points)}, bonds={len(self.bonds)}, "
+                f"regime={self.regime!r}, {self.boundary})")
+
+    # -- the model -------------------------------------------------------------------------
+    @property
+    def n_points(self) -> int:
+        return len(self.points)
+
+    @cached_property
+    def graph(self) -> BondGraph:
+        return BondGraph(self.points, self.bonds)
+
+    @cached_property
+    def in_range_pairs(self) -> np.ndarray:
+        """All pairs within range before the reduction (seed Figure 1A)."""
+        return in_range_pairs(self.points, self.radius)
+
+    @cached_property
+    def bond_stiffness(self) -> np.ndarray:
+        return pair_constants(self.labels, self.bonds, *self.stiffness_constants)
+
+    @cached_property
+    def bond_viscosity(self) -> np.ndarray:
+        return pair_constants(self.labels, self.bonds, *self.viscosity_constants)
+
+    @cached_property
+    def bond_forces(self) -> np.ndarray:
+        """Axial pre-stress force per bond (tension > 0): N = k·L·tᵀεt + μ·L·tᵀε̇t."""
+        if self.strain is None and self.strain_rate is None:
+            return np.zeros(len(self.bonds))
+        # the graph stores bonds in the scene's (lexicographic) order: g.order is None
+        return bond_forces(
+            self.graph, strain=self.strain, strain_rate=self.strain_rate,
+            stiffness=self.bond_stiffness if self.strain is not None else None,
+            viscosity=self.bond_viscosity if self.strain_rate is not None else None)
+
+    @cached_property
+    def masses(self) -> np.ndarray:
+        return point_masses(self.points, self.labels, self.density)
+
+    # -- matrices, each built on first use ------------------------------------------------
+    @cached_property
+    def adjacency(self):
+        return self.graph.adjacency()
+
+    @cached_property
+    def elastic_stiffness(self):
+        return self.graph.stiffness(self.bond_stiffness)
+
+    @cached_property
+    def geometric_stiffness(self):
+        return self.graph.geometric(self.bond_forces)
+
+    @cached_property
+    def stiffness(self):
+        """Total stiffness: elastic plus geometric (of the pre-stress), when there is one."""
+        if not np.any(self.bond_forces):
+            return self.elastic_stiffness
+        return self.elastic_stiffness + self.geometric_stiffness
+
+    @cached_property
+    def mass(self):
+        return mass_matrix(self.masses)
+
+    @cached_property
+    def viscosity(self):
+        return self.graph.viscosity(self.bond_viscosity)
+
+    # -- the canonical problem --------------------------------------------------------------
+    def problem(self, regime: str | None = None) -> MEiCP:
+        """The canonical MEiCP of the scene's regime (or of ``regime``), fixed dofs eliminated.
+
+        Parameters
+        ----------
+        regime : {"elastic", "viscous", "visco-elastic"}, optional
+            The scene's own when None.
+
+        Returns
+        -------
+        MEiCP
+            A = −K on the kept dofs and B the regime's (mass or viscosity), with the rigid-body
+            modes as its near-null space; in the visco-elastic regime the 2n linearization,
+            which knows its quadratic form.
+        """
+        r = regime_of(regime or self.regime)
+        key = f"_problem_{r.name}"
+        if key not in self.__dict__:
+            # the rigid-body modes: a hint for AMG on the problems of K's own size
+            near = None if r.quadratic else rigid_body_modes(self.points, self.boundary.kept,
+                                                             self.boundary.sign)
+            self.__dict__[key] = canonical_problem(
+                r, self.boundary, self.stiffness, mass=self.mass if r.inertia else None,
+                viscosity=self.viscosity if r.viscosity else None, name=f"{self.name} ({r})",
+                near_null_space=near)
+        return self.__dict__[key]
+
+    def quadratic_problem(self) -> QuadraticMEiCP:
+        """The visco-elastic problem in its direct quadratic form (λ²M + λC + K)v = w, fixed dofs
+        eliminated: QuadraticMEiCP(M_r, C_r, K_r, free), reduced like ``problem()``. Its 2n
+        linearization is ``problem("visco-elastic")``; both are judged by the same residual."""
+        if "_quadratic" not in self.__dict__:
+            self.__dict__["_quadratic"] = quadratic_problem(
+                self.boundary, self.stiffness, self.mass, self.viscosity,
+                name=f"{self.name} (visco-elastic, quadratic)")
+        return self.__dict__["_quadratic"]
+
+    def expand(self, x) -> np.ndarray:
+        """A solution vector of ``problem()`` (or a Solution, as ``growth_rate`` takes) mapped
+        back to all 2n dofs (zeros at fixed dofs).
+
+        For the 2n visco-elastic form z = (v, λv) the displacement part v is returned.
+        """
+        x = np.asarray(x.x if isinstance(x, Solution) else x, dtype=np.float64).ravel()
+        nk = self.boundary.n_kept
+        if x.size == 2 * nk:
+            x = x[:nk]
+        return self.boundary.expand(x)
+
+    def growth_rate(self, solution: Solution | float, regime: str | None = None) -> float:
+        """The physical growth rate of a solution's eigenvalue: √μ in the elastic regime (μ = λ²),
+        λ otherwise; NaN where there is no growth (μ < 0 or λ < 0)."""
+        lam = solution.lam if isinstance(solution, Solution) else float(solution)
+        return regime_of(regime or self.regime).growth_rate(lam)
+
+    def stability(self, regime: str | None = None, *, time_limit: float | None = None,
+                  tol: float = 1e-10, **options) -> Stability:
+        """Stable, unstable or undecided in the scene's regime (or ``regime``), with the bound or
+        the mode that proves it (meicp._verdict.stability; ``options`` go there: found, starts,
+        seed, dnn, branch, max_nodes). The mode of a visco-elastic verdict is z = (v, λv):
+        ``expand`` maps it back."""
+        return stability(self.problem(regime), time_limit=time_limit, tol=tol, **options)
+
+    def interface_bonds(self) -> np.ndarray:
+        """Mask of bonds joining material A to material B."""
+        return self.labels[self.bonds[:, 0]] != self.labels[self.bonds[:, 1]]
+
+
