@@ -38,7 +38,7 @@ from threadpoolctl import threadpool_limits
 from . import _bounds as bounds
 from . import _proofs as proofs
 from . import _reduction as reduction
-from ._bounds import certify_gap  # noqa: F401  (public here too: the gap a certificate allows)
+from ._bounds import certify_gap
 from ._deadline import Deadline
 from ._errors import InputError
 from ._linalg import dense

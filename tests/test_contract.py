@@ -6,6 +6,7 @@ import scipy.sparse as sp
 
 import meicp
 from meicp import (
+    STATUSES,
     BackendUnavailable,
     InputError,
     MEiCP,
@@ -17,7 +18,7 @@ from meicp import (
     registry,
     scenes,
 )
-from meicp._solution import METHOD_STATUSES, STATUSES
+from meicp._solution import METHOD_STATUSES
 
 
 # -- the error family --------------------------------------------------------------------------

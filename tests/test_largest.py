@@ -9,8 +9,7 @@ from threadpoolctl import threadpool_limits
 import meicp
 from meicp import _bounds as bounds
 from meicp import _proofs as proofs
-from meicp import peer, scenes
-from meicp._largest import certify_gap
+from meicp import certify_gap, peer, scenes
 from meicp._linalg import largest_eigpair
 from meicp.bench.certify import FAMILIES, check
 

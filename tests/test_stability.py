@@ -9,8 +9,7 @@ import pytest
 
 import meicp
 import meicp.scenes
-from meicp import InputError, assembly, physics, sweep
-from meicp._verdict import VERDICTS, Stability, stability
+from meicp import VERDICTS, InputError, Stability, assembly, physics, stability, sweep
 from meicp.assembly import MATERIAL_A, MATERIAL_B
 from meicp.scenes import Scene
 

@@ -7,6 +7,8 @@ import pytest
 
 from meicp import MEiCPError, sweep
 from meicp import _cli as cli
+from meicp._rows import RowWriter
+from meicp.sweep import _run as sweep_run
 
 TINY = dict(nx=8, rows_below=2, rows_above=2)
 
@@ -117,7 +119,7 @@ def _table(path):
 
 def test_a_failing_task_becomes_an_error_row_and_the_others_are_kept(tmp_path, monkeypatch,
                                                                     threads_cluster, capsys):
-    monkeypatch.setattr(sweep, "run_point", _raising_at(0.25, 10))
+    monkeypatch.setattr(sweep_run, "run_point", _raising_at(0.25, 10))
     code = cli.main(["sweep", *GRID, "--scheduler", threads_cluster.scheduler_address,
                      "--retries", "1", "--out", str(tmp_path)])
     assert code == 1
@@ -148,7 +150,7 @@ def test_an_existing_out_is_refused_unless_overwrite(tmp_path, threads_cluster, 
 def test_a_bad_grid_value_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
     def no_cluster(*args):
         raise AssertionError("a cluster was started")
-    monkeypatch.setattr(sweep, "_client", no_cluster)
+    monkeypatch.setattr(sweep_run, "_client", no_cluster)
     code = cli.main(["sweep", "--grid", "shortening=0,0.1,-0.1", "--param", "nx=8", "--out",
                      str(tmp_path / "out")])
     err = capsys.readouterr().err.strip()
@@ -159,13 +161,13 @@ def test_a_bad_grid_value_is_refused_before_any_work(tmp_path, capsys, monkeypat
 
 def test_ctrl_c_keeps_the_finished_rows_and_says_where(tmp_path, monkeypatch, threads_cluster,
                                                        capsys):
-    write = sweep.RowWriter.write
+    write = RowWriter.write
 
     def interrupted_after_two(self, row):
         if self.count == 2:
             raise KeyboardInterrupt
         write(self, row)
-    monkeypatch.setattr(sweep.RowWriter, "write", interrupted_after_two)
+    monkeypatch.setattr(RowWriter, "write", interrupted_after_two)
     code = cli.main(["sweep", *GRID, "--scheduler", threads_cluster.scheduler_address,
                      "--out", str(tmp_path)])
     err = capsys.readouterr().err
@@ -188,7 +190,7 @@ def test_a_killed_worker_becomes_an_error_row(tmp_path, monkeypatch):
         if params["shortening"] == 0.25 and params["stiffness_contrast"] == 10:
             os._exit(1)
         return original(scene, params, *args)
-    monkeypatch.setattr(sweep, "run_point", killing)
+    monkeypatch.setattr(sweep_run, "run_point", killing)
     with dask.config.set({"distributed.scheduler.allowed-failures": 0,
                           "distributed.scheduler.worker-saturation": 1.0}), \
             LocalCluster(n_workers=1, threads_per_worker=1, processes=True,

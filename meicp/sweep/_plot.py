@@ -1,0 +1,87 @@
+"""The phase diagram of a sweep: phase by two swept parameters (one panel per value of the
+others; undecided points hollow), or the growth rate against one."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .._errors import InputError
+from ._run import RESULT_COLUMNS
+
+PHASE_COLOURS = {"stable": "0.6", "folding": "tab:red", "boudinage": "tab:blue",
+                 "other": "tab:olive", "undecided": "tab:purple", "error": "black"}
+
+#: markers of the phase diagram: filled squares for proven phases, these for the rest
+PHASE_MARKERS = {"undecided": "o", "error": "x"}
+
+MAX_PANELS = 12
+
+def swept_names(rows: list[dict], names) -> list[str]:
+    return [k for k in names if len({json.dumps(r[k]) for r in rows}) > 1]
+
+def phase_diagram(rows: list[dict], path, x: str | None = None, y: str | None = None,
+                  title: str | None = None) -> Path:
+    """Phase (stable / folding / boudinage / other) by parameter: over x and y (one panel per
+    combination of the other swept parameters), or growth rate against x when only x varies."""
+    from ..plot import new_axes, save_figure
+    params = [k for k in rows[0] if k not in RESULT_COLUMNS]
+    swept = swept_names(rows, params)
+    if not swept:
+        raise InputError("no parameter varies across the rows: nothing to draw.")
+    x = x or swept[0]
+    if y is None and len(swept) > 1:
+        y = next(k for k in swept if k != x)
+    for name in (x, y):
+        if name is not None and name not in params:
+            raise InputError(f"{name!r} is not a parameter of this sweep: choose from "
+                             f"{', '.join(params)}.")
+    others = [k for k in swept if k not in (x, y)]
+    groups: dict[str, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(", ".join(f"{k}={r[k]}" for k in others), []).append(r)
+    if len(groups) > MAX_PANELS:
+        raise InputError(f"{len(groups)} panels (one per value of {', '.join(others)}): at most "
+                         f"{MAX_PANELS}; sweep fewer parameters or choose x and y.")
+    ncol = min(3, len(groups))
+    nrow = -(-len(groups) // ncol)
+    # no pyplot, no backend
+    fig, axes = new_axes(None, nrow, ncol, figsize=(4.6 * ncol, 3.8 * nrow))
+    for ax, (label, group) in zip(axes, groups.items()):
+        xs = np.array([float(r[x]) for r in group])
+        if y is None:
+            ys = np.array([r["growth_rate"] if np.isfinite(r["growth_rate"]) else 0.0
+                           for r in group])
+            ax.plot(xs, ys, color="0.7", lw=0.8, zorder=1)
+            ax.set_ylabel("growth rate (0: stable)")
+        else:
+            ys = np.array([float(r[y]) for r in group])
+            ax.set_ylabel(y)
+        for phase, colour in PHASE_COLOURS.items():
+            sel = np.array([r["phase"] == phase for r in group])
+            if not sel.any():
+                continue
+            marker = PHASE_MARKERS.get(phase, "s")
+            if phase == "undecided":   # hollow: neither stability nor growth is proven here
+                ax.scatter(xs[sel], ys[sel], s=70, marker=marker, facecolors="none",
+                           edgecolors=colour, linewidths=1.5, label=phase, zorder=3)
+            else:
+                ax.scatter(xs[sel], ys[sel], s=70, c=colour, marker=marker, label=phase, zorder=2,
+                           edgecolors="none" if phase != "error" else None)
+        if y is not None:
+            for r, xv, yv in zip(group, xs, ys):
+                if r["phase"] in ("folding", "boudinage") and np.isfinite(r["wavelength"]):
+                    ax.annotate(f"{r['wavelength']:.0f}", (xv, yv), textcoords="offset points",
+                                xytext=(0, 7), ha="center", fontsize=6)
+            if len({float(v) for v in ys}) > 2 and min(ys) > 0 and max(ys) / min(ys) > 20:
+                ax.set_yscale("log")
+        if len({float(v) for v in xs}) > 2 and min(xs) > 0 and max(xs) / min(xs) > 20:
+            ax.set_xscale("log")
+        ax.set_xlabel(x)
+        ax.set_title(label or "", fontsize=8)
+        ax.legend(fontsize=7, loc="best")
+    for ax in axes[len(groups):]:
+        ax.axis("off")
+    fig.suptitle(title or "phase diagram (numbers: fold or boudin wavelength)", fontsize=10)
+    return save_figure(fig, path)

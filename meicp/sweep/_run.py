@@ -1,0 +1,170 @@
+"""A sweep's tasks on dask.distributed: one grid point per task (:func:`run_point`, which
+workers import by name), rows appended to the CSV as they finish, failed tasks rerun and then
+kept as error rows."""
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import physics
+from .._errors import BackendUnavailable, InputError, MEiCPError, NotSolved
+from .._rows import RowWriter, replace_csv
+from ..scenes import build
+from ._grid import check_values, grid_points
+
+RESULT_COLUMNS = ["lam", "growth_rate", "phase", "mode", "wavelength", "normal_fraction",
+                  "verdict", "upper_bound", "residual", "success", "method", "seconds", "error"]
+
+#: seconds of proof search per grid point (meicp._verdict.stability), after the local solves
+PROOF_SECONDS = 30.0
+
+#: dask reruns a task that raised this many times before its exception becomes an error row
+RETRIES = 2
+
+log = logging.getLogger(__name__)
+
+def run_point(scene: str, params: dict, regime: str | None = None, method: str = "auto",
+              tol: float = 1e-10, starts: int = 1, seed: int = 0,
+              time_limit: float | None = PROOF_SECONDS) -> dict:
+    """One grid point (runs on a worker): build, solve for the largest λ
+    (meicp.physics.largest_growth: the default start and the held-contact start), give the
+    stability verdict (Scene.stability, from that solution: a growth mode proves "unstable", a
+    proven bound < 0 "stable", searched for at most ``time_limit`` seconds; else "undecided",
+    which is the row's phase too), classify the mode. Never raises for a bad point: an
+    MEiCPError (a numerical failure of meicp's own solvers is a SolverError), or one of a
+    third-party back-end (LinAlgError, ARPACK's RuntimeError), becomes the row's ``error``
+    (phase "error"), so one point cannot end a long sweep."""
+    t0 = time.perf_counter()
+    row = dict(params)
+    try:
+        sc = build(scene, **params)
+        try:
+            sol = physics.largest_growth(sc, regime, method=method, tol=tol, starts=starts,
+                                         seed=seed)
+        except NotSolved:        # no local solution: the verdict searches on its own
+            sol = None
+        verdict = sc.stability(regime, found=[sol] if sol is not None else [], tol=tol, seed=seed,
+                               time_limit=time_limit)
+        sol = verdict.solution
+        row.update(verdict=verdict.verdict, upper_bound=verdict.upper_bound, lam=verdict.lam,
+                   phase=physics.STABLE if verdict.stable else verdict.verdict, error="")
+        if sol is None or not sol.success:   # no real λ at all (exact methods), or none found
+            row.update(growth_rate=math.nan, residual=math.nan if sol is None else sol.residual,
+                       success=verdict.lam == -math.inf, mode="", normal_fraction=math.nan,
+                       method=method if sol is None else sol.method, wavelength=math.nan)
+        else:
+            shape = physics.classify_mode(sc, sol.x)
+            row.update(growth_rate=sc.growth_rate(sol, regime), residual=sol.residual,
+                       success=sol.success, method=sol.method, mode=shape.kind,
+                       normal_fraction=shape.normal_fraction, wavelength=shape.wavelength)
+            if verdict.unstable:
+                row["phase"] = shape.kind
+    except (MEiCPError, np.linalg.LinAlgError, RuntimeError) as exc:
+        row.update(lam=math.nan, growth_rate=math.nan, residual=math.nan, success=False, method="",
+                   mode="", normal_fraction=math.nan, wavelength=math.nan, phase="error",
+                   verdict="", upper_bound=math.nan, error=f"{type(exc).__name__}: {exc}")
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+def _client(scheduler: str | None, n_workers: int | None):
+    """(client, cluster): a Client on ``scheduler``, or on a new LocalCluster (cluster is then
+    returned so that the caller closes it)."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError as exc:
+        raise BackendUnavailable("the sweep runs on dask.distributed, which is not importable "
+                                 f"({exc}): "
+                         "pip install \"meicp[sweep]\".") from None
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="10s"), None
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"no dask scheduler answers at {scheduler!r} ({exc}): start one with "
+                             "`dask scheduler` or leave --scheduler out for a local "
+                             "cluster.") from None
+    workers = n_workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+def error_row(params: dict, message: str, seconds: float = math.nan) -> dict:
+    """The row of a point whose task failed past run_point's own handling (an unexpected
+    exception, a worker killed on every retry): phase "error" and the reason."""
+    return dict(params, lam=math.nan, growth_rate=math.nan, residual=math.nan, success=False,
+                method="", mode="", normal_fraction=math.nan, wavelength=math.nan, phase="error",
+                verdict="", upper_bound=math.nan, error=message, seconds=seconds)
+
+def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict | None = None,
+          regime: str | None = None, method: str = "auto", tol: float = 1e-10, starts: int = 1,
+          seed: int = 0, scheduler: str | None = None, n_workers: int | None = None,
+          progress: bool = True, csv_path=None, retries: int = RETRIES) -> list[dict]:
+    """Run ``scene`` over the grid on dask.distributed; rows in grid order (see module docstring).
+
+    Every grid value is checked here first (check_values), before any cluster starts. Each task
+    is submitted with ``retries`` (dask reruns a task that raised); a task that still raises, or
+    whose worker died on each of dask's attempts (``distributed.scheduler.allowed-failures``),
+    becomes an error row and the sweep goes on. With ``csv_path`` each row is appended to that
+    CSV as it finishes; at the end the file is rewritten in grid order. On KeyboardInterrupt the
+    remaining tasks are cancelled, the finished rows stay in the file and the interrupt is
+    re-raised. LocalCluster workers are single-threaded processes (dask sets
+    OPENBLAS_NUM_THREADS=1 and the like in them)."""
+    points = grid_points(grid, fixed)
+    check_values(scene, grid, points[0])
+    if n_workers is not None and (int(n_workers) != n_workers or n_workers < 1):
+        raise InputError(f"n_workers must be a positive integer, got {n_workers!r}.")
+    if int(retries) != retries or retries < 0:
+        raise InputError(f"retries must be an integer >= 0, got {retries!r}.")
+    try:
+        from tqdm.auto import tqdm
+    except ImportError as exc:
+        raise BackendUnavailable(
+            f"the sweep's progress bar needs tqdm ({exc}): pip install tqdm.") from None
+    client, cluster = _client(scheduler, n_workers)
+    writer, futures = None, []
+    try:
+        from dask.distributed import as_completed
+        if csv_path is not None:                # only once a cluster answers: no empty table
+            writer = RowWriter(csv_path, list(points[0]) + RESULT_COLUMNS)
+        log.info("sweep %s: %d points on %s", scene, len(points), client.scheduler.address)
+        futures = [client.submit(run_point, scene, p, regime, method, tol, starts, seed, pure=False,
+                                 retries=int(retries)) for p in points]
+        index = {f.key: k for k, f in enumerate(futures)}
+        rows = [None] * len(points)
+        with tqdm(total=len(points), desc=f"sweep {scene}", unit="point",
+                  disable=not progress) as bar:
+            for fut in as_completed(futures):
+                k = index[fut.key]
+                try:
+                    rows[k] = fut.result()
+                except (Exception, asyncio.CancelledError) as exc:   # incl. KilledWorker
+                    rows[k] = error_row(points[k], f"{type(exc).__name__}: {exc}")
+                    log.warning("sweep %s: point %s failed: %s", scene, points[k], rows[k]["error"])
+                if writer is not None:
+                    writer.write(rows[k])
+                bar.update()
+    except BaseException:                       # Ctrl-C, or the client itself failing
+        with contextlib.suppress(Exception):
+            client.cancel(futures)
+        raise
+    finally:
+        if writer is not None:
+            writer.close()
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    if csv_path is not None:
+        write_csv(rows, csv_path)
+    return rows
+
+def write_csv(rows: list[dict], path) -> Path:
+    """The results table as CSV: parameters first (in grid order), then RESULT_COLUMNS (replacing
+    ``path`` at once, never half-written)."""
+    params = [k for k in rows[0] if k not in RESULT_COLUMNS]
+    return replace_csv(rows, path, params + RESULT_COLUMNS)
