@@ -11,7 +11,7 @@ solution has λ above it. ``certified`` means success and λ ≥ upper_bound −
 How (formulations/largest.md, measured there):
 1. candidates: solve() with its default start set plus a few random starts;
 2. the unconstrained bound λ_max(A_s, B_s) (symmetric parts; B_s positive definite);
-3. the DNN relaxation (n ≤ bounds.DNN_MAX_N), its multiplier made complementary to the best
+3. the DNN relaxation (n ≤ meicp._dnn.DNN_MAX_N), its multiplier made complementary to the best
    candidate: when the relaxation is tight the bound is λ to round-off;
 4. branch and bound over the faces x_Z = 0 (|C| ≤ BNB_MAX_C): a face's top eigenvalue bounds
    every solution on it and on its subfaces (interlacing), a face whose top eigenvector lies in
@@ -36,6 +36,7 @@ import scipy.linalg as sla
 from threadpoolctl import threadpool_limits
 
 from . import _bounds as bounds
+from . import _dnn as dnn_bounds
 from . import _proofs as proofs
 from . import _reduction as reduction
 from ._bounds import certify_gap
@@ -121,9 +122,9 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
     # the smaller SDP first (formulations/largest.md §4 measures both)
     nc, nf = problem.comp_idx.size, problem.free_idx.size
     ways = []
-    if dnn and P.n <= bounds.DNN_MAX_N and nc >= 2:
+    if dnn and P.n <= dnn_bounds.DNN_MAX_N and nc >= 2:
         ways.append("full")
-    if dnn and best.success and 2 <= nc <= bounds.DNN_MAX_C:
+    if dnn and best.success and 2 <= nc <= dnn_bounds.DNN_MAX_C:
         ways.insert(0 if nf >= nc else len(ways), "schur")
     for way in ways:
         if deadline.expired():
@@ -133,7 +134,7 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
             lam = best.lam if best.success else -math.inf
             notes.append(f"DNN {Ud:.12g} ({info.get('dnn')})")
         else:
-            Ud, info = bounds.schur_dnn_bound(P, lam, best.x, certify_gap(problem, lam, tol),
+            Ud, info = dnn_bounds.schur_dnn_bound(P, lam, best.x, certify_gap(problem, lam, tol),
                                               time_limit=deadline.seconds_left())
             notes.append(f"DNN at a fixed U on the Schur complement {Ud:.12g} ({info.get('dnn')})")
         U = min(U, Ud)
@@ -154,8 +155,8 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
 def _full_dnn(problem, P, best, tol, deadline):
     """The DNN bound over the whole cone; the relaxation's maximiser also serves as a start."""
     lam = best.lam if best.success else -math.inf
-    Ud, info = bounds.dnn_bound(P, lam if best.success else None, best.x if best.success else None,
-                                time_limit=deadline.seconds_left())
+    at_hand = (lam, best.x) if best.success else (None, None)
+    Ud, info = dnn_bounds.dnn_bound(P, *at_hand, time_limit=deadline.seconds_left())
     start = info.get("start")
     if start is not None and problem.is_symmetric and Ud > lam + certify_gap(problem, lam, tol):
         # the relaxation's maximiser as a start (both signs): when it is rank one, its
@@ -166,7 +167,7 @@ def _full_dnn(problem, P, best, tol, deadline):
                 if sol.success and sol.lam > lam:
                     best, lam = sol, sol.lam
         if best.success:
-            Ud = min(Ud, bounds.dnn_bound(P, lam, best.x, multiplier=info["multiplier"])[0])
+            Ud = min(Ud, dnn_bounds.dnn_bound(P, lam, best.x, multiplier=info["multiplier"])[0])
     return Ud, info, best
 
 

@@ -16,14 +16,15 @@ proven unconstrained bound. Options beyond the common ones go to the method, whi
 pair so far is returned, or, when even the first cannot fit, a Solution with no pair and the
 estimate.
 
-Every stage reads one :class:`_Call` (what the call fixed: the method, the problem in its three
-forms, the tolerances, the clock) and the Solution is made once, at the end, from the judged pair
-of the best start: nothing is changed on a Solution after ``judge``.
+Every stage reads one meicp._stages.Call (what the call fixed: the method, the problem in its
+three forms, the tolerances, the clock); the stages of one start are in meicp._stages. The
+Solution is made once, at the end, from the judged pair of the best start: nothing is changed on
+a Solution after ``judge``.
 """
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -37,20 +38,17 @@ from . import (
 from . import _reduction as reduction
 from . import _start_set as start_set
 from ._bounds import certify_gap, pencil, proven_bound
-from ._deadline import Deadline, OutOfTime, stored_entries
+from ._deadline import Deadline, OutOfTime
 from ._errors import InputError
 from ._formulations.enumerate import all_solutions
-from ._polish import EXACT
-from ._polish import polish as polish_pair
-from ._problem import MEiCP, QuadraticMEiCP, judge, residual
+from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution, Stats
-from .registry import Candidate, Method, Raw, StartSet
+from ._stages import Call, run_start
+from .registry import StartSet
 
 #: solve() tries the cheap certificate (one Cholesky of λB − A) up to this many unknowns
 CERTIFY_MAX_N = 4000
 
-#: face-solve budgets of a polish after a coarse stage and after the final one
-COARSE_FACES, FINAL_FACES = 6, 16
 
 
 def methods() -> list[str]:
@@ -124,45 +122,6 @@ def _better(a: Solution, b: Solution | None) -> bool:
     if a.success != b.success:
         return a.success
     return a.lam > b.lam if a.success else a.residual < b.residual
-
-
-@dataclass(frozen=True)
-class _Call:
-    """What one solve() call fixed, read by every stage."""
-    method: Method
-    why: str                          # auto's reason for the method ("" when it was named)
-    problem: MEiCP                    # judges every pair, in the user's units
-    work: MEiCP                       # what the polish and the start set see (rescaled when
-                                      # the entries are extreme: the same solutions)
-    given: MEiCP | QuadraticMEiCP     # what the method receives
-    quadratic: QuadraticMEiCP | None  # the quadratic form, when the problem has one
-    tol: float
-    maxiter: int | None
-    clock: Deadline
-    starts: int
-    seed: Any
-    polish: bool
-    verbose: bool
-    start_set: bool
-    options: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def name(self) -> str:
-        return self.method.name
-
-    def run(self, start: np.ndarray | None, tol: float, maxiter: int | None,
-            time_limit: Deadline, rng: np.random.Generator) -> Raw:
-        """One run of the method from ``start``."""
-        return self.method.run(self.given, tol=tol, x0=start, maxiter=maxiter,
-                               time_limit=time_limit, seed=int(rng.integers(2**31)),
-                               verbose=self.verbose, **self.options)
-
-    def before_polish(self) -> Deadline:
-        """The method's part of the clock: what is left, less the estimated first polish face."""
-        if not self.polish:
-            return self.clock
-        return self.clock.before(self.clock.estimate("face", self.work.n,
-                                                     stored_entries(self.work)))
 
 
 def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e-10,
@@ -243,13 +202,13 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
     work = linear.rescaled()
     given = quadratic if (quadratic is not None and m.quadratic) else work
     m.require(given)
-    call = _Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
+    call = Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
                  polish, verbose, start_set, options)
     with threadpool_limits(limits=blas_threads, user_api="blas"):
         return _solve(call, x0)
 
 
-def _plan(call: _Call, x0: np.ndarray | None) -> StartSet:
+def _plan(call: Call, x0: np.ndarray | None) -> StartSet:
     """The starts: x0, or the method's default start set; a quadratic problem's reduction
     first when the start set asks for it (OutOfTime when its first stage cannot fit)."""
     m = call.method
@@ -261,7 +220,7 @@ def _plan(call: _Call, x0: np.ndarray | None) -> StartSet:
     return plan
 
 
-def _solve(call: _Call, x0: np.ndarray | None) -> Solution:
+def _solve(call: Call, x0: np.ndarray | None) -> Solution:
     m, problem, tol, clock = call.method, call.problem, call.tol, call.clock
     rng = np.random.default_rng(call.seed)
     best: Solution | None = None
@@ -299,7 +258,7 @@ def _solve(call: _Call, x0: np.ndarray | None) -> Solution:
                     found.append((raw.lam, np.inf))
                     continue
                 start = raw.x
-            run = _run_one(call, start, rng, cap)
+            run = run_start(call, start, rng, cap)
         except OutOfTime as exc:            # a stage that would not fit: not started
             refused = exc
             break
@@ -315,7 +274,7 @@ def _solve(call: _Call, x0: np.ndarray | None) -> Solution:
     return _final(call, best, plan, found, nit_total, n_runs, refused)
 
 
-def _final(call: _Call, best: Solution, plan: StartSet,
+def _final(call: Call, best: Solution, plan: StartSet,
            found: list[tuple[float, float]], nit_total: int, n_runs: int,
            refused: OutOfTime | None) -> Solution:
     """The Solution of the call, made once from the best start's judged pair: the time limit's
@@ -344,7 +303,7 @@ def _final(call: _Call, best: Solution, plan: StartSet,
                    certified=certified, stats=replace(best.stats, starts=found))
 
 
-def _out_of_time(call: _Call, exc: OutOfTime | None) -> Solution:
+def _out_of_time(call: Call, exc: OutOfTime | None) -> Solution:
     """The Solution of a solve whose first stage did not fit in the time limit: no pair, status
     "time_limit", the estimate in the message."""
     nan = np.full(call.problem.n, np.nan)
@@ -355,7 +314,7 @@ def _out_of_time(call: _Call, exc: OutOfTime | None) -> Solution:
                     message=message, status="time_limit", stats=Stats(), extras=extras)
 
 
-def _via_reduction(call: _Call) -> StartSet:
+def _via_reduction(call: Call) -> StartSet:
     """The start set of a quadratic problem with M_s and −K_s positive definite: spg (with its
     own start set) on the symmetric 2n reduction (meicp._reduction), its pair mapped back to
     z = (v, λv). When that pair solves the quadratic problem it is the answer (certified at the
@@ -396,94 +355,6 @@ def _cheap_bound(problem: MEiCP, sol: Solution, lam_top: float, v: np.ndarray | 
         return None
     return proven_bound(P, max(lam_top, sol.lam), vector=v,
                         target=certify_gap(problem, sol.lam, tol))
-
-
-@dataclass
-class _Run:
-    """One start's pair on its way through the stages: the method's report, polished."""
-    lam: float
-    x: np.ndarray
-    nit: int
-    message: str
-    status: str
-    stats: Stats
-    extras: dict[str, Any]
-
-    @classmethod
-    def of(cls, raw: Raw, message: str | None = None) -> _Run:
-        return cls(raw.lam, raw.x, raw.nit, raw.message if message is None else message,
-                   raw.status, replace(raw.stats), dict(raw.extras))
-
-
-def _polished(problem: MEiCP, run: _Run, coarse: bool = False,
-              deadline: Deadline | None = None) -> _Run:
-    """Polish the run's pair; a pair from a coarse stage gets a small budget of face solves (its
-    support is often still wrong: the next, tighter stage reads a better one)."""
-    if not (np.all(np.isfinite(run.x)) and np.any(run.x)):
-        return run
-    result = polish_pair(problem, run.lam, run.x,
-                         max_faces=COARSE_FACES if coarse else FINAL_FACES, deadline=deadline)
-    if result is None:
-        return run
-    run.lam, run.x, pinfo = result
-    run.message = f"{run.message}; polished ({pinfo['polish_rounds']} face solves)"
-    run.stats = replace(run.stats, face_solves=pinfo["polish_rounds"])
-    run.extras["support"] = pinfo["support"]
-    return run
-
-
-def _take_candidates(problem: MEiCP, run: _Run, candidates: list[Candidate],
-                     deadline: Deadline | None = None) -> _Run:
-    """A candidate pair of the method (a predictor's) replaces the method's own when, polished
-    on its face, it is exact and its λ above the method's: its support is often the right one
-    where the method's iteration wandered to another solution."""
-    for cand in candidates:
-        out = polish_pair(problem, cand.lam, cand.x, deadline=deadline)
-        if out is None or residual(problem, out[0], out[1]) > EXACT:
-            continue
-        if not np.isfinite(run.lam) or out[0] > run.lam:
-            run.lam, run.x = out[0], out[1]
-            run.message = f"{run.message}; {cand.note.format(lam=out[0])}"
-    return run
-
-
-def _run_one(call: _Call, start: np.ndarray | None, rng: np.random.Generator,
-             maxiter: int | None) -> _Run:
-    """One start: run (to the method's coarse tolerance when it has one), polish, and refine with
-    the method itself, a hundredfold tighter per stage, only while the polished pair still misses
-    tol. ``call.work`` judges the stages; the method receives ``call.given`` (the same, or the
-    QuadraticMEiCP)."""
-    m, problem, tol, deadline = call.method, call.work, call.tol, call.clock
-    run_tol = tol if (m.coarse_tol is None or not call.polish) else max(tol, m.coarse_tol)
-    raw = call.run(start, run_tol, maxiter, call.before_polish(), rng)
-    run = _take_candidates(problem, _Run.of(raw), raw.candidates, deadline)
-    if call.polish:
-        run = _polished(problem, run, coarse=run_tol > tol, deadline=deadline)
-    # the coarse run plus polish fell short: tighten a hundredfold at a time from where it stopped,
-    # polishing after each stage (a support read off a tighter iterate is more often right)
-    stage = run_tol
-    nit = run.nit
-    while stage > tol and residual(problem, run.lam, run.x) > tol:
-        # a refinement is worth starting only with room for it and its polish
-        if deadline.expired() or not deadline.fits("face", problem.n, stored_entries(problem)):
-            run.status = "time_limit"
-            run.message += "; no refinement: stopped at the time limit"
-            break
-        stage = max(stage / 100.0, tol)
-        try:
-            raw2 = call.run(run.x, stage, maxiter, call.before_polish(), rng)
-        except OutOfTime as exc:            # the pair so far is kept
-            run.status = "time_limit"
-            run.message += f"; no refinement: {exc}"
-            break
-        nit += raw2.nit
-        run2 = _take_candidates(problem, _Run.of(raw2, f"{raw2.message}; refined to {stage:.0e}"),
-                                raw2.candidates, deadline)
-        run2 = _polished(problem, run2, coarse=stage > tol, deadline=deadline)
-        if residual(problem, run2.lam, run2.x) < residual(problem, run.lam, run.x):
-            run = run2
-    run.nit = nit
-    return run
 
 
 def spectrum(problem: MEiCP, tol: float = 1e-9) -> list[Solution]:

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _bounds as bounds
+from . import _dnn as dnn_bounds
 from ._deadline import Deadline
 from ._errors import InputError, MEiCPError
 from ._largest import BNB_MAX_C, largest
@@ -195,7 +196,7 @@ def _cheap_bound(problem, quadratic, best: Solution | None, dnn: bool = True,
     if (U < 0 or not dnn or best is None or not best.success or not best.lam < 0
             or (limited and problem.comp_idx.size > SCHUR_MAX_C)):
         return U, "the unconstrained top eigenvalue"
-    Us, info = bounds.schur_dnn_bound(P, best.lam, best.x, -best.lam)
+    Us, info = dnn_bounds.schur_dnn_bound(P, best.lam, best.x, -best.lam)
     if Us < U:
         return Us, f"the DNN relaxation at U = λ/2 ({info.get('dnn')})"
     return U, "the unconstrained top eigenvalue"

@@ -13,6 +13,7 @@ import scipy.sparse as sp
 import meicp
 from meicp import MEiCP, MEiCPError, QuadraticMEiCP, peer, residual, scenes
 from meicp._deadline import Deadline
+from meicp._formulations import _cone_iteration as iteration
 from meicp._formulations import qp, qp_cvxpy
 from meicp._linalg import largest_eigpair
 
@@ -78,7 +79,7 @@ def test_agrees_with_spg(problem, spectra):
 def test_every_solution_is_a_fixed_point_with_lambda_from_sigma_and_scale(problem, spectra):
     """One QP step from an exact solution x* returns c·x*, c > 0, and λ* = σ − 1/c (qp.md)."""
     lam_max, _, _ = largest_eigpair(problem.A, problem.B)
-    data = qp.shifted_qp(problem, lam_max)
+    data = iteration.shifted_qp(problem, lam_max)
     step = qp.ClarabelStep(data)
     for s in spectra[problem.name]:
         sigma = data.shift(s.lam)
@@ -167,13 +168,13 @@ def test_failed_qp_raises_the_shift_floor():
         def solve(self, b, sigma):
             calls.append(self.data.margin)
             if len(calls) == 1:
-                raise qp.QPStepFailed("simulated failure")
+                raise iteration.QPStepFailed("simulated failure")
             return super().solve(b, sigma)
 
     p = SMALL[4]
-    raw = qp.cone_inverse_iteration(p, FailingFirst, tol=1e-8)
-    assert calls[0] == qp.MARGIN and calls[1] == 100 * qp.MARGIN
-    assert raw.extras["margin"] == 100 * qp.MARGIN
+    raw = iteration.cone_inverse_iteration(p, FailingFirst, tol=1e-8)
+    assert calls[0] == iteration.MARGIN and calls[1] == 100 * iteration.MARGIN
+    assert raw.extras["margin"] == 100 * iteration.MARGIN
     assert residual(p, raw.lam, raw.x) <= 1e-8
 
 
@@ -182,11 +183,11 @@ def test_a_qp_stops_at_the_deadline(step):
     """One QP at 10⁶ unknowns can outlast time_limit: the back-end gets the seconds left."""
     p = scenes.build("lattice", nx=60, ny=30).problem()
     lam_max, v, _ = largest_eigpair(p.A, p.B)
-    s = step(qp.shifted_qp(p, lam_max, qp.MARGIN, qp.THETA))
+    s = step(iteration.shifted_qp(p, lam_max, iteration.MARGIN, iteration.THETA))
     x = np.abs(v)
     s(x, s.data.shift(lam_max - 1.0))               # compiles (cvxpy) and solves in full
     s.deadline = Deadline(1e-9)                      # passed: the back-end gets 1 ms
-    with pytest.raises(qp.QPTimeLimit):
+    with pytest.raises(iteration.QPTimeLimit):
         s(x, s.data.shift(lam_max - 0.5))
 
 
@@ -198,7 +199,7 @@ def test_time_limit_inside_a_qp_ends_the_iteration():
             return super().solve(b, sigma)
 
     p = scenes.build("lattice", nx=60, ny=30).problem()
-    raw = qp.cone_inverse_iteration(p, DeadlinePassesInSecondQP, tol=1e-14, time_limit=600)
+    raw = iteration.cone_inverse_iteration(p, DeadlinePassesInSecondQP, tol=1e-14, time_limit=600)
     assert "time limit (inside a QP)" in raw.message and raw.nit == 1
     assert residual(p, raw.lam, raw.x) == pytest.approx(raw.extras["own_residual"])
 

@@ -1,9 +1,10 @@
-"""The QP iteration of formulations/qp.py written in CVXPY: the teaching version.
+"""The QP iteration of formulations/qp.md written in CVXPY: the teaching version.
 
-Same data, same loop (:func:`meicp._formulations.qp.cone_inverse_iteration`), only the QP step
-differs: it is a CVXPY model with two Parameters, b = B·x_k and the shift's excess τ ≥ 0 over
-its floor (H(σ) = H0 + τ·B, all scaled), compiled once (DPP: the parameters enter affinely, so
-CVXPY re-solves by substitution instead of re-canonicalising) and solved with CLARABEL::
+Same data, same loop (:func:`meicp._formulations._cone_iteration.cone_inverse_iteration`), only
+the QP step differs: it is a CVXPY model with two Parameters, b = B·x_k and the shift's excess
+τ ≥ 0 over its floor (H(σ) = H0 + τ·B, all scaled), compiled once (DPP: the parameters enter
+affinely, so CVXPY re-solves by substitution instead of re-canonicalising) and solved with
+CLARABEL::
 
     x = cp.Variable(n)
     b = cp.Parameter(n)                        # B x_k
@@ -25,7 +26,7 @@ import numpy as np
 from .._errors import BackendUnavailable, InputError
 from .._problem import MEiCP
 from ..registry import Raw, register
-from .qp import (
+from ._cone_iteration import (
     CLOCK,
     COARSE_TOL,
     MARGIN,

@@ -10,8 +10,8 @@ part of meicp: the user points at a checkout of it. Its three DCAM classes deriv
 from ``handle`` changes nothing else. ``PeerToolbox`` copies the code folders (DCAM, functions)
 to a temporary folder, makes that one-line change in the copy only, writes meicp's own driver
 (``bdca_driver.m``, beside this module) there and starts one ``octave-cli`` that serves every
-instance (its start-up, 0.2–0.3 s here, is paid once). The instance is read by Octave from the
-toolbox's own .mat file, after a check that it holds the numbers of meicp's copy.
+instance (its start-up is paid once; meicp.bench._octave drives it). The instance is read by
+Octave from the toolbox's own .mat file, after a check that it holds the numbers of meicp's copy.
 
 What the driver runs is the toolbox's BDCA (LnP model) with the settings of its published test
 scripts: tolx 1e-8, FISTA tolerance 1e-6, at most 10⁴ iterations, exact line search, from the
@@ -26,12 +26,9 @@ from __future__ import annotations
 
 import os
 import platform
-import queue
 import re
 import shutil
-import subprocess
 import tempfile
-import threading
 import time
 from dataclasses import dataclass
 from importlib import resources
@@ -42,9 +39,22 @@ import scipy.io as sio
 import scipy.sparse as sp
 
 from .. import peer
-from .._errors import BackendUnavailable, InputError, MEiCPError
+from .._errors import MEiCPError
 from .._linalg import dense
 from .._problem import residual
+from ._octave import (
+    NotAToolbox,
+    OctaveFailed,
+    OctaveMissing,
+    OctaveSession,
+    PeerTimeout,
+    PeerToolboxError,
+    find_octave,
+)
+
+# the errors a user of the peer toolbox catches, with the toolbox's own names
+__all__ = ["NotAToolbox", "OctaveFailed", "OctaveMissing", "PeerRun", "PeerTimeout",
+           "PeerToolbox", "PeerToolboxError", "check_toolbox", "find_octave", "patch_for_octave"]
 
 SOURCE = peer.SOURCE
 DRIVER = "bdca_driver.m"
@@ -54,36 +64,12 @@ REQUIRED = CLASSES + ("functions/FISTA.m", "functions/fobj_eval_LnP.m", "functio
                       "functions/findbestsz.m")
 COPYABLE = re.compile(r"^(\s*classdef\s+\w+\s*<\s*)matlab\.mixin\.Copyable\b", re.MULTILINE)
 HANDLE = re.compile(r"^\s*classdef\s+\w+\s*<\s*handle\b", re.MULTILINE)
-ONE_THREAD = {v: "1" for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
-                               "BLIS_NUM_THREADS", "GOTO_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")}
 SETTINGS = {
     "EiCP": ("BDCA LnP, tolx 1e-8, FISTA tol 1e-6, maxit 1e4, exact line search, etabar n, "
              "stored x0"),
     "RANDQEICP": ("BDCA LnP on the 2n reduction EiCP(G, D), tolx 1e-8, FISTA tol 1e-6, maxit 1e4, "
                   "exact line search, etabar 10·max(condest G, condest D), stored z0"),
 }
-INSTALL_OCTAVE = ("install GNU Octave (Debian/Ubuntu: apt-get install octave; macOS: brew install "
-                  "octave; https://octave.org/download) or pass the path of octave-cli")
-
-
-class PeerToolboxError(MEiCPError):
-    """The peer toolbox cannot be run; the message names the cause and the fix."""
-
-
-class OctaveMissing(PeerToolboxError, BackendUnavailable):
-    """octave-cli is not installed or not where it was looked for."""
-
-
-class NotAToolbox(PeerToolboxError, InputError):
-    """The folder is not a checkout of BDCA_SEiCP_SQEiCP (or lacks an instance's file)."""
-
-
-class OctaveFailed(PeerToolboxError):
-    """Octave stopped or reported an error; the message ends with the tail of its stderr."""
-
-
-class PeerTimeout(PeerToolboxError):
-    """One instance took longer than allowed; the Octave process was stopped."""
 
 
 @dataclass
@@ -105,18 +91,6 @@ class PeerRun:
     quadratic_residual: float | None  # RANDQEICP: of (λ, v = z[n:]) on the quadratic itself
     etabar: float
     settings: str
-
-
-def find_octave(octave=None) -> str:
-    """The octave-cli executable: ``octave`` if given (a path or a name on PATH), else
-    octave-cli."""
-    wanted = str(octave) if octave is not None else "octave-cli"
-    found = shutil.which(wanted)
-    if found is None:
-        where = "is not an executable" if octave is not None else "was not found on PATH"
-        raise OctaveMissing(f"{wanted} {where}: {INSTALL_OCTAVE}. The peer's stored figures "
-                            f"(meicp.peer.peer_figures()) do not need it.")
-    return found
 
 
 def check_toolbox(directory) -> Path:
@@ -180,16 +154,13 @@ class PeerToolbox:
         self.octave = find_octave(octave)
         if not (timeout > 0 and start_timeout > 0):
             raise MEiCPError(f"timeout and start_timeout must be positive seconds, got {timeout} "
-                             "and "
-                             f"{start_timeout}.")
+                             f"and {start_timeout}.")
         self.timeout = float(timeout)
         self.start_timeout = float(start_timeout)
         self.startup_seconds = float("nan")
         self.octave_version = self.blas = self.lapack = ""
-        self._workdir: tempfile.TemporaryDirectory | None = None
-        self._proc: subprocess.Popen | None = None
-        self._lines: queue.Queue | None = None
-        self._stderr = None
+        self._workdir: tempfile.TemporaryDirectory[str] | None = None
+        self._session: OctaveSession | None = None
         self._requests = 0
         self._checked: set[str] = set()
 
@@ -203,8 +174,8 @@ class PeerToolbox:
                 shutil.copytree(self.directory / folder, work / folder)
             for cls in CLASSES:
                 path = work / cls
-                path.write_text(patch_for_octave(path.read_text(encoding="utf-8"),
-                                                 str(self.directory / cls)),
+                text = path.read_text(encoding="utf-8")
+                path.write_text(patch_for_octave(text, str(self.directory / cls)),
                                 encoding="utf-8")
             driver = resources.files("meicp.bench").joinpath(DRIVER)
             (work / DRIVER).write_bytes(driver.read_bytes())
@@ -215,103 +186,25 @@ class PeerToolbox:
         if self.running:
             return self
         work = self._prepare()
-        if self._stderr is not None:
-            self._stderr.close()
-        self._stderr = open(work / "octave-stderr.log", "w+", encoding="utf-8", errors="replace")
+        self._session = OctaveSession(
+            self.octave, work,
+            timeout_hint=("allow more with PeerToolbox(timeout=..., start_timeout=...) (now "
+                          f"{self.timeout:g} s per instance, {self.start_timeout:g} s to start)"))
         started = time.perf_counter()
-        # commands on stdin, read by Octave's interpreter line by line as they come (a pipe read
-        # with fgetl(stdin) would wait for a full buffer)
-        self._proc = subprocess.Popen(
-            [self.octave, "--norc", "--no-history", "--no-window-system", "--quiet"],
-            cwd=work, env={**os.environ, **ONE_THREAD}, stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            stderr=self._stderr, text=True, bufsize=1)
-        self._lines = queue.Queue()
-        threading.Thread(target=self._read, args=(self._proc.stdout, self._lines),
-                         daemon=True).start()
         paths = ", ".join(_quoted(work / f) for f in ("", *CODE_FOLDERS))
-        self._send(f"more off; addpath({paths}); printf('meicp-ready\\t%s\\t%s\\t%s\\n', "
-                   "version(), "
-                   f"version('-blas'), version('-lapack')); fflush(stdout);", "starting up")
-        ready = self._answer("meicp-ready", time.monotonic() + self.start_timeout, "starting up")
+        ready = self._session.start(
+            f"more off; addpath({paths}); printf('meicp-ready\\t%s\\t%s\\t%s\\n', version(), "
+            "version('-blas'), version('-lapack')); fflush(stdout);",
+            "meicp-ready", self.start_timeout)
         self.startup_seconds = time.perf_counter() - started
         self.octave_version, self.blas, self.lapack = (ready + ["", "", ""])[:3]
         return self
 
-    def _send(self, command: str, doing: str):
-        try:
-            self._proc.stdin.write(command + "\n")
-            self._proc.stdin.flush()
-        except OSError:
-            try:
-                code = self._proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                code = "none yet"
-            self._stop()
-            raise OctaveFailed(f"Octave stopped (exit code {code}) while {doing}."
-                               f"{self._stderr_tail()}") from None
-
-    @staticmethod
-    def _read(stream, lines: queue.Queue):
-        for line in stream:
-            lines.put(line.rstrip("\n"))
-        lines.put(None)
-
-    def _stderr_tail(self, lines: int = 15) -> str:
-        if self._stderr is None:
-            return ""
-        self._stderr.flush()
-        self._stderr.seek(0)
-        tail = self._stderr.read().strip().splitlines()[-lines:]
-        return ("\nOctave's stderr ends with:\n  " + "\n  ".join(tail)) if tail else ""
-
-    def _answer(self, tag: str, deadline: float, doing: str,
-                request_id: str | None = None) -> list[str]:
-        """The fields after ``tag`` (and the request id) of Octave's answer; raises on an error
-        answer, on Octave's exit and past the deadline."""
-        other = []
-        while True:
-            try:
-                line = self._lines.get(timeout=max(deadline - time.monotonic(), 0.0))
-            except queue.Empty:
-                self._stop()
-                raise PeerTimeout(f"Octave did not finish {doing} in time and was stopped; allow "
-                                  "more "
-                                  "with PeerToolbox(timeout=..., start_timeout=...) (now "
-                                  f"{self.timeout:g} s "
-                                  f"per instance, {self.start_timeout:g} s to start).") from None
-            if line is None:
-                code = self._proc.wait()
-                self._proc = None
-                said = ("; it printed: " + " | ".join(other[-5:])) if other else ""
-                raise OctaveFailed(f"Octave stopped (exit code {code}) while {doing}{said}."
-                                   f"{self._stderr_tail()}")
-            fields = line.split("\t")
-            if fields[0] == tag and (request_id is None or fields[1:2] == [request_id]):
-                return fields[1 if request_id is None else 2:]
-            if fields[0] == "meicp-error" and fields[1:2] == [request_id]:
-                raise OctaveFailed(f"Octave reported an error while {doing}: "
-                                   f"{' '.join(fields[2:])}.{self._stderr_tail()}")
-            other.append(line)
-
-    def _stop(self):
-        if self._proc is not None:
-            self._proc.kill()
-            self._proc.wait()
-            self._proc = None
-
-    def close(self):
+    def close(self) -> None:
         """Stop Octave and remove the temporary folder."""
-        if self._proc is not None and self._proc.poll() is None:
-            try:
-                self._proc.stdin.close()   # end of input: Octave exits
-                self._proc.wait(timeout=10)
-            except (OSError, subprocess.TimeoutExpired):
-                pass
-        self._stop()
-        if self._stderr is not None:
-            self._stderr.close()
-            self._stderr = None
+        if self._session is not None:
+            self._session.close()
+            self._session = None
         if self._workdir is not None:
             self._workdir.cleanup()
             self._workdir = None
@@ -319,7 +212,7 @@ class PeerToolbox:
     @property
     def running(self) -> bool:
         """Whether the Octave process is up."""
-        return self._proc is not None and self._proc.poll() is None
+        return self._session is not None and self._session.running
 
     @property
     def folder(self) -> Path | None:
@@ -329,7 +222,7 @@ class PeerToolbox:
     def __enter__(self) -> PeerToolbox:
         return self.start()
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     # -- the instances -----------------------------------------------------------------------
@@ -387,9 +280,10 @@ class PeerToolbox:
         out = Path(self._workdir.name) / f"result-{request_id}.mat"
         args = [_quoted(request_id), _quoted(inst.family), _quoted(path.resolve()), _quoted(out),
                 str(repeats), str(int(bool(warmup)))]
-        self._send(f"bdca_driver({', '.join(args)});", f"sending {name}")
+        assert self._session is not None
+        self._session.send(f"bdca_driver({', '.join(args)});", f"sending {name}")
         calls = repeats + int(bool(warmup))
-        self._answer("meicp-done", time.monotonic() + self.timeout,
+        self._session.answer("meicp-done", time.monotonic() + self.timeout,
                      f"solving {name} ({calls} solver calls)",
                      request_id)
         d = sio.loadmat(out, squeeze_me=True)

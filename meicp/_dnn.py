@@ -1,0 +1,162 @@
+"""The doubly nonnegative (DNN) relaxation as a source of proven bounds (formulations/largest.md
+§3–§4): SCS solves the relaxation (through CVXPY), its multiplier N ≥ 0 is made complementary to
+the best solution at hand, and meicp._bounds proves U·B_s − A_s − N ⪰ 0 despite rounding. SCS
+only proposes; nothing of its output is trusted.
+"""
+from __future__ import annotations
+
+import math
+import time
+import warnings
+
+import numpy as np
+import scipy.linalg as sla
+
+from ._bounds import Pencil, proven_bound
+from ._linalg import dense
+from ._proofs import DENSE_MAX
+
+#: the DNN relaxation (an n×n PSD cone) is formed up to this size; above it, with a solution at
+#: hand, the copositivity of the Schur complement on C (a |C|×|C| cone) up to DNN_MAX_C
+DNN_MAX_N = 160
+DNN_MAX_C = 160
+
+
+def top_eigenvalue(A, B, N=None, C=None):
+    if N is not None:
+        A = A.copy()
+        A[np.ix_(C, C)] += N
+    n = A.shape[0]
+    return float(sla.eigh(A, B, eigvals_only=True, subset_by_index=[n - 1, n - 1])[0])
+
+
+def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None) -> tuple[float, dict]:
+    """The DNN relaxation max ⟨A_s, X⟩ s.t. ⟨B_s, X⟩ = 1, X ⪰ 0, X_CC ≥ 0 (SCS through CVXPY), its
+    dual multiplier N ≥ 0 of X_CC ≥ 0 turned into a proven bound. With a solution (λ, x) at hand
+    (x in the problem's coordinates), N is first made complementary to it (N_SS = 0 and
+    N_ZS·x_S = w_Z on the support S and its complement Z in C): then (A_s + N)x = λB_s x exactly
+    and, when the relaxation is tight, the proven bound is λ itself to round-off (SCS:
+    time_limit)."""
+    import cvxpy as cp
+    n, C = P.n, P.comp_idx
+    if n > DNN_MAX_N or C.size < 2:
+        return math.inf, dict(dnn="skipped")
+    t = time.perf_counter()
+    A, B = dense(P.A), dense(P.B)
+    y = None if x is None else P.to_pencil(x)
+    if multiplier is not None:      # the relaxation solved before: only a new (λ, x) to fit
+        Nc = complementary(P, multiplier, lam, y)
+        bound = proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc, kind="dnn")
+        return bound, dict(dnn="SCS", multiplier=multiplier)
+    X = cp.Variable((n, n), PSD=True)
+    cone = X[np.ix_(C, C)] >= 0 if C.size < n else X >= 0
+    prob = cp.Problem(cp.Maximize(cp.trace(A @ X)), [cp.trace(B @ X) == 1, cone])
+    try:
+        with warnings.catch_warnings():     # "may be inaccurate": its output is only a candidate
+            warnings.simplefilter("ignore")
+            limit = {} if time_limit is None else dict(time_limit_secs=max(time_limit, 1e-2))
+            prob.solve(solver="SCS", eps_abs=1e-8, eps_rel=1e-8, max_iters=20000, **limit)
+    except Exception as exc:  # noqa: BLE001  (a solver failure only means no DNN bound)
+        return math.inf, dict(dnn=f"SCS failed: {type(exc).__name__}")
+    dual = cone.dual_value
+    info = dict(dnn_value=float(prob.value) if prob.value is not None else math.nan,
+                dnn_seconds=time.perf_counter() - t)
+    if dual is None:
+        return math.inf, dict(info, dnn=f"SCS: {prob.status}")
+    N = np.maximum((np.asarray(dual) + np.asarray(dual).T) * 0.5, 0.0)
+    np.fill_diagonal(N, 0.0)
+    info["multiplier"] = N
+    if X.value is not None:         # X's top eigenvector: a start near the relaxation's maximiser
+        info["start"] = P.to_problem(sla.eigh(X.value, subset_by_index=[n - 1, n - 1])[1][:, 0])
+    best = math.inf
+    if lam is not None and y is not None:
+        Nc = complementary(P, N, lam, y)
+        best = proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc, kind="dnn")
+    if not best <= (info["dnn_value"] if np.isfinite(info["dnn_value"]) else math.inf):
+        best = min(best, proven_bound(P, top_eigenvalue(A, B, N, C), N, kind="dnn"))
+    return best, dict(info, dnn="SCS")
+
+
+def schur_dnn_bound(P: Pencil, lam: float, x, target: float, time_limit=None) -> tuple[float, dict]:
+    """The DNN bound at a fixed U for many free and few cone dofs (|C| ≤ DNN_MAX_C): with
+    H = U·B_s − A_s, H_FF ≻ 0 (U above the face x_C = 0), H − N ⪰ 0 iff its Schur complement
+    S = H_CC − H_CF H_FF⁻¹ H_FC satisfies S − N ⪰ 0. The small SDP max t s.t. S − N ⪰ tI, N ≥ 0
+    (SCS to 1e-10: Clarabel stopped "inaccurate" at t ≈ −1e-7 on the lattice scene, where SCS
+    reached t = +2e-8) is solved at U = λ + target/2 (target: the gap that certifies), where a
+    tight relaxation leaves t > 0 for the rounding; the proof is then the usual Cholesky of the
+    whole U·B_s − A_s − N, so nothing of the Schur step has to be trusted. Without a margin
+    there, N is made complementary to (λ, x) at U = λ instead."""
+    n, C = P.n, P.comp_idx
+    if C.size > DNN_MAX_C or C.size < 2 or n > DENSE_MAX:
+        return math.inf, dict(dnn="skipped")
+    t = time.perf_counter()
+    A, B = dense(P.A), dense(P.B)
+    best = math.inf
+    limit = {} if time_limit is None else dict(time_limit_secs=max(time_limit / 2, 1e-2))
+    for U in (lam + 0.5 * target, lam):     # two SCS solves at most: half the time limit each
+        N = schur_multiplier(A, B, C, U, limit)
+        if N is None:
+            continue
+        if U > lam:
+            best = min(best, proven_bound(P, U, N, kind="dnn"))
+        else:
+            Nc = complementary(P, N, lam, P.to_pencil(x))
+            best = min(best, proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc, kind="dnn"))
+        if best <= lam + target:
+            break
+    return best, dict(dnn="Schur, SCS", dnn_seconds=time.perf_counter() - t)
+
+
+def schur_multiplier(A, B, C, U, limit=None):
+    """N ≥ 0 maximising λ_min(S − N), S the Schur complement of U·B − A on C (None if H_FF is
+    not positive definite or SCS fails)."""
+    import cvxpy as cp
+    n = A.shape[0]
+    F = np.setdiff1d(np.arange(n), C)
+    H = U * B - A
+    S = H[np.ix_(C, C)]
+    if F.size:
+        try:
+            cf = sla.cho_factor(H[np.ix_(F, F)])
+        except sla.LinAlgError:
+            return None
+        S = S - H[np.ix_(C, F)] @ sla.cho_solve(cf, H[np.ix_(F, C)])
+    S = (S + S.T) * 0.5
+    m = C.size
+    N = cp.Variable((m, m), symmetric=True)
+    tt = cp.Variable()
+    prob = cp.Problem(cp.Maximize(tt), [S - N - tt * np.eye(m) >> 0, N >= 0])
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            prob.solve(solver="SCS", eps_abs=1e-10, eps_rel=1e-10, max_iters=100_000,
+                       **(limit or {}))
+    except Exception:  # noqa: BLE001  (a solver failure only means no bound)
+        return None
+    if N.value is None:
+        return None
+    Nv = np.maximum((N.value + N.value.T) * 0.5, 0.0)
+    np.fill_diagonal(Nv, 0.0)
+    return Nv
+
+
+def complementary(P: Pencil, N, lam: float, y) -> np.ndarray:
+    """N (on C×C) adjusted to the solution (λ, y) (pencil coordinates): zero on S×S, rows Z×S
+    rescaled (kept ≥ 0) so that N_ZS·y_S = w_Z = (λB_s y − A_s y)_Z ≥ 0, Z×Z kept;
+    S = {i ∈ C : y_i > 0}. Only a candidate: the bound it gives is proven afterwards."""
+    C = P.comp_idx
+    y = np.asarray(y, dtype=np.float64)
+    w = lam * (P.B @ y) - P.A @ y
+    yc, wc = y[C], np.maximum(w[C], 0.0)
+    S = yc > 1e-12 * np.abs(y).max()
+    Z = ~S
+    N = N.copy()
+    N[np.ix_(S, S)] = 0.0
+    R = N[np.ix_(Z, S)]
+    rows = R @ yc[S]
+    ok = rows > 0
+    R[ok] *= (wc[Z][ok] / rows[ok])[:, None]
+    R[~ok] = np.outer(wc[Z][~ok], yc[S]) / max(float(yc[S] @ yc[S]), 1e-300)
+    N[np.ix_(Z, S)] = R
+    N[np.ix_(S, Z)] = R.T
+    return N
