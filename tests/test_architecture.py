@@ -1,8 +1,13 @@
 """The house rules of ARCHITECTURE.md, checked on the source itself (parsed with ast, not imported):
 every import within meicp, function-level ones included, goes to the same floor or a lower one;
 the import graph has no circle; nothing imports the command line; a module over 400 lines says
-why in its docstring."""
+why in its docstring (and the run's summary shows why); no method's name is a key of a decision
+outside its own module; every module behind the public names is private; ``import meicp`` loads
+neither MKL nor numba nor matplotlib."""
 import ast
+import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -117,29 +122,98 @@ def test_nothing_imports_the_command_line():
             targets in graph().items() if "meicp._cli" in targets and m != "meicp.__main__"] == []
 
 
+#: the paragraph of a long module's docstring that says why it is one room
+REASON = re.compile(r"^Over 400 lines: (.+?)(?:\n\n|\Z)", flags=re.M | re.S)
+
+
 @pytest.mark.parametrize("name", sorted(MODULES))
-def test_a_long_module_says_why(name):
+def test_a_long_module_says_why(name, record_property):
+    """A size is a sign of one concern per room, not a target: a module over LIMIT lines has a
+    paragraph "Over 400 lines: <why it is one concern>", which the run's summary shows."""
     text = MODULES[name].read_text()
     lines = len(text.splitlines())
     if lines > LIMIT:
         doc = ast.get_docstring(ast.parse(text)) or ""
-        assert f"over {LIMIT} lines" in doc.lower(), \
-            f"{name} has {lines} lines: split it by concern, or say in its docstring why it is " \
-            f"over {LIMIT} lines"
+        reason = REASON.search(doc)
+        assert reason, (f"{name} has {lines} lines: split it by concern, or say why it is one "
+                        f"room in a docstring paragraph starting 'Over {LIMIT} lines: '")
+        record_property("long_module", f"{name} ({lines} lines): {' '.join(reason[1].split())}")
 
 
 def test_the_checks_see_what_they_check():
+    """The parsing above finds what is there (a check that sees nothing passes for nothing)."""
     edges = graph()
     assert "meicp.registry" in edges["meicp._formulations.spg"]       # a method registers itself
     assert "meicp._linalg" in edges["meicp._problem"]
     assert len(MODULES) > 50 and floor("meicp.bench.suites.peer") == 9
 
 
-def test_a_plain_import_reaches_the_public_names_and_draws_nothing():
-    import subprocess
-    import sys
+def test_a_plain_import_reaches_the_public_names_and_loads_nothing_heavy():
+    """Figures only where something is drawn; numba only where a large assembly compiles; MKL
+    only where a large factorisation asks for PARDISO."""
     code = ("import sys, meicp; meicp.physics.critical_shortening; meicp.dynamics.simulate; "
-            "meicp.scenes.build; print('matplotlib' in sys.modules)")
+            "meicp.scenes.build; from meicp.factorize._backends import _mkl; "
+            "print([m for m in ('matplotlib', 'numba', 'mkl', 'casadi', 'cvxpy', 'dask') "
+            "if m in sys.modules], bool(_mkl._LOADED))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=ROOT.parent)
-    assert out.stdout.strip() == "False"        # figures only where something is drawn
+    assert out.stdout.strip() == "[] False"
+
+
+#: the public modules and packages; every other module's name (or a package above it) starts
+#: with an underscore
+PUBLIC = {"meicp", "meicp.__main__", "meicp.registry", "meicp.factorize", "meicp.scenes",
+          "meicp.assembly", "meicp.physics", "meicp.dynamics", "meicp.plot", "meicp.sweep",
+          "meicp.instances", "meicp.peer", "meicp.bench"}
+
+
+def test_the_modules_behind_the_public_names_are_private():
+    import meicp
+    public = []
+    for name in MODULES:
+        parts = name.split(".")
+        if name in PUBLIC or any(p.startswith("_") for p in parts[1:]):
+            continue
+        if name.startswith("meicp.bench."):       # the commands: python -m meicp.bench.NAME
+            continue
+        public.append(name)
+    assert public == [], f"modules neither private nor in PUBLIC: {public}"
+    # the public functions are functions, not modules that shadow them
+    assert meicp.solve.__name__ == "solve" and meicp.largest.__name__ == "largest"
+    assert meicp.stability.__name__ == "stability" and callable(meicp.stability)
+    for name in meicp.__all__:
+        assert getattr(meicp, name) is not None
+
+
+def _own_modules() -> dict[str, str]:
+    """Each registered method's name → its own module (a package's modules are all its own)."""
+    from meicp import registry
+    return {name: m.run.__module__ for name, m in registry.all_methods().items()}
+
+
+def test_no_method_name_is_a_key_of_a_decision_outside_its_own_module():
+    """A method's traits decide for it (meicp.registry): its name appears in no condition (if,
+    while, a conditional expression, a comprehension's filter, a comparison) outside its own
+    module, so that adding a method touches no other file."""
+    import meicp
+    own = _own_modules()
+    found = []
+    for module, path in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.If, ast.IfExp, ast.While, ast.Assert)):
+                tests = [node.test]
+            elif isinstance(node, ast.comprehension):
+                tests = list(node.ifs)
+            elif isinstance(node, ast.Compare):
+                tests = [node]
+            elif isinstance(node, ast.match_case):
+                tests = [node.pattern]
+            else:
+                continue
+            for sub in (s for t in tests for s in ast.walk(t)):
+                if isinstance(sub, (ast.Constant, ast.MatchValue)) and \
+                        getattr(sub, "value", None) in meicp.methods():
+                    name = sub.value
+                    if not (module == own[name] or module.startswith(own[name] + ".")):
+                        found.append(f"{module}:{sub.lineno}: {name!r}")
+    assert found == [], "\n".join(found)

@@ -74,7 +74,7 @@ def test_a_missing_backend_is_a_clear_error(method, monkeypatch):
     assert isinstance(err.value, BackendUnavailable) and isinstance(err.value, ImportError)
 
 
-@pytest.mark.parametrize("method", [m for m in meicp.methods() if registry.get(m).uses_start])
+@pytest.mark.parametrize("method", [m for m in meicp.methods() if registry.get(m).time_limit])
 def test_time_limit_is_honoured_by_every_iterative_method(method):
     p = scenes.build("lattice", nx=40, ny=20).problem()
     t = time.perf_counter()

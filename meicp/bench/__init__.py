@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import registry
 from .._problem import MEiCP
 
 
@@ -61,3 +62,9 @@ def machine() -> dict:
     return dict(cpus=os.cpu_count(), platform=platform.platform(), python=platform.python_version(),
                 versions=versions, blas=blas, blas_threads_during_solves=1,
                 date=time.strftime("%Y-%m-%d %H:%M:%S"))
+
+
+def benchmarked_methods(methods: list[str] | None = None) -> list[str]:
+    """The methods a benchmark runs: those given (every registered one by default) that take
+    complementarity dofs (the eigensolver fast path is a baseline here, not a method)."""
+    return [m for m in (methods or list(registry.all_methods())) if registry.get(m).complementarity]

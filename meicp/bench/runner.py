@@ -37,10 +37,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from .. import registry
 from .._errors import InputError
 from .._solve import methods as registered_methods
-from . import results
+from . import benchmarked_methods, results
 from .measure import FROM_STORED_START, instance_rows, work_precision_rows
 from .suites import SUITES
 from .suites.peer import BOUND_TIME_LIMIT, PeerRows
@@ -71,8 +70,7 @@ def run(methods=None, suites=tuple(SUITES), quick=False, out="meicp-bench",
     Each row is appended to results.csv as it finishes. On Ctrl-C or an error the JSON, npz,
     tables and plots are written from the finished rows and :class:`Interrupted` is raised."""
     out = results.prepare(out, overwrite)
-    # the methods that take complementarity dofs (the eigensolver fast path is a baseline here)
-    methods = [m for m in (methods or registered_methods()) if registry.get(m).complementarity]
+    methods = benchmarked_methods(methods)
     if toolbox_start:
         methods += [m + FROM_STORED_START for m in methods]
     repeats = (1 if quick else 3) if repeats is None else repeats

@@ -20,10 +20,9 @@ import argparse
 
 import numpy as np
 
-from .. import registry, scenes
+from .. import scenes
 from .._errors import InputError, MEiCPError
 from .._problem import MEiCP
-from .._solve import methods as all_methods
 from .._solve import solve
 from .._text import table
 from ..assembly import (
@@ -35,6 +34,7 @@ from ..assembly import (
     mass_matrix,
     stiffness_matrix,
 )
+from . import benchmarked_methods
 
 LEVELS = {
     "contrast-stiffness": [1.0, 1e2, 1e4, 1e6, 1e8],
@@ -165,7 +165,7 @@ def main(argv=None):
     ap.add_argument("--long", action="store_true",
                     help="one row per case, level and method, with messages")
     args = ap.parse_args(argv)
-    ms = args.methods or [m for m in all_methods() if registry.get(m).complementarity]
+    ms = args.methods or benchmarked_methods()
     rows = run(ms, args.cases, seeds=(0,) if args.quick else (0, 1, 2), quick=args.quick)
     if args.long:
         print(table(rows, ["case", "level", "n", "method", "valid", "median_residual", "message"]))
