@@ -3,13 +3,18 @@
 The command line, the sweep, the benchmarks and the examples print their tables and read their
 parameters through these two, so that every table looks alike and every ``--param`` is read
 alike. Nothing here knows about problems or scenes; a caller that knows the target function
-passes its signature, and the values are typed from its annotations and defaults.
+passes its signature (:func:`signature_of`, whose annotations are resolved to types by
+``typing.get_type_hints``), and the values are typed from its annotations and defaults.
 """
 from __future__ import annotations
 
 import inspect
 import json
 import math
+import types
+import typing
+from collections.abc import Callable
+from typing import Any
 
 from ._errors import InputError
 
@@ -50,22 +55,47 @@ def parse_value(text: str):
 #: the words read as a bool (case-insensitive): lid=False, lid=false, lid=no, lid=0 all mean no
 TRUE_WORDS = ("true", "yes", "on", "1")
 FALSE_WORDS = ("false", "no", "off", "0")
-#: the annotations read as a type (also as text: modules with ``from __future__ import
-#: annotations``)
-KINDS = {"bool": bool, "int": int, "float": float, "str": str}
+#: the annotations read as a kind of value
+KINDS = (bool, int, float, str)
 
 
-def expected(param: inspect.Parameter):
+def signature_of(function: Callable[..., Any]) -> inspect.Signature:
+    """``function``'s signature with its annotations resolved to types (``typing.get_type_hints``:
+    also those written as text, as ``from __future__ import annotations`` leaves them)."""
+    signature = inspect.signature(function)
+    hints = typing.get_type_hints(function)
+    return signature.replace(parameters=[p.replace(annotation=hints.get(p.name, p.annotation))
+                                         for p in signature.parameters.values()])
+
+
+def _kind_of(note: Any) -> tuple[Any, bool]:
+    """(kind, optional) an annotation says: bool, int, float, str, tuple (``tuple[...]`` of
+    numbers), str for a ``Literal`` of texts; None when it says none of these (a union of
+    several, an object)."""
+    origin = typing.get_origin(note)
+    if origin is typing.Union or origin is types.UnionType:
+        args = typing.get_args(note)
+        rest = [a for a in args if a is not type(None)]
+        if len(rest) == 1:
+            return _kind_of(rest[0])[0], len(rest) < len(args)
+        return None, False
+    if origin is typing.Literal:
+        values = typing.get_args(note)
+        return (str if all(isinstance(v, str) for v in values) else None), False
+    if origin is tuple:
+        return tuple, False
+    return (note if note in KINDS else None), False
+
+
+def expected(param: inspect.Parameter) -> tuple[Any, bool]:
     """(kind, optional) for a parameter: kind is bool, int, float, str or tuple (numbers, as many
-    as the default holds) from its annotation, else from its default; None when neither says."""
+    as the default holds) from its annotation (resolved: :func:`signature_of`), else from its
+    default; None when neither says."""
     note = param.annotation
-    if note is not inspect.Parameter.empty:
-        text = note if isinstance(note, str) else getattr(note, "__name__", "")
-        words = [w.strip() for w in text.split("|")]
-        optional = "None" in words
-        kinds = [KINDS[w] for w in words if w in KINDS]
-        if len(kinds) == 1:
-            return kinds[0], optional
+    if note is not inspect.Parameter.empty and not isinstance(note, str):
+        kind, optional = _kind_of(note)
+        if kind is not None:
+            return kind, optional
     default = param.default
     for kind in (bool, int, float, str):        # bool first: a bool is also an int
         if isinstance(default, kind):
@@ -109,13 +139,14 @@ def convert(kind, value, default):
     if kind is int:
         if number != int(number):
             raise ValueError
-        return int(value.strip()) if isinstance(value,
-                                                str) and value.strip().lstrip("+-").isdigit() \
-            else int(number)
+        if isinstance(value, str) and value.strip().lstrip("+-").isdigit():
+            return int(value.strip())         # exact beyond 2^53
+        return int(number)
     return number
 
 
-def typed(name: str, value, signature: inspect.Signature | None = None, what: str = "parameter"):
+def typed(name: str, value: Any, signature: inspect.Signature | None = None,
+          what: str = "parameter") -> Any:
     """``value`` for the parameter ``name`` of ``signature``, converted to the type its annotation
     (else its default) says: "False", "no", "0" → False; "1e3" → 1000.0; "2.5" for an int, "abc"
     for a number or "maybe" for a bool → InputError naming the parameter and the type it takes.
@@ -124,7 +155,9 @@ def typed(name: str, value, signature: inspect.Signature | None = None, what: st
     (:func:`parse_value`).
     Ranges are the target function's own checks."""
     param = None if signature is None else signature.parameters.get(name)
-    kind, optional = (None, False) if param is None else expected(param)
+    if param is None:
+        return parse_value(value) if isinstance(value, str) else value
+    kind, optional = expected(param)
     if kind is None:
         return parse_value(value) if isinstance(value, str) else value
     spelled_none = isinstance(value, str) and value.strip().lower() in ("none", "null")

@@ -29,15 +29,21 @@ def test_assignments_are_json_where_they_parse_and_typed_from_a_signature():
 
 
 def test_values_are_typed_from_annotations_then_defaults_and_refused_naming_the_type():
-    import inspect
+    from typing import Literal, Optional
 
-    from meicp._text import typed
+    from meicp._text import signature_of, typed
 
     def target(n: int = 3, x: float = 1.0, flag: bool = False, pair=(1.0, 2.0),
-               cap: "float | None" = None,
-               name: str = "a", anything=None):
+               cap: "float | None" = None, name: str = "a", anything=None,
+               older: Optional[int] = None, mode: Literal["a", "b"] = "a",
+               span: tuple[float, float] = (0.0, 1.0)):
         pass
-    sig = inspect.signature(target)
+    # annotations resolved by typing.get_type_hints: text, Optional, Literal and tuple[...] too
+    sig = signature_of(target)
+    assert typed("older", "none", sig) is None and typed("older", "7", sig) == 7
+    assert typed("mode", "b", sig) == "b" and typed("span", "2,3", sig) == (2.0, 3.0)
+    with pytest.raises(InputError, match="older is an integer"):
+        typed("older", "7.5", sig)
     # texts (the command line) and already parsed JSON values (the sweep's grid) alike
     assert [typed("n", v, sig) for v in ("4", 4, 4.0, "1e2")] == [4, 4, 4, 100]
     assert [typed("x", v, sig) for v in ("2", 2, ".5")] == [2.0, 2.0, 0.5]

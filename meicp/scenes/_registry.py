@@ -7,7 +7,7 @@ from collections.abc import Callable
 from typing import Any
 
 from .._errors import InputError
-from .._text import typed
+from .._text import signature_of, typed
 from ._scene import Scene
 
 _SCENES: dict[str, Callable[..., Scene]] = {}
@@ -74,7 +74,7 @@ def parameters(name: str) -> inspect.Signature:
     """The named scene's parameters with their defaults (the signature of its builder)."""
     if name not in _SCENES:
         raise InputError(f"unknown scene {name!r}: choose one of {', '.join(_SCENES)}.")
-    return inspect.signature(_SCENES[name])
+    return signature_of(_SCENES[name])
 
 
 def describe(name: str) -> str:
