@@ -10,6 +10,8 @@ per step, P moving with the shift) and the contact step of the time integration
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -61,7 +63,7 @@ class BoundQP:
         if max_threads is not None:
             settings.max_threads = max_threads
         self.settings = settings
-        self.solver = None
+        self.solver: Any = None              # the Clarabel solver, made by build()
 
     def build(self, P_upper, q) -> None:
         """A new solver object for P (upper triangle, CSC) and q: equilibration, symbolic

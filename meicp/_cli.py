@@ -211,10 +211,10 @@ def check_out(out: str) -> None:
     path = Path(out)
     if path.exists() and not path.is_dir():
         raise InputError(f"--out {out}: that is an existing file, not a folder; give a folder.")
-    made = path.absolute()
-    while not made.parent.exists():
-        made = made.parent
-    made = None if path.exists() else made
+    first = path.absolute()                  # the first folder this call would create
+    while not first.parent.exists():
+        first = first.parent
+    made: Path | None = None if path.exists() else first
     try:
         path.mkdir(parents=True, exist_ok=True)
         tempfile.TemporaryFile(dir=path).close()

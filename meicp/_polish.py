@@ -52,7 +52,8 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: in
         xc, wc = x[C], w[C]
         guesses += [C[xc > t * xc.max()] for t in (1e-3, 1e-6, 1e-9)]
         guesses.append(C[wc < 1e-3 * max(wc.max(), 0.0)])
-    best, tried = None, set()
+    best = None
+    tried: set[bytes] = set()
     faces = None   # one FaceEigensolver for every large face of this polish
     if (problem.n >= FACE_KRYLOV_MIN and problem.is_sparse and problem.is_symmetric
             and problem.B_is_spd):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -302,7 +303,7 @@ def scaled_w(problem: MEiCP, lam: float, xh: np.ndarray):
     return lam_p * bx - one_p * ax, one_p * norm_a + abs(lam_p) * norm_b, e + p
 
 
-def residual(problem: MEiCP, lam: float, x) -> float:
+def residual(problem: MEiCP | QuadraticMEiCP, lam: float, x: Any) -> float:
     """The one accuracy figure (formulations/conventions.md §2), from (λ, x) alone:
 
         x̂ = x/‖x‖₂,  ŵ = λBx̂ − Ax̂,  s = ‖A‖₁ + |λ|‖B‖₁,

@@ -29,6 +29,7 @@ import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -98,10 +99,10 @@ def _family(name: str) -> str:
     return family
 
 
-def _files(folder, family: str) -> dict[str, object]:
+def _files(folder: Any, family: str) -> dict[str, Any]:
     """Instance name → file in one family folder (compact .npz preferred over the toolbox's
     .mat)."""
-    out = {}
+    out: dict[str, Any] = {}
     fam = folder.joinpath(family)
     if not fam.is_dir():
         return out

@@ -255,8 +255,11 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
     with deadline.timed("eigensolve", problem.n, nnz):
         lam_max, v_max, eig = largest_eigpair(problem.A, problem.B)
     eig_seconds = CLOCK() - c0
-    x, how = problem.start_on_cone(x0, v_max)
-    x /= np.linalg.norm(x)
+    start, how = problem.start_on_cone(x0, v_max)
+    if start is None:          # x0 and ±v_max project to zero: x_C = 1 (and x_F = 1 without C)
+        start, how = np.zeros(problem.n), "ones"
+        start[problem.comp_idx if problem.comp_idx.size else problem.free_idx] = 1.0
+    x = start / np.linalg.norm(start)
     data = shifted_qp(problem, lam_max, margin, theta)
 
     def new_step(data):
@@ -269,7 +272,7 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
     res = residual(problem, lam, x)
     sigma = data.shift(lam)
     history = [(lam, res, sigma)]
-    iterates = [x.copy()] if record else None
+    iterates = [x.copy()] if record else []
     status, it, calm = "iteration limit", 0, 0
     while res > tol:
         if it == maxiter:

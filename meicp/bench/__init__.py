@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import registry
-from .._problem import MEiCP
+from .._problem import MEiCP, QuadraticMEiCP
 
 
 @dataclass
@@ -27,10 +27,16 @@ class Instance:
     methods (the peer's own), ``peer`` the peer's published figures."""
     name: str
     family: str
-    problem: MEiCP
+    problem: MEiCP | QuadraticMEiCP
     shift: float = 0.0
     x0: np.ndarray | None = None
     peer: dict = field(default_factory=dict)
+
+    @property
+    def linear(self) -> MEiCP:
+        """The problem as an MEiCP (a quadratic one's 2n linearization)."""
+        p = self.problem
+        return p.linearized() if isinstance(p, QuadraticMEiCP) else p
 
 
 def timed(fn, repeats: int, warmup: bool = True, clock=time.perf_counter):
@@ -51,7 +57,7 @@ def machine() -> dict:
     import importlib.metadata as md
 
     from threadpoolctl import threadpool_info
-    versions = {}
+    versions: dict[str, str | None] = {}
     for pkg in ("meicp", "numpy", "scipy", "casadi", "clarabel", "cvxpy", "matplotlib"):
         try:
             versions[pkg] = md.version(pkg)

@@ -121,7 +121,7 @@ class OctaveSession:
         """The fields after ``tag`` (and the request id) of Octave's answer; raises on an error
         answer, on Octave's exit and past the deadline (a monotonic time)."""
         assert self._lines is not None and self._proc is not None
-        other = []
+        other: list[str] = []
         while True:
             try:
                 line = self._lines.get(timeout=max(deadline - time.monotonic(), 0.0))

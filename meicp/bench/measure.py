@@ -78,8 +78,8 @@ def start_of(inst: Instance, method: str) -> tuple[str, np.ndarray | None]:
 def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on: bool = True,
                time_limit: float | None = None,
                warmup: bool = True) -> tuple[Row, np.ndarray | None]:
-    p = inst.problem
-    row = Row(inst.name, inst.family, p.n, nnz(p), method, tol, polish_on)
+    p, linear = inst.problem, inst.linear       # solved as given; polished on its linear form
+    row = Row(inst.name, inst.family, p.n, nnz(linear), method, tol, polish_on)
     registered, x0 = start_of(inst, method)
     if method.endswith(FROM_STORED_START) and x0 is None:
         row.message, row.status = "refused: the instance has no stored start", "refused"
@@ -104,7 +104,8 @@ def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on:
     # the reference: the same pair polished further (one face from 10⁵ unknowns, where a face
     # eigensolve costs what the whole solve did; none from 5·10⁵, where it costs minutes)
     has_ref = p.n < 500_000
-    ref = polish(p, sol.lam, sol.x, max_faces=1 if p.n >= 100_000 else 16) if has_ref else None
+    ref = (polish(linear, sol.lam, sol.x, max_faces=1 if p.n >= 100_000 else 16) if has_ref
+           else None)
     lam_ref = ref[0] if ref is not None else sol.lam
     row.seconds, row.repeats = seconds, repeats
     row.cpu_seconds = float(np.median(cpu[1:] if warmup else cpu))
@@ -118,7 +119,7 @@ def run_method(inst: Instance, method: str, tol: float, repeats: int, polish_on:
 
 def run_baseline(inst: Instance, name: str, repeats: int, warmup: bool = True) -> Row | None:
     """One eigensolve of (A, B) with no complementarity: the floor."""
-    p = inst.problem
+    p = inst.linear
     if not (p.is_symmetric and p.B_is_spd):
         return None
     if name == "eigh":
@@ -131,8 +132,7 @@ def run_baseline(inst: Instance, name: str, repeats: int, warmup: bool = True) -
         fn = lambda: largest_eigpair(As, Bs, sparse=True)  # noqa: E731
     seconds, _ = timed(fn, repeats, warmup)
     return Row(inst.name, inst.family, p.n, nnz(p), name, 0.0, False, seconds=seconds,
-               repeats=repeats,
-               message="largest eigenpair, no complementarity")
+               repeats=repeats, message="largest eigenpair, no complementarity")
 
 
 def instance_rows(instances, methods, repeats: int, time_limit: float, progress: bool = True,

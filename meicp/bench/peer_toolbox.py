@@ -274,18 +274,17 @@ class PeerToolbox:
         inst = peer.load(name)
         path = self.instance_file(name)
         self._check_numbers(inst, path)
-        self.start()
+        work = self.start().folder
+        assert work is not None and self._session is not None      # start() made both
         self._requests += 1
         request_id = str(self._requests)
-        out = Path(self._workdir.name) / f"result-{request_id}.mat"
+        out = work / f"result-{request_id}.mat"
         args = [_quoted(request_id), _quoted(inst.family), _quoted(path.resolve()), _quoted(out),
                 str(repeats), str(int(bool(warmup)))]
-        assert self._session is not None
         self._session.send(f"bdca_driver({', '.join(args)});", f"sending {name}")
         calls = repeats + int(bool(warmup))
         self._session.answer("meicp-done", time.monotonic() + self.timeout,
-                     f"solving {name} ({calls} solver calls)",
-                     request_id)
+                             f"solving {name} ({calls} solver calls)", request_id)
         d = sio.loadmat(out, squeeze_me=True)
         out.unlink()
         x = np.atleast_1d(np.asarray(d["x"], dtype=np.float64))

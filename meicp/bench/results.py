@@ -18,7 +18,7 @@ import numpy as np
 from .._rows import RowWriter, claim_folder
 from .._text import table
 from . import machine
-from .measure import BASELINES, COLUMNS, PEER_METHODS, shifted_geomean
+from .measure import BASELINES, COLUMNS, PEER_METHODS, Row, shifted_geomean
 from .suites import SUITES
 
 #: every file a run may write (the suites' tables and plots included)
@@ -37,7 +37,8 @@ class RowLog:
 
     def __init__(self, out: Path):
         self.path = Path(out) / "results.csv"
-        self.rows, self.xs = [], {}
+        self.rows: list[Row] = []
+        self.xs: dict[str, np.ndarray] = {}
         self._csv = RowWriter(self.path, COLUMNS)
 
     def add(self, row, x=None):

@@ -36,7 +36,7 @@ from ..assembly import (
 )
 from . import benchmarked_methods
 
-LEVELS = {
+LEVELS: dict[str, list[float]] = {
     "contrast-stiffness": [1.0, 1e2, 1e4, 1e6, 1e8],
     "contrast-viscosity": [1.0, 1e2, 1e4, 1e6, 1e8],
     "coincident": [1e-3, 1e-5, 1e-7, 1e-9],
@@ -176,7 +176,8 @@ def main(argv=None):
 def wide_table(rows, methods) -> str:
     """One row per case and level, one column per method: 'valid share · median residual'; the
     refusals' messages follow the table."""
-    cells, notes = {}, {}
+    cells: dict[tuple[str, float], dict[str, str]] = {}
+    notes: dict[tuple[str, str], list[str]] = {}
     for r in rows:
         key = (r["case"], r["level"])
         cells.setdefault(key, {"case": r["case"], "level": f"{r['level']:g}"})
@@ -188,8 +189,7 @@ def wide_table(rows, methods) -> str:
             notes.setdefault((r["method"], r["message"]), []).append(f"{r['case']}={r['level']:g}")
     text = table(list(cells.values()), ["case", "level", "n", *methods])
     legend = ("\n\nEach cell: share of the seeded instances solved to tol 1e-10 (success is the "
-              "residual), "
-              "and the median residual.")
+              "residual), and the median residual.")
     lines = [f"- {m} at {', '.join(where)}: {msg}" for (m, msg), where in notes.items()]
     return text + legend + ("\n\n" + "\n".join(lines) if lines else "")
 

@@ -75,7 +75,7 @@ class ContactQP:
         self._factors: OrderedDict[bytes, tuple] = OrderedDict()
         if lu is not None:                                          # S itself: no dof held
             self._factors[self.active.tobytes()] = (np.arange(self.n), lu)
-        self._clarabel = None
+        self._clarabel: BoundQP | None = None
 
     def _factor(self, active):
         key = active.tobytes()

@@ -248,7 +248,7 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
         raise InputError("simulate takes a scene (meicp.scenes.build(...) or meicp.scenes.Scene), "
                          f"got {type(scene).__name__}: it needs the boundary and the stiffness "
                          "matrix.")
-    r = regime_of(regime or getattr(scene, "regime", None))
+    r = regime_of(regime or getattr(scene, "regime", ""))
     regime = r.name
     boundary = scene.boundary
     n = boundary.n_dofs
@@ -353,7 +353,7 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
 
     t = np.arange(stored) * (save_every * dt)
     elastic = 0.5 * np.einsum("ij,ij->i", Z, (K @ Z.T).T)
-    kinetic = None if viscous else 0.5 * np.einsum("ij,ij->i", Zd, (M @ Zd.T).T)
+    kinetic = None if Zd is None else 0.5 * np.einsum("ij,ij->i", Zd, (M @ Zd.T).T)
     R = np.zeros_like(Z)
     R[:, contact] = Y
     if viscous:

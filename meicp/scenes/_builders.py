@@ -133,10 +133,11 @@ def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
         if int(value) != value or value < (3 if name == "nx" else 1):
             raise InputError(f"{name} must be an integer >= {3 if name == 'nx' else 1}, got "
                              f"{value!r}.")
-    for name, value in (("stiffness_contrast", stiffness_contrast),
-                        ("viscosity_contrast", viscosity_contrast)):
-        if not (np.isfinite(value) and value > 0):
-            raise InputError(f"{name} must be a positive number (layer / matrix), got {value!r}.")
+    for name, contrast in (("stiffness_contrast", stiffness_contrast),
+                           ("viscosity_contrast", viscosity_contrast)):
+        if not (np.isfinite(contrast) and contrast > 0):
+            raise InputError(f"{name} must be a positive number (layer / matrix), got "
+                             f"{contrast!r}.")
     _whole(0, seed=seed)
     pts, labels = layer_in_matrix(int(nx), int(rows_below), int(rows_layer), int(rows_above), 1.0,
                                   jitter, seed)

@@ -10,6 +10,7 @@ import math
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -136,7 +137,7 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
         futures = [client.submit(run_point, scene, p, regime, method, tol, starts, seed, pure=False,
                                  retries=int(retries)) for p in points]
         index = {f.key: k for k, f in enumerate(futures)}
-        rows = [None] * len(points)
+        rows: list[dict[str, Any]] = [{} for _ in points]     # filled as the tasks finish
         with tqdm(total=len(points), desc=f"sweep {scene}", unit="point",
                   disable=not progress) as bar:
             for fut in as_completed(futures):

@@ -78,7 +78,7 @@ class PeerRows:
             yield bound_row(inst, self.bound_time_limit)
 
     def _toolbox_row(self, inst: Instance):
-        p = inst.problem
+        p = inst.linear
         row = Row(inst.name, inst.family, p.n, nnz(p), PEER_RUN, PEER_TOL, False)
         try:
             if self._machine is None:
@@ -105,7 +105,7 @@ class PeerRows:
 
 
 def _stored_row(inst: Instance) -> Row:
-    p = inst.problem
+    p = inst.linear
     row = Row(inst.name, inst.family, p.n, nnz(p), PEER_STORED, PEER_TOL, False)
     f = peer.peer_figures().get(inst.name)
     if f is None:
@@ -124,7 +124,7 @@ def _stored_row(inst: Instance) -> Row:
 def bound_row(inst: Instance, time_limit: float):
     """meicp.largest once (no warm-up) within ``time_limit``: its λ, proven upper bound and
     certificate, unshifted."""
-    p = inst.problem
+    p = inst.linear
     row = Row(inst.name, inst.family, p.n, nnz(p), BOUND_METHOD, 1e-10, False)
     wall, cpu = time.perf_counter(), time.process_time()
     try:
@@ -178,35 +178,34 @@ def peer_table(rows, methods) -> str:
     bounds = {r.instance: r for r in rows if r.family in FAMILIES and r.method == BOUND_METHOD}
     lines = []
     for inst in dict.fromkeys(r.instance for r in rows if r.family in FAMILIES):
-        pr, br = peers.get(inst), bounds.get(inst)
-        ran = pr is not None and np.isfinite(pr.seconds)
-        bounded = br is not None and br.status != "refused"
+        got, bound_row = peers.get(inst), bounds.get(inst)
+        pr = got if got is not None and np.isfinite(got.seconds) else None   # the peer ran
+        br = bound_row if bound_row is not None and bound_row.status != "refused" else None
         n = next(r.n for r in rows if r.instance == inst)
-        line = dict(instance=inst, n=n, peer_s=pr.seconds if ran else "-",
-                    peer_cpu_s=pr.cpu_seconds if ran else "-",
-                    peer_it=pr.iterations if ran else "-",
-                    peer_lam=f"{pr.lam:.10g}" if ran else "-",
-                    peer_residual=pr.residual if ran else "-",
-                    upper_bound=f"{br.upper_bound:.10g}" if bounded else "-",
-                    certified=("yes" if br.certified else "no") if bounded else "-")
+        line = dict(instance=inst, n=n, peer_s=pr.seconds if pr else "-",
+                    peer_cpu_s=pr.cpu_seconds if pr else "-",
+                    peer_it=pr.iterations if pr else "-",
+                    peer_lam=f"{pr.lam:.10g}" if pr else "-",
+                    peer_residual=pr.residual if pr else "-",
+                    upper_bound=f"{br.upper_bound:.10g}" if br else "-",
+                    certified=("yes" if br.certified else "no") if br else "-")
         for r in main:
             if r.instance != inst:
                 continue
             if r.status == "refused":
                 line[r.method] = "refused"
                 continue
-            speed = pr.seconds / r.seconds if ran and r.seconds > 0 else np.nan
-            at_peer = not ran or r.lam >= pr.lam - _allowance(pr.lam)
+            speed = pr.seconds / r.seconds if pr is not None and r.seconds > 0 else np.nan
+            at_peer = pr is None or r.lam >= pr.lam - _allowance(pr.lam)
             ok = "✓" if r.success and r.residual <= 1e-12 and at_peer else "✗"
             top = " ★" if (br is not None and br.certified and r.success
                            and r.lam >= br.upper_bound - _allowance(br.upper_bound)) else ""
-            line[r.method] = (f"{r.seconds:.3g} s ({speed:.0f}×), {r.iterations} it, λ "
-                              f"{r.lam:.10g}, "
-                              f"res {r.residual:.1e} {ok}{top}")
+            line[r.method] = (f"{r.seconds:.3g} s ({speed:.0f}×), {r.iterations} it, "
+                              f"λ {r.lam:.10g}, res {r.residual:.1e} {ok}{top}")
         lines.append(line)
     out = table(lines,
                 ["instance", "n", "peer_s", "peer_cpu_s", "peer_it", "peer_lam", "peer_residual",
-                        "upper_bound", "certified", *methods])
+                 "upper_bound", "certified", *methods])
     per = []
     for fam in dict.fromkeys(r.family for r in main):
         for m in methods:
