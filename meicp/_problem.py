@@ -37,20 +37,43 @@ RESCALE_EXPONENT = 256
 
 
 class MEiCP:
-    """MEiCP(A, B, free): find λ and x ≠ 0 with w = λBx − Ax, w_F = 0, 0 ≤ x_C ⟂ w_C ≥ 0.
+    """The mixed eigenvalue complementarity problem MEiCP(A, B, free).
 
-    ``A``, ``B``: real n×n matrices, dense or scipy.sparse. ``free``: the index set F as an index
-    array or a boolean mask (default: empty, the classical EiCP). C is every other index.
-    Validation happens here, before any back-end sees the data.
+    Find λ and x ≠ 0 with w = λBx − Ax, w_F = 0, 0 ≤ x_C ⟂ w_C ≥ 0 (formulations/conventions.md
+    §1). F = ∅ is the classical EiCP; C = ∅ the generalized eigenproblem Ax = λBx. Validation
+    happens here, before any back-end sees the data.
 
-    Two hints may come with the problem, both for the solvers' speed only (never for the answer):
-    ``quadratic``, the QuadraticMEiCP this problem is the 2n linearization of (``solve`` hands
-    that form to the methods that take it natively), and ``near_null_space``, low-energy vectors
-    of −A as columns (a point model's rigid-body modes on its kept dofs), on which an AMG
-    preconditioner is built for large stiffness-like pencils (meicp._amg).
+    Parameters
+    ----------
+    A, B : array_like or sparse matrix
+        Real n×n matrices, dense or scipy.sparse, finite.
+    free : array_like of int or bool, optional
+        The index set F (indices or a boolean mask); C is every other index. Default: empty.
+    name : str, optional
+        A label for messages and benchmark rows.
+    quadratic : QuadraticMEiCP, optional
+        A hint: the quadratic problem this one is the 2n linearization of (``solve`` hands that
+        form to the methods that take it natively).
+    near_null_space : ndarray, optional
+        A hint: low-energy vectors of −A as columns (a point model's rigid-body modes on its
+        kept dofs), on which an AMG preconditioner is built for large stiffness-like pencils.
+        Hints change the solvers' speed, never the answer.
+
+    Raises
+    ------
+    InputError
+        A or B not real, square, finite or of one shape; an index of ``free`` out of range;
+        A = B = 0; or A and B so far apart in scale that no eigenvalue could be judged.
+
+    Examples
+    --------
+    >>> import numpy as np, meicp
+    >>> p = meicp.MEiCP(np.array([[2.0, 1.0], [1.0, 2.0]]), np.eye(2))
+    >>> round(meicp.solve(p).lam, 12)
+    3.0
     """
 
-    def __init__(self, A, B, free=None, name: str | None = None, *,
+    def __init__(self, A: Any, B: Any, free: Any = None, name: str | None = None, *,
                  quadratic: QuadraticMEiCP | None = None,
                  near_null_space: np.ndarray | None = None):
         self.A = as_matrix(A, "A")
@@ -188,15 +211,29 @@ class MEiCP:
 class QuadraticMEiCP:
     """The quadratic (visco-elastic) problem (λ²M + λC + K)v = w, w_F = 0, 0 ≤ v_C ⟂ w_C ≥ 0.
 
-    M is the mass, C the damping (viscosity) and K the stiffness matrix; a subscript C is the
-    complementarity set, whose indices are ``comp_idx``, as for MEiCP. It is judged on its 2n
-    linearization of formulations/conventions.md §1, z = (v, λv): Ã = [[−K, 0], [0, I]], B̃ = [[C,
-    M], [I, 0]], complementarity on v_C only. A method that takes the quadratic form natively (flag
-    ``quadratic`` in the registry) gets this object; every other method gets ``linearized()``.
-    Solutions carry z (length 2n); ``v = z[:n]``.
+    It is judged on its 2n linearization of formulations/conventions.md §1, z = (v, λv):
+    Ã = [[−K, 0], [0, I]], B̃ = [[C, M], [I, 0]], complementarity on v_C only. A method that takes
+    the quadratic form natively (trait ``quadratic`` in the registry) gets this object; every
+    other method gets ``linearized()``. Solutions carry z (length 2n); ``v = z[:n]``.
+
+    Parameters
+    ----------
+    M, C, K : array_like or sparse matrix
+        The mass, damping (viscosity) and stiffness matrices, n×n.
+    free : array_like of int or bool, optional
+        The free set F, as for MEiCP; complementarity on the rest (``comp_idx``).
+    name : str, optional
+        A label for messages.
+    linear_name : str, optional
+        The label of its 2n linearization (default: ``name`` + " (2n linearization)").
+
+    Raises
+    ------
+    InputError
+        M, C, K not real, square, finite or of one shape.
     """
 
-    def __init__(self, M, C, K, free=None, name: str | None = None,
+    def __init__(self, M: Any, C: Any, K: Any, free: Any = None, name: str | None = None,
                  linear_name: str | None = None):
         self.M = as_matrix(M, "M")
         self.C = as_matrix(C, "C (damping/viscosity)")
@@ -304,15 +341,35 @@ def scaled_w(problem: MEiCP, lam: float, xh: np.ndarray):
 
 
 def residual(problem: MEiCP | QuadraticMEiCP, lam: float, x: Any) -> float:
-    """The one accuracy figure (formulations/conventions.md §2), from (λ, x) alone:
+    """The one accuracy figure (formulations/conventions.md §2), from (λ, x) alone.
 
         x̂ = x/‖x‖₂,  ŵ = λBx̂ − Ax̂,  s = ‖A‖₁ + |λ|‖B‖₁,
         residual = max(‖ŵ_F‖∞ / s, ‖min(x̂_C, ŵ_C / s)‖∞).
 
     Unchanged when A, B are scaled by one c > 0 and x by any α > 0; computed in units of a power
-    of two so that nothing overflows. Returns inf for x = 0 or non-finite input. A
-    QuadraticMEiCP is judged on its linearization (x may then be v, length n, or z = (v, λv),
-    length 2n).
+    of two so that nothing overflows.
+
+    Parameters
+    ----------
+    problem : MEiCP or QuadraticMEiCP
+        A QuadraticMEiCP is judged on its linearization.
+    lam : float
+        The eigenvalue.
+    x : array_like
+        The eigenvector (any scale; for a QuadraticMEiCP v of length n or z = (v, λv) of 2n).
+
+    Returns
+    -------
+    float
+        The residual; inf for x = 0 or non-finite input. A pair is a solution at tol exactly
+        when this is at most tol.
+
+    Examples
+    --------
+    >>> import numpy as np, meicp
+    >>> p = meicp.MEiCP(np.array([[2.0, 1.0], [1.0, 2.0]]), np.eye(2))
+    >>> meicp.residual(p, 3.0, [1.0, 1.0])
+    0.0
     """
     if isinstance(problem, QuadraticMEiCP):
         x = problem.lift(lam, x) if np.isfinite(lam) else np.full(2 * problem.n, np.nan)

@@ -64,11 +64,43 @@ class Stats:
 
 @dataclass(frozen=True)
 class Solution:
-    """One eigenpair (λ, x) with ‖x‖₂ = 1 and w = λBx − Ax, judged by meicp._problem.residual.
+    """One eigenpair (λ, x) and its judgment by the one residual (meicp.residual): what every
+    method returns through ``meicp.solve``. Made once and frozen.
 
-    ``status`` is one of ``STATUSES`` ("solved" exactly when ``success``); ``stats`` the typed
-    figures of the run; ``extras`` the method's own diagnostics (IPOPT's status, the QP costs
-    and history, …; ``meicp.show_options`` and each formulation page say which)."""
+    Attributes
+    ----------
+    lam : float
+        The eigenvalue (NaN when no pair was found).
+    x : ndarray
+        The eigenvector, ‖x‖₂ = 1 (for a quadratic problem z = (v, λv)).
+    w : ndarray
+        λBx − Ax, in the problem's own units.
+    success : bool
+        ``residual <= tol``: whatever a back-end reported, this decides.
+    residual : float
+        The residual of (lam, x) (formulations/conventions.md §2).
+    nit : int
+        Iterations of every start together.
+    time : float
+        Wall seconds from the call.
+    method : str
+        The method that found the pair.
+    message : str
+        What happened, in words (auto's choice, the starts, the polish, the verdict on tol).
+    status : str
+        One of ``meicp.STATUSES``: "solved" exactly when ``success``, else why not.
+    stats : Stats
+        The typed figures of the run.
+    extras : dict
+        The method's own diagnostics (IPOPT's status, the QP costs and history, …; each
+        formulation page says which).
+    upper_bound : float
+        A proven bound: no solution has λ above it (inf when none is known;
+        formulations/largest.md §1).
+    certified : bool
+        λ is proven the largest to within tol: success and λ ≥ upper_bound − tol·(‖A‖₁/‖B‖₁ +
+        |λ|) (``meicp.certify_gap``).
+    """
     lam: float
     x: np.ndarray
     w: np.ndarray
@@ -88,6 +120,5 @@ class Solution:
 
     def __repr__(self) -> str:
         return (f"Solution(method={self.method!r}, lam={self.lam:.12g}, "
-                f"residual={self.residual:.2e}, "
-                f"success={self.success}, nit={self.nit}, time={self.time:.3g}s, "
-                f"message={self.message!r})")
+                f"residual={self.residual:.2e}, success={self.success}, nit={self.nit}, "
+                f"time={self.time:.3g}s, message={self.message!r})")

@@ -1,0 +1,15 @@
+"""The examples in the public docstrings run and say what they show (doctest)."""
+import doctest
+import importlib
+
+import pytest
+
+#: the modules whose docstrings hold examples (``>>>``)
+MODULES = ["meicp._problem", "meicp.scenes._registry"]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples_run(name):
+    module = importlib.import_module(name)
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0 and result.failed == 0
