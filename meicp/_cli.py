@@ -29,6 +29,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -106,7 +107,9 @@ def cmd_plot(args):
 def cmd_solve(args):
     scene = scenes.build(args.scene, **scene_params(args))
     problem = scene.problem()
-    sol = solve(problem, method=args.method, tol=args.tol, starts=args.starts, seed=args.seed)
+    # -v: the method logs each iteration at INFO (shown at -v and -vv)
+    sol = solve(problem, method=args.method, tol=args.tol, starts=args.starts, seed=args.seed,
+                verbose=args.verbose >= 1)
     rate = scene.growth_rate(sol)
     figure = None
     if args.out:
@@ -234,15 +237,13 @@ def check_tol(tol: float) -> None:
     if tol < TOL_FLOOR:
         raise InputError(f"--tol {tol:g} is below what double precision can reach: the residual of "
                          "an exact pair rounds to a few units of 2.2e-16; give --tol >= "
-                         f"{TOL_FLOOR:g} "
-                         "(default 1e-10).")
+                         f"{TOL_FLOOR:g} (default 1e-10).")
 
 
 def check_usage(args) -> None:
     """The checks every subcommand gets, from the options it has: --param values of the right
     types, counts at least 1, seeds at least 0, a reachable --tol, the optional package the
-    subcommand needs, and
-    last (it makes the folder) a writable --out."""
+    subcommand needs, and last (it makes the folder) a writable --out."""
     if getattr(args, "param", None) and getattr(args, "scene", None):
         scene_params(args)
     for name in COUNTS:
@@ -261,30 +262,51 @@ def check_usage(args) -> None:
         check_out(args.out)
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse's own usage errors (an unknown choice, a value of the wrong type, a missing
+    argument) as one line, "meicp: error: ...", exit code 2, like every other usage error."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"meicp: error: {' '.join(message.split())} (meicp {self._subcommand()}"
+                     "--help says more)\n")
+
+    def _subcommand(self) -> str:
+        words = self.prog.split()[1:]
+        return " ".join(words) + " " if words else ""
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="meicp", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = OneLineParser(prog="meicp", description=__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--version", action="version", version=f"meicp {version()}")
     ap.add_argument("-v", "--verbose", action="count", default=0,
-                    help="more messages from the library (-v: progress, -vv: debugging)")
+                    help="more messages from the library: -v each iteration of the solver and "
+                         "progress (INFO), -vv debugging (DEBUG)")
     ap.add_argument("-q", "--quiet", action="store_true", help="errors only")
-    sub = ap.add_subparsers(dest="command", required=True)
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     p = sub.add_parser("demo", help="the seed's 16-point scene, every method, one table, figures")
     p.add_argument("--out", default="meicp-out", help="folder for the figures (default: meicp-out)")
-    p.add_argument("--tol", type=float, default=1e-10)
+    p.add_argument("--tol", type=float, default=1e-10,
+                   help="the residual every method must reach (default 1e-10)")
     p.set_defaults(func=cmd_demo)
     p = sub.add_parser("plot", help="the seed's figures for a scene")
-    p.add_argument("scene", choices=scenes.names())
-    p.add_argument("--param", nargs="*", metavar="KEY=VALUE", help="scene parameters")
-    p.add_argument("--out", default="meicp-out")
+    p.add_argument("scene", choices=scenes.names(), help="the scene (meicp scenes lists them)")
+    p.add_argument("--param", nargs="*", metavar="KEY=VALUE",
+                   help="scene parameters (meicp scenes lists them with their defaults)")
+    p.add_argument("--out", default="meicp-out", help="folder for the figures (default: meicp-out)")
     p.set_defaults(func=cmd_plot)
     p = sub.add_parser("solve", help="solve one scene")
-    p.add_argument("scene", choices=scenes.names())
-    p.add_argument("--param", nargs="*", metavar="KEY=VALUE", help="scene parameters")
-    p.add_argument("--method", default="auto")
-    p.add_argument("--tol", type=float, default=1e-10)
-    p.add_argument("--starts", type=int, default=1)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("scene", choices=scenes.names(), help="the scene (meicp scenes lists them)")
+    p.add_argument("--param", nargs="*", metavar="KEY=VALUE",
+                   help="scene parameters (meicp scenes lists them with their defaults)")
+    p.add_argument("--method", default="auto",
+                   help="a method of meicp methods, or auto (the default: it picks one and says "
+                        "why)")
+    p.add_argument("--tol", type=float, default=1e-10,
+                   help="the residual the solution must reach (default 1e-10)")
+    p.add_argument("--starts", type=int, default=1,
+                   help="starts of the method; the largest valid λ is kept (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
     p.add_argument("--out", default=None, help="also draw the mode into this folder")
     p.add_argument("--json", action="store_true", help="print the solution as one JSON document")
     p.add_argument("--x", action="store_true", help="with --json: include x")

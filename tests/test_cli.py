@@ -285,3 +285,59 @@ def test_every_extra_named_is_declared_in_pyproject():
     assert set(registry.EXTRAS.values()) | {"all", "test"} <= declared
     core = text.split("dependencies = [", 1)[1].split("]", 1)[0]
     assert "dask" not in core and "numba" not in core
+
+
+# -- manners: argparse's own errors, the verbosity flags, help on every option ---------------------
+@pytest.mark.parametrize("argv, says", [
+    (["solve", "no-such-scene"], "invalid choice: 'no-such-scene'"),
+    (["plot", "nosuch"], "invalid choice: 'nosuch'"),
+    (["solve", "seed-16", "--starts", "abc"], "argument --starts: invalid int value: 'abc'"),
+    (["bench", "--suite", "nope"], "argument --suite: invalid choice: 'nope'"),
+    (["no-such-command"], "invalid choice: 'no-such-command'"),
+    (["sweep"], "the following arguments are required: --grid"),
+])
+def test_argparse_errors_are_one_line_and_exit_2(argv, says, capsys):
+    with pytest.raises(SystemExit) as stop:
+        cli.main(argv)
+    assert stop.value.code == 2
+    line = one_error_line(capsys.readouterr().err)
+    assert says in line and "--help says more" in line
+
+
+def test_a_grid_range_error_names_the_expected_form(capsys, no_work):
+    code, _, err = run(capsys, "sweep", "--grid", "shortening=0:0.1")
+    assert code == 2 and "START:STOP:COUNT" in one_error_line(err)
+
+
+def test_dash_v_shows_the_solver_iterations_and_dash_vv_debugging(capsys, caplog):
+    import logging
+    log = logging.getLogger("meicp")
+    before = log.level
+    try:
+        with caplog.at_level(logging.DEBUG, logger="meicp"):
+            code = cli.main(["-v", "solve", "lattice", "--param", "nx=6", "ny=3", "--method",
+                             "spg"])
+            assert log.level == logging.INFO          # what -v set
+        iterations = [r for r in caplog.records if r.name == "meicp._formulations.spg"]
+        assert code == 0 and iterations and all(r.levelno == logging.INFO for r in iterations)
+        caplog.clear()
+        cli.main(["solve", "lattice", "--param", "nx=6", "ny=3", "--method", "spg"])
+        assert not [r for r in caplog.records if r.name == "meicp._formulations.spg"]
+        assert cli.main(["-vv", "scenes"]) == 0 and log.level == logging.DEBUG
+    finally:
+        log.setLevel(before)
+    capsys.readouterr()
+
+
+def test_every_option_of_every_command_has_help_text():
+    parser = cli.build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    missing = []
+    for name, sub in [("meicp", parser), *commands.choices.items()]:
+        for action in sub._actions:
+            if isinstance(action, (argparse._HelpAction, argparse._VersionAction,
+                                   argparse._SubParsersAction)):
+                continue
+            if not action.help:
+                missing.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
+    assert missing == []

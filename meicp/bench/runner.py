@@ -117,7 +117,8 @@ def main(argv=None):
 def add_arguments(ap):
     ap.add_argument("--quick", action="store_true",
                     help="a few small instances, one repeat (< 1 min)")
-    ap.add_argument("--suite", choices=[*SUITES, "all"], default="all")
+    ap.add_argument("--suite", choices=[*SUITES, "all"], default="all",
+                    help="the suite to run (default: all of them)")
     ap.add_argument("--methods", nargs="+", default=None, help="default: every registered method")
     ap.add_argument("--out", default="meicp-bench", help="output folder (default: meicp-bench)")
     ap.add_argument("--repeats", type=int, default=None, help="default: 3 (1 with --quick)")

@@ -24,10 +24,13 @@ def add_arguments(parser) -> None:
     parser.add_argument("--param", nargs="*", metavar="KEY=VALUE", help="fixed scene parameters")
     parser.add_argument("--regime", default=None, choices=["elastic", "viscous", "visco-elastic"],
                         help="regime (default: the scene's own)")
-    parser.add_argument("--method", default="auto")
-    parser.add_argument("--tol", type=float, default=1e-10)
+    parser.add_argument("--method", default="auto",
+                        help="the method of every point's solve (default auto)")
+    parser.add_argument("--tol", type=float, default=1e-10,
+                        help="the residual a point's solution must reach (default 1e-10)")
     parser.add_argument("--starts", type=int, default=1, help="solver starts per point (default 1)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the random starts (default 0)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="use the dask scheduler at ADDRESS (default: a LocalCluster here)")
     parser.add_argument("--workers", type=int, default=None,

@@ -15,13 +15,18 @@ from ..scenes import build
 def parse_values(text: str) -> list:
     """"0,0.05,0.1" → [0, 0.05, 0.1]; "0:0.1:5" → 5 values from 0 to 0.1 (linspace). Values are
     JSON where possible (numbers, true/false), else strings."""
-    if text.count(":") == 2 and "," not in text:
-        lo, hi, num = text.split(":")
+    if ":" in text:
+        parts = text.split(":")
         try:
+            if len(parts) != 3 or "," in text:
+                raise ValueError
+            lo, hi, num = parts
             count = int(num)
             values = np.linspace(float(lo), float(hi), count)
         except ValueError:
-            raise InputError(f"a range is START:STOP:COUNT with numbers, got {text!r}.") from None
+            raise InputError(f"a range is START:STOP:COUNT with numbers (e.g. 0:0.1:6 for six "
+                             f"values from 0 to 0.1), got {text!r}; or list the values, "
+                             "comma-separated.") from None
         if count < 1:
             raise InputError(f"a range needs COUNT >= 1, got {text!r}.")
         return [float(v) for v in values]
