@@ -346,6 +346,8 @@ def main(argv=None) -> int:
                      or r.levelno >= max(level, logging.WARNING))
     logging.basicConfig(format="%(name)s: %(message)s", handlers=[stderr])
     logging.getLogger("meicp").setLevel(level)
+    # long work says how far it is (a log line per step when stderr is no terminal) unless -q
+    logging.getLogger("meicp.progress").setLevel(logging.INFO if not args.quiet else level)
     try:
         check_usage(args)
         return args.func(args)

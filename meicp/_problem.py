@@ -1,10 +1,16 @@
-"""The canonical problem MEiCP(A, B, free), its Solution and the one residual
-(formulations/conventions.md §2).
+"""The canonical problem MEiCP(A, B, free), its quadratic form and the one residual that
+judges them (formulations/conventions.md §2).
 
     w = λ·B·x − A·x,   w_F = 0,   x_C ≥ 0,   w_C ≥ 0,   x_Cᵀ w_C = 0,   x ≠ 0.
 
-Every method's pair becomes a Solution (meicp/solution.py) made by :func:`judge`, which
+Every method's pair becomes a Solution (meicp/_solution.py) made by :func:`judge`, which
 recomputes the residual from (λ, x) alone: a back-end's own report never decides ``success``.
+
+Over 400 lines: the problem and its judge are one contract. The residual is computed in the
+units the problem fixes when it is made (``scale_exponent``, ``scaled_norms``: validation and
+judgment share them, so that nothing overflows), and a QuadraticMEiCP is judged on its own
+linearization; apart, either half would reach into the other's internals. The public classes
+carry their numpydoc sections.
 """
 from __future__ import annotations
 

@@ -34,6 +34,14 @@ def test_files_and_columns(bench_dir):
     assert meta["blas_threads_during_solves"] == 1
 
 
+def test_the_summary_has_no_empty_rows_and_says_what_was_refused(bench_dir):
+    """A method refused on every instance of a family (enumerate above |C| = 16) gets no row of
+    nan, only a note under the table saying why."""
+    summary = (bench_dir / "summary.md").read_text()
+    assert "nan" not in summary
+    assert "- enumerate refused 1/1 RANDEICP instances (enumerate visits 2^|C| faces" in summary
+
+
 def test_stored_residuals_are_recomputed_from_lambda_and_x(bench_dir):
     data = json.loads((bench_dir / "results.json").read_text())["rows"]
     xs = np.load(bench_dir / "results.npz")

@@ -11,7 +11,9 @@ toolbox's own start).
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -21,6 +23,7 @@ from .._errors import MEiCPError
 from .._linalg import dense, largest_eigpair
 from .._polish import polish
 from .._problem import MEiCP
+from .._progress import progress as progress_of
 from .._solve import solve
 from . import Instance, timed
 
@@ -140,32 +143,38 @@ def instance_rows(instances, methods, repeats: int, time_limit: float, progress:
     """(row, x) per instance: the rows of ``before(inst)`` (the peer's), every method, the
     baselines (x None), then the rows of ``after(inst)`` (the certified bound): interleaved, so
     that every figure of one instance is measured under the same load."""
-    from tqdm import tqdm
     jobs = [(i, m) for i in instances for m in ("before", *methods, *BASELINES, "after")]
-    bar = tqdm(jobs, desc="bench", disable=not progress, unit="run")
-    for inst, m in bar:
-        bar.set_postfix_str(f"{inst.name[:24]} {m}")
-        if m in ("before", "after"):
-            hook = before if m == "before" else after
-            if hook is not None:
-                yield from hook(inst)
-            continue
-        if m in BASELINES:
-            row = run_baseline(inst, m, repeats)
-            if row is not None:
-                yield row, None
-            continue
+    with progress_of("bench", total=len(jobs), show=progress or False, unit="run") as step:
+        for inst, m in jobs:
+            yield from _one_job(inst, m, methods, repeats, time_limit, before, after)
+            step(f"{inst.name[:24]} {m}")
+
+
+def _one_job(inst: Instance, m: str, methods: list[str], repeats: int, time_limit: float,
+             before: Any, after: Any) -> Iterator[tuple[Row, np.ndarray | None]]:
+    """The rows of one job of :func:`instance_rows`: a hook's, a baseline's or a method's."""
+    if m in ("before", "after"):
+        hook = before if m == "before" else after
+        if hook is not None:
+            yield from hook(inst)
+    elif m in BASELINES:
+        row = run_baseline(inst, m, repeats)
+        if row is not None:
+            yield row, None
+    else:
         yield run_method(inst, m, 1e-10, repeats, time_limit=time_limit)
 
 
 def work_precision_rows(instances, methods, tols, repeats: int, time_limit: float,
                         progress: bool = True):
     """(row, x) for every instance, method and tolerance, polish off: the work-precision runs."""
-    from tqdm import tqdm
-    for inst in tqdm(instances, desc="work-precision", disable=not progress):
-        for m in methods:
-            for t in tols:
-                yield run_method(inst, m, t, repeats, polish_on=False, time_limit=time_limit)
+    with progress_of("work-precision", total=len(instances), show=progress or False,
+                     unit="instance") as step:
+        for inst in instances:
+            for m in methods:
+                for t in tols:
+                    yield run_method(inst, m, t, repeats, polish_on=False, time_limit=time_limit)
+            step(inst.name)
 
 
 def shifted_geomean(times, shift=SHIFT_SECONDS) -> float:

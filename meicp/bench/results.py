@@ -77,27 +77,33 @@ def write(out: Path, rows, xs, methods, echo: bool = True):
 
 
 def summary_table(rows, methods) -> str:
+    """One row per family and method that ran (median residual, shifted geometric mean of the
+    seconds, median time over one eigsh of the same pencil); a method refused on every instance
+    of a family gets no row, only a note under the table (why, on how many)."""
     main = [r for r in rows if r.polish and r.tol == 1e-10 and r.family != "scaling"]
-    base = {(r.instance,
-             r.method): r.seconds for r in rows if r.method in BASELINES and r.family != "scaling"}
-    per = []
+    eigsh = {r.instance: r.seconds for r in rows
+             if r.method == "eigsh" and r.family != "scaling"}
+    per, refused = [], []
     for fam in dict.fromkeys(r.family for r in main):
         for m in methods:
             rs = [r for r in main if r.family == fam and r.method == m]
             ran = [r for r in rs if r.status != "refused"]
-            if not rs:
+            if len(ran) < len(rs):
+                why = next(r.message for r in rs if r.status == "refused")
+                refused.append(f"- {m} refused {len(rs) - len(ran)}/{len(rs)} {fam} instances "
+                               f"({why.removeprefix('refused: ')[:120]})")
+            if not ran:
                 continue
-            ratio = [r.seconds / base[(r.instance, "eigsh")] for r in ran
-                     if (r.instance, "eigsh") in base]
+            ratio = [r.seconds / eigsh[r.instance] for r in ran if r.instance in eigsh]
             per.append(dict(family=fam, method=m, ran=f"{len(ran)}/{len(rs)}",
-                            success=f"{np.mean([r.success for r in ran]):.0%}" if ran else "-",
-                            median_residual=float(np.median([r.residual
-                                                             for r in ran])) if ran else np.nan,
-                            shifted_geomean_s=shifted_geomean([r.seconds
-                                                               for r in ran]) if ran else np.nan,
-                            median_time_over_eigsh=float(np.median(ratio)) if ratio else np.nan))
-    return table(per, ["family", "method", "ran", "success", "median_residual", "shifted_geomean_s",
-                       "median_time_over_eigsh"])
+                            success=f"{np.mean([r.success for r in ran]):.0%}",
+                            median_residual=float(np.median([r.residual for r in ran])),
+                            shifted_geomean_s=shifted_geomean([r.seconds for r in ran]),
+                            median_time_over_eigsh=(float(np.median(ratio)) if ratio
+                                                    else "-")))
+    text = table(per, ["family", "method", "ran", "success", "median_residual",
+                       "shifted_geomean_s", "median_time_over_eigsh"])
+    return text + ("\n\n" + "\n".join(refused) if refused else "")
 
 
 def plots(out: Path, rows, methods):
