@@ -16,20 +16,70 @@ from __future__ import annotations
 
 
 class MEiCPError(Exception):
-    """The base of every error meicp raises on purpose."""
+    """The base of every error meicp raises on purpose.
+
+    ``except meicp.MEiCPError`` catches every member of the family (the module docstring draws
+    it); each member is also the standard exception of its kind, so ``except ValueError`` still
+    catches an InputError.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and how to fix it.
+
+    Examples
+    --------
+    >>> import meicp
+    >>> try:
+    ...     meicp.scenes.build("no-such-scene")
+    ... except meicp.MEiCPError as exc:
+    ...     print(type(exc).__name__)
+    InputError
+    """
 
 
 class InputError(MEiCPError, ValueError):
-    """Bad input. The message names what is wrong and how to fix it."""
+    """Bad input, found before any back-end is called.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and how to fix it (the value refused, the range or form accepted).
+    """
 
 
 class BackendUnavailable(MEiCPError, ImportError):
-    """An optional package is not importable; the message says what to install or use instead."""
+    """An optional package that a method or tool needs is not importable.
+
+    Parameters
+    ----------
+    message : str
+        What needs the package, and what to install (``pip install "meicp[EXTRA]"``) or to use
+        instead.
+    """
 
 
 class SolverError(MEiCPError, RuntimeError):
-    """A back-end failed numerically where the input was valid."""
+    """A back-end failed numerically where the input was valid.
+
+    For instance a factorisation that stayed singular, or a QP its solver could not solve.
+
+    Parameters
+    ----------
+    message : str
+        Which back-end failed, how, and what to try.
+    """
 
 
 class NotSolved(MEiCPError, RuntimeError):
-    """An analysis needed a solution that the solver did not deliver (see the message)."""
+    """An analysis needed a solution that the solver did not deliver.
+
+    Only the analyses built on solutions raise it (meicp.physics: a growth mode, a threshold);
+    ``solve`` itself returns a Solution with ``success`` False instead.
+
+    Parameters
+    ----------
+    message : str
+        Which solution was missing (the solver missed its tolerance, no threshold in range) and
+        what to change.
+    """
