@@ -5,7 +5,8 @@ import importlib
 import pytest
 
 #: the modules whose docstrings hold examples (``>>>``)
-MODULES = ["meicp._problem", "meicp.scenes._registry"]
+MODULES = ["meicp._problem", "meicp.scenes._registry", "meicp._errors",
+           "meicp.dynamics._contact", "meicp.dynamics._growth", "meicp.dynamics._integrator"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -1,6 +1,6 @@
 r"""The contact step of the time integration: one convex QP over the contact cone per step.
 
-(The scheme that makes each step this QP is in meicp/dynamics/integrator.py.)
+(The scheme that makes each step this QP is in meicp/dynamics/_integrator.py.)
 
 The complementarity problem of each step, as a convex QP
 --------------------------------------------------------
@@ -43,10 +43,11 @@ from collections import OrderedDict
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from .._clarabel_qp import ACCEPTED, BoundQP
 from .._errors import SolverError
-from ..factorize import factorize
+from ..factorize import Factor, factorize
 
 #: relative tolerance of the KKT check that accepts a direct active-set solve
 KKT_TOL = 1e-10
@@ -59,12 +60,51 @@ FACTOR_CACHE = 8
 
 
 class ContactQP:
-    """min ½zᵀSz − bᵀz subject to z_C ≥ 0, for one SPD S and many b (see the module docstring).
+    """The contact step's QP, min ½zᵀSz − bᵀz subject to z_C ≥ 0, for one S and many b.
 
-    ``solve(b)`` returns (z, y, used_clarabel) with S z − b = E_Cᵀ y, 0 ≤ z_C ⟂ y ≥ 0.
+    Set up once per run of :func:`simulate` (its step matrix S); each :meth:`solve` takes the
+    step's linear term b. The module docstring says why the step is this QP and how it is
+    solved: the active-set iteration from the last step's active set first, Clarabel only when
+    that fails, and the exact minimiser from a direct solve on the inactive dofs either way.
+
+    Parameters
+    ----------
+    S : ndarray or sparse matrix
+        The n × n step matrix, symmetric positive definite (not checked here: :func:`simulate`
+        checks it through its inertia).
+    contact : array_like of int
+        The index set C of the bound z_C ≥ 0; the other dofs are free.
+    reuse_active_set : bool, optional
+        Start each solve from the last one's active set (default). False sends every solve to
+        Clarabel first (a check: the same answer).
+    lu : Factor, optional
+        A factorisation of S itself (``meicp.factorize.factorize(S)``), reused for the face on
+        which no dof is held.
+
+    Attributes
+    ----------
+    S : scipy.sparse.csc_matrix
+        The step matrix.
+    n : int
+        Its size.
+    contact : ndarray of int
+        C.
+    active : ndarray of bool
+        The last active set over C (True: the dof is held on its obstacle, z_i = 0); the next
+        solve starts from it, so a caller may set it to a better first guess.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from meicp.dynamics import ContactQP
+    >>> qp = ContactQP(np.array([[2.0, 0.0], [0.0, 1.0]]), contact=[1])
+    >>> z, y, used_clarabel = qp.solve([1.0, -1.0])     # dof 1 pushed into its bound
+    >>> z, y
+    (array([0.5, 0. ]), array([1.]))
     """
 
-    def __init__(self, S, contact, reuse_active_set: bool = True, lu=None):
+    def __init__(self, S: np.ndarray | sp.spmatrix, contact: ArrayLike,
+                 reuse_active_set: bool = True, lu: Factor | None = None):
         self.S = sp.csc_matrix(S)
         self.n = self.S.shape[0]
         self.contact = np.asarray(contact, dtype=np.int64)
@@ -137,7 +177,30 @@ class ContactQP:
             active = np.where(active, y >= -tol, z[self.contact] < 0)
         return None
 
-    def solve(self, b):
+    def solve(self, b: ArrayLike) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The minimiser z and the bound's multiplier y for the linear term b.
+
+        Parameters
+        ----------
+        b : array_like
+            The linear term, length n.
+
+        Returns
+        -------
+        z : ndarray
+            The minimiser, length n: S z − b = E_Cᵀ y and 0 ≤ z_C ⟂ y ≥ 0, to round-off when a
+            direct solve on a face passes the KKT check (relative 1e-10); else (degenerate
+            cases) Clarabel's answer, projected on the cone.
+        y : ndarray
+            The multiplier of z_C ≥ 0 (the contact reaction), length |C|.
+        used_clarabel : bool
+            Whether Clarabel was called (False: the active-set iteration settled it).
+
+        Raises
+        ------
+        SolverError
+            Clarabel did not solve the QP (numerical: the QP is strictly convex).
+        """
         b = np.asarray(b, dtype=np.float64)
         if self.contact.size == 0:
             return self._on_face(b, self.active)[0], np.zeros(0), False

@@ -17,7 +17,7 @@ pre-stress is already in K (geometric stiffness), so u = 0 is the equilibrium an
 perturbation of equation (1)'s u = u⁰ + α(t) v. A load F (constant or a function of t) can be given.
 
 Unknowns: fixed dofs are eliminated and the rest flipped by the contact signs, z = D·u_kept
-(meicp/assembly/boundary.py), so every matrix is the reduced D·M_kept·D and every constraint
+(meicp/assembly/_boundary.py), so every matrix is the reduced D·M_kept·D and every constraint
 reads z_C ≥ 0 with reaction r_C ≥ 0.
 
 The scheme: the θ-method (θ = ½: trapezoidal = Newmark average acceleration)
@@ -43,7 +43,7 @@ z stays 0) for ever, with reactions that swing by 2Mż/(θ dt). The mass matrix 
     S = C/dt + θ K,      S z₊ = b + r̄,   b = (C/dt − (1 − θ) K) z + f̄.
 
 
-Each step's complementarity problem and how it is solved: meicp/dynamics/contact.py.
+Each step's complementarity problem and how it is solved: meicp/dynamics/_contact.py.
 
 Why the constraint is on displacements, not velocities
 ------------------------------------------------------
@@ -68,10 +68,13 @@ kept dofs, not only on the cone z_C ≥ 0, for the step to be a convex QP.
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from .._errors import InputError
 from .._linalg import is_spd
@@ -79,6 +82,9 @@ from ..assembly import Regime
 from ..assembly import regime as regime_of
 from ..factorize import SingularMatrix, factorize
 from ._contact import ContactQP
+
+if TYPE_CHECKING:
+    from ..scenes import Scene
 
 #: runs of at least this many steps show a progress bar on a terminal when progress=None
 PROGRESS_MIN_STEPS = 1000
@@ -88,15 +94,46 @@ MAX_STORED = 2 * 10**8
 
 @dataclass
 class Trajectory:
-    """The result of :func:`simulate`. Arrays over all 2n dofs are in the seed's order.
+    """The result of :func:`simulate`: the stored states, reactions and energies of a run.
 
-    ``reaction[k]`` is the mean contact reaction over the step ending at ``t[k]`` (row 0 is zero:
-    no step ends at t₀); it is zero off the contact dofs (reactions at fixed dofs are not computed).
-    ``v`` is None in the viscous regime (a first-order system has no velocity state).
-    Energies exclude the work of external loads; ``kinetic`` is None in the viscous regime.
-    ``contact``/``contact_sign``: the contact dofs (global numbers) and their obstacle signs;
-    ``steps``: steps taken (every ``save_every``-th is stored); ``qp_solves``: steps that needed
-    Clarabel (the others were settled by the active-set iteration from the last step's set).
+    Arrays over all 2n dofs are in the seed's order (u1x, u1y, u2x, ...); nt is the number of
+    stored times (every ``save_every``-th step, and t₀).
+
+    Attributes
+    ----------
+    t : ndarray
+        The stored times, (nt,), from 0.
+    u : ndarray
+        The displacements, (nt, 2n).
+    v : ndarray or None
+        The velocities, (nt, 2n); None in the viscous regime (a first-order system has no
+        velocity state).
+    reaction : ndarray
+        ``reaction[k]`` is the mean contact reaction over the step ending at ``t[k]``, (nt, 2n):
+        row 0 is zero (no step ends at t₀), and so is every dof off the contact set (reactions
+        at fixed dofs are not computed).
+    elastic : ndarray
+        ½uᵀKu at every stored time, (nt,).
+    kinetic : ndarray or None
+        ½vᵀMv at every stored time, (nt,); None in the viscous regime. The energies exclude
+        the work of external loads.
+    contact : ndarray of int
+        The contact dofs (global numbers).
+    contact_sign : ndarray
+        Their obstacle signs (+1 a base under the point, −1 a lid above it).
+    regime : str
+        The regime integrated ("elastic", "visco-elastic" or "viscous").
+    scheme : str
+        The scheme in words, e.g. "trapezoidal (Newmark average acceleration)".
+    dt : float
+        The time step.
+    theta : float
+        The θ of the scheme.
+    steps : int
+        The steps taken (every ``save_every``-th is stored).
+    qp_solves : int
+        The steps that needed Clarabel (the others were settled by the active-set iteration
+        from the last step's set).
     """
     t: np.ndarray
     u: np.ndarray
@@ -119,11 +156,24 @@ class Trajectory:
         return self.elastic if self.kinetic is None else self.elastic + self.kinetic
 
     def gap(self) -> np.ndarray:
-        """sign·u at the contact dofs, (nt, |C|): never negative (no penetration)."""
+        """The gaps sign·u at the contact dofs: never negative (no penetration).
+
+        Returns
+        -------
+        ndarray
+            (nt, |C|), columns in the order of ``contact``.
+        """
         return self.u[:, self.contact] * self.contact_sign
 
     def normal_reaction(self) -> np.ndarray:
-        """sign·R at the contact dofs, (nt, |C|): never negative (no tension)."""
+        """The normal reactions sign·R at the contact dofs: never negative (no tension).
+
+        Returns
+        -------
+        ndarray
+            (nt, |C|), columns in the order of ``contact``; row k the mean over the step ending
+            at ``t[k]``.
+        """
         return self.reaction[:, self.contact] * self.contact_sign
 
     def __repr__(self) -> str:
@@ -133,23 +183,21 @@ class Trajectory:
 
 
 # -- input checks -----------------------------------------------------------------------------
-def dof_vector(x, n: int, name: str, allow_none: bool = False):
+def dof_vector(x: ArrayLike | None, n: int, name: str) -> np.ndarray:
     """x as a float vector over all n dofs, finite; InputError naming ``name`` otherwise."""
     if x is None:
-        if allow_none:
-            return None
         raise InputError(f"{name} is required: a vector of length 2n = {n} (all dofs, u1x, u1y, "
                          "...).")
     try:
-        x = np.array(x, dtype=np.float64).ravel()
+        v = np.array(x, dtype=np.float64).ravel()
     except (TypeError, ValueError) as exc:
         raise InputError(f"{name} must be a real vector: {exc}") from None
-    if x.size != n:
+    if v.size != n:
         raise InputError(f"{name} must have length 2n = {n} (all dofs, u1x, u1y, ...), got "
-                         f"{x.size}.")
-    if not np.all(np.isfinite(x)):
+                         f"{v.size}.")
+    if not np.all(np.isfinite(v)):
         raise InputError(f"{name} has NaN or Inf entries: every entry must be finite.")
-    return x
+    return v
 
 
 def _positive(x, name: str, allow_zero: bool = False) -> float:
@@ -229,20 +277,85 @@ def _spd_factor(S, regime: Regime, dt, theta):
 
 
 # -- the integrator ------------------------------------------------------------------------------
-def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, save_every: int = 1,
-             progress=None, reuse_active_set: bool = True) -> Trajectory:
+def simulate(scene: Scene, u0: ArrayLike, v0: ArrayLike | None, t_end: float, dt: float, *,
+             force: ArrayLike | Callable[[float], ArrayLike] | None = None,
+             theta: float | None = None, regime: str | Regime | None = None,
+             save_every: int = 1, progress: bool | None = None,
+             reuse_active_set: bool = True) -> Trajectory:
     """Integrate M ü + C u̇ + K u = F + R with unilateral contact from (u0, v0) to ``t_end``.
 
-    ``u0``, ``v0``: vectors over all 2n dofs (zero at fixed dofs; u0 must not penetrate;
-    ``v0=None`` means at rest; the viscous regime takes no v0). ``dt`` > 0; the last time is
-    ``t_end`` rounded up to a whole number of steps. ``force``: None, a 2n vector or a function
-    t → 2n vector (evaluated at t_k + θ·dt, and once at t = 0 to check it; values at fixed dofs
-    are taken by the supports). ``theta`` in [½, 1]: default ½ (trapezoidal, Newmark average
-    acceleration) with inertia, 1 (backward Euler) in the viscous regime. ``regime`` overrides
-    the scene's. Every ``save_every``-th step is stored. ``progress``: True/False, or None for a
-    bar on a terminal for runs of at least PROGRESS_MIN_STEPS steps. ``reuse_active_set=False``
-    sends every contact step to Clarabel (same answer, slower; for checks). The scheme and its
-    QP are in the module docstring.
+    Each step is one convex QP over the contact cone (:class:`ContactQP`); the scheme, its
+    energy law and why the constraint is on displacements are in the module docstring.
+
+    Parameters
+    ----------
+    scene : Scene
+        The model (``meicp.scenes.build(...)`` or a ``meicp.scenes.Scene``): its boundary,
+        stiffness and the matrices its regime needs (mass, viscosity).
+    u0 : array_like
+        The displacement at t = 0 over all 2n dofs: zero at fixed dofs, and not penetrating
+        (sign·u ≥ 0 at every contact dof).
+    v0 : array_like or None
+        The velocity at t = 0 over all 2n dofs (zero at fixed dofs); None means at rest. The
+        viscous regime takes none (its velocity follows from u).
+    t_end : float
+        The last time, ≥ 0, rounded up to a whole number of steps.
+    dt : float
+        The time step, > 0. An unstable scene needs θ·s·dt < 1, s its fastest contact-free
+        growth rate, for the step to be a convex QP.
+    force : array_like or callable, optional
+        The load F: a 2n vector, or a function t → 2n vector (evaluated at t_k + θ·dt, and once
+        at t = 0 to check it). Values at fixed dofs are taken by the supports. Default: none
+        (the scenes' pre-stress is already in K).
+    theta : float, optional
+        θ in [½, 1]. Default: ½ (trapezoidal, Newmark average acceleration) with inertia, 1
+        (backward Euler) in the viscous regime.
+    regime : {"elastic", "visco-elastic", "viscous"} or Regime, optional
+        Overrides the scene's regime.
+    save_every : int, optional
+        Store every ``save_every``-th step (default every step).
+    progress : bool, optional
+        Show a progress bar (tqdm). Default None: a bar on a terminal for runs of at least
+        PROGRESS_MIN_STEPS steps.
+    reuse_active_set : bool, optional
+        Start each contact step from the last step's active set (default). False sends every
+        step to Clarabel first (the same answer, slower; for checks).
+
+    Returns
+    -------
+    Trajectory
+        The stored times, states, reactions and energies.
+
+    Raises
+    ------
+    InputError
+        Before the first step: ``scene`` not a scene, or without the matrix its regime needs;
+        an unknown regime; dt, t_end, theta or save_every out of range; u0, v0 or the force not
+        a finite vector of length 2n; u0 or v0 nonzero at a fixed dof, or u0 penetrating; a v0
+        in the viscous regime; a run that would store more than MAX_STORED floats; a step
+        matrix that is not symmetric, or not positive definite (dt too long for an unstable K,
+        or a mechanism).
+    SolverError
+        Clarabel failed on a step's QP (numerical; try a smaller dt).
+
+    Examples
+    --------
+    Started on a growth mode (the MEiCP solution of an unstable scene), the run stays on it and
+    grows at exactly the scheme's rate for λ:
+
+    >>> import meicp
+    >>> from meicp import dynamics
+    >>> scene = meicp.scenes.build("lattice", nx=8, ny=2, shortening=0.4, lid=False)
+    >>> sol = meicp.solve(scene.problem())
+    >>> lam, x = scene.growth_rate(sol), scene.expand(sol.x)
+    >>> traj = dynamics.simulate(scene, 1e-6 * x, 1e-6 * lam * x, 5 / lam, 0.1 / lam)
+    >>> traj
+    Trajectory(trapezoidal (Newmark average acceleration), regime='elastic', dt=..., steps=50, ...)
+    >>> rate = dynamics.measured_growth_rate(traj.t, dynamics.mode_amplitude(traj, x, scene.mass))
+    >>> abs(rate - dynamics.scheme_growth_rate(lam, traj.dt, traj.theta)) < 1e-9 * lam
+    True
+    >>> bool(traj.gap().min() >= 0 and traj.normal_reaction().min() >= 0)
+    True
     """
     if not all(hasattr(scene, a) for a in ("boundary", "stiffness")):
         raise InputError("simulate takes a scene (meicp.scenes.build(...) or meicp.scenes.Scene), "
@@ -263,7 +376,7 @@ def simulate(scene, u0, v0, t_end, dt, *, force=None, theta=None, regime=None, s
     if save_every < 1:
         raise InputError(f"save_every must be a positive integer, got {save_every}.")
     u0 = dof_vector(u0, n, "u0")
-    v0 = dof_vector(v0, n, "v0", allow_none=True)
+    v0 = None if v0 is None else dof_vector(v0, n, "v0")
     if viscous and v0 is not None and np.any(v0):
         raise InputError("the viscous regime is first order: the velocity follows from u "
                          "(C u̇ = F + R − K u); pass v0=None.")
