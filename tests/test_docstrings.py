@@ -6,7 +6,8 @@ import pytest
 
 #: the modules whose docstrings hold examples (``>>>``)
 MODULES = ["meicp._problem", "meicp.scenes._registry", "meicp._errors",
-           "meicp.dynamics._contact", "meicp.dynamics._growth", "meicp.dynamics._integrator"]
+           "meicp.dynamics._contact", "meicp.dynamics._growth", "meicp.dynamics._integrator",
+           "meicp.sweep._command", "meicp.sweep._grid", "meicp.sweep._run"]
 
 
 @pytest.mark.parametrize("name", MODULES)

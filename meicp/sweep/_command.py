@@ -1,6 +1,7 @@
 """`meicp sweep`: its options, and the run that writes sweep.csv and the phase diagram."""
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -15,8 +16,25 @@ from ._run import RETRIES, sweep
 #: without --overwrite, so that it never mixes two runs
 OUTPUTS = ("sweep.csv", "phase-diagram.png")
 
-def add_arguments(parser) -> None:
-    """The options of `meicp sweep`."""
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``meicp sweep`` to a parser.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser (or subparser) of ``meicp sweep``; ``--grid`` is required, every other
+        option has a default.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from meicp.sweep import add_arguments
+    >>> parser = argparse.ArgumentParser(prog="meicp sweep")
+    >>> add_arguments(parser)
+    >>> args = parser.parse_args(["--grid", "shortening=0,0.03"])
+    >>> args.scene, args.grid, args.out
+    ('layer-in-matrix', ['shortening=0,0.03'], 'meicp-out')
+    """
     parser.add_argument("--grid", nargs="+", required=True, metavar="NAME=VALUES",
                         help="parameters to sweep: NAME=v1,v2,... or NAME=START:STOP:COUNT")
     parser.add_argument("--scene", default="layer-in-matrix",
@@ -49,8 +67,32 @@ def add_arguments(parser) -> None:
                              "dies is retried by dask, then the point is an error row")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-def main(args) -> int:
-    """`meicp sweep`: run, write sweep.csv (row by row) and phase-diagram.png, print the table."""
+def main(args: argparse.Namespace) -> int:
+    """Run ``meicp sweep``: the sweep, sweep.csv (row by row), phase-diagram.png, the table.
+
+    The --out folder is claimed before any work (refused if it holds OUTPUTS, unless
+    --overwrite); the table and the points that failed are printed, and the phase diagram is
+    drawn when a parameter varies.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options parsed by a parser that :func:`add_arguments` filled.
+
+    Returns
+    -------
+    int
+        The exit status: 0, 1 when a point is an error row, 130 when interrupted (the finished
+        rows are kept in sweep.csv).
+
+    Raises
+    ------
+    InputError
+        An unknown scene, a malformed --grid or --param, a value the scene refuses, or an
+        --out folder that cannot be used.
+    BackendUnavailable
+        dask.distributed is not installed (``pip install "meicp[sweep]"``).
+    """
     signature = parameters(args.scene)
     grid = parse_grid(args.grid, signature)
     fixed = parse_assignments(args.param, signature, what="scene parameters")

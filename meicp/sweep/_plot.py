@@ -3,28 +3,62 @@ others; undecided points hollow), or the growth rate against one."""
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .._errors import InputError
 from ._run import RESULT_COLUMNS
 
+#: the colour of each phase in the phase diagram (matplotlib colour names; "0.6" a grey)
 PHASE_COLOURS = {"stable": "0.6", "folding": "tab:red", "boudinage": "tab:blue",
                  "other": "tab:olive", "undecided": "tab:purple", "error": "black"}
 
 #: markers of the phase diagram: filled squares for proven phases, these for the rest
 PHASE_MARKERS = {"undecided": "o", "error": "x"}
 
+#: the phase diagram draws at most this many panels (one per value of the other swept parameters)
 MAX_PANELS = 12
 
-def swept_names(rows: list[dict], names) -> list[str]:
+def swept_names(rows: list[dict[str, Any]], names: Iterable[str]) -> list[str]:
+    """The names among ``names`` whose value differs between rows."""
     return [k for k in names if len({json.dumps(r[k]) for r in rows}) > 1]
 
-def phase_diagram(rows: list[dict], path, x: str | None = None, y: str | None = None,
-                  title: str | None = None) -> Path:
-    """Phase (stable / folding / boudinage / other) by parameter: over x and y (one panel per
-    combination of the other swept parameters), or growth rate against x when only x varies."""
+def phase_diagram(rows: list[dict[str, Any]], path: str | Path, x: str | None = None,
+                  y: str | None = None, title: str | None = None) -> Path:
+    """Draw the phase of each point of a sweep by parameter, to a file.
+
+    Over x and y the phase (stable, folding, boudinage, other; undecided points hollow, error
+    points crosses; the fold or boudin wavelength written beside its point), one panel per
+    combination of the other swept parameters; with only x swept, the growth rate against x.
+    An axis with more than two values, all positive and spanning more than a factor 20, is
+    logarithmic.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows of :func:`sweep` (or of its CSV): the parameters and RESULT_COLUMNS.
+    path : str or Path
+        The file to write (format from its suffix, e.g. .png); its folder is made.
+    x, y : str, optional
+        The parameters of the axes. Default: the first and second swept parameters; y None
+        when only one varies.
+    title : str, optional
+        The figure's title. Default: "phase diagram (numbers: fold or boudin wavelength)".
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    InputError
+        No parameter varies across the rows; x or y is not a parameter of the sweep; or more
+        than MAX_PANELS panels would be drawn.
+    """
     from ..plot import new_axes, save_figure
     params = [k for k in rows[0] if k not in RESULT_COLUMNS]
     swept = swept_names(rows, params)

@@ -34,14 +34,55 @@ log = logging.getLogger(__name__)
 def run_point(scene: str, params: dict, regime: str | None = None, method: str = "auto",
               tol: float = 1e-10, starts: int = 1, seed: int = 0,
               time_limit: float | None = PROOF_SECONDS) -> dict:
-    """One grid point (runs on a worker): build, solve for the largest λ
-    (meicp.physics.largest_growth: the default start and the held-contact start), give the
-    stability verdict (Scene.stability, from that solution: a growth mode proves "unstable", a
-    proven bound < 0 "stable", searched for at most ``time_limit`` seconds; else "undecided",
-    which is the row's phase too), classify the mode. Never raises for a bad point: an
-    MEiCPError (a numerical failure of meicp's own solvers is a SolverError), or one of a
-    third-party back-end (LinAlgError, ARPACK's RuntimeError), becomes the row's ``error``
-    (phase "error"), so one point cannot end a long sweep."""
+    """The row of one grid point: build, solve, verdict, mode (runs on a worker).
+
+    Build the scene, solve for the largest λ (meicp.physics.largest_growth: the default start
+    and the held-contact start), give the stability verdict (Scene.stability, from that
+    solution: a growth mode proves "unstable", a proven bound < 0 "stable", searched for at
+    most ``time_limit`` seconds; else "undecided", which is the row's phase too), classify the
+    mode (meicp.physics.classify_mode). Never raises for a bad point: an MEiCPError (a numerical
+    failure of meicp's own solvers is a SolverError), or one of a third-party back-end
+    (LinAlgError, ARPACK's RuntimeError), becomes the row's ``error`` (phase "error"), so one
+    point cannot end a long sweep.
+
+    Parameters
+    ----------
+    scene : str
+        The scene's name (``meicp.scenes.names()``).
+    params : dict
+        The scene's parameters at this point.
+    regime : {"elastic", "viscous", "visco-elastic"}, optional
+        The regime; the scene's own when None.
+    method : str, optional
+        The method of the solve (default "auto").
+    tol : float, optional
+        The residual a solution must reach.
+    starts : int, optional
+        Solver starts (besides the held-contact start).
+    seed : int, optional
+        The seed of the random starts.
+    time_limit : float or None, optional
+        Seconds for the verdict's proof search (default PROOF_SECONDS); None: no limit.
+
+    Returns
+    -------
+    dict
+        ``params`` and RESULT_COLUMNS: ``lam`` (the verdict's λ), ``growth_rate`` (NaN when
+        there is none), ``phase`` (stable, folding, boudinage, other, undecided or error),
+        ``mode`` (the mode's kind, "" without one), ``wavelength``, ``normal_fraction``,
+        ``verdict`` (stable, unstable, undecided), ``upper_bound`` (the proven bound),
+        ``residual``, ``success``, ``method``, ``seconds`` and ``error`` ("" or
+        "ErrorType: message").
+
+    Examples
+    --------
+    >>> from meicp.sweep import run_point
+    >>> row = run_point("two-layer", {"nx": 8, "shortening": 0.3})
+    >>> row["verdict"], row["phase"]
+    ('unstable', 'folding')
+    >>> run_point("two-layer", {"nx": 2})["error"]
+    'InputError: nx must be an integer >= 3, got 2.'
+    """
     t0 = time.perf_counter()
     row = dict(params)
     try:
@@ -96,8 +137,31 @@ def _client(scheduler: str | None, n_workers: int | None):
     return Client(cluster), cluster
 
 def error_row(params: dict, message: str, seconds: float = math.nan) -> dict:
-    """The row of a point whose task failed past run_point's own handling (an unexpected
-    exception, a worker killed on every retry): phase "error" and the reason."""
+    """The row of a point whose task failed past run_point's own handling.
+
+    An unexpected exception, or a worker killed on every retry: phase "error" and the reason.
+
+    Parameters
+    ----------
+    params : dict
+        The point's parameters.
+    message : str
+        Why it failed (the row's ``error``).
+    seconds : float, optional
+        The time the task took, if known (default NaN).
+
+    Returns
+    -------
+    dict
+        ``params`` and RESULT_COLUMNS, NaN or empty where there is no result.
+
+    Examples
+    --------
+    >>> from meicp.sweep import error_row
+    >>> row = error_row({"nx": 8}, "KilledWorker: ...")
+    >>> row["phase"], row["success"], row["error"]
+    ('error', False, 'KilledWorker: ...')
+    """
     return dict(params, lam=math.nan, growth_rate=math.nan, residual=math.nan, success=False,
                 method="", mode="", normal_fraction=math.nan, wavelength=math.nan, phase="error",
                 verdict="", upper_bound=math.nan, error=message, seconds=seconds)
@@ -105,8 +169,9 @@ def error_row(params: dict, message: str, seconds: float = math.nan) -> dict:
 def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict | None = None,
           regime: str | None = None, method: str = "auto", tol: float = 1e-10, starts: int = 1,
           seed: int = 0, scheduler: str | None = None, n_workers: int | None = None,
-          progress: bool = True, csv_path=None, retries: int = RETRIES) -> list[dict]:
-    """Run ``scene`` over the grid on dask.distributed; rows in grid order (see module docstring).
+          progress: bool = True, csv_path: str | Path | None = None,
+          retries: int = RETRIES) -> list[dict]:
+    """Run ``scene`` over the grid on dask.distributed, one task per point (the module docstring).
 
     Every grid value is checked here first (check_values), before any cluster starts. Each task
     is submitted with ``retries`` (dask reruns a task that raised); a task that still raises, or
@@ -115,7 +180,41 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
     CSV as it finishes; at the end the file is rewritten in grid order. On KeyboardInterrupt the
     remaining tasks are cancelled, the finished rows stay in the file and the interrupt is
     re-raised. LocalCluster workers are single-threaded processes (dask sets
-    OPENBLAS_NUM_THREADS=1 and the like in them)."""
+    OPENBLAS_NUM_THREADS=1 and the like in them).
+
+    Parameters
+    ----------
+    grid : dict
+        Parameter name → its values (:func:`parse_grid`).
+    scene : str, optional
+        The scene's name (default "layer-in-matrix").
+    fixed : dict, optional
+        Parameters held at one value at every point.
+    regime, method, tol, starts, seed
+        As for :func:`run_point`, at every point.
+    scheduler : str, optional
+        The address of a running dask scheduler. Default: a new LocalCluster on this machine.
+    n_workers : int, optional
+        The LocalCluster's workers (default one per core).
+    progress : bool, optional
+        Show a tqdm bar (default True).
+    csv_path : str or Path, optional
+        The CSV that receives each row as it finishes, then the table in grid order.
+    retries : int, optional
+        Reruns of a task that raised (default RETRIES).
+
+    Returns
+    -------
+    list of dict
+        One row per point (:func:`run_point`, or :func:`error_row`), in grid order.
+
+    Raises
+    ------
+    InputError
+        A bad grid or grid value, n_workers or retries; a scheduler that does not answer.
+    BackendUnavailable
+        dask.distributed or tqdm is not installed.
+    """
     points = grid_points(grid, fixed)
     check_values(scene, grid, points[0])
     if n_workers is not None and (int(n_workers) != n_workers or n_workers < 1):
@@ -164,8 +263,32 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
         write_csv(rows, csv_path)
     return rows
 
-def write_csv(rows: list[dict], path) -> Path:
-    """The results table as CSV: parameters first (in grid order), then RESULT_COLUMNS (replacing
-    ``path`` at once, never half-written)."""
+def write_csv(rows: list[dict], path: str | Path) -> Path:
+    """Write the results table as CSV: the parameters first (in grid order), then RESULT_COLUMNS.
+
+    The table goes to ``path.part`` first, which then replaces ``path`` at once: an existing
+    table is never left half-written.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows (:func:`sweep`), each with the same parameters.
+    path : str or Path
+        The CSV file; its folder is made.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from meicp.sweep import error_row, write_csv
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = write_csv([error_row({"nx": 8}, "...")], pathlib.Path(folder) / "sweep.csv")
+    ...     print(path.read_text().splitlines()[0])
+    nx,lam,growth_rate,phase,mode,wavelength,normal_fraction,verdict,upper_bound,residual,...
+    """
     params = [k for k in rows[0] if k not in RESULT_COLUMNS]
     return replace_csv(rows, path, params + RESULT_COLUMNS)
