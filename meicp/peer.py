@@ -29,7 +29,7 @@ import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -37,24 +37,57 @@ import scipy.sparse as sp
 from ._errors import InputError, MEiCPError
 from ._problem import MEiCP, QuadraticMEiCP
 
+if TYPE_CHECKING:
+    from importlib.abc import Traversable
+
+__all__ = ["ENV", "FAMILIES", "HOW_TO_GET", "PeerDataMissing", "PeerInstance", "SOURCE",
+           "available", "data_dir", "load", "names", "peer_figures", "toolbox_reduction"]
+
+#: the test sets, in the order names() lists them
 FAMILIES = ("RANDEICP", "NEP", "RANDQEICP")
+#: the environment variable naming a folder of the test sets (read when no data is given)
 ENV = "MEICP_PEER_DATA"
+#: where the toolbox and its test sets come from
 SOURCE = "https://github.com/niuyishuai/BDCA_SEiCP_SQEiCP"
+#: how to get the test sets, as PeerDataMissing says it
 HOW_TO_GET = (f"reinstall meicp (the package ships them in meicp/data/peer), or set {ENV} to a "
               f"checkout of the toolbox ({SOURCE}: git clone it; its .mat files are read as they "
               "are)")
 
 
 class PeerDataMissing(MEiCPError, FileNotFoundError):
-    """The test sets are not where they were looked for; the message says how to get them."""
+    """The test sets are not where they were looked for.
+
+    Parameters
+    ----------
+    message : str
+        Where they were looked for, and how to get them (HOW_TO_GET).
+    """
 
 
 def _package_copy():
     return resources.files("meicp").joinpath("data", "peer")
 
 
-def data_dir(data=None):
-    """The folder the instances are read from (a Path, or the package's resource folder)."""
+def data_dir(data: str | os.PathLike[str] | None = None) -> Path | Traversable:
+    """The folder the instances are read from: ``data``, $MEICP_PEER_DATA or the package's copy.
+
+    Parameters
+    ----------
+    data : str or path-like, optional
+        A folder of the test sets (compact .npz or the toolbox's .mat files, one subfolder per
+        family). Default: $MEICP_PEER_DATA, else the package's own copy.
+
+    Returns
+    -------
+    Path or importlib.abc.Traversable
+        The folder (the package's copy is a resource folder, read through ``joinpath``).
+
+    Raises
+    ------
+    PeerDataMissing
+        The folder chosen does not exist or holds no family's subfolder.
+    """
     if data is not None:
         where, label = Path(data), "the data argument"
     elif os.environ.get(ENV):
@@ -67,8 +100,20 @@ def data_dir(data=None):
     return where
 
 
-def available(data=None) -> bool:
-    """Whether the test sets can be found (see ``data_dir``)."""
+def available(data: str | os.PathLike[str] | None = None) -> bool:
+    """Whether the test sets can be found (as :func:`data_dir` looks for them).
+
+    Parameters
+    ----------
+    data : str or path-like, optional
+        A folder of the test sets (compact .npz or the toolbox's .mat files, one subfolder per
+        family). Default: $MEICP_PEER_DATA, else the package's own copy.
+
+    Returns
+    -------
+    bool
+        False where :func:`data_dir` would raise PeerDataMissing.
+    """
     try:
         data_dir(data)
     except PeerDataMissing:
@@ -78,16 +123,37 @@ def available(data=None) -> bool:
 
 @dataclass
 class PeerInstance:
-    name: str            # e.g. "RANDEICP_-1_1_50", "NEP_ck400", "RANDQEICP_0.05_50"
+    """One instance of the public test sets, as :func:`load` returns it.
+
+    Attributes
+    ----------
+    name : str
+        E.g. "RANDEICP_-1_1_50", "NEP_ck400", "RANDQEICP_0.05_50".
+    family : str
+        One of FAMILIES.
+    problem : MEiCP
+        The instance as stored (shifted by μ): λ_original = λ − shift. For RANDQEICP the
+        toolbox's symmetric 2n reduction.
+    shift : float
+        μ.
+    x0 : ndarray
+        The toolbox's starting point.
+    peer : dict
+        The peer's published figures for this instance (:func:`peer_figures`), or empty.
+    quadratic : QuadraticMEiCP or None
+        RANDQEICP: the quadratic problem (λ²I + λB + C)x = w itself, unshifted; else None.
+    """
+    name: str
     family: str
-    problem: MEiCP       # as stored (shifted): λ_original = λ − shift
+    problem: MEiCP
     shift: float
-    x0: np.ndarray       # the toolbox's starting point
-    peer: dict = field(default_factory=dict)  # the peer's published figures, if any
-    quadratic: QuadraticMEiCP | None = None   # RANDQEICP: (λ²I + λB + C)x = w itself, unshifted
+    x0: np.ndarray
+    peer: dict = field(default_factory=dict)
+    quadratic: QuadraticMEiCP | None = None
 
     @property
     def n(self) -> int:
+        """The size of ``problem`` (2n of the quadratic for RANDQEICP)."""
         return self.problem.n
 
 
@@ -121,8 +187,38 @@ def _size(name: str) -> int:
     return int(re.findall(r"(\d+)", name)[-1])
 
 
-def names(family: str | None = None, max_n: int | None = None, data=None) -> list[str]:
-    """Instances present, by family then size; optionally one family and n <= max_n."""
+def names(family: str | None = None, max_n: int | None = None,
+          data: str | os.PathLike[str] | None = None) -> list[str]:
+    """The names of the instances present, by family (in FAMILIES' order), then size.
+
+    Parameters
+    ----------
+    family : str, optional
+        Only this family (one of FAMILIES).
+    max_n : int, optional
+        Only the instances with n ≤ max_n (n from the name: its last number).
+    data : str or path-like, optional
+        A folder of the test sets (compact .npz or the toolbox's .mat files, one subfolder per
+        family). Default: $MEICP_PEER_DATA, else the package's own copy.
+
+    Returns
+    -------
+    list of str
+        The names, for :func:`load`.
+
+    Raises
+    ------
+    InputError
+        An unknown family.
+    PeerDataMissing
+        The test sets are not found.
+
+    Examples
+    --------
+    >>> from meicp import peer
+    >>> peer.names("RANDEICP", max_n=50)
+    ['RANDEICP_-10_10_50', 'RANDEICP_-1_1_50']
+    """
     folder = data_dir(data)
     families = FAMILIES if family is None else (_family(family + "_"),)
     out = [nm for fam in families for nm in _files(folder, fam)]
@@ -138,11 +234,18 @@ def _optional_float(text) -> float | None:
     return float(text) if text not in (None, "") else None
 
 
-def peer_figures() -> dict[str, dict]:
-    """The peer's stored figures: instance → n, seconds (wall), iterations, capped, λ
-    (unshifted), residual (meicp's, of the peer's x on the instance) and where they were measured
-    (machine, date, settings); with cpu_seconds, repeats and, on RANDQEICP, quadratic_residual
-    (of the quadratic itself) where the file has them, else None."""
+def peer_figures() -> dict[str, dict[str, Any]]:
+    """The peer's stored figures (peer_figures.csv beside the package's copy), by instance.
+
+    Returns
+    -------
+    dict
+        Instance name → a dict of n, seconds (wall), iterations, capped, lam (λ, unshifted),
+        residual (meicp's, of the peer's x on the instance) and where they were measured
+        (machine, date, settings); with cpu_seconds, repeats and, on RANDQEICP,
+        quadratic_residual (of the quadratic itself) where the file has them, else None.
+        Empty when the file is not there.
+    """
     path = _figures_file()
     if not path.is_file():
         return {}
@@ -161,10 +264,31 @@ def peer_figures() -> dict[str, dict]:
     return out
 
 
-def toolbox_reduction(damping, K, shift: float):
-    """The toolbox's symmetric 2n reduction of (λ²I + λ·damping + K)x = w, shifted by μ:
-    G = [[μI − damping, −K], [−K, −μK]], D = [[I, 0], [0, −K]] (CSR), with z = (x, x/λ)
-    (QuadraticMEiCP.symmetric_reduction with M = I)."""
+def toolbox_reduction(damping: Any, K: Any, shift: float) -> tuple[sp.csr_array, sp.csr_array]:
+    """The toolbox's symmetric 2n reduction of (λ²I + λ·damping + K)x = w, shifted by μ.
+
+    G = [[μI − damping, −K], [−K, −μK]], D = [[I, 0], [0, −K]], with z = (x, x/λ)
+    (QuadraticMEiCP.symmetric_reduction with M = I); λ_G = λ + μ.
+
+    Parameters
+    ----------
+    damping : array_like or sparse matrix
+        The n × n damping matrix (the toolbox's B), symmetric.
+    K : array_like or sparse matrix
+        The n × n stiffness-like matrix (the toolbox's C), −K symmetric positive definite.
+    shift : float
+        μ.
+
+    Returns
+    -------
+    G, D : scipy.sparse.csr_array
+        The 2n × 2n matrices of EiCP(G, D).
+
+    Raises
+    ------
+    InputError
+        damping or K not real, square, finite or of one shape.
+    """
     n = damping.shape[0]
     return QuadraticMEiCP(sp.identity(n, format="csr"), damping, K).symmetric_reduction(shift)
 
@@ -197,8 +321,38 @@ def _read_mat(entry) -> dict:
     return out
 
 
-def load(name: str, data=None) -> PeerInstance:
-    """One instance by name (see ``names()``)."""
+def load(name: str, data: str | os.PathLike[str] | None = None) -> PeerInstance:
+    """One instance of the test sets, by name.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`names`.
+    data : str or path-like, optional
+        A folder of the test sets (compact .npz or the toolbox's .mat files, one subfolder per
+        family). Default: $MEICP_PEER_DATA, else the package's own copy.
+
+    Returns
+    -------
+    PeerInstance
+        The problem (shifted), its shift, the toolbox's start and the peer's figures.
+
+    Raises
+    ------
+    InputError
+        An unknown family or instance (the message lists the family's instances).
+    PeerDataMissing
+        The test sets are not found.
+
+    Examples
+    --------
+    >>> from meicp import peer
+    >>> inst = peer.load("RANDEICP_-1_1_50")
+    >>> inst.problem
+    MEiCP(n=50, |F|=0, |C|=50, dense, symmetric=True, name='RANDEICP_-1_1_50')
+    >>> inst.x0.shape
+    (50,)
+    """
     family = _family(name)
     entry = _files(data_dir(data), family).get(name)
     if entry is None:

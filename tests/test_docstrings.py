@@ -7,7 +7,8 @@ import pytest
 #: the modules whose docstrings hold examples (``>>>``)
 MODULES = ["meicp._problem", "meicp.scenes._registry", "meicp._errors",
            "meicp.dynamics._contact", "meicp.dynamics._growth", "meicp.dynamics._integrator",
-           "meicp.sweep._command", "meicp.sweep._grid", "meicp.sweep._run", "meicp.instances"]
+           "meicp.sweep._command", "meicp.sweep._grid", "meicp.sweep._run", "meicp.instances",
+           "meicp.peer"]
 
 
 @pytest.mark.parametrize("name", MODULES)
