@@ -70,9 +70,27 @@ _FOUND: set[str] = set()     # found once: a package does not vanish while meicp
 
 
 def installed(module: str) -> bool:
-    """Whether ``module`` can be imported, found without importing it. A module set to None in
-    sys.modules counts as absent, as ``import`` treats it (that is how tests simulate absence);
-    a module once found is remembered (find_spec costs ~0.1 ms, and solve asks on every call)."""
+    """Whether ``module`` can be imported, found without importing it.
+
+    A module set to None in sys.modules counts as absent, as ``import`` treats it (that is how
+    tests simulate absence); a module once found is remembered (find_spec costs ~0.1 ms, and
+    solve asks on every call).
+
+    Parameters
+    ----------
+    module : str
+        A module's dotted name, e.g. "dask.distributed".
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from meicp import registry
+    >>> registry.installed("numpy"), registry.installed("no_such_package")
+    (True, False)
+    """
     if module in sys.modules:
         return sys.modules[module] is not None
     if module in _FOUND:
@@ -87,7 +105,24 @@ def installed(module: str) -> bool:
 
 
 def install_hint(module: str) -> str:
-    """How to get ``module``: the meicp extra that holds it, or the core package itself."""
+    """How to get ``module``: the meicp extra that holds it, or the core package itself.
+
+    Parameters
+    ----------
+    module : str
+        A module's dotted name.
+
+    Returns
+    -------
+    str
+        A pip command (with a word on why, for a core dependency).
+
+    Examples
+    --------
+    >>> from meicp import registry
+    >>> registry.install_hint("dask.distributed")
+    'pip install "meicp[sweep]"'
+    """
     extra = EXTRAS.get(module)
     if extra is not None:
         return f'pip install "meicp[{extra}]"'
@@ -96,7 +131,20 @@ def install_hint(module: str) -> str:
 
 
 def require(module: str, needed_by: str) -> None:
-    """BackendUnavailable naming what to install unless ``module`` is installed."""
+    """Raise BackendUnavailable naming what to install unless ``module`` is installed.
+
+    Parameters
+    ----------
+    module : str
+        A module's dotted name.
+    needed_by : str
+        What needs it, for the message (e.g. "method 'cvxpy'").
+
+    Raises
+    ------
+    BackendUnavailable
+        ``module`` is not installed; the message gives :func:`install_hint`.
+    """
     if not installed(module):
         raise BackendUnavailable(f"{needed_by} needs {module}, which is not installed: "
                                  f"{install_hint(module)}.")
@@ -104,9 +152,20 @@ def require(module: str, needed_by: str) -> None:
 
 @dataclass
 class Candidate:
-    """A further pair a method found (e.g. a predictor's), for solve to polish and judge. It
-    replaces the method's own pair when its polished pair is exact and its λ larger; ``note``
-    is added to the message then, with ``{lam}`` standing for the polished λ."""
+    """A further pair a method found (e.g. a predictor's), for solve to polish and judge.
+
+    It replaces the method's own pair when its polished pair is exact and its λ larger.
+
+    Attributes
+    ----------
+    lam : float
+        The candidate's λ.
+    x : ndarray
+        Its vector.
+    note : str
+        Added to the Solution's message when the candidate is taken, with ``{lam}`` standing
+        for the polished λ.
+    """
     lam: float
     x: np.ndarray
     note: str
@@ -114,12 +173,41 @@ class Candidate:
 
 @dataclass
 class Raw:
-    """What a formulation returns: an approximate eigenpair and its own report."""
+    """What a method's ``run`` returns: an approximate eigenpair and its own report.
+
+    ``solve`` polishes and judges it (and its candidates) with the one residual: a Raw never
+    says whether it solved the problem.
+
+    Attributes
+    ----------
+    lam : float
+        The method's λ.
+    x : ndarray
+        Its vector (length n; z = (v, λv), length 2n, for a quadratic problem).
+    nit : int
+        Iterations.
+    message : str
+        What the method has to say about its run.
+    status : str
+        Why it stopped: one of METHOD_STATUSES ("converged", "max_iter", "time_limit",
+        "stalled", "no_solution", "backend_error").
+    stats : Stats
+        Typed counts (mat-vecs, factorisations, ...).
+    extras : dict
+        Method-specific results.
+    candidates : list of Candidate
+        Further pairs for solve to polish and judge.
+
+    Raises
+    ------
+    ValueError
+        A status outside METHOD_STATUSES (a method's bug, hence no InputError).
+    """
     lam: float
     x: np.ndarray
     nit: int = 0
     message: str = ""
-    status: str = "converged"                         # one of METHOD_STATUSES
+    status: str = "converged"
     stats: Stats = field(default_factory=Stats)
     extras: dict[str, Any] = field(default_factory=dict)
     candidates: list[Candidate] = field(default_factory=list)
@@ -132,7 +220,19 @@ class Raw:
 
 @dataclass(frozen=True)
 class Option:
-    """One option of a method: its name, default and documented meaning."""
+    """One option of a method: its name, default and documented meaning.
+
+    Attributes
+    ----------
+    name : str
+        The keyword argument of the method's ``run``.
+    default : object
+        Its default.
+    kind : str
+        Its type as the Options section of ``run``'s docstring writes it.
+    meaning : str
+        What it does, from that section.
+    """
     name: str
     default: Any
     kind: str
@@ -141,23 +241,50 @@ class Option:
 
 @dataclass(frozen=True)
 class AutoRule:
-    """When ``method="auto"`` picks a method: ``when(problem, quadratic)`` gives the reason (a
-    phrase for the Solution's message) or None. Rules of every method are asked in order of
-    ``priority``, lowest first; the first reason wins."""
+    """When ``method="auto"`` picks a method.
+
+    Rules of every method are asked in order of ``priority``, lowest first; the first reason
+    wins (:func:`choose`).
+
+    Attributes
+    ----------
+    priority : int
+        The rule's place in the order, lowest first.
+    when : callable
+        ``when(problem, quadratic)`` gives the reason the method fits (a phrase for the
+        Solution's message), or None; ``problem`` is the linear form, ``quadratic`` whether it
+        is the linearization of a QuadraticMEiCP.
+    """
     priority: int
     when: Callable[[MEiCP, bool], str | None]
 
 
 @dataclass
 class StartSet:
-    """What solve() runs when no x0 is given: ``first`` (None: the method's own default start),
-    then ``extras`` (screened at the coarse tolerance); or ``solution``, already found."""
+    """What solve() runs when no x0 is given, as a method's start provider makes it.
+
+    Attributes
+    ----------
+    first : ndarray or None
+        The first start; None: the method's own default start.
+    extras : list
+        Further starts (None among them: the method's default), screened at the coarse
+        tolerance.
+    top : float or None
+        λ_max(A, B) when computed: no solution lies above it.
+    top_vector : ndarray or None
+        Its eigenvector.
+    solution : Solution or None
+        A solution already found (solve() returns it without running the method).
+    via_reduction : bool
+        A quadratic problem: solve() tries its 2n reduction first.
+    """
     first: np.ndarray | None = None
     extras: list = field(default_factory=list)
-    top: float | None = None            # λ_max(A, B) when computed: no solution lies above it
-    top_vector: np.ndarray | None = None  # its eigenvector
+    top: float | None = None
+    top_vector: np.ndarray | None = None
     solution: Solution | None = None
-    via_reduction: bool = False         # a quadratic problem: solve() tries its 2n reduction first
+    via_reduction: bool = False
 
 
 #: what a start provider is: (problem, its quadratic form or None, the clock) → the start set
@@ -166,22 +293,60 @@ StartProvider = Callable[["MEiCP", "QuadraticMEiCP | None", "Deadline"], StartSe
 
 @dataclass(frozen=True)
 class Method:
-    """A registered method and its traits (the module docstring says what each is for)."""
+    """A registered method and its traits (the module docstring says what each is for).
+
+    Made by :func:`register`; :func:`get` and :func:`all_methods` return them.
+
+    Attributes
+    ----------
+    name : str
+        The method's name (``solve(problem, method=name)``).
+    run : callable
+        Its ``run(problem, *, tol, x0, maxiter, time_limit, seed, verbose, <options>)``,
+        returning a :class:`Raw`.
+    check : callable
+        ``check(problem)`` raises InputError saying why the method cannot take the problem.
+    domain : str
+        Which problems, in words (the README's table, column "accepts").
+    cost : str
+        The cost per solve or iteration, in words.
+    accuracy : str
+        What the residual typically is, in words.
+    uses_start : bool
+        It runs from x0 (so ``starts`` > 1 means anything).
+    coarse_tol : float or None
+        Run to this, polish, and only refine further if needed.
+    quadratic : bool
+        It takes a QuadraticMEiCP natively (else it gets the linearization).
+    options : tuple of Option
+        Its options (the keyword arguments of ``run`` after COMMON).
+    package : str or None
+        The optional package its back-end imports, if any.
+    auto : tuple of AutoRule
+        When ``auto`` picks it.
+    starts : callable or None
+        Its default start provider without x0: (problem, its quadratic form or None, the
+        clock) → :class:`StartSet`.
+    time_limit : bool
+        Its run stops at a time limit between iterations.
+    complementarity : bool
+        It takes problems with complementarity dofs.
+    """
     name: str
     run: Callable[..., Raw]
     check: Callable[[Any], None]
-    domain: str                      # which problems, in words (README table, column "accepts")
-    cost: str                        # cost per solve or iteration, in words
-    accuracy: str                    # what the residual typically is, in words
-    uses_start: bool = True          # runs from x0 (so `starts` > 1 means anything)
-    coarse_tol: float | None = None  # run to this, polish, and only refine further if needed
-    quadratic: bool = False          # takes a QuadraticMEiCP natively (else gets its linearization)
+    domain: str
+    cost: str
+    accuracy: str
+    uses_start: bool = True
+    coarse_tol: float | None = None
+    quadratic: bool = False
     options: tuple[Option, ...] = ()
-    package: str | None = None       # the optional package its back-end imports, if any
-    auto: tuple[AutoRule, ...] = ()  # when `auto` picks it
-    starts: StartProvider | None = None   # its default start set without x0
-    time_limit: bool = False         # its run stops at a time limit between iterations
-    complementarity: bool = True     # it takes problems with complementarity dofs
+    package: str | None = None
+    auto: tuple[AutoRule, ...] = ()
+    starts: StartProvider | None = None
+    time_limit: bool = False
+    complementarity: bool = True
 
     @property
     def available(self) -> bool:
@@ -189,7 +354,25 @@ class Method:
         return self.package is None or installed(self.package)
 
     def accepts(self, problem: MEiCP | QuadraticMEiCP) -> bool:
-        """Whether the method takes this problem (``check`` as a predicate)."""
+        """Whether the method takes this problem (``check`` as a predicate).
+
+        Parameters
+        ----------
+        problem : MEiCP or QuadraticMEiCP
+
+        Returns
+        -------
+        bool
+            False where ``check`` raises InputError.
+
+        Examples
+        --------
+        >>> import numpy as np, meicp
+        >>> from meicp import registry
+        >>> nonsymmetric = meicp.MEiCP(np.array([[2.0, 1.0], [0.0, 2.0]]), np.eye(2))
+        >>> registry.get("spg").accepts(nonsymmetric)
+        False
+        """
         try:
             self.check(problem)
         except InputError:
@@ -197,7 +380,27 @@ class Method:
         return True
 
     def require(self, problem: MEiCP | QuadraticMEiCP) -> None:
-        """``check``, with the methods that do take the problem named in the InputError."""
+        """``check``, with the methods that do take the problem named in the InputError.
+
+        Parameters
+        ----------
+        problem : MEiCP or QuadraticMEiCP
+
+        Raises
+        ------
+        InputError
+            The method does not take the problem: why, and which registered methods do.
+
+        Examples
+        --------
+        >>> import numpy as np, meicp
+        >>> from meicp import registry
+        >>> nonsymmetric = meicp.MEiCP(np.array([[2.0, 1.0], [0.0, 2.0]]), np.eye(2))
+        >>> registry.get("spg").require(nonsymmetric)
+        Traceback (most recent call last):
+        ...
+        meicp._errors.InputError: method 'spg' needs symmetric A and B, ...; use ..., which take it.
+        """
         try:
             self.check(problem)
         except InputError as exc:
@@ -208,7 +411,18 @@ class Method:
             raise InputError(f"{str(exc).rstrip('.')}{instead}.") from None
 
     def check_options(self, options: dict[str, Any]) -> None:
-        """InputError naming every unknown option and listing the method's own."""
+        """Refuse the options the method does not have.
+
+        Parameters
+        ----------
+        options : dict
+            Option name → value, as given to ``solve``.
+
+        Raises
+        ------
+        InputError
+            Naming every unknown option and listing the method's own.
+        """
         known = {o.name for o in self.options}
         unknown = [k for k in options if k not in known]
         if not unknown:
@@ -220,7 +434,13 @@ class Method:
                          f"(meicp methods --options {self.name} says what each does).")
 
     def show_options(self) -> str:
-        """The options with their defaults and meaning, as text."""
+        """The options with their defaults and meaning, as text (``meicp methods --options``).
+
+        Returns
+        -------
+        str
+            A line per option (name, type, default), its meaning wrapped below it.
+        """
         if not self.options:
             return f"{self.name}: no options"
         lines = [f"{self.name} options:"]
@@ -235,8 +455,34 @@ _METHODS: dict[str, Method] = {}
 
 
 def documented_options(run: Callable[..., Any]) -> dict[str, tuple[str, str]]:
-    """name → (type, meaning) from the numpydoc ``Options`` section of run's docstring: entries
-    ``name : type`` with their meaning indented below."""
+    """The options documented in the numpydoc ``Options`` section of run's docstring.
+
+    Entries are ``name : type`` with their meaning indented below, as in a Parameters section.
+
+    Parameters
+    ----------
+    run : callable
+        A method's ``run``.
+
+    Returns
+    -------
+    dict
+        Option name → (type, meaning), in the order documented; empty without the section.
+
+    Examples
+    --------
+    >>> from meicp import registry
+    >>> def run(problem, *, tol, memory=10):
+    ...     '''A method.
+    ...
+    ...     Options
+    ...     -------
+    ...     memory : int
+    ...         How many past values the line search compares with.
+    ...     '''
+    >>> registry.documented_options(run)
+    {'memory': ('int', 'How many past values the line search compares with.')}
+    """
     doc = inspect.getdoc(run) or ""
     match = re.search(r"^Options\n-+\n((?:[^\n]*\n?)*?)(?=^\S[^\n]*\n-+\n|\Z)", doc, flags=re.M)
     out: dict[str, tuple[str, str]] = {}
@@ -255,9 +501,27 @@ def documented_options(run: Callable[..., Any]) -> dict[str, tuple[str, str]]:
 
 
 def read_options(name: str, run: Callable[..., Any]) -> tuple[Option, ...]:
-    """The options of run (its keyword arguments after COMMON) with their documented type and
-    meaning; a TypeError when the signature and the docstring disagree (a method must say what
-    each of its options does)."""
+    """The options of run (its keyword arguments after COMMON), with their type and meaning.
+
+    Parameters
+    ----------
+    name : str
+        The method's name, for the message.
+    run : callable
+        The method's ``run``.
+
+    Returns
+    -------
+    tuple of Option
+        In the order of run's signature, each with its default and its documented type and
+        meaning (:func:`documented_options`).
+
+    Raises
+    ------
+    TypeError
+        The signature and the Options section do not name the same options (a method must
+        say what each of its options does; a programming error, hence no InputError).
+    """
     params = [p for p in inspect.signature(run).parameters.values()
               if p.kind is p.KEYWORD_ONLY and p.name not in COMMON]
     documented = documented_options(run)
@@ -303,13 +567,39 @@ def register(name: str, *, check: Callable[[Any], None], domain: str, cost: str,
 
 
 def unregister(name: str) -> None:
-    """Remove method ``name`` from the registry (a stand-in registered by a test)."""
+    """Remove method ``name`` from the registry (a stand-in registered by a test).
+
+    Parameters
+    ----------
+    name : str
+        The method's name; a name not registered is ignored.
+    """
     _METHODS.pop(name, None)
 
 
 @contextmanager
 def registered(name: str, run: Callable[..., Raw], **traits: Any) -> Iterator[Method]:
-    """Method ``name`` registered for the block only (``traits`` as for :func:`register`)."""
+    """Register method ``name`` for the block of a ``with`` statement only.
+
+    Parameters
+    ----------
+    name : str
+        The method's name, not registered yet.
+    run : callable
+        Its ``run`` (as for :func:`register`).
+    **traits
+        The keyword arguments of :func:`register` (check, domain, cost, accuracy, ...).
+
+    Yields
+    ------
+    Method
+        The registered method; it is unregistered when the block ends.
+
+    Raises
+    ------
+    ValueError
+        A method of that name is registered already.
+    """
     if name in _METHODS:
         raise ValueError(f"method {name!r} is registered already")
     register(name, **traits)(run)
@@ -320,8 +610,31 @@ def registered(name: str, run: Callable[..., Raw], **traits: Any) -> Iterator[Me
 
 
 def get(name: str) -> Method:
-    """The registered method ``name``: InputError listing the others when there is none,
-    BackendUnavailable naming what to install when its package is missing."""
+    """The registered method ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A method's name (``meicp.methods()`` lists them).
+
+    Returns
+    -------
+    Method
+
+    Raises
+    ------
+    InputError
+        No method of that name: the message lists the others.
+    BackendUnavailable
+        Its package is missing: the message says what to install.
+
+    Examples
+    --------
+    >>> from meicp import registry
+    >>> method = registry.get("spg")
+    >>> method.quadratic, [o.name for o in method.options][:2]
+    (False, ['start', 'memory'])
+    """
     if name not in _METHODS:
         raise InputError(f"unknown method {name!r}: choose one of {', '.join(all_methods())} "
                          "or 'auto'.")
@@ -332,15 +645,48 @@ def get(name: str) -> Method:
 
 
 def all_methods() -> dict[str, Method]:
-    """Every registered method whose package is installed, by name, in registration order
-    (meicp._formulations imports them all)."""
+    """Every registered method whose package is installed.
+
+    Returns
+    -------
+    dict
+        Name → :class:`Method`, in registration order (meicp._formulations imports them all).
+    """
     return {name: m for name, m in _METHODS.items() if m.available}
 
 
 def choose(problem: MEiCP, quadratic: bool = False) -> tuple[str, str]:
-    """The method ``auto`` picks for ``problem`` (the linear form; ``quadratic``: it is the
-    linearization of a QuadraticMEiCP), and why: the first rule, by priority, of the available
-    methods whose predicate gives a reason."""
+    """The method ``auto`` picks for ``problem``, and why.
+
+    The first rule, by priority, of the available methods whose predicate gives a reason
+    (:class:`AutoRule`).
+
+    Parameters
+    ----------
+    problem : MEiCP
+        The linear form of the problem.
+    quadratic : bool, optional
+        ``problem`` is the linearization of a QuadraticMEiCP.
+
+    Returns
+    -------
+    name : str
+        The method's name.
+    reason : str
+        Why, for the Solution's message.
+
+    Raises
+    ------
+    InputError
+        No registered method takes the problem.
+
+    Examples
+    --------
+    >>> import numpy as np, meicp
+    >>> from meicp import registry
+    >>> registry.choose(meicp.MEiCP(np.array([[2.0, 1.0], [1.0, 2.0]]), np.eye(2)))
+    ('enumerate', 'small (n = 2, |C| = 2): exact enumeration of the 2^2 faces')
+    """
     rules = sorted(((rule.priority, k, m.name, rule) for k, m in enumerate(all_methods().values())
                     for rule in m.auto), key=lambda r: r[:2])
     for _, _, name, rule in rules:

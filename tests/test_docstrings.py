@@ -8,7 +8,7 @@ import pytest
 MODULES = ["meicp._problem", "meicp.scenes._registry", "meicp._errors",
            "meicp.dynamics._contact", "meicp.dynamics._growth", "meicp.dynamics._integrator",
            "meicp.sweep._command", "meicp.sweep._grid", "meicp.sweep._run", "meicp.instances",
-           "meicp.peer"]
+           "meicp.peer", "meicp.registry"]
 
 
 @pytest.mark.parametrize("name", MODULES)
