@@ -14,8 +14,22 @@ _SCENES: dict[str, Callable[..., Scene]] = {}
 
 
 def register(name: str) -> Callable[[Callable[..., Scene]], Callable[..., Scene]]:
-    """Decorator registering a builder as the scene ``name`` (its docstring is what
-    ``meicp scenes`` prints, its signature the scene's parameters)."""
+    """Decorator registering a builder as the scene ``name``.
+
+    The builder's docstring is what ``meicp scenes`` prints, its signature the scene's
+    parameters (:func:`build` types and checks them from it); it returns a :class:`Scene`.
+    Adding a scene: formulations/ADDING.md.
+
+    Parameters
+    ----------
+    name : str
+        The scene's name (``build(name)``); a name registered already is replaced.
+
+    Returns
+    -------
+    callable
+        The decorator; it returns the builder unchanged.
+    """
     def wrap(builder: Callable[..., Scene]) -> Callable[..., Scene]:
         _SCENES[name] = builder
         return builder
@@ -71,12 +85,57 @@ def build(name: str, **params: Any) -> Scene:
 
 
 def parameters(name: str) -> inspect.Signature:
-    """The named scene's parameters with their defaults (the signature of its builder)."""
+    """The named scene's parameters with their defaults (the signature of its builder).
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`names`.
+
+    Returns
+    -------
+    inspect.Signature
+        The builder's signature, its annotations resolved to types.
+
+    Raises
+    ------
+    InputError
+        An unknown scene (the message lists the others).
+
+    Examples
+    --------
+    >>> from meicp.scenes import parameters
+    >>> list(parameters("lattice").parameters)
+    ['nx', 'ny', 'regime', 'shortening', 'lid', 'stiffness', 'viscosity', 'density']
+    """
     if name not in _SCENES:
         raise InputError(f"unknown scene {name!r}: choose one of {', '.join(_SCENES)}.")
     return signature_of(_SCENES[name])
 
 
 def describe(name: str) -> str:
-    """The scene's docstring and its parameters with their defaults."""
+    """The scene's docstring and its parameters with their defaults (``meicp scenes``).
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`names`.
+
+    Returns
+    -------
+    str
+        ``name(parameters)`` on the first line, then the builder's docstring.
+
+    Raises
+    ------
+    InputError
+        An unknown scene.
+
+    Examples
+    --------
+    >>> from meicp.scenes import describe
+    >>> print(describe("seed-quad4"))
+    seed-quad4(regime: str = 'elastic', ..., shortening: float = 0.0)
+    The seed's 4-node cell (Figures 2B and 3): ...
+    """
     return f"{name}{parameters(name)}\n{inspect.getdoc(_SCENES[name])}"

@@ -10,6 +10,8 @@ from functools import cached_property
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from .._amg import rigid_body_modes
 from .._problem import MEiCP, QuadraticMEiCP
@@ -18,6 +20,7 @@ from .._verdict import Stability, stability
 from ..assembly import (
     BondGraph,
     Boundary,
+    Regime,
     bond_forces,
     bonds,
     canonical_problem,
@@ -33,11 +36,73 @@ from ..assembly import regime as regime_of
 class Scene:
     """A point model with materials, bonds, boundary conditions and a regime.
 
-    Material constants per material pair: ``stiffness_constants``, ``viscosity_constants`` as (A–A,
-    B–B), the A–B value their series combination (``stiffness``, ``viscosity`` are the matrices);
-    ``density`` as (A, B). ``strain`` is the far-field small strain (2×2) that pre-stresses the
-    springs, ``strain_rate`` the strain rate that pre-stresses the dashpots
-    (meicp.assembly._loading).
+    The bonds are made at once (all pairs within ``radius``, reduced to at most ``max_bonds``
+    per point); every matrix is built on first use, and only those its regime needs. Material
+    constants are per material pair: ``stiffness_constants`` and ``viscosity_constants`` as
+    (A–A, B–B), the A–B value their series combination (``stiffness``, ``viscosity`` are the
+    matrices); ``density`` as (A, B). ``strain`` is the far-field small strain (2×2) that
+    pre-stresses the springs, ``strain_rate`` the strain rate that pre-stresses the dashpots
+    (meicp.assembly._loading). The named scenes are made by :func:`build`.
+
+    Parameters
+    ----------
+    name : str
+        The scene's name, for messages and problem names.
+    points : array_like
+        The n points, (n, 2).
+    labels : array_like of int
+        The material of each point, (n,): 0 for A, 1 for B (meicp.assembly.MATERIAL_A, _B).
+    radius : float
+        Points closer than this are bonded (before the reduction to ``max_bonds``).
+    fixed : array_like of int, optional
+        The fixed dofs (dof 2i is u_ix, 2i+1 is u_iy).
+    contact : array_like of int, optional
+        The contact dofs, each with a unilateral constraint sign·u ≥ 0.
+    contact_sign : array_like, optional
+        One ±1 per contact dof (default +1: a base under the point; −1 a lid above it).
+    regime : {"elastic", "viscous", "visco-elastic"}, optional
+        Default "elastic".
+    stiffness_constants, viscosity_constants : tuple of float, optional
+        The spring and dashpot constants (A–A, B–B); default (1, 1).
+    density : tuple of float, optional
+        The densities (A, B); default (1, 1).
+    strain, strain_rate : array_like, optional
+        The far-field small strain and strain rate (2×2) that pre-stress the bonds.
+    max_bonds : int, optional
+        The most bonds a point keeps (default 8).
+    params : dict, optional
+        The parameters the scene was built with (a builder's, for the record).
+
+    Attributes
+    ----------
+    name, params, points, labels, radius, max_bonds, regime, stiffness_constants,
+    viscosity_constants, density, strain, strain_rate
+        As given (arrays as float or int ndarrays, the regime as its name).
+    bonds : ndarray of int
+        The bonds, (m, 2), i < j per row, in lexicographic order.
+    boundary : meicp.assembly.Boundary
+        The roles of the 2n dofs (fixed, contact with their signs, free) and the reduction
+        to the kept dofs.
+
+    Raises
+    ------
+    InputError
+        Bad points, radius or max_bonds; dofs out of range or both fixed and contact; a
+        contact_sign that is not ±1 per contact dof; an unknown regime.
+
+    Examples
+    --------
+    >>> import meicp
+    >>> from meicp.scenes import Scene
+    >>> scene = Scene("triangle", [[0, 0], [1, 0], [0.5, 0.8]], [0, 0, 0], radius=1.5,
+    ...               fixed=[0, 1, 3], contact=[5])
+    >>> scene
+    Scene('triangle', points=3, bonds=3, regime='elastic',
+          Boundary(points=3, fixed=3, contact=1, free=2))
+    >>> scene.problem()
+    MEiCP(n=3, |F|=2, |C|=1, sparse, symmetric=True, name='triangle (elastic)')
+    >>> scene.stability().verdict
+    'stable'
     """
 
     def __init__(self, name: str, points: Any, labels: Any, radius: float, *, fixed: Any = (),
@@ -71,10 +136,12 @@ class Scene:
     # -- the model -------------------------------------------------------------------------
     @property
     def n_points(self) -> int:
+        """The number of points n (the model has 2n dofs)."""
         return len(self.points)
 
     @cached_property
     def graph(self) -> BondGraph:
+        """The bonds' geometry and sparsity layout, from which every bond matrix is built."""
         return BondGraph(self.points, self.bonds)
 
     @cached_property
@@ -84,10 +151,12 @@ class Scene:
 
     @cached_property
     def bond_stiffness(self) -> np.ndarray:
+        """The spring constant of each bond, (m,), by material pair (A–B in series)."""
         return pair_constants(self.labels, self.bonds, *self.stiffness_constants)
 
     @cached_property
     def bond_viscosity(self) -> np.ndarray:
+        """The dashpot constant of each bond, (m,), by material pair (A–B in series)."""
         return pair_constants(self.labels, self.bonds, *self.viscosity_constants)
 
     @cached_property
@@ -103,43 +172,53 @@ class Scene:
 
     @cached_property
     def masses(self) -> np.ndarray:
+        """The mass of each point, (n,): its material's density × a³, a the mean
+        nearest-neighbour distance."""
         return point_masses(self.points, self.labels, self.density)
 
     # -- matrices, each built on first use ------------------------------------------------
     @cached_property
-    def adjacency(self):
+    def adjacency(self) -> sp.csr_matrix:
+        """The seed's adjacency matrix (2n × 2n, sparse): O_ij off the diagonal, Σ O on the
+        diagonal blocks."""
         return self.graph.adjacency()
 
     @cached_property
-    def elastic_stiffness(self):
+    def elastic_stiffness(self) -> sp.csr_matrix:
+        """The elastic stiffness K_e = Σ k_ij·[[O, −O], [−O, O]] (2n × 2n, sparse)."""
         return self.graph.stiffness(self.bond_stiffness)
 
     @cached_property
-    def geometric_stiffness(self):
+    def geometric_stiffness(self) -> sp.csr_matrix:
+        """The geometric stiffness of the pre-stress ``bond_forces`` (2n × 2n, sparse)."""
         return self.graph.geometric(self.bond_forces)
 
     @cached_property
-    def stiffness(self):
-        """Total stiffness: elastic plus geometric (of the pre-stress), when there is one."""
+    def stiffness(self) -> sp.csr_matrix:
+        """The total stiffness K (2n × 2n, sparse): elastic plus geometric (of the pre-stress),
+        when there is one."""
         if not np.any(self.bond_forces):
             return self.elastic_stiffness
         return self.elastic_stiffness + self.geometric_stiffness
 
     @cached_property
-    def mass(self):
+    def mass(self) -> sp.csr_array:
+        """The lumped mass matrix M (2n × 2n, sparse diagonal): each point's mass on its two
+        dofs."""
         return mass_matrix(self.masses)
 
     @cached_property
-    def viscosity(self):
+    def viscosity(self) -> sp.csr_matrix:
+        """The viscosity matrix C (2n × 2n, sparse) of the dashpots (the seed's B)."""
         return self.graph.viscosity(self.bond_viscosity)
 
     # -- the canonical problem --------------------------------------------------------------
-    def problem(self, regime: str | None = None) -> MEiCP:
+    def problem(self, regime: str | Regime | None = None) -> MEiCP:
         """The canonical MEiCP of the scene's regime (or of ``regime``), fixed dofs eliminated.
 
         Parameters
         ----------
-        regime : {"elastic", "viscous", "visco-elastic"}, optional
+        regime : {"elastic", "viscous", "visco-elastic"} or Regime, optional
             The scene's own when None.
 
         Returns
@@ -147,7 +226,12 @@ class Scene:
         MEiCP
             A = −K on the kept dofs and B the regime's (mass or viscosity), with the rigid-body
             modes as its near-null space; in the visco-elastic regime the 2n linearization,
-            which knows its quadratic form.
+            which knows its quadratic form. Made once per regime, then the same object.
+
+        Raises
+        ------
+        InputError
+            An unknown regime.
         """
         r = regime_of(regime or self.regime)
         key = f"_problem_{r.name}"
@@ -162,20 +246,44 @@ class Scene:
         return self.__dict__[key]
 
     def quadratic_problem(self) -> QuadraticMEiCP:
-        """The visco-elastic problem in its direct quadratic form (λ²M + λC + K)v = w, fixed dofs
-        eliminated: QuadraticMEiCP(M_r, C_r, K_r, free), reduced like ``problem()``. Its 2n
-        linearization is ``problem("visco-elastic")``; both are judged by the same residual."""
+        """The visco-elastic problem in its direct quadratic form (λ²M + λC + K)v = w.
+
+        Its 2n linearization is ``problem("visco-elastic")``; both are judged by the same
+        residual.
+
+        Returns
+        -------
+        QuadraticMEiCP
+            QuadraticMEiCP(M_r, C_r, K_r, free), fixed dofs eliminated and reduced like
+            ``problem()``. Made once, then the same object.
+        """
         if "_quadratic" not in self.__dict__:
             self.__dict__["_quadratic"] = quadratic_problem(
                 self.boundary, self.stiffness, self.mass, self.viscosity,
                 name=f"{self.name} (visco-elastic, quadratic)")
         return self.__dict__["_quadratic"]
 
-    def expand(self, x) -> np.ndarray:
-        """A solution vector of ``problem()`` (or a Solution, as ``growth_rate`` takes) mapped
-        back to all 2n dofs (zeros at fixed dofs).
+    def expand(self, x: ArrayLike | Solution) -> np.ndarray:
+        """A solution vector of ``problem()`` mapped back to all 2n dofs (zeros at fixed dofs).
 
-        For the 2n visco-elastic form z = (v, λv) the displacement part v is returned.
+        Parameters
+        ----------
+        x : array_like or Solution
+            A vector over the kept dofs, or z = (v, λv) of the 2n visco-elastic form (its
+            displacement part v is taken), or a Solution (its ``x``).
+
+        Returns
+        -------
+        ndarray
+            u over all 2n dofs in the seed's order (u1x, u1y, u2x, ...), the contact signs
+            undone.
+
+        Examples
+        --------
+        >>> import meicp
+        >>> scene = meicp.scenes.build("two-layer", shortening=0.3)
+        >>> scene.expand(meicp.solve(scene.problem())).shape
+        (144,)
         """
         x = np.asarray(x.x if isinstance(x, Solution) else x, dtype=np.float64).ravel()
         nk = self.boundary.n_kept
@@ -183,22 +291,83 @@ class Scene:
             x = x[:nk]
         return self.boundary.expand(x)
 
-    def growth_rate(self, solution: Solution | float, regime: str | None = None) -> float:
-        """The physical growth rate of a solution's eigenvalue: √μ in the elastic regime (μ = λ²),
-        λ otherwise; NaN where there is no growth (μ < 0 or λ < 0)."""
+    def growth_rate(self, solution: Solution | float,
+                    regime: str | Regime | None = None) -> float:
+        """The physical growth rate of a solution's eigenvalue in the scene's regime.
+
+        Parameters
+        ----------
+        solution : Solution or float
+            A solution of ``problem(regime)``, or its eigenvalue.
+        regime : {"elastic", "viscous", "visco-elastic"} or Regime, optional
+            The scene's own when None.
+
+        Returns
+        -------
+        float
+            √μ in the elastic regime (its eigenvalue is μ = λ²), λ otherwise; NaN where there is
+            no growth (μ < 0 or λ < 0).
+
+        Examples
+        --------
+        >>> import meicp
+        >>> scene = meicp.scenes.build("two-layer", shortening=0.3)   # elastic: μ = λ²
+        >>> scene.growth_rate(2.25), scene.growth_rate(-1.0)
+        (1.5, nan)
+        """
         lam = solution.lam if isinstance(solution, Solution) else float(solution)
         return regime_of(regime or self.regime).growth_rate(lam)
 
-    def stability(self, regime: str | None = None, *, time_limit: float | None = None,
-                  tol: float = 1e-10, **options) -> Stability:
-        """Stable, unstable or undecided in the scene's regime (or ``regime``), with the bound or
-        the mode that proves it (meicp._verdict.stability; ``options`` go there: found, starts,
-        seed, dnn, branch, max_nodes). The mode of a visco-elastic verdict is z = (v, λv):
-        ``expand`` maps it back."""
+    def stability(self, regime: str | Regime | None = None, *, time_limit: float | None = None,
+                  tol: float = 1e-10, **options: Any) -> Stability:
+        """Stable, unstable or undecided in the scene's regime, with the bound or mode that
+        proves it.
+
+        ``meicp.stability`` of ``problem(regime)``. The mode of a visco-elastic verdict is
+        z = (v, λv): ``expand`` maps it back.
+
+        Parameters
+        ----------
+        regime : {"elastic", "viscous", "visco-elastic"} or Regime, optional
+            The scene's own when None.
+        time_limit : float, optional
+            Seconds for the search (a verdict then undecided says so); None: no limit.
+        tol : float, optional
+            The residual a growth mode must reach.
+        **options
+            Passed to ``meicp.stability``: found, starts, seed, dnn, branch, max_nodes,
+            blas_threads.
+
+        Returns
+        -------
+        Stability
+            The verdict ("stable", "unstable" or "undecided"), the largest λ found, the proven
+            bound and the proof.
+
+        Raises
+        ------
+        InputError
+            An unknown regime, or a time_limit that is not positive.
+        TypeError
+            An option ``meicp.stability`` does not take.
+
+        Examples
+        --------
+        >>> import meicp
+        >>> verdict = meicp.scenes.build("two-layer", shortening=0.3).stability()
+        >>> verdict.verdict, verdict.by
+        ('unstable', 'growth mode')
+        """
         return stability(self.problem(regime), time_limit=time_limit, tol=tol, **options)
 
     def interface_bonds(self) -> np.ndarray:
-        """Mask of bonds joining material A to material B."""
+        """Which bonds join material A to material B.
+
+        Returns
+        -------
+        ndarray of bool
+            (m,), one entry per row of ``bonds``.
+        """
         return self.labels[self.bonds[:, 0]] != self.labels[self.bonds[:, 1]]
 
 
