@@ -277,12 +277,14 @@ def toolbox_reduction(damping: Any, K: Any, shift: float) -> tuple[sp.csr_array,
     K : array_like or sparse matrix
         The n × n stiffness-like matrix (the toolbox's C), −K symmetric positive definite.
     shift : float
-        μ.
+        The shift μ.
 
     Returns
     -------
-    G, D : scipy.sparse.csr_array
-        The 2n × 2n matrices of EiCP(G, D).
+    G : scipy.sparse.csr_array
+        The 2n × 2n matrix G of EiCP(G, D).
+    D : scipy.sparse.csr_array
+        The 2n × 2n matrix D.
 
     Raises
     ------

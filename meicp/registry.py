@@ -84,6 +84,7 @@ def installed(module: str) -> bool:
     Returns
     -------
     bool
+        True when an import of ``module`` would find it.
 
     Examples
     --------
@@ -359,6 +360,7 @@ class Method:
         Parameters
         ----------
         problem : MEiCP or QuadraticMEiCP
+            The problem to check.
 
         Returns
         -------
@@ -385,6 +387,7 @@ class Method:
         Parameters
         ----------
         problem : MEiCP or QuadraticMEiCP
+            The problem to check.
 
         Raises
         ------
@@ -620,6 +623,7 @@ def get(name: str) -> Method:
     Returns
     -------
     Method
+        The method and its traits.
 
     Raises
     ------

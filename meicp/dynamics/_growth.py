@@ -62,7 +62,7 @@ def mode_amplitude(traj: Trajectory, mode: ArrayLike,
     weight : ndarray or sparse matrix, optional
         W, 2n × 2n (the scene's ``mass`` or ``viscosity``). Default: the identity.
     reference : array_like, optional
-        u_ref over all 2n dofs, subtracted from u(t) first. Default: zero.
+        The reference u_ref over all 2n dofs, subtracted from u(t) first. Default: zero.
 
     Returns
     -------
@@ -95,7 +95,7 @@ def measured_growth_rate(t: ArrayLike, amplitude: ArrayLike, t_from: float | Non
     t : array_like
         The times (``Trajectory.t``).
     amplitude : array_like
-        a(t), one value per time (:func:`mode_amplitude`); zeros are left out.
+        The amplitude a(t), one value per time (:func:`mode_amplitude`); zeros are left out.
     t_from : float, optional
         Fit only the times t ≥ ``t_from`` (to let a start that is not a pure mode settle).
         Default: all times.

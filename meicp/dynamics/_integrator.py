@@ -308,8 +308,8 @@ def simulate(scene: Scene, u0: ArrayLike, v0: ArrayLike | None, t_end: float, dt
         at t = 0 to check it). Values at fixed dofs are taken by the supports. Default: none
         (the scenes' pre-stress is already in K).
     theta : float, optional
-        θ in [½, 1]. Default: ½ (trapezoidal, Newmark average acceleration) with inertia, 1
-        (backward Euler) in the viscous regime.
+        The θ of the scheme, in [½, 1]. Default: ½ (trapezoidal, Newmark average
+        acceleration) with inertia, 1 (backward Euler) in the viscous regime.
     regime : {"elastic", "visco-elastic", "viscous"} or Regime, optional
         Overrides the scene's regime.
     save_every : int, optional

@@ -62,6 +62,7 @@ def build(name: str, **params: Any) -> Scene:
     Returns
     -------
     Scene
+        The model; its matrices are built on first use.
 
     Raises
     ------

@@ -172,15 +172,19 @@ class Scene:
 
     @cached_property
     def masses(self) -> np.ndarray:
-        """The mass of each point, (n,): its material's density × a³, a the mean
-        nearest-neighbour distance."""
+        """The mass of each point, (n,): its material's density × a³.
+
+        a is the mean nearest-neighbour distance.
+        """
         return point_masses(self.points, self.labels, self.density)
 
     # -- matrices, each built on first use ------------------------------------------------
     @cached_property
     def adjacency(self) -> sp.csr_matrix:
-        """The seed's adjacency matrix (2n × 2n, sparse): O_ij off the diagonal, Σ O on the
-        diagonal blocks."""
+        """The seed's adjacency matrix (2n × 2n, sparse).
+
+        O_ij off the diagonal, Σ O on the diagonal blocks.
+        """
         return self.graph.adjacency()
 
     @cached_property
@@ -195,16 +199,14 @@ class Scene:
 
     @cached_property
     def stiffness(self) -> sp.csr_matrix:
-        """The total stiffness K (2n × 2n, sparse): elastic plus geometric (of the pre-stress),
-        when there is one."""
+        """The total stiffness K (2n × 2n, sparse): elastic plus geometric (of any pre-stress)."""
         if not np.any(self.bond_forces):
             return self.elastic_stiffness
         return self.elastic_stiffness + self.geometric_stiffness
 
     @cached_property
     def mass(self) -> sp.csr_array:
-        """The lumped mass matrix M (2n × 2n, sparse diagonal): each point's mass on its two
-        dofs."""
+        """The lumped mass matrix M (2n × 2n, sparse diagonal): each point's mass on its dofs."""
         return mass_matrix(self.masses)
 
     @cached_property
@@ -320,8 +322,7 @@ class Scene:
 
     def stability(self, regime: str | Regime | None = None, *, time_limit: float | None = None,
                   tol: float = 1e-10, **options: Any) -> Stability:
-        """Stable, unstable or undecided in the scene's regime, with the bound or mode that
-        proves it.
+        """Stable, unstable or undecided in the scene's regime, with the bound or mode proving it.
 
         ``meicp.stability`` of ``problem(regime)``. The mode of a visco-elastic verdict is
         z = (v, λv): ``expand`` maps it back.
