@@ -60,7 +60,7 @@ class Scene:
         The contact dofs, each with a unilateral constraint sign·u ≥ 0.
     contact_sign : array_like, optional
         One ±1 per contact dof (default +1: a base under the point; −1 a lid above it).
-    regime : {"elastic", "viscous", "visco-elastic"}, optional
+    regime : {"elastic", "viscous", "visco-elastic"} or Regime, optional
         Default "elastic".
     stiffness_constants, viscosity_constants : tuple of float, optional
         The spring and dashpot constants (A–A, B–B); default (1, 1).
@@ -105,12 +105,13 @@ class Scene:
     'stable'
     """
 
-    def __init__(self, name: str, points: Any, labels: Any, radius: float, *, fixed: Any = (),
-                 contact: Any = (), contact_sign: Any = None, regime: str = "elastic",
+    def __init__(self, name: str, points: ArrayLike, labels: ArrayLike, radius: float, *,
+                 fixed: ArrayLike = (), contact: ArrayLike = (),
+                 contact_sign: ArrayLike | None = None, regime: str | Regime = "elastic",
                  stiffness_constants: tuple[float, float] = (1.0, 1.0),
                  viscosity_constants: tuple[float, float] = (1.0, 1.0),
-                 density: tuple[float, float] = (1.0, 1.0), strain: Any = None,
-                 strain_rate: Any = None, max_bonds: int = 8,
+                 density: tuple[float, float] = (1.0, 1.0), strain: ArrayLike | None = None,
+                 strain_rate: ArrayLike | None = None, max_bonds: int = 8,
                  params: dict[str, Any] | None = None):
         self.name = name
         self.params = dict(params or {})
