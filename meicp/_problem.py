@@ -5,6 +5,10 @@
 
 Every method's pair becomes a Solution (meicp/solution.py) made by :func:`judge`, which
 recomputes the residual from (λ, x) alone: a back-end's own report never decides ``success``.
+
+Over 400 lines: one concern, the problem and its judge: MEiCP, QuadraticMEiCP (its
+linearization and 2n reductions), and the residual and judge that every method's pair goes
+through, with the numpydoc sections and examples of the public names.
 """
 from __future__ import annotations
 

@@ -36,6 +36,12 @@ x = z = (v, λv) (length 2n).
 A method never judges itself: it returns its pair (λ, x), the reason it stopped (a
 ``METHOD_STATUSES`` entry), typed ``Stats``, its own ``extras`` and, optionally, candidate pairs
 it found on the way; ``solve`` polishes and judges them all with the one residual.
+
+Over 400 lines: one concern, the seam where a method plugs in: the Method record and its
+traits, what a method returns (Raw, Candidate), when auto picks it (AutoRule) and what it
+starts from (StartSet), its options read from its docstring, and the functions that register,
+find and choose methods.
+About half the lines are the numpydoc sections and examples of these public names.
 """
 from __future__ import annotations
 

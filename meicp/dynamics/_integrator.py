@@ -64,6 +64,10 @@ load E is conserved to round-off (not merely to the scheme's order). What this c
 are inelastic by construction (no restitution coefficient), and the time step of an unstable
 scene is limited by the contact-free growth rate, because S must be positive definite on all
 kept dofs, not only on the cone z_C ≥ 0, for the step to be a convex QP.
+
+Over 400 lines: one concern, the time integration: the scheme, its derivation and energy law
+(this docstring), the checks of its input, and :func:`simulate` with the numpydoc sections of
+its many parameters. The step's QP and the growth rates are rooms of their own.
 """
 from __future__ import annotations
 
