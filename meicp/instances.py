@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from ._errors import InputError
 from ._problem import MEiCP, QuadraticMEiCP
 
 __all__ = ["FAMILIES", "draw", "friction_like", "indefinite", "nonsymmetric", "quadratic",
@@ -290,7 +291,7 @@ def draw(family: str, count: int, seed: int = 0,
 
     Raises
     ------
-    KeyError
+    InputError
         ``family`` is not a key of ``FAMILIES``.
 
     Examples
@@ -299,6 +300,9 @@ def draw(family: str, count: int, seed: int = 0,
     >>> [p.n for p in draw("symmetric, mixed F", 3, seed=1)]
     [7, 7, 8]
     """
+    if family not in FAMILIES:
+        raise InputError(f"unknown family {family!r}: choose one of "
+                         f"{', '.join(repr(f) for f in FAMILIES)}.")
     make, max_free = FAMILIES[family]
     rng = np.random.default_rng(seed)
     out = []

@@ -37,6 +37,10 @@ CASES = {
     "negative seed": (lambda: meicp.solve(SYM, seed=-1), "seed must be a nonnegative integer"),
     "seed not an integer": (lambda: meicp.solve(SYM, seed="abc"),
                             "seed must be a nonnegative integer"),
+    "unknown scene option": (lambda: scenes.build("seed-16").stability(bogus=1),
+                             "Scene.stability has no option bogus"),
+    "unknown instance family": (lambda: __import__("meicp.instances").instances.draw("nope", 1),
+                                "unknown family 'nope'"),
     "too large for the CVXPY teaching version": (
         lambda: meicp.solve(scenes.build("lattice", nx=60, ny=50).problem(), method="cvxpy"),
         "use 'clarabel'"),

@@ -6,6 +6,7 @@ regime needs and what its eigenvalue means come from its meicp.assembly.Regime.
 """
 from __future__ import annotations
 
+import inspect
 from functools import cached_property
 from typing import Any
 
@@ -14,6 +15,7 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike
 
 from .._amg import rigid_body_modes
+from .._errors import InputError
 from .._problem import MEiCP, QuadraticMEiCP
 from .._solution import Solution
 from .._verdict import Stability, stability
@@ -349,9 +351,8 @@ class Scene:
         Raises
         ------
         InputError
-            An unknown regime, or a time_limit that is not positive.
-        TypeError
-            An option ``meicp.stability`` does not take.
+            An unknown regime, a time_limit that is not positive, or an option
+            ``meicp.stability`` does not take.
 
         Examples
         --------
@@ -360,6 +361,11 @@ class Scene:
         >>> verdict.verdict, verdict.by
         ('unstable', 'growth mode')
         """
+        takes = inspect.signature(stability).parameters
+        unknown = sorted(set(options) - set(takes))
+        if unknown:
+            raise InputError(f"Scene.stability has no option {', '.join(unknown)}: it takes "
+                             f"{', '.join(p for p in takes if p != 'problem')}.")
         return stability(self.problem(regime), time_limit=time_limit, tol=tol, **options)
 
     def interface_bonds(self) -> np.ndarray:

@@ -152,8 +152,7 @@ def check_values(scene: str, grid: dict[str, list[Any]], first: dict[str, Any]) 
 
     Each value is built on top of the first point, here: a misspelt parameter or a value the
     scene refuses fails at once, in one line naming it (a value that is bad only together with
-    another still becomes an error row). Building is cheap next to solving (layer-in-matrix,
-    8400 points: 0.02 s).
+    another still becomes an error row). Building a scene is cheap next to solving it.
 
     Parameters
     ----------
