@@ -1,5 +1,8 @@
 """Assembly: the point model, its loads, the bond graph, the boundary, the regimes and the
-2n × 2n matrices. Assembly never solves."""
+2n × 2n matrices; continuum materials on a square lattice's cells (bond viscosities from η and n,
+the area-rate term, the pre-stress of a viscous base flow) and the Bloch reduction of an
+x-periodic lattice. Assembly never solves."""
+from ._bloch import bloch_strip, bloch_symbol
 from ._bonding import bonds, degrees, in_range_pairs
 from ._boundary import Boundary, canonical_problem, dof, quadratic_problem
 from ._loading import (
@@ -32,6 +35,15 @@ from ._points import (
     two_layers,
 )
 from ._regimes import ELASTIC, REGIMES, VISCO_ELASTIC, VISCOUS, Regime, regime
+from ._rheology import (
+    CellMaterials,
+    area_rate_matrix,
+    axial_bonds,
+    bond_viscosities,
+    cell_gradients,
+    lattice_cells,
+    prestress_matrix,
+)
 
 __all__ = [
     "bonds", "degrees", "in_range_pairs",
@@ -43,4 +55,6 @@ __all__ = [
     "MATERIAL_A", "MATERIAL_B", "jittered_lattice", "lattice", "layer_in_matrix", "mean_spacing",
     "point_masses", "random_points", "two_layers",
     "ELASTIC", "REGIMES", "VISCO_ELASTIC", "VISCOUS", "Regime", "regime",
+    "CellMaterials", "area_rate_matrix", "axial_bonds", "bond_viscosities", "cell_gradients",
+    "lattice_cells", "prestress_matrix", "bloch_strip", "bloch_symbol",
 ]

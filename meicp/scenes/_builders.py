@@ -11,9 +11,12 @@ from .._errors import InputError
 from ..assembly import (
     MATERIAL_A,
     MATERIAL_B,
+    CellMaterials,
     dof,
+    extension_strain,
     far_field_strain,
     lattice,
+    lattice_cells,
     layer_in_matrix,
     pure_shear,
     random_points,
@@ -154,34 +157,123 @@ def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
                              jitter=jitter, seed=seed))
 
 
+FOLD_CELL_MODELS = ("bonds", "continuum")
+BOUNDARIES = ("held", "free-slip")
+
+
 @register("fold-cell")
 def _fold_cell(wavelength: int = 24, rows_layer: int = 2, rows_matrix: int = 12,
-               viscosity_contrast: float = 100.0, shortening_rate: float = 1.0):
-    """Half a fold wavelength of a viscous layer in a viscous matrix, for Biot's theory: a
-    purely viscous body (no springs; Newtonian dashpots, the layer ``viscosity_contrast`` times
-    the matrix) pre-stressed by layer-parallel shortening at ``shortening_rate`` (N = μ·L·tᵀε̇t).
-    The cell is wavelength/2 wide; its side walls are symmetry planes through a crest and a
-    trough (u_x = 0, u_y free) and the top and bottom matrix rows are held (the far field). The
-    fold of that wavelength is the cell's mode whose layer-normal displacement changes sign
-    once; growth rates come out in units of the shortening rate. Regime: viscous."""
-    if int(wavelength) != wavelength or wavelength < 4 or wavelength % 2:
+               viscosity_contrast: float = 100.0, model: str = "bonds",
+               loading: str = "shortening", strain_rate: float = 1.0,
+               stress_exponent=(1.0, 1.0), viscosity_matrix: float = 1.0,
+               thickness: float | None = None, area_rate: float | None = None,
+               boundary: str = "held"):
+    """Half a fold wavelength of a viscous layer in a viscous matrix: a purely viscous body (no
+    springs) whose base flow is layer-parallel ``loading`` ("shortening" or "extension") at
+    ``strain_rate``; growth rates come out in units of it. The cell is ``wavelength``/2 wide (in
+    lattice spacings; wavelength even); its side walls are symmetry planes through a crest and a
+    trough (u_x = 0), and the top and bottom rows, ``rows_matrix`` spacings from the layer, are
+    the far field: ``boundary`` "held" (u = 0) or "free-slip" (u_y = 0). The layer is
+    ``rows_layer`` spacings thick, ``viscosity_contrast`` times the matrix's
+    ``viscosity_matrix``; ``thickness`` sets the layer's thickness in length units (the
+    spacing is thickness/rows_layer; default 1). ``stress_exponent`` (layer, matrix). The fold of
+    that wavelength is the cell's mode whose layer-normal displacement changes sign once.
+    Regime: viscous.
+
+    ``model`` "bonds" (the seed's model): equal dashpots on every bond (series values across the
+    interfaces, which lie midway between point rows) pre-stressed by the base flow's strain
+    rate (ν = ½ leaves no layer-normal stress), the pre-stress acting through the bonds'
+    geometric stiffness; eigenvalues are growth rates of the perturbation.
+    ``model`` "continuum": continuum materials on the lattice's cells (meicp.assembly.
+    CellMaterials): orientation-dependent bond viscosities (axial 2η/n, diagonal η: the
+    power-law tangent), the area-rate term κ = ``area_rate``·η (default 1000; 0: the bonds'
+    own compressibility), interfaces on point rows (the layer's points are material A,
+    its boundary rows included), and the base stress σ⁰_xx = ∓4η·ε̇ acting on the perturbed
+    interfaces (the nominal stress); the eigenvalue of a mode is its d ln A/dt, FOLDER's
+    (1 + q)·ε̇ in shortening and −(1 + q)·ε̇ in extension (meicp.physics.layer_growth_rate).
+    The continuum problem is not symmetric: solve() takes it densely up to n = 3000; physics
+    solves larger ones through the pre-stress's low rank."""
+    _whole(4, wavelength=wavelength)
+    _whole(1, rows_layer=rows_layer, rows_matrix=rows_matrix)
+    if wavelength % 2:
         raise InputError("wavelength must be an even integer >= 4 (lattice spacings), got "
                          f"{wavelength!r}.")
-    if not (np.isfinite(shortening_rate) and shortening_rate > 0):
-        raise InputError(f"shortening_rate must be positive, got {shortening_rate!r}.")
+    for name, value, choices in (("model", model, FOLD_CELL_MODELS),
+                                 ("loading", loading, ("shortening", "extension")),
+                                 ("boundary", boundary, BOUNDARIES)):
+        if value not in choices:
+            raise InputError(f"{name} must be one of {', '.join(choices)}, got {value!r}.")
+    for name, value in (("strain_rate", strain_rate), ("viscosity_contrast", viscosity_contrast),
+                        ("viscosity_matrix", viscosity_matrix)):
+        if not (np.isfinite(value) and value > 0):
+            raise InputError(f"{name} must be positive and finite, got {value!r}.")
+    if thickness is not None and not (np.isfinite(thickness) and thickness > 0):
+        raise InputError(f"thickness must be positive (the layer's, in length units), got "
+                         f"{thickness!r}.")
+    n_layer, n_matrix = _exponents(stress_exponent)
+    spacing = 1.0 if thickness is None else float(thickness) / int(rows_layer)
     nx = int(wavelength) // 2 + 1
-    ny = 2 * int(rows_matrix) + int(rows_layer)
-    pts, labels = layer_in_matrix(nx, int(rows_matrix), int(rows_layer), int(rows_matrix))
+    params = dict(wavelength=wavelength, rows_layer=rows_layer, rows_matrix=rows_matrix,
+                  viscosity_contrast=viscosity_contrast, model=model, loading=loading,
+                  strain_rate=strain_rate, stress_exponent=(n_layer, n_matrix),
+                  viscosity_matrix=viscosity_matrix, thickness=thickness, area_rate=area_rate,
+                  boundary=boundary)
+    eta_layer, eta_matrix = viscosity_contrast * viscosity_matrix, float(viscosity_matrix)
+    if model == "bonds":
+        if area_rate:
+            raise InputError("the 'bonds' model's pre-stress is the bonds' own, which carries no "
+                             "pressure: the area-rate term needs model='continuum'.")
+        ny = 2 * int(rows_matrix) + int(rows_layer)
+        pts, labels = layer_in_matrix(nx, int(rows_matrix), int(rows_layer), int(rows_matrix),
+                                      spacing)
+        rate = (shortening_strain(strain_rate) if loading == "shortening"
+                else extension_strain(strain_rate))
+        return Scene("fold-cell", pts, labels, radius=1.5 * spacing,
+                     fixed=_fold_cell_fixed(nx, ny, boundary), regime="viscous",
+                     stiffness_constants=(0.0, 0.0),
+                     viscosity_constants=(eta_layer, eta_matrix), strain_rate=rate,
+                     stress_exponent=(n_layer, n_matrix), params=params)
+    ny = 2 * int(rows_matrix) + int(rows_layer) + 1
+    pts = lattice(nx, ny, spacing)
+    row = np.arange(nx * ny) // nx
+    labels = np.where((row >= rows_matrix) & (row <= rows_matrix + rows_layer),
+                      MATERIAL_A, MATERIAL_B)
+    cells = lattice_cells(nx, ny)
+    cell_row = np.arange(len(cells)) // (nx - 1)
+    in_layer = (cell_row >= rows_matrix) & (cell_row < rows_matrix + rows_layer)
+    eta = np.where(in_layer, eta_layer, eta_matrix)
+    sign = -1.0 if loading == "shortening" else 1.0
+    stress = np.column_stack([sign * 4.0 * eta * strain_rate, np.zeros((len(cells), 2))])
+    materials = CellMaterials(cells, eta, np.where(in_layer, n_layer, n_matrix),
+                              area_rate=1000.0 if area_rate is None else area_rate,
+                              stress=stress, kinematic_rate=-sign * strain_rate)
+    return Scene("fold-cell", pts, labels, radius=1.5 * spacing,
+                 fixed=_fold_cell_fixed(nx, ny, boundary), regime="viscous",
+                 stiffness_constants=(0.0, 0.0), viscosity_constants=(eta_layer, eta_matrix),
+                 materials=materials, params=params)
+
+
+def _exponents(stress_exponent) -> tuple[float, float]:
+    """(n_layer, n_matrix) from a pair (or one number for both), each >= 1."""
+    values = np.atleast_1d(np.asarray(stress_exponent, dtype=np.float64))
+    if values.size == 1:
+        values = np.repeat(values, 2)
+    if values.shape != (2,) or not np.all(np.isfinite(values)) or np.any(values < 1):
+        raise InputError(f"stress_exponent must be (n_layer, n_matrix), each >= 1 (1: Newtonian), "
+                         f"got {stress_exponent!r}.")
+    return float(values[0]), float(values[1])
+
+
+def _fold_cell_fixed(nx: int, ny: int, boundary: str) -> np.ndarray:
+    """Fixed dofs of a fold cell: the far rows held (both dofs) or on free-slip walls (u_y), the
+    side walls symmetry planes (u_x) on every row the far field leaves free."""
     ix, iy = np.arange(nx * ny) % nx, np.arange(nx * ny) // nx
     far = np.flatnonzero((iy == 0) | (iy == ny - 1))
-    sides = np.flatnonzero(((ix == 0) | (ix == nx - 1)) & (iy > 0) & (iy < ny - 1))
-    fixed = np.concatenate([dof(far, "x"), dof(far, "y"), dof(sides, "x")])
-    return Scene("fold-cell", pts, labels, radius=1.5, fixed=fixed, regime="viscous",
-                 stiffness_constants=(0.0, 0.0), viscosity_constants=(viscosity_contrast, 1.0),
-                 strain_rate=shortening_strain(shortening_rate),
-                 params=dict(wavelength=wavelength, rows_layer=rows_layer,
-                             rows_matrix=rows_matrix, viscosity_contrast=viscosity_contrast,
-                             shortening_rate=shortening_rate))
+    side = (ix == 0) | (ix == nx - 1)
+    if boundary == "held":
+        sides = np.flatnonzero(side & (iy > 0) & (iy < ny - 1))
+        return np.concatenate([dof(far, "x"), dof(far, "y"), dof(sides, "x")])
+    return np.concatenate([dof(far, "y"), dof(np.flatnonzero(side), "x")])
 
 
 @register("column")

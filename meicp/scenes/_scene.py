@@ -12,12 +12,15 @@ from typing import Any
 import numpy as np
 
 from .._amg import rigid_body_modes
+from .._errors import InputError
 from .._problem import MEiCP, QuadraticMEiCP
 from .._solution import Solution
 from .._verdict import Stability, stability
 from ..assembly import (
     BondGraph,
     Boundary,
+    CellMaterials,
+    axial_bonds,
     bond_forces,
     bonds,
     canonical_problem,
@@ -38,6 +41,14 @@ class Scene:
     ``density`` as (A, B). ``strain`` is the far-field small strain (2×2) that pre-stresses the
     springs, ``strain_rate`` the strain rate that pre-stresses the dashpots
     (meicp.assembly._loading).
+
+    ``stress_exponent`` (A, B): the dashpots are the tangent of a power-law fluid flowing in the
+    lattice axes, so a bond nearer an axis than a diagonal carries the normal-stress viscosity,
+    divided by n, and a diagonal the shear viscosity (A–B bonds: the series value of the two).
+    ``materials`` (meicp.assembly.CellMaterials) replaces the material-pair constants by
+    continuum materials on the lattice's cells: orientation-dependent bond viscosities from
+    (η, n), the area-rate term and, when it carries a base stress, the pre-stress that acts on
+    the perturbed geometry in place of the bonds' geometric stiffness.
     """
 
     def __init__(self, name: str, points: Any, labels: Any, radius: float, *, fixed: Any = (),
@@ -46,6 +57,8 @@ class Scene:
                  viscosity_constants: tuple[float, float] = (1.0, 1.0),
                  density: tuple[float, float] = (1.0, 1.0), strain: Any = None,
                  strain_rate: Any = None, max_bonds: int = 8,
+                 stress_exponent: tuple[float, float] = (1.0, 1.0),
+                 materials: CellMaterials | None = None,
                  params: dict[str, Any] | None = None):
         self.name = name
         self.params = dict(params or {})
@@ -63,6 +76,15 @@ class Scene:
         self.strain = None if strain is None else np.asarray(strain, dtype=np.float64)
         self.strain_rate = (None if strain_rate is None
                             else np.asarray(strain_rate, dtype=np.float64))
+        self.stress_exponent = tuple(map(float, stress_exponent))
+        if len(self.stress_exponent) != 2 or not all(np.isfinite(n) and n >= 1
+                                                      for n in self.stress_exponent):
+            raise InputError(f"stress_exponent must be (n_A, n_B), each >= 1 (1: Newtonian), got "
+                             f"{stress_exponent!r}.")
+        self.materials = materials
+        if materials is not None and self.stress_exponent != (1.0, 1.0):
+            raise InputError("give the stress exponents of continuum materials in "
+                             "CellMaterials, not stress_exponent.")
 
     def __repr__(self) -> str:
         return (f"Scene({self.name!r}, points={len(self.points)}, bonds={len(self.bonds)}, "
@@ -88,12 +110,21 @@ class Scene:
 
     @cached_property
     def bond_viscosity(self) -> np.ndarray:
-        return pair_constants(self.labels, self.bonds, *self.viscosity_constants)
+        """Dashpot constant per bond: from the continuum materials when there are some, else by
+        material pair, the axial bonds' divided by the stress exponent."""
+        if self.materials is not None:
+            return self.materials.dashpots(self.points, self.bonds)
+        mu = pair_constants(self.labels, self.bonds, *self.viscosity_constants)
+        if self.stress_exponent == (1.0, 1.0):
+            return mu
+        (mu_a, mu_b), (n_a, n_b) = self.viscosity_constants, self.stress_exponent
+        normal = pair_constants(self.labels, self.bonds, mu_a / n_a, mu_b / n_b)
+        return np.where(axial_bonds(self.points, self.bonds), normal, mu)
 
     @cached_property
     def bond_forces(self) -> np.ndarray:
         """Axial pre-stress force per bond (tension > 0): N = k·L·tᵀεt + μ·L·tᵀε̇t."""
-        if self.strain is None and self.strain_rate is None:
+        if (self.strain is None and self.strain_rate is None) or self.continuum_prestress:
             return np.zeros(len(self.bonds))
         # the graph stores bonds in the scene's (lexicographic) order: g.order is None
         return bond_forces(
@@ -114,14 +145,30 @@ class Scene:
     def elastic_stiffness(self):
         return self.graph.stiffness(self.bond_stiffness)
 
+    @property
+    def continuum_prestress(self) -> bool:
+        """The pre-stress is the continuum materials' base stress (not the bonds' forces)."""
+        return self.materials is not None and self.materials.stress is not None
+
+    @cached_property
+    def prestress(self):
+        """D (2n × 2n, not symmetric): the force C·v = D·u of the continuum base stress on the
+        perturbed geometry (meicp.assembly.prestress_matrix); None without one."""
+        return self.materials.prestress(self.points) if self.continuum_prestress else None
+
     @cached_property
     def geometric_stiffness(self):
+        """The pre-stress's stiffness: the bonds' geometric stiffness Σ (N/L)·[[P, −P], [−P, P]],
+        or, for a continuum base stress, −D − ε̇_yy·C_v (the kinematic term: a layer-normal
+        amplitude carried by the base flow grows at ε̇_yy, so λ is its d ln A/dt)."""
+        if self.continuum_prestress:
+            return (-(self.prestress + self.materials.kinematic_rate * self.viscosity)).tocsr()
         return self.graph.geometric(self.bond_forces)
 
     @cached_property
     def stiffness(self):
         """Total stiffness: elastic plus geometric (of the pre-stress), when there is one."""
-        if not np.any(self.bond_forces):
+        if not (self.continuum_prestress or np.any(self.bond_forces)):
             return self.elastic_stiffness
         return self.elastic_stiffness + self.geometric_stiffness
 
@@ -131,7 +178,11 @@ class Scene:
 
     @cached_property
     def viscosity(self):
-        return self.graph.viscosity(self.bond_viscosity)
+        """The dashpots' matrix, plus the continuum materials' area-rate term."""
+        C = self.graph.viscosity(self.bond_viscosity)
+        if self.materials is not None and self.materials.area_rate > 0:
+            C = (C + self.materials.bulk_matrix(self.points)).tocsr()
+        return C
 
     # -- the canonical problem --------------------------------------------------------------
     def problem(self, regime: str | None = None) -> MEiCP:
