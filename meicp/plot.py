@@ -309,3 +309,85 @@ def animate(scene, traj, path=None, *, ax=None, frames: int = 40, magnify: float
         path.parent.mkdir(parents=True, exist_ok=True)
         anim.save(path, writer=PillowWriter(fps=fps))
     return anim
+
+
+# -- folding and necking against the continuum theory (meicp.physics, meicp.bench.theory) -------
+def _plain_log_axis(axis) -> None:
+    """A log-scaled axis labelled 2, 5, 10, 20, … in plain numbers (no minor labels)."""
+    from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+    axis.axes.set_xscale("log") if axis is axis.axes.xaxis else axis.axes.set_yscale("log")
+    axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(ScalarFormatter())
+    axis.set_minor_formatter(NullFormatter())
+
+
+_CONTRAST_COLOURS = {10.0: "tab:blue", 25.0: "tab:green", 100.0: "tab:orange",
+                     1000.0: "tab:red"}
+
+
+def theory_growth(rows, *, ax=None, title=None) -> Figure:
+    """Growth rate d ln A/dt (units of ε̇) against λ/h: the lattice's points (rows of
+    ``python -m meicp.bench.physics theory``'s theory.csv, as dicts) on the continuum theory's
+    curves (meicp.physics.growth_rate; dotted: the thin plate), one panel per loading and layer
+    exponent, one colour per contrast R; filled markers and solid curves for a Newtonian matrix,
+    hollow markers and dashed curves for a matrix of the layer's exponent (``ax``: six Axes)."""
+    from .physics import EXTENSION, SHORTENING, growth_rate, power_law_thin_plate
+    rows = list(rows)
+    if not rows:
+        raise InputError("theory_growth needs the rows of a theory table.")
+    exps = sorted({float(r["layer_exponent"]) for r in rows})
+    fig, axes = new_axes(ax, 2, len(exps), figsize=(4.2 * len(exps), 7.6),
+                         what="theory_growth")
+    from matplotlib.lines import Line2D
+    for row_i, loading in enumerate((SHORTENING, EXTENSION)):
+        for col_i, n in enumerate(exps):
+            panel = axes[row_i * len(exps) + col_i]
+            sel = [r for r in rows if r["loading"] == loading and float(r["layer_exponent"]) == n]
+            for R in sorted({float(r["viscosity_contrast"]) for r in sel}):
+                colour = _CONTRAST_COLOURS.get(R, "k")
+                for nm in sorted({float(r["matrix_exponent"]) for r in sel
+                                  if float(r["viscosity_contrast"]) == R}):
+                    pts = sorted((float(r["wavelength_over_thickness"]),
+                                  float(r["growth_lattice"])) for r in sel
+                                 if float(r["viscosity_contrast"]) == R
+                                 and float(r["matrix_exponent"]) == nm)
+                    w = np.array([p[0] for p in pts])
+                    grid = np.geomspace(0.8 * w.min(), 1.15 * w.max(), 160)
+                    q = growth_rate(grid, R, loading=loading, layer_exponent=n,
+                                    matrix_exponent=nm)
+                    sign = 1.0 if loading == SHORTENING else -1.0
+                    newtonian_matrix = nm == 1.0
+                    panel.plot(grid, sign * (1.0 + q), "-" if newtonian_matrix else "--",
+                               color=colour, lw=1.2)
+                    if loading == SHORTENING and newtonian_matrix:
+                        thin = power_law_thin_plate(grid, R, n, nm)
+                        panel.plot(grid, 1.0 + thin, ":", color=colour, lw=1.0)
+                    panel.plot(w, [p[1] for p in pts], "o", ms=4.5, color=colour,
+                               mfc=colour if newtonian_matrix else "white", mew=1.1)
+            _plain_log_axis(panel.xaxis)
+            if loading == SHORTENING:
+                _plain_log_axis(panel.yaxis)
+            else:
+                panel.axhline(0.0, color="0.5", lw=0.8)
+            panel.set_xlabel("wavelength / thickness λ/h")
+            panel.set_ylabel("growth rate d ln A/dt / ε̇")
+            kind = "folding (shortening)" if loading == SHORTENING else "necking (extension)"
+            panel.set_title(f"{kind}, layer n = {n:g}", fontsize=9)
+            panel.grid(True, which="both", alpha=0.25)
+    handles = [Line2D([], [], color=c, lw=2, label=f"R = {R:g}")
+               for R, c in _CONTRAST_COLOURS.items()
+               if any(float(r["viscosity_contrast"]) == R for r in rows)]
+    handles += [Line2D([], [], color="k", ls="-", label="thick plate, Newtonian matrix"),
+                Line2D([], [], color="k", ls="--", label="thick plate, matrix n = layer n"),
+                Line2D([], [], color="k", ls=":", label="thin plate (folding)"),
+                Line2D([], [], color="k", marker="o", ls="", label="lattice, Newtonian matrix"),
+                Line2D([], [], color="k", marker="o", mfc="white", ls="",
+                       label="lattice, matrix n = layer n")]
+    if ax is None:
+        fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
+        fig.suptitle(title or "Lattice growth rates (points) against the continuum theory "
+                     "(curves): FOLDER's d ln A/dt = ±(1 + q)·ε̇", fontsize=10)
+        fig.get_layout_engine().set(rect=(0, 0.07, 1, 1))
+    else:
+        axes[0].legend(handles=handles, fontsize=7)
+    return fig

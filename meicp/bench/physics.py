@@ -7,6 +7,7 @@ and how reliably the solver finds the largest λ on "layer-in-matrix".
     python -m meicp.bench.physics starts       # default start vs held-contact vs 20 random starts
     python -m meicp.bench.physics exact        # default start vs exhaustive faces, small copies
     python -m meicp.bench.physics verdicts     # Scene.stability on the seed scenes and a few states
+    python -m meicp.bench.physics theory --out DIR   # folding and necking against the theory
 
 Each prints a Markdown table. Times are wall seconds on whatever machine runs them (results
 depend on the BLAS thread count through round-off where the solver has several local maxima;
@@ -158,8 +159,23 @@ def verdicts(states=(("seed-quad4", {}), ("seed-16", {}), ("two-layer", {}), ("f
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("figure", choices=["critical", "euler", "biot", "starts", "exact", "verdicts"])
+    ap.add_argument("figure", choices=["critical", "euler", "biot", "starts", "exact", "verdicts",
+                                       "theory"])
+    ap.add_argument("--out", help="theory: the folder for theory.csv, theory.md, theory.png")
+    ap.add_argument("--rows", type=int, default=None,
+                    help="theory: lattice spacings across the layer (default 16)")
+    ap.add_argument("--quick", action="store_true",
+                    help="theory: a few cases per group, for a look (not the table)")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="theory: replace the results already in --out")
     args = ap.parse_args(argv)
+    if args.figure == "theory":
+        if not args.out:
+            ap.error("theory needs --out DIR")
+        from . import theory
+        theory.main(args.out, rows=args.rows or physics.ROWS_ACROSS_LAYER, quick=args.quick,
+                    overwrite=args.overwrite)
+        return
     {"critical": critical, "euler": euler, "biot": biot, "starts": starts, "exact": exact,
      "verdicts": verdicts}[args.figure]()
 
