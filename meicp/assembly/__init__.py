@@ -36,6 +36,7 @@ from ._points import (
 )
 from ._regimes import ELASTIC, REGIMES, VISCO_ELASTIC, VISCOUS, Regime, regime
 from ._rheology import (
+    AREA_RATE,
     CellMaterials,
     area_rate_matrix,
     axial_bonds,
@@ -55,6 +56,6 @@ __all__ = [
     "MATERIAL_A", "MATERIAL_B", "jittered_lattice", "lattice", "layer_in_matrix", "mean_spacing",
     "point_masses", "random_points", "two_layers",
     "ELASTIC", "REGIMES", "VISCO_ELASTIC", "VISCOUS", "Regime", "regime",
-    "CellMaterials", "area_rate_matrix", "axial_bonds", "bond_viscosities", "cell_gradients",
-    "lattice_cells", "prestress_matrix", "bloch_strip", "bloch_symbol",
+    "AREA_RATE", "CellMaterials", "area_rate_matrix", "axial_bonds", "bond_viscosities",
+    "cell_gradients", "lattice_cells", "prestress_matrix", "bloch_strip", "bloch_symbol",
 ]

@@ -39,6 +39,10 @@ import scipy.sparse as sp
 
 from .._errors import InputError
 
+#: κ/η of the area-rate term in the scenes' continuum model: its compressibility moves no growth
+#: rate of meicp.bench.theory by more than 0.05 % (κ = 10³η left 7 % in a thin free-slip channel)
+AREA_RATE = 1e5
+
 
 def lattice_cells(nx: int, ny: int) -> np.ndarray:
     """The (nx − 1)(ny − 1) square cells of a lattice numbered row by row (x fastest), as corner

@@ -38,6 +38,7 @@ from tqdm import tqdm
 from .. import physics
 from .._rows import RowWriter, claim_folder, replace_csv
 from .._text import header, row
+from ..assembly import AREA_RATE
 
 log = logging.getLogger("meicp")
 
@@ -178,9 +179,11 @@ def models(rows: int) -> list[dict]:
                  dict(matrix_depth=2.0)),
                 ("continuum, no area-rate term (κ = 2η, compressible)", "continuum", rows, 0.0,
                  dict(matrix_depth=2.0)),
-                ("continuum, area-rate term κ = 1000η (the model)", "continuum", rows, 1000.0,
+                ("continuum, area-rate term κ = 10³η", "continuum", rows, 1e3,
                  dict(matrix_depth=2.0)),
-                ("continuum, area-rate term, 4 rows", "continuum", 4, 1000.0,
+                ("continuum, area-rate term κ = 10⁵η (the model)", "continuum", rows, 1e5,
+                 dict(matrix_depth=2.0)),
+                ("continuum, area-rate term κ = 10⁵η, 4 rows", "continuum", 4, 1e5,
                  dict(matrix_depth=2.0))]
     for label, model, r, beta, kw in variants:
         for R, w in FOLDER_CHECKS:
@@ -195,9 +198,14 @@ def models(rows: int) -> list[dict]:
 
 
 def convergence(rows=(2, 4, 8, 16, 32), depths=(0.25, 0.5, 1.0, 2.0, 3.0),
+                area_rates=(0.0, 1e2, 1e3, 1e4, 1e5, 1e6),
                 production: int = physics.ROWS_ACROSS_LAYER) -> list[dict]:
-    """q against the rows across h (matrix 2 wavelengths deep) and against the matrix depth (at
-    the production rows), for FOLDER's check points and power-law folding and necking."""
+    """q against the rows across h (matrix 2 wavelengths deep), against the matrix depth and
+    against the area-rate term's κ/η (at the production rows), for FOLDER's check points and
+    power-law folding and necking."""
+    def g_area(v, study):
+        return v if study == "area rate" else AREA_RATE
+
     S, E = physics.SHORTENING, physics.EXTENSION
     cases = [(S, 100.0, 1.0, 1.0, 16.0), (S, 25.0, 1.0, 1.0, 10.0), (S, 100.0, 3.0, 1.0, None),
              (E, 100.0, 3.0, 1.0, None), (E, 100.0, 5.0, 5.0, None)]
@@ -209,13 +217,19 @@ def convergence(rows=(2, 4, 8, 16, 32), depths=(0.25, 0.5, 1.0, 2.0, 3.0),
         th = float(physics.growth_rate(w, R, loading=loading, layer_exponent=n,
                                        matrix_exponent=nm))
         kw = dict(loading=loading, layer_exponent=n, matrix_exponent=nm)
-        for study, values in (("rows", rows), ("depth", depths)):
+        for study, values in (("rows", rows), ("depth", depths), ("area rate", area_rates)):
             for v in values:
-                g = (physics.layer_growth_rate(w, R, rows_across_layer=v, matrix_depth=2.0, **kw)
-                     if study == "rows" else
-                     physics.layer_growth_rate(w, R, rows_across_layer=production,
-                                               matrix_depth=v, **kw))
-                out.append(dict(study=study, loading=loading, viscosity_contrast=R,
+                if study == "rows":
+                    g = physics.layer_growth_rate(w, R, rows_across_layer=v, matrix_depth=2.0,
+                                                  **kw)
+                elif study == "depth":
+                    g = physics.layer_growth_rate(w, R, rows_across_layer=production,
+                                                  matrix_depth=v, **kw)
+                else:
+                    g = physics.layer_growth_rate(w, R, rows_across_layer=production,
+                                                  matrix_depth=2.0, area_rate=v, **kw)
+                out.append(dict(study=study, area_rate=g_area(v, study), loading=loading,
+                                viscosity_contrast=R,
                                 layer_exponent=n, matrix_exponent=nm,
                                 wavelength_over_thickness=round(w, 4),
                                 rows_across_layer=g.rows_across_layer,
@@ -302,9 +316,10 @@ def write_markdown(out: Path, rows, calib, mods, conv, bound, seconds: float, co
              _md(percent(mods), ["model", "viscosity_contrast", "wavelength_over_thickness",
                                  "rows_across_layer", "matrix_depth_over_wavelength",
                                  "q_lattice", "q_theory", "rel_error"], 5),
-             "\n## Convergence in layer rows and matrix depth (theory-convergence.csv)\n",
-             _md(percent(conv), ["study", "loading", "viscosity_contrast", "layer_exponent",
-                                 "matrix_exponent", "wavelength_over_thickness",
+             "\n## Convergence in layer rows, matrix depth and the area-rate term "
+             "(theory-convergence.csv)\n",
+             _md(percent(conv), ["study", "area_rate", "loading", "viscosity_contrast",
+                                 "layer_exponent", "matrix_exponent", "wavelength_over_thickness",
                                  "rows_across_layer", "matrix_depth_over_wavelength",
                                  "q_lattice", "q_theory", "rel_error"], 6),
              "\n## Bounded matrix: free-slip walls at H·h (theory-bounded.csv)\n",
@@ -337,9 +352,8 @@ def main(out, *, rows: int = physics.ROWS_ACROSS_LAYER, quick: bool = False,
     replace_csv(calib, out / "theory-calibration.csv", list(calib[0]))
     mods = models(rows)
     replace_csv(mods, out / "theory-models.csv", list(mods[0]))
-    conv = convergence(production=rows) if not quick else convergence(rows=(4, 8),
-                                                                        depths=(0.5, 1.0),
-                                                                        production=rows)
+    conv = convergence(production=rows) if not quick else convergence(
+        rows=(4, 8), depths=(0.5, 1.0), area_rates=(1e3, 1e5), production=rows)
     replace_csv(conv, out / "theory-convergence.csv", list(conv[0]))
     bound = bounded(rows)
     replace_csv(bound, out / "theory-bounded.csv", list(bound[0]))

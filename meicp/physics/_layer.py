@@ -123,8 +123,8 @@ class LayerGrowth:
     ``fold`` and ``pinch``: the d ln A/dt of the two modes in units of ε̇ (the passive rate
     ε̇_yy/ε̇ = ±1 where a mode was not found); ``q``: FOLDER's dynamic part of the mode the
     loading drives (the fold in shortening, the pinch in extension). ``mode``: the strip's
-    eigenvector of that mode (u_x = a·sin kx, u_y = b·cos kx per row; rows at ``heights``, in
-    units of h from the layer's centre)."""
+    eigenvector of that mode, one row (a, b) per lattice row (u_x = a·sin kx, u_y = b·cos kx;
+    zero on fixed dofs), the rows at ``heights`` (in units of h from the layer's centre)."""
     q: float
     fold: float
     pinch: float
@@ -184,7 +184,7 @@ def layer_growth_rate(wavelength_over_thickness: float, viscosity_contrast: floa
     boundary : {"held", "free-slip"}
         The far rows: u = 0, or free-slip walls (u_y = 0; FOLDER's bounded matrix).
     area_rate : float, optional
-        κ/η of the area-rate term (default 1000; 0: the bonds' own compressibility).
+        κ/η of the area-rate term (default 10⁵; 0: the bonds' own compressibility).
     model : {"continuum", "bonds"}
         "bonds": the seed's model (equal dashpots, the bonds' geometric stiffness): its
         eigenvalue is taken as q itself, as the Biot comparison on main did.
@@ -235,10 +235,12 @@ def layer_growth_rate(wavelength_over_thickness: float, viscosity_contrast: floa
         q = fold - 1.0 if loading == SHORTENING else -pinch - 1.0
     else:
         q = fold if loading == SHORTENING else pinch
-    x = fold_x if loading == SHORTENING else pinch_x
+    full = np.zeros(2 * len(col))
+    full[keep] = fold_x if loading == SHORTENING else pinch_x
     return LayerGrowth(float(q), fold, pinch, loading, w, float(viscosity_contrast),
                        float(layer_exponent), float(matrix_exponent), r,
-                       int(rows_matrix) / lam, boundary, model, x, (heights - centre) / r)
+                       int(rows_matrix) / lam, boundary, model, full.reshape(-1, 2),
+                       (scene.points[col, 1] - centre) / r)
 
 
 def converged_depth(wavelength_over_thickness: float, viscosity_contrast: float, *,

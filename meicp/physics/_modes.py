@@ -24,6 +24,7 @@ class ModeShape:
     sign_changes: int         # of w (folding) or of the stretch (boudinage)
     normal_fraction: float    # share of the layer's displacement energy in w
     parallel_fraction: float  # share in the mean layer-parallel displacement
+    thickening_fraction: float    # share in the layer-normal displacement odd about the mid-line
     thinning_correlation: float   # corr(stretch, thickening): < 0 when extension thins the layer
     layer_fraction: float     # largest |u| in the layer / largest |u| anywhere
     x: np.ndarray             # column positions along the layer
@@ -35,8 +36,8 @@ class ModeShape:
     def __repr__(self) -> str:
         return (f"ModeShape({self.kind}, wavelength={self.wavelength:.4g}, sign changes="
                 f"{self.sign_changes}, normal {self.normal_fraction:.2f}, parallel "
-                f"{self.parallel_fraction:.2f}, corr(stretch, thickening) "
-                f"{self.thinning_correlation:.2f})")
+                f"{self.parallel_fraction:.2f}, thickening {self.thickening_fraction:.2f}, "
+                f"corr(stretch, thickening) {self.thinning_correlation:.2f})")
 
 
 def _lobes(x: np.ndarray, f: np.ndarray, floor: float = 1e-3):
@@ -58,10 +59,13 @@ def classify_mode(scene, x, *, dominance: float = 0.5) -> ModeShape:
     """Folding or boudinage, from an eigenvector of the scene's problem (any regime).
 
     Folding: the mean layer-normal displacement w carries more than ``dominance`` of the layer's
-    displacement energy (sign changes of w: one per half wavelength). Boudinage: the mean
-    layer-parallel displacement carries it, its stretch alternates in sign and the layer thins
-    where it extends (corr(stretch, thickening) < 0). Anything else is "other". The wavelength
-    is twice the mean spacing of the lobes of w (folding) or of the stretch (boudinage).
+    displacement energy (sign changes of w: one per half wavelength). Boudinage (pinch and
+    swell): the mean layer-parallel displacement and the layer-normal displacement odd about the
+    mid-line (the thickening, ∂u_y/∂y across the layer) carry it together, the stretch
+    alternates in sign and the layer thins where it extends (corr(stretch, thickening) < 0): a
+    thick layer's short necks move its interfaces apart more than they slide it along.
+    Anything else is "other". The wavelength is twice the mean spacing of the lobes of w
+    (folding) or of the stretch (boudinage).
     """
     layer = scene.labels == MATERIAL_A
     if layer.sum() < 4 or layer.all():
@@ -89,6 +93,7 @@ def classify_mode(scene, x, *, dominance: float = 0.5) -> ModeShape:
     energy = float(np.sum(ul * ul))
     f_normal = float(np.sum(count * w * w)) / energy
     f_parallel = float(np.sum(count * m * m)) / energy
+    f_thick = float(np.sum(eta2 * thick * thick)) / energy
     sd = np.std(stretch) * np.std(thick)
     corr = float(np.mean((stretch - stretch.mean()) * (thick - thick.mean()))
                  / sd) if sd > 0 else 0.0
@@ -96,9 +101,9 @@ def classify_mode(scene, x, *, dominance: float = 0.5) -> ModeShape:
     if f_normal > dominance:
         changes, wavelength = _lobes(xc, w)
         kind = FOLDING
-    elif f_parallel > dominance:
+    elif f_parallel + f_thick > dominance:
         changes, wl = _lobes(xc, stretch)
         if changes >= 1 and corr < 0:
             kind, wavelength = BOUDINAGE, wl
-    return ModeShape(kind, wavelength, changes, f_normal, f_parallel, corr,
+    return ModeShape(kind, wavelength, changes, f_normal, f_parallel, f_thick, corr,
                      float(np.abs(ul).max() / peak), xc, w, m, stretch, thick)

@@ -9,6 +9,7 @@ import numpy as np
 
 from .._errors import InputError
 from ..assembly import (
+    AREA_RATE,
     MATERIAL_A,
     MATERIAL_B,
     CellMaterials,
@@ -186,7 +187,7 @@ def _fold_cell(wavelength: int = 24, rows_layer: int = 2, rows_matrix: int = 12,
     geometric stiffness; eigenvalues are growth rates of the perturbation.
     ``model`` "continuum": continuum materials on the lattice's cells (meicp.assembly.
     CellMaterials): orientation-dependent bond viscosities (axial 2η/n, diagonal η: the
-    power-law tangent), the area-rate term κ = ``area_rate``·η (default 1000; 0: the bonds'
+    power-law tangent), the area-rate term κ = ``area_rate``·η (default 10⁵; 0: the bonds'
     own compressibility), interfaces on point rows (the layer's points are material A,
     its boundary rows included), and the base stress σ⁰_xx = ∓4η·ε̇ acting on the perturbed
     interfaces (the nominal stress); the eigenvalue of a mode is its d ln A/dt, FOLDER's
@@ -245,7 +246,7 @@ def _fold_cell(wavelength: int = 24, rows_layer: int = 2, rows_matrix: int = 12,
     sign = -1.0 if loading == "shortening" else 1.0
     stress = np.column_stack([sign * 4.0 * eta * strain_rate, np.zeros((len(cells), 2))])
     materials = CellMaterials(cells, eta, np.where(in_layer, n_layer, n_matrix),
-                              area_rate=1000.0 if area_rate is None else area_rate,
+                              area_rate=AREA_RATE if area_rate is None else area_rate,
                               stress=stress, kinematic_rate=-sign * strain_rate)
     return Scene("fold-cell", pts, labels, radius=1.5 * spacing,
                  fixed=_fold_cell_fixed(nx, ny, boundary), regime="viscous",
