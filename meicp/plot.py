@@ -6,9 +6,15 @@ Every function draws into ``ax`` (an Axes, or a sequence of Axes for a figure of
 panels) or, without it, into a new ``matplotlib.figure.Figure``, and returns the figure; writing
 a file is the caller's choice (``save_figure``). New figures are made without pyplot, so they
 need no backend and importing this module selects none: in a notebook or a GUI, pass an Axes of
-your own (``fig, ax = plt.subplots()``) or display the returned figure."""
+your own (``fig, ax = plt.subplots()``) or display the returned figure.
+
+Over 400 lines: one room for every figure the package draws (scenes, modes, trajectories, the
+growth rates against the theory, simple shear), all on the same helpers (``new_axes``,
+``save_figure``); splitting by subject would put those helpers in a module of their own for no
+reader's benefit."""
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -391,3 +397,240 @@ def theory_growth(rows, *, ax=None, title=None) -> Figure:
     else:
         axes[0].legend(handles=handles, fontsize=7)
     return fig
+
+
+# -- folding and boudinage under simple shear (meicp.physics.shear_*) ---------------------------
+_KIND_STYLE = {"folding": ("o", "folding"), "boudinage": ("D", "boudinage"),
+               "other": ("s", "other mode"), "stable": ("x", "stable (no mode grows)")}
+
+
+def _shade_fields(ax, horizontal: bool = True, x=None, shortening=None) -> None:
+    """Shade the shortening field (blue) and the extension field (red): by angle (θ > 90°
+    shortens) when ``horizontal``, else by the boolean ``shortening`` over ``x``."""
+    if horizontal:
+        ax.axvspan(90, 180, color="tab:blue", alpha=0.06, lw=0)
+        ax.axvspan(0, 90, color="tab:red", alpha=0.06, lw=0)
+        return
+    edges = np.flatnonzero(np.diff(shortening.astype(int))) + 1
+    for seg in np.split(np.arange(len(x)), edges):
+        lo, hi = x[seg[0]], x[min(seg[-1] + 1, len(x) - 1)]
+        ax.axvspan(lo, hi, color="tab:blue" if shortening[seg[0]] else "tab:red", alpha=0.06,
+                   lw=0)
+
+
+def shear_phase_diagram(points, *, ax=None, title=None) -> Figure:
+    """The (θ, n) phase diagram of a layer under simple shear (meicp.physics.
+    shear_phase_diagram): above, the fastest mode's d ln A/dt (units of γ̇) against the layer's
+    angle to the shear plane, one line per stress exponent; below, every point's verdict
+    (marker: folding, boudinage, stable) and the fastest mode's λ/h (colour). Shading: the
+    shortening field (θ > 90°, blue) and the extension field (red). ``ax``: two Axes."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    points = list(points)
+    if not points:
+        raise InputError("shear_phase_diagram needs the points of a phase diagram.")
+    fig, (top, bottom) = new_axes(ax, 2, 1, figsize=(9, 7.8), height_ratios=[1, 1.15],
+                                  sharex=True, what="shear_phase_diagram")
+    exps = sorted({p.stress_exponent for p in points})
+    colours = dict(zip(exps, [f"C{i}" for i in range(len(exps))]))
+    for n in exps:
+        sel = sorted((p for p in points if p.stress_exponent == n), key=lambda p: p.base.angle)
+        top.plot([p.base.angle for p in sel], [p.rate for p in sel], "-", marker=".",
+                 color=colours[n], label=f"n = {n:g}")
+    top.axhline(0.0, color="0.4", lw=0.8)
+    top.set_yscale("symlog", linthresh=1.0)
+    top.set_ylabel("fastest mode's d ln A/dt / γ̇")
+    top.legend(fontsize=8, ncol=len(exps), title="layer stress exponent", title_fontsize=8,
+               loc="upper left")
+    _shade_fields(top)
+    grow = [p for p in points if p.verdict != "stable"]
+    lam = np.array([p.wavelength_over_thickness for p in grow])
+    vmin, vmax = (float(lam.min()), float(lam.max())) if lam.size else (1.0, 2.0)
+    mappable = None
+    for kind, (marker, _) in _KIND_STYLE.items():
+        sel = [p for p in points if p.verdict == kind]
+        if not sel:
+            continue
+        xs, ys = [p.base.angle for p in sel], [p.stress_exponent for p in sel]
+        if kind == "stable":
+            bottom.scatter(xs, ys, marker=marker, c="0.45", s=28, linewidths=1.0)
+        else:
+            mappable = bottom.scatter(xs, ys, marker=marker, s=60,
+                                      c=[p.wavelength_over_thickness for p in sel],
+                                      cmap="viridis", vmin=vmin, vmax=vmax, edgecolors="k",
+                                      linewidths=0.4)
+    if mappable is not None:                 # one bar beside both panels keeps their θ aligned
+        bar = fig.colorbar(mappable, ax=[top, bottom], pad=0.01, fraction=0.04)
+        bar.set_label("fastest mode's wavelength λ/h (markers below)")
+    _shade_fields(bottom)
+    bottom.set_xlim(0, 180)
+    bottom.set_yticks(exps)
+    bottom.set_xlabel("layer angle θ to the shear plane (degrees)")
+    bottom.set_ylabel("layer stress exponent n")
+    handles = [Line2D([], [], marker=m, ls="", color="k" if k != "stable" else "0.45",
+                      mfc="none" if k != "stable" else None, label=label)
+               for k, (m, label) in _KIND_STYLE.items() if any(p.verdict == k for p in points)]
+    handles += [Patch(color="tab:blue", alpha=0.2, label="shortening field"),
+                Patch(color="tab:red", alpha=0.2, label="extension field")]
+    bottom.legend(handles=handles, fontsize=8, ncol=3, loc="upper center",
+                  bbox_to_anchor=(0.5, -0.14), frameon=False)
+    top.set_title(title or "A layer in a Newtonian matrix under simple shear: the lattice's "
+                  "fastest mode at each orientation", fontsize=10)
+    return fig
+
+
+def _layer_outline(length: float, thickness: float, angle: float, fold, neck):
+    """The two interfaces of a layer segment: along the layer s ∈ [−length/2, length/2],
+    offsets ±thickness/2 plus ``fold`` (A, k) moving both interfaces together and ``neck``
+    (A, k) moving them apart, rotated by ``angle`` (degrees; 0: in the layer's own frame)."""
+    s = np.linspace(-length / 2, length / 2, 600)
+    (af, kf), (an, kn) = fold, neck
+    w_f, w_n = af * np.cos(kf * s), an * np.cos(kn * s)
+    t = math.radians(angle)
+    rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
+    top = rot @ np.vstack([s, thickness / 2 + w_f + w_n])
+    bottom = rot @ np.vstack([s, -thickness / 2 + w_f - w_n])
+    return top, bottom
+
+
+def _drawn_perturbations(step, amplitudes, i: int, seed: float, cap: float):
+    """The fold's and the neck's (amplitude, wavenumber) drawn on a layer of unit thickness
+    (layer-normal distances in units of the current thickness h; along the layer in units of
+    h₀): A/h = seed·e^{ln A/A₀}·h₀/h, at most ``cap`` (the linear theory says nothing of large
+    amplitudes)."""
+    h = step.thickness
+
+    def amp(log_a):
+        return float(min(seed * math.exp(min(log_a, 50.0)) / h, cap))
+    kf = 2 * math.pi / (amplitudes.fold_wavelength[i] * h)
+    kn = 2 * math.pi / (amplitudes.neck_wavelength[i] * h)
+    return (amp(amplitudes.fold_log_amplitude[i]), kf), (amp(amplitudes.neck_log_amplitude[i]),
+                                                         kn)
+
+
+def shear_sequence(steps, amplitudes, *, ax=None, at=(0.0, 0.8, 1.6, 3.0, 5.0, 8.0),
+                   seed: float = 0.01, cap: float = 0.3, title=None) -> Figure:
+    """One layer followed through simple shear (meicp.physics.shear_sequence and
+    track_amplitudes): the fastest fold's and neck's d ln A/dt against γ (shaded by the field
+    the layer is in), ln(A/A₀) of the two material perturbations, and the layer drawn at the
+    steps nearest the strains ``at`` (initial amplitude ``seed``·h₀, drawn at most ``cap``·h).
+    ``ax``: three Axes."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    steps = list(steps)
+    g = np.array([s.shear_strain for s in steps])
+    angle = np.array([s.angle for s in steps])
+    fig, (a1, a2, a3) = new_axes(ax, 3, 1, figsize=(9, 11), height_ratios=[1, 0.8, 1.5],
+                                 what="shear_sequence")
+    shortening = angle > 90.0
+    for panel in (a1, a2):
+        _shade_fields(panel, horizontal=False, x=g, shortening=shortening)
+    fold = np.array([s.point.fold_rate for s in steps])
+    neck = np.array([s.point.neck_rate for s in steps])
+    a1.plot(g, fold, "-", color="tab:blue", label="fastest fold")
+    a1.plot(g, neck, "-", color="tab:red", label="fastest neck (pinch and swell)")
+    a1.plot(amplitudes.shear_strain, amplitudes.fold_rate, "--", color="tab:blue", lw=1,
+            label="the followed fold")
+    a1.plot(amplitudes.shear_strain, amplitudes.neck_rate, "--", color="tab:red", lw=1,
+            label="the followed neck")
+    a1.axhline(0, color="0.4", lw=0.8)
+    a1.set_yscale("symlog", linthresh=1.0)
+    a1.set_ylabel("d ln A/dt / γ̇")
+    a1.set_xlabel("shear strain γ")
+    a1.legend(fontsize=8, ncol=2, loc="upper right")
+    cross = g[np.flatnonzero(np.diff(shortening.astype(int)))]
+    for c in cross:
+        for panel in (a1, a2):
+            panel.axvline(c, color="0.3", lw=0.8, ls=":")
+    a2.plot(amplitudes.shear_strain, amplitudes.fold_log_amplitude, color="tab:blue",
+            label="fold")
+    a2.plot(amplitudes.shear_strain, amplitudes.neck_log_amplitude, color="tab:red",
+            label="neck")
+    a2.set_ylabel("ln(A/A₀)")
+    a2.set_xlabel("shear strain γ")
+    a2.legend(handles=[Line2D([], [], color="tab:blue", label="fold"),
+                       Line2D([], [], color="tab:red", label="neck"),
+                       Patch(color="tab:blue", alpha=0.2, label="layer in the shortening field"),
+                       Patch(color="tab:red", alpha=0.2, label="layer in the extension field")],
+              fontsize=8, ncol=2, loc="upper left")
+    idx = np.unique([int(np.argmin(np.abs(g - v))) for v in at])
+    length0 = 2.0 * amplitudes.neck_wavelength[0] * max(1.0, amplitudes.fold_wavelength[0]
+                                                        / amplitudes.neck_wavelength[0])
+    for row_i, i in enumerate(idx):
+        s = steps[i]
+        fold_i, neck_i = _drawn_perturbations(s, amplitudes, i, seed, cap)
+        stretch = 1.0 / s.thickness
+        top, bottom = _layer_outline(length0 * stretch, 1.0, 0.0, fold_i, neck_i)
+        y0 = -3.2 * row_i
+        colour = "tab:blue" if s.angle > 90 else "tab:red"
+        a3.fill(np.concatenate([top[0], bottom[0][::-1]]), np.concatenate([top[1],
+                                                                          bottom[1][::-1]]) + y0,
+                color=colour, alpha=0.55, lw=0)
+        a3.plot(top[0], top[1] + y0, color="k", lw=0.6)
+        a3.plot(bottom[0], bottom[1] + y0, color="k", lw=0.6)
+        # the layer's orientation in the shear frame, as a short line at the left
+        gx = -0.5 * length0 * max(1.0 / t.thickness for t in steps) - 4.0
+        c, sn = math.cos(math.radians(s.angle)), math.sin(math.radians(s.angle))
+        a3.plot([gx - 1.2 * c, gx + 1.2 * c], [y0 - 1.2 * sn, y0 + 1.2 * sn], color=colour,
+                lw=2.5)
+        a3.annotate(f"γ = {s.shear_strain:.2g}, θ = {s.angle:.0f}°", (gx + 2.0, y0 + 0.9),
+                    fontsize=7)
+    a3.set_aspect("auto")
+    a3.set_yticks([])
+    a3.set_xlabel("along the layer (units of the initial thickness h₀); left: its orientation "
+                  "in the shear frame")
+    a3.set_title(f"the layer at {len(idx)} strains, in its own frame, layer-normal distances in "
+                 f"units of the current thickness (initial amplitudes {seed:g}h₀, drawn at most "
+                 f"{cap:g}h)", fontsize=8)
+    a1.set_title(title or "One layer through simple shear: it folds in the shortening field and "
+                 "necks in the extension field", fontsize=10)
+    return fig
+
+
+def animate_shear(steps, amplitudes, path=None, *, ax=None, seed: float = 0.01,
+                  cap: float = 0.3, fps: int = 8) -> FuncAnimation:
+    """The followed layer as an animation over γ (one frame per step): the layer segment in the
+    shear frame at its current angle and length, drawn at unit thickness (layer-normal distances
+    in units of the current thickness, so that the thinning layer stays visible), its fold and
+    neck drawn from their integrated amplitudes (as in :func:`shear_sequence`), blue in the
+    shortening field and red in the extension field; written to ``path`` as a GIF (Pillow)
+    when given."""
+    steps = list(steps)
+    fig, (ax,) = new_axes(ax, figsize=(7, 5), what="animate_shear")
+    length0 = 2.0 * max(amplitudes.fold_wavelength[0], amplitudes.neck_wavelength[0])
+    reach = 0.5 * length0 * max(1.0 / s.thickness for s in steps) + 1.0
+    ax.set_xlim(-reach, reach)
+    ax.set_ylim(-0.55 * reach, 0.55 * reach)
+    ax.set_aspect("equal")
+    ax.set_xlabel("shear-plane direction x' (units of h₀; layer-normal: units of the current h)")
+    ax.set_ylabel("y' / h₀")
+    for yy, sign in ((0.47 * reach, 1), (-0.47 * reach, -1)):
+        ax.annotate("", (sign * 0.3 * reach, yy), (-sign * 0.3 * reach, yy),
+                    arrowprops=dict(arrowstyle="->", color="0.4"))
+    ax.text(0.0, 0.5 * reach, "simple shear (dextral)", ha="center", va="bottom", fontsize=8,
+            color="0.3")
+    band, = ax.fill([0], [0], color="tab:blue", alpha=0.6, lw=0)
+    top_line, = ax.plot([], [], color="k", lw=0.8)
+    bottom_line, = ax.plot([], [], color="k", lw=0.8)
+    label = ax.set_title("", fontsize=9)
+
+    def draw(i):
+        s = steps[i]
+        fold_i, neck_i = _drawn_perturbations(s, amplitudes, i, seed, cap)
+        top, bottom = _layer_outline(length0 / s.thickness, 1.0, s.angle, fold_i, neck_i)
+        band.set_xy(np.column_stack([np.concatenate([top[0], bottom[0][::-1]]),
+                                     np.concatenate([top[1], bottom[1][::-1]])]))
+        band.set_color("tab:blue" if s.angle > 90 else "tab:red")
+        top_line.set_data(top[0], top[1])
+        bottom_line.set_data(bottom[0], bottom[1])
+        field = "shortening field: folds" if s.angle > 90 else "extension field: necks"
+        label.set_text(f"γ = {s.shear_strain:.2f}, θ = {s.angle:.0f}°, {field} "
+                       f"(verdict: {s.point.verdict})")
+        return band, top_line, bottom_line, label
+
+    anim = FuncAnimation(fig, draw, frames=range(len(steps)), blit=False)
+    if path is not None:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        anim.save(path, writer=PillowWriter(fps=fps))
+    return anim

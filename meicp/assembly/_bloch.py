@@ -7,10 +7,10 @@ weighted by the phase. :func:`bloch_strip` forms it from a matrix assembled on a
 the lattice (the middle column's rows hold every coupling when bonds and cells reach one column
 either way), so the strip is exactly the infinite periodic lattice at the wavenumber k, for any
 real k. When the lattice is also symmetric under x → −x, the substitution û_x = i·a_x makes
-Â(k) real: the modes u_x = a_x·sin kx, u_y = b_y·cos kx, the ones a cell of half a wavelength
-between symmetry walls (u_x = 0) holds, so a fold cell of width λ/2 has the strip's eigenvalues
-at k = 2π/λ. :func:`bloch_symbol` does the same in both directions around one point, for a
-homogeneous lattice (the effective continuum behind a plane wave).
+Â(k) real: the modes u = Re(û·e^{ikx}), u_x = −a_x·sin kx, u_y = b_y·cos kx, the ones a cell
+of half a wavelength between symmetry walls (u_x = 0) holds, so a fold cell of width λ/2 has
+the strip's eigenvalues at k = 2π/λ. :func:`bloch_symbol` does the same in both directions
+around one point, for a homogeneous lattice (the effective continuum behind a plane wave).
 """
 from __future__ import annotations
 

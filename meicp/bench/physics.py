@@ -8,6 +8,7 @@ and how reliably the solver finds the largest λ on "layer-in-matrix".
     python -m meicp.bench.physics exact        # default start vs exhaustive faces, small copies
     python -m meicp.bench.physics verdicts     # Scene.stability on the seed scenes and a few states
     python -m meicp.bench.physics theory --out DIR   # folding and necking against the theory
+    python -m meicp.bench.physics shear --out DIR    # a layer under simple shear: (θ, n), γ
 
 Each prints a Markdown table. Times are wall seconds on whatever machine runs them (results
 depend on the BLAS thread count through round-off where the solver has several local maxima;
@@ -160,15 +161,21 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("figure", choices=["critical", "euler", "biot", "starts", "exact", "verdicts",
-                                       "theory"])
-    ap.add_argument("--out", help="theory: the folder for theory.csv, theory.md, theory.png")
+                                       "theory", "shear"])
+    ap.add_argument("--out", help="theory, shear: the folder for their tables and figures")
     ap.add_argument("--rows", type=int, default=None,
                     help="theory: lattice spacings across the layer (default 16)")
     ap.add_argument("--quick", action="store_true",
-                    help="theory: a few cases per group, for a look (not the table)")
+                    help="theory, shear: a few cases, for a look (not the tables)")
     ap.add_argument("--overwrite", action="store_true",
-                    help="theory: replace the results already in --out")
+                    help="theory, shear: replace the results already in --out")
     args = ap.parse_args(argv)
+    if args.figure == "shear":
+        if not args.out:
+            ap.error("shear needs --out DIR")
+        from . import shear
+        shear.main(args.out, quick=args.quick, overwrite=args.overwrite)
+        return
     if args.figure == "theory":
         if not args.out:
             ap.error("theory needs --out DIR")

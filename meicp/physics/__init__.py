@@ -11,7 +11,9 @@ One module per concern: :mod:`._threshold` (largest growth, critical loading, bu
 :mod:`._modes` (mode classification), :mod:`._biot` (the seed's lattice against Biot's theory),
 :mod:`._theory` (the continuum theory of folding and necking: thin and thick plates, power-law
 layers, bounded matrices), :mod:`._layer` (a layer of continuum materials on the lattice, its
-growth rates and modes), :mod:`._calibration` (the lattice's effective viscosities and moduli).
+growth rates and modes), :mod:`._calibration` (the lattice's effective viscosities and
+moduli), :mod:`._shear` (a layer under simple shear: the (θ, n) phase diagram and a layer
+followed as γ grows).
 The loads (far-field strains and the bond forces of the pre-stress) sit below the scenes, in
 meicp.assembly.
 """
@@ -34,6 +36,20 @@ from ._layer import (
     layer_modes,
 )
 from ._modes import BOUDINAGE, FOLDING, OTHER, STABLE, ModeShape, classify_mode
+from ._shear import (
+    Amplitudes,
+    ShearBase,
+    ShearPoint,
+    ShearStep,
+    layer_orientation,
+    layer_stretch,
+    shear_base_flow,
+    shear_phase_diagram,
+    shear_point,
+    shear_sequence,
+    strip_mode_scene,
+    track_amplitudes,
+)
 from ._theory import (
     EXTENSION,
     LOADINGS,
@@ -68,4 +84,7 @@ __all__ = [
     "EXTENSION", "LOADINGS", "SHORTENING", "Dominant", "ExactRates", "biot_thin_plate",
     "dominant_wavelength", "exact_growth_rates", "growth_rate", "power_law_thick_plate",
     "power_law_thin_plate", "thick_plate",
+    "Amplitudes", "ShearBase", "ShearPoint", "ShearStep", "layer_orientation", "layer_stretch",
+    "shear_base_flow", "shear_phase_diagram", "shear_point", "shear_sequence",
+    "strip_mode_scene", "track_amplitudes",
 ]

@@ -123,7 +123,7 @@ class LayerGrowth:
     ``fold`` and ``pinch``: the d ln A/dt of the two modes in units of ε̇ (the passive rate
     ε̇_yy/ε̇ = ±1 where a mode was not found); ``q``: FOLDER's dynamic part of the mode the
     loading drives (the fold in shortening, the pinch in extension). ``mode``: the strip's
-    eigenvector of that mode, one row (a, b) per lattice row (u_x = a·sin kx, u_y = b·cos kx;
+    eigenvector of that mode, one row (a, b) per lattice row (u_x = −a·sin kx, u_y = b·cos kx;
     zero on fixed dofs), the rows at ``heights`` (in units of h from the layer's centre)."""
     q: float
     fold: float
