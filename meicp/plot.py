@@ -431,6 +431,8 @@ def shear_phase_diagram(points, *, ax=None, title=None) -> Figure:
         raise InputError("shear_phase_diagram needs the points of a phase diagram.")
     fig, (top, bottom) = new_axes(ax, 2, 1, figsize=(9, 7.8), height_ratios=[1, 1.15],
                                   sharex=True, what="shear_phase_diagram")
+    if ax is None:                    # a colour bar beside two panels: constrained layout
+        fig.set_layout_engine("constrained")
     exps = sorted({p.stress_exponent for p in points})
     colours = dict(zip(exps, [f"C{i}" for i in range(len(exps))]))
     for n in exps:
@@ -588,45 +590,67 @@ def shear_sequence(steps, amplitudes, *, ax=None, at=(0.0, 0.8, 1.6, 3.0, 5.0, 8
 
 
 def animate_shear(steps, amplitudes, path=None, *, ax=None, seed: float = 0.01,
-                  cap: float = 0.3, fps: int = 8) -> FuncAnimation:
-    """The followed layer as an animation over γ (one frame per step): the layer segment in the
-    shear frame at its current angle and length, drawn at unit thickness (layer-normal distances
-    in units of the current thickness, so that the thinning layer stays visible), its fold and
-    neck drawn from their integrated amplitudes (as in :func:`shear_sequence`), blue in the
-    shortening field and red in the extension field; written to ``path`` as a GIF (Pillow)
-    when given."""
+                  cap: float = 0.3, exaggeration: float = 4.0, fps: int = 8) -> FuncAnimation:
+    """The followed layer as an animation over γ (one frame per step). Above, the layer segment
+    in the shear frame at its current angle and length, drawn at the thickness
+    ``exaggeration``·h₀ whatever its own (layer-normal distances in units of the current
+    thickness h, so that the thinning layer and its necks stay visible), its fold and neck
+    drawn from their integrated amplitudes (as in :func:`shear_sequence`), blue in the
+    shortening field and red in the extension field; below, the two modes' d ln A/dt against γ
+    with the current strain marked. Written to ``path`` as a GIF (Pillow) when given; ``ax``:
+    two Axes."""
+    from matplotlib.patches import Patch
     steps = list(steps)
-    fig, (ax,) = new_axes(ax, figsize=(7, 5), what="animate_shear")
+    fig, (ax, rates) = new_axes(ax, 2, 1, figsize=(7.5, 7.2), height_ratios=[1.6, 1],
+                                what="animate_shear")
     length0 = 2.0 * max(amplitudes.fold_wavelength[0], amplitudes.neck_wavelength[0])
-    reach = 0.5 * length0 * max(1.0 / s.thickness for s in steps) + 1.0
+    reach = 0.5 * length0 * max(1.0 / s.thickness for s in steps) + exaggeration
     ax.set_xlim(-reach, reach)
-    ax.set_ylim(-0.55 * reach, 0.55 * reach)
+    ax.set_ylim(-0.45 * reach, 0.45 * reach)
     ax.set_aspect("equal")
-    ax.set_xlabel("shear-plane direction x' (units of h₀; layer-normal: units of the current h)")
+    ax.set_xlabel(f"shear-plane direction x' (units of h₀; across the layer ×{exaggeration:g}, "
+                  "in units of the current h)", fontsize=8)
     ax.set_ylabel("y' / h₀")
-    for yy, sign in ((0.47 * reach, 1), (-0.47 * reach, -1)):
+    for yy, sign in ((0.38 * reach, 1), (-0.38 * reach, -1)):
         ax.annotate("", (sign * 0.3 * reach, yy), (-sign * 0.3 * reach, yy),
                     arrowprops=dict(arrowstyle="->", color="0.4"))
-    ax.text(0.0, 0.5 * reach, "simple shear (dextral)", ha="center", va="bottom", fontsize=8,
+    ax.text(0.0, 0.40 * reach, "simple shear (dextral)", ha="center", va="bottom", fontsize=8,
             color="0.3")
     band, = ax.fill([0], [0], color="tab:blue", alpha=0.6, lw=0)
     top_line, = ax.plot([], [], color="k", lw=0.8)
     bottom_line, = ax.plot([], [], color="k", lw=0.8)
+    ax.legend(handles=[Patch(color="tab:blue", alpha=0.6, label="layer in the shortening field"),
+                       Patch(color="tab:red", alpha=0.6, label="layer in the extension field")],
+              fontsize=7, loc="lower right")
     label = ax.set_title("", fontsize=9)
+    g = amplitudes.shear_strain
+    rates.plot(g, amplitudes.fold_rate, color="tab:blue", label="fold")
+    rates.plot(g, amplitudes.neck_rate, color="tab:red", label="neck (pinch and swell)")
+    rates.axhline(0.0, color="0.4", lw=0.8)
+    rates.set_yscale("symlog", linthresh=1.0)
+    rates.set_xlabel("shear strain γ")
+    rates.set_ylabel("d ln A/dt / γ̇")
+    rates.legend(fontsize=7, loc="upper right")
+    rates.grid(True, alpha=0.3)
+    now = rates.axvline(0.0, color="k", lw=1.0)
 
     def draw(i):
         s = steps[i]
         fold_i, neck_i = _drawn_perturbations(s, amplitudes, i, seed, cap)
-        top, bottom = _layer_outline(length0 / s.thickness, 1.0, s.angle, fold_i, neck_i)
+        top, bottom = _layer_outline(length0 / s.thickness, 1.0, 0.0, fold_i, neck_i)
+        t = math.radians(s.angle)
+        rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
+        top, bottom = (rot @ (xy * np.array([[1.0], [exaggeration]])) for xy in (top, bottom))
         band.set_xy(np.column_stack([np.concatenate([top[0], bottom[0][::-1]]),
                                      np.concatenate([top[1], bottom[1][::-1]])]))
         band.set_color("tab:blue" if s.angle > 90 else "tab:red")
         top_line.set_data(top[0], top[1])
         bottom_line.set_data(bottom[0], bottom[1])
-        field = "shortening field: folds" if s.angle > 90 else "extension field: necks"
-        label.set_text(f"γ = {s.shear_strain:.2f}, θ = {s.angle:.0f}°, {field} "
-                       f"(verdict: {s.point.verdict})")
-        return band, top_line, bottom_line, label
+        field = "shortening field" if s.angle > 90 else "extension field"
+        label.set_text(f"γ = {s.shear_strain:.2f}, θ = {s.angle:.0f}°, {field}: "
+                       f"{s.point.verdict}")
+        now.set_xdata([s.shear_strain, s.shear_strain])
+        return band, top_line, bottom_line, label, now
 
     anim = FuncAnimation(fig, draw, frames=range(len(steps)), blit=False)
     if path is not None:

@@ -96,10 +96,11 @@ def _seed_16(seed: int = 7, radius: float = 0.6, regime: str = "elastic", stiffn
 @register("two-layer")
 def _two_layer(nx: int = 12, rows_a: int = 3, rows_b: int = 3, jitter: float = 0.1, seed: int = 0,
                regime: str = "elastic", stiffness=(10.0, 1.0), viscosity=(10.0, 1.0),
-               density=(1.0, 1.0), shortening: float = 0.0):
+               density=(1.0, 1.0), shortening: float = 0.0, stress_exponent=(1.0, 1.0)):
     """Seed Figure 2A: material A (rows_a rows, stiffer by default) over material B, on a
     jittered square lattice bonded to its 8 nearest neighbours. Side walls clamped, the bottom
-    row rests on a rigid base (u_y ≥ 0)."""
+    row rests on a rigid base (u_y ≥ 0). ``stress_exponent`` (A, B): the dashpots as the
+    tangent of power-law fluids flowing in the lattice axes (axial bonds' viscosity / n)."""
     _whole(0, seed=seed)
     _whole(3, nx=nx)            # the side walls are clamped: nx <= 2 leaves nothing to move
     _whole(1, rows_a=rows_a, rows_b=rows_b)
@@ -108,8 +109,10 @@ def _two_layer(nx: int = 12, rows_a: int = 3, rows_b: int = 3, jitter: float = 0
                  regime=regime,
                  stiffness_constants=stiffness, viscosity_constants=viscosity, density=density,
                  strain=pure_shear(shortening) if shortening else None,
+                 stress_exponent=_exponents(stress_exponent),
                  params=dict(nx=nx, rows_a=rows_a, rows_b=rows_b, jitter=jitter, seed=seed,
-                             regime=regime, shortening=shortening))
+                             regime=regime, shortening=shortening,
+                             stress_exponent=_exponents(stress_exponent)))
 
 
 @register("layer-in-matrix")
@@ -117,7 +120,8 @@ def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
                      rows_layer: int = 2, rows_above: int = 6, stiffness_contrast: float = 100.0,
                      viscosity_contrast: float = 1000.0, regime: str = "viscous",
                      extension: float = 0.0, shear: float = 0.0, lid: bool = True,
-                     jitter: float = 0.0, seed: int = 0, density=(1.0, 1.0)):
+                     jitter: float = 0.0, seed: int = 0, density=(1.0, 1.0),
+                     stress_exponent=(1.0, 1.0)):
     """A competent layer (material A, ``rows_layer`` rows) in a soft matrix (material B) between a
     rigid base (u_y >= 0) and, with ``lid``, a rigid lid (u_y <= 0); side walls clamped. Bonds are
     Kelvin–Voigt (spring ∥ dashpot); the layer is ``stiffness_contrast`` times stiffer and
@@ -131,7 +135,9 @@ def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
     at s = 0, folding past the critical shortening s_cr = 0.0490 (meicp.physics.
     critical_shortening), with a wavelength of about 23. The lid and base confine the matrix, so
     the layer folds inside it; without the lid the whole slab bows off the base at s = 0.018.
-    Default regime: viscous (the geological limit, (λC_v + K)v = w)."""
+    Default regime: viscous (the geological limit, (λC_v + K)v = w). ``stress_exponent``
+    (layer, matrix): the dashpots as the tangent of power-law fluids flowing in the loading's
+    axes (a bond nearer an axis than a diagonal: its viscosity / n)."""
     for name, value in (("nx", nx), ("rows_below", rows_below), ("rows_layer", rows_layer),
                         ("rows_above", rows_above)):
         if int(value) != value or value < (3 if name == "nx" else 1):
@@ -151,11 +157,13 @@ def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
                  regime=regime, stiffness_constants=(stiffness_contrast, 1.0),
                  viscosity_constants=(viscosity_contrast, 1.0), density=density,
                  strain=far_field_strain(shortening, extension, shear),
+                 stress_exponent=_exponents(stress_exponent),
                  params=dict(shortening=shortening, extension=extension, shear=shear, nx=nx,
                              rows_below=rows_below, rows_layer=rows_layer, rows_above=rows_above,
                              stiffness_contrast=stiffness_contrast,
                              viscosity_contrast=viscosity_contrast, regime=regime, lid=lid,
-                             jitter=jitter, seed=seed))
+                             jitter=jitter, seed=seed,
+                             stress_exponent=_exponents(stress_exponent)))
 
 
 FOLD_CELL_MODELS = ("bonds", "continuum")
