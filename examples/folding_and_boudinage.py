@@ -1,6 +1,6 @@
 """Folding and boudinage of a competent layer in a soft matrix: a teaching walk-through.
 
-    python examples/folding_and_boudinage.py [--out DIR] [--no-progress]     (about 100 s)
+    python examples/folding_and_boudinage.py [--out DIR] [--no-progress]     (about 2 min)
 
 1. The "layer-in-matrix" scene (Kelvin–Voigt bonds, a layer 100× stiffer and 1000× more viscous
    than the matrix, between a rigid base and lid) is stable at rest and folds past a critical
@@ -9,8 +9,13 @@
    change per half wavelength), drawn over the mesh.
 3. Extension and simple shear: what they do to the same body.
 4. The three regimes on a small copy of the scene: one threshold, three growth rates.
-5. The viscous limit: Biot's fold growth-rate curve, its maximum and how it moves with the
-   viscosity contrast (theory: L_d ∝ c^(1/3)).
+5. The viscous limit: Biot's fold growth-rate curve of the seed's bond model, its maximum and
+   how it moves with the viscosity contrast (theory: L_d ∝ c^(1/3)).
+6. Quantitatively: the continuum model (calibrated bonds, the area-rate term, the base stress on
+   the perturbed interfaces) against Fletcher's thick plate, where the seed's model is 20-30 %
+   off; a power-law layer necks in extension (boudinage), a Newtonian one does not.
+7. Simple shear: a layer folds in the shortening field and necks in the extension field, and
+   one layer turns from the one into the other as γ grows.
 """
 from __future__ import annotations
 
@@ -26,8 +31,9 @@ import meicp
 import meicp.scenes
 from meicp import physics, plot
 
-#: the bar's steps: 1 bisection; 2 modes; 4 loads + 2 buckling EiCPs; 1 + 2×3 solves; 2 curves
-STEPS = 1 + 2 + 6 + 7 + 2
+#: the bar's steps: 1 bisection; 2 modes; 4 loads + 2 buckling EiCPs; 1 + 2×3 solves; 2 curves;
+#: 4 continuum rates + 1 neck mode; 4 shear points + 1 sequence
+STEPS = 1 + 2 + 6 + 7 + 2 + 5 + 5
 bar = tqdm(disable=True)                        # replaced by the real bar when run as a script
 
 
@@ -125,6 +131,49 @@ def main(out: Path) -> None:
     ax.legend(fontsize=8)
     ax.set_title("viscous folding: growth rate against wavelength", fontsize=9)
     line(f"   figure: {plot.save_figure(fig, out / 'biot-growth-curves.png')}")
+
+    line("\n6. Quantitatively: the continuum model against the theory (FOLDER's q: "
+         "d ln A/dt = ±(1 + q)·ε̇)")
+    for R, w in ((100.0, 16.0), (25.0, 10.0)):
+        seed_model = physics.layer_growth_rate(w, R, model="bonds", rows_across_layer=8,
+                                               matrix_depth=1.5)
+        cont = physics.layer_growth_rate(w, R, rows_across_layer=8, matrix_depth=1.5)
+        theory = float(physics.growth_rate(w, R))
+        bar.update()
+        line(f"   R = {R:g}, λ = {w:g}h: Fletcher q = {theory:.3f}; continuum lattice "
+             f"{cont.q:.3f} ({cont.q / theory - 1:+.2%}); the seed's bonds {seed_model.q:.3f} "
+             f"({seed_model.q / theory - 1:+.1%})")
+    for n in (1.0, 3.0):
+        d = physics.dominant_wavelength(100.0, loading="extension", layer_exponent=n)
+        g = physics.layer_growth_rate(d.wavelength_over_thickness, 100.0, loading="extension",
+                                      layer_exponent=n, rows_across_layer=8, matrix_depth=1.5)
+        bar.update()
+        line(f"   extension, n = {n:g}, R = 100, λ = {d.wavelength_over_thickness:.3g}h: q = "
+             f"{g.q:.3f} (theory {d.q:.3f}); the neck's d ln A/dt = {g.pinch:+.3f}·ε̇ → "
+             f"{'boudinage' if g.growing else 'no neck grows'}")
+    cell = meicp.scenes.build("fold-cell", model="continuum", wavelength=48, rows_layer=4,
+                              rows_matrix=24, loading="extension", stress_exponent=(3.0, 1.0))
+    neck = physics.layer_modes(cell)[0]
+    shape = physics.classify_mode(cell, neck.x)
+    bar.update()
+    line(f"   the 2D cell's fastest mode in extension (n = 3): d ln A/dt = {neck.lam:+.3f}·ε̇, "
+         f"{shape}")
+    fig = plot.layer_mode(cell, neck.x, shape,
+                          title=f"a power-law layer (n = 3) in extension: its neck, "
+                                f"d ln A/dt = {neck.lam:+.3f}·ε̇")
+    line(f"   figure: {plot.save_figure(fig, out / 'power-law-neck.png')}")
+
+    line("\n7. Simple shear: a layer at θ to the shear plane (R₀ = 100, Newtonian matrix)")
+    for angle, n in ((135.0, 1.0), (135.0, 3.0), (45.0, 1.0), (45.0, 3.0)):
+        pt = physics.shear_point(angle, n, rows_across_layer=4)
+        bar.update()
+        line(f"   θ = {angle:g}° ({pt.base.loading} field), n = {n:g}: {pt.verdict}, fastest "
+             f"d ln A/dt = {pt.rate:+.3f}·γ̇ at λ = {pt.wavelength_over_thickness:.3g}h")
+    steps = physics.shear_sequence(150.0, [0.0, 1.0, 2.5, 4.0], 5.0, rows_across_layer=4)
+    bar.update()
+    line("   one layer from θ₀ = 150° (n = 5): " + "; ".join(
+        f"γ = {s.shear_strain:g}, θ = {s.angle:.0f}°: {s.point.verdict}" for s in steps))
+    line("   (the whole diagram and the sequence: python -m meicp.bench.physics shear --out DIR)")
 
 
 if __name__ == "__main__":

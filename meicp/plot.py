@@ -380,7 +380,7 @@ def theory_growth(rows, *, ax=None, title=None) -> Figure:
             kind = "folding (shortening)" if loading == SHORTENING else "necking (extension)"
             panel.set_title(f"{kind}, layer n = {n:g}", fontsize=9)
             panel.grid(True, which="both", alpha=0.25)
-    handles = [Line2D([], [], color=c, lw=2, label=f"R = {R:g}")
+    handles: list = [Line2D([], [], color=c, lw=2, label=f"R = {R:g}")
                for R, c in _CONTRAST_COLOURS.items()
                if any(float(r["viscosity_contrast"]) == R for r in rows)]
     handles += [Line2D([], [], color="k", ls="-", label="thick plate, Newtonian matrix"),
@@ -469,7 +469,7 @@ def shear_phase_diagram(points, *, ax=None, title=None) -> Figure:
     bottom.set_yticks(exps)
     bottom.set_xlabel("layer angle θ to the shear plane (degrees)")
     bottom.set_ylabel("layer stress exponent n")
-    handles = [Line2D([], [], marker=m, ls="", color="k" if k != "stable" else "0.45",
+    handles: list = [Line2D([], [], marker=m, ls="", color="k" if k != "stable" else "0.45",
                       mfc="none" if k != "stable" else None, label=label)
                for k, (m, label) in _KIND_STYLE.items() if any(p.verdict == k for p in points)]
     handles += [Patch(color="tab:blue", alpha=0.2, label="shortening field"),

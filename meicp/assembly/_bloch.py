@@ -15,7 +15,7 @@ around one point, for a homogeneous lattice (the effective continuum behind a pl
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
+import scipy.sparse as sp  # type: ignore[import-untyped]
 
 from .._errors import InputError
 

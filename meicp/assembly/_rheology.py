@@ -35,7 +35,7 @@ proportion to the slope of the normal displacement.
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
+import scipy.sparse as sp  # type: ignore[import-untyped]
 
 from .._errors import InputError
 

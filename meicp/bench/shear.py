@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
+from tqdm import tqdm  # type: ignore[import-untyped]
 
 from .. import physics
 from .._rows import claim_folder, replace_csv

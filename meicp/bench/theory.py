@@ -32,8 +32,9 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
-from tqdm import tqdm
+from tqdm import tqdm  # type: ignore[import-untyped]
 
 from .. import physics
 from .._rows import RowWriter, claim_folder, replace_csv
@@ -69,7 +70,7 @@ def tolerance(loading: str, layer_exponent: float) -> float:
 
 def groups() -> list[tuple[str, float, float, tuple[float, ...]]]:
     """(loading, n_layer, n_matrix, contrasts) of every group of cases."""
-    out = []
+    out: list[tuple[str, float, float, tuple[float, ...]]] = []
     for loading in physics.LOADINGS:
         out.append((loading, 1.0, 1.0, NEWTONIAN_CONTRASTS))
         for n in POWER_LAW_EXPONENTS:
@@ -128,9 +129,9 @@ def table(out: Path, rows: int, quick: bool, bar) -> list[dict]:
     try:
         for case, loading, R, n, nm, w, th in _cases(quick):
             t0 = time.perf_counter()
-            kw = dict(loading=loading, layer_exponent=n, matrix_exponent=nm,
-                      rows_across_layer=rows)
-            extra = {}
+            kw: dict[str, Any] = dict(loading=loading, layer_exponent=n, matrix_exponent=nm,
+                                      rows_across_layer=rows)
+            extra: dict[str, Any] = {}
             if w is None:
                 dom = physics.lattice_dominant_wavelength(R, guess=th.wavelength_over_thickness,
                                                           **kw)
@@ -173,7 +174,8 @@ def calibration(wavelengths=(4, 8, 16, 32)) -> list[dict]:
 def models(rows: int) -> list[dict]:
     """FOLDER's two Newtonian check points with and without each continuum ingredient."""
     out = []
-    variants = [("seed's bonds, main's fold cell (2 rows, 12 matrix rows)", "bonds", 2, None,
+    variants: list[tuple[str, str, int, float | None, dict[str, Any]]] = [
+                ("seed's bonds, main's fold cell (2 rows, 12 matrix rows)", "bonds", 2, None,
                  dict(rows_matrix=12)),
                 ("seed's bonds, refined (16 rows, 2 wavelengths of matrix)", "bonds", 16, None,
                  dict(matrix_depth=2.0)),
@@ -216,7 +218,7 @@ def convergence(rows=(2, 4, 8, 16, 32), depths=(0.25, 0.5, 1.0, 2.0, 3.0),
                                             matrix_exponent=nm).wavelength_over_thickness
         th = float(physics.growth_rate(w, R, loading=loading, layer_exponent=n,
                                        matrix_exponent=nm))
-        kw = dict(loading=loading, layer_exponent=n, matrix_exponent=nm)
+        kw: dict[str, Any] = dict(loading=loading, layer_exponent=n, matrix_exponent=nm)
         for study, values in (("rows", rows), ("depth", depths), ("area rate", area_rates)):
             for v in values:
                 if study == "rows":

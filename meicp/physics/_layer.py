@@ -22,11 +22,11 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
-from scipy.optimize import minimize_scalar
-from scipy.spatial import cKDTree
+import scipy.linalg as sla  # type: ignore[import-untyped]
+import scipy.sparse as sp  # type: ignore[import-untyped]
+import scipy.sparse.linalg as spla  # type: ignore[import-untyped]
+from scipy.optimize import minimize_scalar  # type: ignore[import-untyped]
+from scipy.spatial import cKDTree  # type: ignore[import-untyped]
 
 from .._errors import InputError
 from .._linalg import largest_eigpair
@@ -94,7 +94,7 @@ def layer_modes(scene: Scene, *, tol: float = 1e-8) -> list[LayerMode]:
     -------
     list of LayerMode
     """
-    if scene.prestress is None:
+    if scene.prestress is None or scene.materials is None:
         raise InputError(f"scene {scene.name!r} has no continuum pre-stress: layer_modes needs "
                          "'fold-cell' with model='continuum'.")
     kept = scene.boundary.kept

@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq  # type: ignore[import-untyped]
 
 from .._errors import InputError
 from ..scenes import Scene, build
@@ -246,11 +246,13 @@ def track_amplitudes(steps: list[ShearStep], angle0: float, fold_wavelength0: fl
         base = step.point.base
         if abs(base.stretching) < 1e-12:
             continue
-        kw = dict(loading=base.loading, layer_exponent=step.point.stress_exponent,
-                  rows_across_layer=rows_across_layer, matrix_depth=matrix_depth)
         scale = abs(base.stretching)
-        fr[i] = layer_growth_rate(fw[i], base.viscosity_contrast, **kw).fold * scale
-        nr[i] = layer_growth_rate(nw[i], base.viscosity_contrast, **kw).pinch * scale
+        for out, w, which in ((fr, fw[i], "fold"), (nr, nw[i], "pinch")):
+            g_i = layer_growth_rate(w, base.viscosity_contrast, loading=base.loading,
+                                    layer_exponent=step.point.stress_exponent,
+                                    rows_across_layer=rows_across_layer,
+                                    matrix_depth=matrix_depth)
+            out[i] = getattr(g_i, which) * scale
 
     def integral(rate):
         out = np.zeros_like(rate)

@@ -207,15 +207,15 @@ def _fold_cell(wavelength: int = 24, rows_layer: int = 2, rows_matrix: int = 12,
     if wavelength % 2:
         raise InputError("wavelength must be an even integer >= 4 (lattice spacings), got "
                          f"{wavelength!r}.")
-    for name, value, choices in (("model", model, FOLD_CELL_MODELS),
-                                 ("loading", loading, ("shortening", "extension")),
-                                 ("boundary", boundary, BOUNDARIES)):
-        if value not in choices:
-            raise InputError(f"{name} must be one of {', '.join(choices)}, got {value!r}.")
-    for name, value in (("strain_rate", strain_rate), ("viscosity_contrast", viscosity_contrast),
-                        ("viscosity_matrix", viscosity_matrix)):
-        if not (np.isfinite(value) and value > 0):
-            raise InputError(f"{name} must be positive and finite, got {value!r}.")
+    for option, choice, choices in (("model", model, FOLD_CELL_MODELS),
+                                    ("loading", loading, ("shortening", "extension")),
+                                    ("boundary", boundary, BOUNDARIES)):
+        if choice not in choices:
+            raise InputError(f"{option} must be one of {', '.join(choices)}, got {choice!r}.")
+    for name, amount in (("strain_rate", strain_rate), ("viscosity_contrast", viscosity_contrast),
+                         ("viscosity_matrix", viscosity_matrix)):
+        if not (np.isfinite(amount) and amount > 0):
+            raise InputError(f"{name} must be positive and finite, got {amount!r}.")
     if thickness is not None and not (np.isfinite(thickness) and thickness > 0):
         raise InputError(f"thickness must be positive (the layer's, in length units), got "
                          f"{thickness!r}.")
