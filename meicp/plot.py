@@ -443,7 +443,7 @@ def shear_phase_diagram(points, *, ax=None, title=None) -> Figure:
     top.set_yscale("symlog", linthresh=1.0)
     top.set_ylabel("fastest mode's d ln A/dt / γ̇")
     top.legend(fontsize=8, ncol=len(exps), title="layer stress exponent", title_fontsize=8,
-               loc="upper left")
+               loc="lower left")
     _shade_fields(top)
     grow = [p for p in points if p.verdict != "stable"]
     lam = np.array([p.wavelength_over_thickness for p in grow])
