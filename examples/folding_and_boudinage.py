@@ -1,6 +1,6 @@
 """Folding and boudinage of a competent layer in a soft matrix: a teaching walk-through.
 
-    python examples/folding_and_boudinage.py [--out DIR] [--no-progress]     (about 2 min)
+    python examples/folding_and_boudinage.py [--out DIR] [--no-progress]   (4 min; 2.5 in step 1)
 
 1. The "layer-in-matrix" scene (Kelvin–Voigt bonds, a layer 100× stiffer and 1000× more viscous
    than the matrix, between a rigid base and lid) is stable at rest and folds past a critical
