@@ -48,27 +48,31 @@ def progress(what: str, total: int | None = None, *, show: bool | None = None,
         ``step(note="")``: one step done, with a note on it.
     """
     if show is False:
-        yield lambda note="": None
+        yield _silent
         return
     if on_terminal():
         from tqdm import tqdm
         bar = tqdm(total=total, desc=what, unit=unit)
 
-        def step(note: str = "") -> None:
+        def advance(note: str = "") -> None:
             if note:
                 bar.set_postfix_str(note[:60], refresh=False)
             bar.update()
         try:
-            yield step
+            yield advance
         finally:
             bar.close()
         return
     done = [0]
     start = time.perf_counter()
 
-    def step(note: str = "") -> None:
+    def say(note: str = "") -> None:
         done[0] += 1
         of = f"/{total}" if total else ""
         log.info("%s %d%s (%.1f s)%s", what, done[0], of, time.perf_counter() - start,
                  f": {note}" if note else "")
-    yield step
+    yield say
+
+
+def _silent(note: str = "") -> None:
+    """The step function of progress that is not shown."""

@@ -9,11 +9,15 @@ import numpy as np
 
 from .._errors import InputError
 from ..assembly import (
+    AREA_RATE,
     MATERIAL_A,
     MATERIAL_B,
+    CellMaterials,
     dof,
+    extension_strain,
     far_field_strain,
     lattice,
+    lattice_cells,
     layer_in_matrix,
     pure_shear,
     random_points,
@@ -92,10 +96,11 @@ def _seed_16(seed: int = 7, radius: float = 0.6, regime: str = "elastic", stiffn
 @register("two-layer")
 def _two_layer(nx: int = 12, rows_a: int = 3, rows_b: int = 3, jitter: float = 0.1, seed: int = 0,
                regime: str = "elastic", stiffness=(10.0, 1.0), viscosity=(10.0, 1.0),
-               density=(1.0, 1.0), shortening: float = 0.0):
+               density=(1.0, 1.0), shortening: float = 0.0, stress_exponent=(1.0, 1.0)):
     """Seed Figure 2A: material A (rows_a rows, stiffer by default) over material B, on a
     jittered square lattice bonded to its 8 nearest neighbours. Side walls clamped, the bottom
-    row rests on a rigid base (u_y ≥ 0)."""
+    row rests on a rigid base (u_y ≥ 0). ``stress_exponent`` (A, B): the dashpots as the
+    tangent of power-law fluids flowing in the lattice axes (axial bonds' viscosity / n)."""
     _whole(0, seed=seed)
     _whole(3, nx=nx)            # the side walls are clamped: nx <= 2 leaves nothing to move
     _whole(1, rows_a=rows_a, rows_b=rows_b)
@@ -104,8 +109,10 @@ def _two_layer(nx: int = 12, rows_a: int = 3, rows_b: int = 3, jitter: float = 0
                  regime=regime,
                  stiffness_constants=stiffness, viscosity_constants=viscosity, density=density,
                  strain=pure_shear(shortening) if shortening else None,
+                 stress_exponent=_exponents(stress_exponent),
                  params=dict(nx=nx, rows_a=rows_a, rows_b=rows_b, jitter=jitter, seed=seed,
-                             regime=regime, shortening=shortening))
+                             regime=regime, shortening=shortening,
+                             stress_exponent=_exponents(stress_exponent)))
 
 
 @register("layer-in-matrix")
@@ -113,7 +120,8 @@ def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
                      rows_layer: int = 2, rows_above: int = 6, stiffness_contrast: float = 100.0,
                      viscosity_contrast: float = 1000.0, regime: str = "viscous",
                      extension: float = 0.0, shear: float = 0.0, lid: bool = True,
-                     jitter: float = 0.0, seed: int = 0, density=(1.0, 1.0)):
+                     jitter: float = 0.0, seed: int = 0, density=(1.0, 1.0),
+                     stress_exponent=(1.0, 1.0)):
     """A competent layer (material A, ``rows_layer`` rows) in a soft matrix (material B) between a
     rigid base (u_y >= 0) and, with ``lid``, a rigid lid (u_y <= 0); side walls clamped. Bonds are
     Kelvin–Voigt (spring ∥ dashpot); the layer is ``stiffness_contrast`` times stiffer and
@@ -127,7 +135,9 @@ def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
     at s = 0, folding past the critical shortening s_cr = 0.0490 (meicp.physics.
     critical_shortening), with a wavelength of about 23. The lid and base confine the matrix, so
     the layer folds inside it; without the lid the whole slab bows off the base at s = 0.018.
-    Default regime: viscous (the geological limit, (λC_v + K)v = w)."""
+    Default regime: viscous (the geological limit, (λC_v + K)v = w). ``stress_exponent``
+    (layer, matrix): the dashpots as the tangent of power-law fluids flowing in the loading's
+    axes (a bond nearer an axis than a diagonal: its viscosity / n)."""
     for name, value in (("nx", nx), ("rows_below", rows_below), ("rows_layer", rows_layer),
                         ("rows_above", rows_above)):
         if int(value) != value or value < (3 if name == "nx" else 1):
@@ -148,41 +158,132 @@ def _layer_in_matrix(shortening: float = 0.0, nx: int = 48, rows_below: int = 6,
                  regime=regime, stiffness_constants=(stiffness_contrast, 1.0),
                  viscosity_constants=(viscosity_contrast, 1.0), density=density,
                  strain=far_field_strain(shortening, extension, shear),
+                 stress_exponent=_exponents(stress_exponent),
                  params=dict(shortening=shortening, extension=extension, shear=shear, nx=nx,
                              rows_below=rows_below, rows_layer=rows_layer, rows_above=rows_above,
                              stiffness_contrast=stiffness_contrast,
                              viscosity_contrast=viscosity_contrast, regime=regime, lid=lid,
-                             jitter=jitter, seed=seed))
+                             jitter=jitter, seed=seed,
+                             stress_exponent=_exponents(stress_exponent)))
+
+
+FOLD_CELL_MODELS = ("bonds", "continuum")
+BOUNDARIES = ("held", "free-slip")
 
 
 @register("fold-cell")
 def _fold_cell(wavelength: int = 24, rows_layer: int = 2, rows_matrix: int = 12,
-               viscosity_contrast: float = 100.0, shortening_rate: float = 1.0):
-    """Half a fold wavelength of a viscous layer in a viscous matrix, for Biot's theory: a
-    purely viscous body (no springs; Newtonian dashpots, the layer ``viscosity_contrast`` times
-    the matrix) pre-stressed by layer-parallel shortening at ``shortening_rate`` (N = μ·L·tᵀε̇t).
-    The cell is wavelength/2 wide; its side walls are symmetry planes through a crest and a
-    trough (u_x = 0, u_y free) and the top and bottom matrix rows are held (the far field). The
-    fold of that wavelength is the cell's mode whose layer-normal displacement changes sign
-    once; growth rates come out in units of the shortening rate. Regime: viscous."""
-    if int(wavelength) != wavelength or wavelength < 4 or wavelength % 2:
+               viscosity_contrast: float = 100.0, model: str = "bonds",
+               loading: str = "shortening", strain_rate: float = 1.0,
+               stress_exponent=(1.0, 1.0), viscosity_matrix: float = 1.0,
+               thickness: float | None = None, area_rate: float | None = None,
+               boundary: str = "held"):
+    """Half a fold wavelength of a viscous layer in a viscous matrix: a purely viscous body (no
+    springs) whose base flow is layer-parallel ``loading`` ("shortening" or "extension") at
+    ``strain_rate``; growth rates come out in units of it. The cell is ``wavelength``/2 wide (in
+    lattice spacings; wavelength even); its side walls are symmetry planes through a crest and a
+    trough (u_x = 0), and the top and bottom rows, ``rows_matrix`` spacings from the layer, are
+    the far field: ``boundary`` "held" (u = 0) or "free-slip" (u_y = 0). The layer is
+    ``rows_layer`` spacings thick, ``viscosity_contrast`` times the matrix's
+    ``viscosity_matrix``; ``thickness`` sets the layer's thickness in length units (the
+    spacing is thickness/rows_layer; default 1). ``stress_exponent`` (layer, matrix). The fold of
+    that wavelength is the cell's mode whose layer-normal displacement changes sign once.
+    Regime: viscous.
+
+    ``model`` "bonds" (the seed's model): equal dashpots on every bond (series values across the
+    interfaces, which lie midway between point rows) pre-stressed by the base flow's strain
+    rate (ν = ½ leaves no layer-normal stress), the pre-stress acting through the bonds'
+    geometric stiffness; eigenvalues are growth rates of the perturbation.
+    ``model`` "continuum": continuum materials on the lattice's cells (meicp.assembly.
+    CellMaterials): orientation-dependent bond viscosities (axial 2η/n, diagonal η: the
+    power-law tangent), the area-rate term κ = ``area_rate``·η (default 10⁵; 0: the bonds'
+    own compressibility), interfaces on point rows (the layer's points are material A,
+    its boundary rows included), and the base stress σ⁰_xx = ∓4η·ε̇ acting on the perturbed
+    interfaces (the nominal stress); the eigenvalue of a mode is its d ln A/dt, FOLDER's
+    (1 + q)·ε̇ in shortening and −(1 + q)·ε̇ in extension (meicp.physics.layer_growth_rate).
+    The continuum problem is not symmetric: solve() takes it densely up to n = 3000; physics
+    solves larger ones through the pre-stress's low rank."""
+    _whole(4, wavelength=wavelength)
+    _whole(1, rows_layer=rows_layer, rows_matrix=rows_matrix)
+    if wavelength % 2:
         raise InputError("wavelength must be an even integer >= 4 (lattice spacings), got "
                          f"{wavelength!r}.")
-    if not (np.isfinite(shortening_rate) and shortening_rate > 0):
-        raise InputError(f"shortening_rate must be positive, got {shortening_rate!r}.")
+    for option, choice, choices in (("model", model, FOLD_CELL_MODELS),
+                                    ("loading", loading, ("shortening", "extension")),
+                                    ("boundary", boundary, BOUNDARIES)):
+        if choice not in choices:
+            raise InputError(f"{option} must be one of {', '.join(choices)}, got {choice!r}.")
+    for name, amount in (("strain_rate", strain_rate), ("viscosity_contrast", viscosity_contrast),
+                         ("viscosity_matrix", viscosity_matrix)):
+        if not (np.isfinite(amount) and amount > 0):
+            raise InputError(f"{name} must be positive and finite, got {amount!r}.")
+    if thickness is not None and not (np.isfinite(thickness) and thickness > 0):
+        raise InputError(f"thickness must be positive (the layer's, in length units), got "
+                         f"{thickness!r}.")
+    n_layer, n_matrix = _exponents(stress_exponent)
+    spacing = 1.0 if thickness is None else float(thickness) / int(rows_layer)
     nx = int(wavelength) // 2 + 1
-    ny = 2 * int(rows_matrix) + int(rows_layer)
-    pts, labels = layer_in_matrix(nx, int(rows_matrix), int(rows_layer), int(rows_matrix))
+    params = dict(wavelength=wavelength, rows_layer=rows_layer, rows_matrix=rows_matrix,
+                  viscosity_contrast=viscosity_contrast, model=model, loading=loading,
+                  strain_rate=strain_rate, stress_exponent=(n_layer, n_matrix),
+                  viscosity_matrix=viscosity_matrix, thickness=thickness, area_rate=area_rate,
+                  boundary=boundary)
+    eta_layer, eta_matrix = viscosity_contrast * viscosity_matrix, float(viscosity_matrix)
+    if model == "bonds":
+        if area_rate:
+            raise InputError("the 'bonds' model's pre-stress is the bonds' own, which carries no "
+                             "pressure: the area-rate term needs model='continuum'.")
+        ny = 2 * int(rows_matrix) + int(rows_layer)
+        pts, labels = layer_in_matrix(nx, int(rows_matrix), int(rows_layer), int(rows_matrix),
+                                      spacing)
+        rate = (shortening_strain(strain_rate) if loading == "shortening"
+                else extension_strain(strain_rate))
+        return Scene("fold-cell", pts, labels, radius=1.5 * spacing,
+                     fixed=_fold_cell_fixed(nx, ny, boundary), regime="viscous",
+                     stiffness_constants=(0.0, 0.0),
+                     viscosity_constants=(eta_layer, eta_matrix), strain_rate=rate,
+                     stress_exponent=(n_layer, n_matrix), params=params)
+    ny = 2 * int(rows_matrix) + int(rows_layer) + 1
+    pts = lattice(nx, ny, spacing)
+    row = np.arange(nx * ny) // nx
+    labels = np.where((row >= rows_matrix) & (row <= rows_matrix + rows_layer),
+                      MATERIAL_A, MATERIAL_B)
+    cells = lattice_cells(nx, ny)
+    cell_row = np.arange(len(cells)) // (nx - 1)
+    in_layer = (cell_row >= rows_matrix) & (cell_row < rows_matrix + rows_layer)
+    eta = np.where(in_layer, eta_layer, eta_matrix)
+    sign = -1.0 if loading == "shortening" else 1.0
+    stress = np.column_stack([sign * 4.0 * eta * strain_rate, np.zeros((len(cells), 2))])
+    materials = CellMaterials(cells, eta, np.where(in_layer, n_layer, n_matrix),
+                              area_rate=AREA_RATE if area_rate is None else area_rate,
+                              stress=stress, kinematic_rate=-sign * strain_rate)
+    return Scene("fold-cell", pts, labels, radius=1.5 * spacing,
+                 fixed=_fold_cell_fixed(nx, ny, boundary), regime="viscous",
+                 stiffness_constants=(0.0, 0.0), viscosity_constants=(eta_layer, eta_matrix),
+                 materials=materials, params=params)
+
+
+def _exponents(stress_exponent) -> tuple[float, float]:
+    """(n_layer, n_matrix) from a pair (or one number for both), each >= 1."""
+    values = np.atleast_1d(np.asarray(stress_exponent, dtype=np.float64))
+    if values.size == 1:
+        values = np.repeat(values, 2)
+    if values.shape != (2,) or not np.all(np.isfinite(values)) or np.any(values < 1):
+        raise InputError(f"stress_exponent must be (n_layer, n_matrix), each >= 1 (1: Newtonian), "
+                         f"got {stress_exponent!r}.")
+    return float(values[0]), float(values[1])
+
+
+def _fold_cell_fixed(nx: int, ny: int, boundary: str) -> np.ndarray:
+    """Fixed dofs of a fold cell: the far rows held (both dofs) or on free-slip walls (u_y), the
+    side walls symmetry planes (u_x) on every row the far field leaves free."""
     ix, iy = np.arange(nx * ny) % nx, np.arange(nx * ny) // nx
     far = np.flatnonzero((iy == 0) | (iy == ny - 1))
-    sides = np.flatnonzero(((ix == 0) | (ix == nx - 1)) & (iy > 0) & (iy < ny - 1))
-    fixed = np.concatenate([dof(far, "x"), dof(far, "y"), dof(sides, "x")])
-    return Scene("fold-cell", pts, labels, radius=1.5, fixed=fixed, regime="viscous",
-                 stiffness_constants=(0.0, 0.0), viscosity_constants=(viscosity_contrast, 1.0),
-                 strain_rate=shortening_strain(shortening_rate),
-                 params=dict(wavelength=wavelength, rows_layer=rows_layer,
-                             rows_matrix=rows_matrix, viscosity_contrast=viscosity_contrast,
-                             shortening_rate=shortening_rate))
+    side = (ix == 0) | (ix == nx - 1)
+    if boundary == "held":
+        sides = np.flatnonzero(side & (iy > 0) & (iy < ny - 1))
+        return np.concatenate([dof(far, "x"), dof(far, "y"), dof(sides, "x")])
+    return np.concatenate([dof(far, "y"), dof(np.flatnonzero(side), "x")])
 
 
 @register("column")

@@ -3,6 +3,10 @@
 A scene assembles a matrix only when first asked, and only the ones its regime needs (the
 elastic regime never builds the viscosity matrix; the viscous one never builds the mass). What a
 regime needs and what its eigenvalue means come from its meicp.assembly.Regime.
+
+Over 400 lines: one room, the Scene record and the matrices it derives on demand from its
+own data (bonds, constants, loads, continuum materials) into its regime's problem; each is a few
+lines, and a numpydoc section for every public member of the class is most of the length.
 """
 from __future__ import annotations
 
@@ -22,7 +26,9 @@ from .._verdict import Stability, stability
 from ..assembly import (
     BondGraph,
     Boundary,
+    CellMaterials,
     Regime,
+    axial_bonds,
     bond_forces,
     bonds,
     canonical_problem,
@@ -45,6 +51,14 @@ class Scene:
     matrices); ``density`` as (A, B). ``strain`` is the far-field small strain (2×2) that
     pre-stresses the springs, ``strain_rate`` the strain rate that pre-stresses the dashpots
     (meicp.assembly._loading). The named scenes are made by :func:`build`.
+
+    ``stress_exponent`` (A, B): the dashpots are the tangent of a power-law fluid flowing in the
+    lattice axes, so a bond nearer an axis than a diagonal carries the normal-stress viscosity,
+    divided by n, and a diagonal the shear viscosity (A–B bonds: the series value of the two).
+    ``materials`` (meicp.assembly.CellMaterials) replaces the material-pair constants by
+    continuum materials on the lattice's cells: orientation-dependent bond viscosities from
+    (η, n), the area-rate term and, when it carries a base stress, the pre-stress that acts on
+    the perturbed geometry in place of the bonds' geometric stiffness.
 
     Parameters
     ----------
@@ -72,13 +86,17 @@ class Scene:
         The far-field small strain and strain rate (2×2) that pre-stress the bonds.
     max_bonds : int, optional
         The most bonds a point keeps (default 8).
+    stress_exponent : tuple of float, optional
+        The power-law exponents (A, B) of the dashpots (default (1, 1): Newtonian).
+    materials : meicp.assembly.CellMaterials, optional
+        Continuum materials on the lattice's cells, in place of the material-pair constants.
     params : dict, optional
         The parameters the scene was built with (a builder's, for the record).
 
     Attributes
     ----------
     name, params, points, labels, radius, max_bonds, regime, stiffness_constants,
-    viscosity_constants, density, strain, strain_rate
+    viscosity_constants, density, strain, strain_rate, stress_exponent, materials
         As given (arrays as float or int ndarrays, the regime as its name).
     bonds : ndarray of int
         The bonds, (m, 2), i < j per row, in lexicographic order.
@@ -114,6 +132,8 @@ class Scene:
                  viscosity_constants: tuple[float, float] = (1.0, 1.0),
                  density: tuple[float, float] = (1.0, 1.0), strain: ArrayLike | None = None,
                  strain_rate: ArrayLike | None = None, max_bonds: int = 8,
+                 stress_exponent: tuple[float, float] = (1.0, 1.0),
+                 materials: CellMaterials | None = None,
                  params: dict[str, Any] | None = None):
         self.name = name
         self.params = dict(params or {})
@@ -131,6 +151,15 @@ class Scene:
         self.strain = None if strain is None else np.asarray(strain, dtype=np.float64)
         self.strain_rate = (None if strain_rate is None
                             else np.asarray(strain_rate, dtype=np.float64))
+        self.stress_exponent = tuple(map(float, stress_exponent))
+        if len(self.stress_exponent) != 2 or not all(np.isfinite(n) and n >= 1
+                                                      for n in self.stress_exponent):
+            raise InputError(f"stress_exponent must be (n_A, n_B), each >= 1 (1: Newtonian), got "
+                             f"{stress_exponent!r}.")
+        self.materials = materials
+        if materials is not None and self.stress_exponent != (1.0, 1.0):
+            raise InputError("give the stress exponents of continuum materials in "
+                             "CellMaterials, not stress_exponent.")
 
     def __repr__(self) -> str:
         return (f"Scene({self.name!r}, points={len(self.points)}, bonds={len(self.bonds)}, "
@@ -159,13 +188,21 @@ class Scene:
 
     @cached_property
     def bond_viscosity(self) -> np.ndarray:
-        """The dashpot constant of each bond, (m,), by material pair (A–B in series)."""
-        return pair_constants(self.labels, self.bonds, *self.viscosity_constants)
+        """Dashpot constant per bond: from the continuum materials when there are some, else by
+        material pair, the axial bonds' divided by the stress exponent."""
+        if self.materials is not None:
+            return self.materials.dashpots(self.points, self.bonds)
+        mu = pair_constants(self.labels, self.bonds, *self.viscosity_constants)
+        if self.stress_exponent == (1.0, 1.0):
+            return mu
+        (mu_a, mu_b), (n_a, n_b) = self.viscosity_constants, self.stress_exponent
+        normal = pair_constants(self.labels, self.bonds, mu_a / n_a, mu_b / n_b)
+        return np.where(axial_bonds(self.points, self.bonds), normal, mu)
 
     @cached_property
     def bond_forces(self) -> np.ndarray:
         """Axial pre-stress force per bond (tension > 0): N = k·L·tᵀεt + μ·L·tᵀε̇t."""
-        if self.strain is None and self.strain_rate is None:
+        if (self.strain is None and self.strain_rate is None) or self.continuum_prestress:
             return np.zeros(len(self.bonds))
         # the graph stores bonds in the scene's (lexicographic) order: g.order is None
         return bond_forces(
@@ -195,15 +232,30 @@ class Scene:
         """The elastic stiffness K_e = Σ k_ij·[[O, −O], [−O, O]] (2n × 2n, sparse)."""
         return self.graph.stiffness(self.bond_stiffness)
 
+    @property
+    def continuum_prestress(self) -> bool:
+        """The pre-stress is the continuum materials' base stress (not the bonds' forces)."""
+        return self.materials is not None and self.materials.stress is not None
+
+    @cached_property
+    def prestress(self):
+        """D (2n × 2n, not symmetric): the force C·v = D·u of the continuum base stress on the
+        perturbed geometry (meicp.assembly.prestress_matrix); None without one."""
+        return self.materials.prestress(self.points) if self.continuum_prestress else None
+
     @cached_property
     def geometric_stiffness(self) -> sp.csr_matrix:
-        """The geometric stiffness of the pre-stress ``bond_forces`` (2n × 2n, sparse)."""
+        """The pre-stress's stiffness: the bonds' geometric stiffness Σ (N/L)·[[P, −P], [−P, P]],
+        or, for a continuum base stress, −D − ε̇_yy·C_v (the kinematic term: a layer-normal
+        amplitude carried by the base flow grows at ε̇_yy, so λ is its d ln A/dt)."""
+        if self.materials is not None and self.continuum_prestress:
+            return (-(self.prestress + self.materials.kinematic_rate * self.viscosity)).tocsr()
         return self.graph.geometric(self.bond_forces)
 
     @cached_property
     def stiffness(self) -> sp.csr_matrix:
-        """The total stiffness K (2n × 2n, sparse): elastic plus geometric (of any pre-stress)."""
-        if not np.any(self.bond_forces):
+        """Total stiffness: elastic plus geometric (of the pre-stress), when there is one."""
+        if not (self.continuum_prestress or np.any(self.bond_forces)):
             return self.elastic_stiffness
         return self.elastic_stiffness + self.geometric_stiffness
 
@@ -214,8 +266,11 @@ class Scene:
 
     @cached_property
     def viscosity(self) -> sp.csr_matrix:
-        """The viscosity matrix C (2n × 2n, sparse) of the dashpots (the seed's B)."""
-        return self.graph.viscosity(self.bond_viscosity)
+        """The dashpots' matrix, plus the continuum materials' area-rate term."""
+        C = self.graph.viscosity(self.bond_viscosity)
+        if self.materials is not None and self.materials.area_rate > 0:
+            C = (C + self.materials.bulk_matrix(self.points)).tocsr()
+        return C
 
     # -- the canonical problem --------------------------------------------------------------
     def problem(self, regime: str | Regime | None = None) -> MEiCP:
