@@ -66,15 +66,22 @@ def estimate(stage: str, n: int, nnz: int | None = None, speed: float = 1.0) -> 
 
 
 class OutOfTime(Exception):
-    """A stage that would not fit in what is left of the time limit (not started)."""
+    """A stage that would not fit in what is left of the time limit (not started). ``needed`` is
+    its predicted seconds and ``predicted`` what the prediction was made from (a back-end's
+    symbolic analysis, say), both in the message."""
 
-    def __init__(self, stage: str, needed: float, n: int, deadline: "Deadline"):
-        self.stage, self.needed, self.n = stage, needed, n
+    def __init__(self, stage: str, needed: float, n: int, deadline: "Deadline",
+                 predicted: str = ""):
+        self.stage, self.needed, self.n, self.predicted = stage, needed, n, predicted
         self.time_limit = deadline.time_limit
-        super().__init__(f"time limit: needs about {needed:.2g} s for the {stage} at n = {n}, "
-                         f"time_limit = {deadline.time_limit:g} s "
-                         f"({max(deadline.end - time.perf_counter(), 0.0):.2g} s of it left); not "
-                         "started")
+        left = max((deadline.end or time.perf_counter()) - time.perf_counter(), 0.0)
+        why = f" (predicted from {predicted})" if predicted else ""
+        if needed > 0:
+            head = f"time limit: needs about {needed:.2g} s for the {stage} at n = {n}{why}"
+        else:
+            head = f"time limit: the {stage} at n = {n} was not started: {predicted}"
+        super().__init__(f"{head}, time_limit = {deadline.time_limit:g} s ({left:.2g} s of it "
+                         "left); not started")
 
 
 class Deadline:
@@ -134,6 +141,18 @@ class Deadline:
         part.end, part.hard_at = self.end, self.hard_at
         return part
 
+    def within(self, fraction: float) -> "Deadline":
+        """The same clock for a stage that gets only ``fraction`` of what is left: its part
+        ends there and so does its T (``fits`` and ``require_seconds`` hold its stages to it);
+        the promise is unchanged."""
+        if self.at is None:
+            return self
+        now = time.perf_counter()
+        part = Deadline(self.time_limit, self.start, at=now + fraction * (self.at - now),
+                        _speed=self._speed)
+        part.end, part.hard_at = part.at, self.hard_at
+        return part
+
     def estimate(self, stage: str, n: int, nnz: int | None = None) -> float:
         return estimate(stage, n, nnz, self.speed)
 
@@ -150,6 +169,21 @@ class Deadline:
         if grace:
             return GRACE_MARGIN * need <= self.hard_at - time.perf_counter()
         return need <= self.end - time.perf_counter()
+
+    def fits_seconds(self, seconds: float, grace: bool = False) -> bool:
+        """Whether a stage predicted to take ``seconds`` ends within T (with ``grace``:
+        GRACE_MARGIN times it before the end of the promise)."""
+        if self.at is None or seconds <= NEGLIGIBLE:
+            return True
+        if grace:
+            return GRACE_MARGIN * seconds <= self.hard_at - time.perf_counter()
+        return seconds <= self.end - time.perf_counter()
+
+    def require_seconds(self, seconds: float, stage: str, n: int, predicted: str = "",
+                        grace: bool = False) -> None:
+        """Raise OutOfTime (saying what was predicted) unless ``seconds`` fit."""
+        if not self.fits_seconds(seconds, grace):
+            raise OutOfTime(stage, seconds, n, self, predicted)
 
     def require(self, stage: str, n: int, nnz: int | None = None, label: str | None = None) -> None:
         """Raise OutOfTime unless ``stage`` fits (``label`` names it in the message)."""

@@ -10,9 +10,11 @@ not certified by inertia. Faces of very large pencils are solved by :class:`Face
 one factorisation pattern for every face (dofs outside the face are pinned, not removed), so
 that PARDISO's analysis is done once, and Rayleigh–Ritz on the shift-invert Krylov space of the
 iterate, which picks the eigenpair the iterate approximates.
+Every function here that factorises takes a ``deadline`` (meicp._operators says how it is kept).
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,7 +24,9 @@ import scipy.sparse.linalg as spla
 
 from . import factorize as backends
 from ._amg import lowest_eigpair
+from ._deadline import Deadline, OutOfTime
 from ._errors import SolverError
+from ._operators import general_inverse, guarded, spd_inverse
 from .factorize import SingularMatrix, factorize
 
 #: Pencils up to this size are solved densely (LAPACK); larger sparse ones by shift-invert.
@@ -82,23 +86,16 @@ def is_spd(M) -> bool:
     return bool(sla.eigvalsh(M, subset_by_index=[0, 0])[0] > tiny)
 
 
-def _shifted_factor(A, B, sigma: float, scale: float):
+def _shifted_factor(A, B, sigma: float, scale: float, deadline: Deadline | None = None,
+                    label: str = "start eigensolve", grace: bool = False):
     """Factor A − σB (symmetric LDLᵀ with its inertia), nudging σ off an exact eigenvalue."""
     for attempt in range(4):
         try:
-            return sigma, factorize((A - sigma * B).tocsr(), "symmetric")
+            return sigma, factorize((A - sigma * B).tocsr(), "symmetric", deadline=deadline,
+                                    label=f"{label}: factorisation of A − σB", grace=grace)
         except SingularMatrix:  # exactly singular: σ is an eigenvalue
             sigma += (1e-10 * 10 ** attempt) * max(abs(sigma), scale)
     raise SolverError(f"A − σB stayed singular near σ = {sigma:g}")
-
-
-def _inverse_operator(B) -> spla.LinearOperator:
-    """B⁻¹ for B SPD: a division for a diagonal B (a lumped mass matrix), else a factorisation."""
-    n = B.shape[0]
-    if sp.issparse(B) and B.nnz == np.count_nonzero(B.diagonal()):
-        d = np.asarray(B.diagonal(), dtype=np.float64)
-        return spla.LinearOperator((n, n), matvec=lambda v: v.ravel() / d, dtype=np.float64)
-    return factorize(B, "spd").operator()
 
 
 @dataclass
@@ -129,7 +126,8 @@ AMG_MIN = 20_000
 
 
 def largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | None = None,
-                    near_null=None, rtol: float = 1e-10):
+                    near_null=None, rtol: float = 1e-10, deadline: Deadline | None = None,
+                    label: str = "start eigensolve"):
     """Largest eigenvalue λ and unit eigenvector of the symmetric pencil (A, B), B SPD.
 
     Dense LAPACK below DENSE_MAX; above, shift-invert at a σ shown (by inertia) to lie above
@@ -137,8 +135,9 @@ def largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | Non
     model's rigid-body modes) and at least AMG_MIN unknowns, AMG-preconditioned LOBPCG on
     (−A, B) to the relative residual ``rtol`` instead, falling back to shift-invert when it does
     not converge: its λ is not certified to be the largest, so callers that need a proof (the QP
-    shift) pass no ``near_null``. ``sparse`` forces one path (None: by size). Returns
-    (λ, x, EigInfo).
+    shift) pass no ``near_null``. ``sparse`` forces one path (None: by size). With ``deadline``
+    each factorisation starts only when its predicted cost fits and the iterations stop at the
+    time limit (OutOfTime, with ``label`` naming the stage). Returns (λ, x, EigInfo).
     """
     n = A.shape[0]
     if sparse is None:
@@ -149,6 +148,8 @@ def largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | Non
     A = sp.csr_matrix(A)
     B = sp.csr_matrix(B)
     if near_null is not None and n >= AMG_MIN:
+        if deadline is not None and deadline.expired():
+            raise OutOfTime(label, 0.0, n, deadline, "the time limit has passed")
         found = lowest_eigpair(-A, B, near_null, rtol=rtol)
         if found is not None:
             mu, x, info = found
@@ -159,27 +160,28 @@ def largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | Non
     factorizations = 0
     theta = delta = None
     for _ in range(12):
-        sigma, factor = _shifted_factor(A, B, sigma, scale)
+        sigma, factor = _shifted_factor(A, B, sigma, scale, deadline, label)
         factorizations += 1
         above = None if factor.inertia is None else factor.inertia[0]
         how = "shift-invert eigsh"
+        inverse = guarded(factor.operator(), deadline, label)
         if above == 0:
-            vals, vecs = spla.eigsh(A, k=1, M=B, sigma=sigma, which="LM", OPinv=factor.operator(),
+            vals, vecs = spla.eigsh(A, k=1, M=B, sigma=sigma, which="LM", OPinv=inverse,
                                        v0=arpack_start(n))
             info = EigInfo(how, sigma, factorizations, factor.backend)
             return float(vals[0]), unit(vecs[:, 0]), info
         if above is not None and above <= MAX_ABOVE and above < n - 1:
             # in shift-invert mode `which` refers to ν = 1/(λ − σ): 'LA' gives the λ above σ
-            vals, vecs = spla.eigsh(A, k=above, M=B, sigma=sigma, which="LA",
-                                    OPinv=factor.operator(),
-                                       v0=arpack_start(n))
+            vals, vecs = spla.eigsh(A, k=above, M=B, sigma=sigma, which="LA", OPinv=inverse,
+                                    v0=arpack_start(n))
             i = int(np.argmax(vals))
             info = EigInfo(how, sigma, factorizations, factor.backend)
             return float(vals[i]), unit(vecs[:, i]), info
-        del factor       # release it (gigabytes at 10⁶ unknowns) before the next one
+        del factor, inverse   # release it (gigabytes at 10⁶ unknowns) before the next one
         if theta is None:  # a lower bound on λ_max from plain Lanczos, then step above it
-            theta = float(spla.eigsh(A, k=1, M=B, Minv=_inverse_operator(B), which="LA", tol=1e-6,
-                                     v0=arpack_start(n), return_eigenvectors=False)[0])
+            theta = float(spla.eigsh(A, k=1, M=B, Minv=spd_inverse(B, deadline, label),
+                                     which="LA", tol=1e-6, v0=arpack_start(n),
+                                     return_eigenvectors=False)[0])
             delta = 1e-6 * scale + 1e-4 * abs(theta)
         else:
             delta *= 10.0
@@ -250,19 +252,22 @@ class FaceEigensolver:
         self.factorizations = 0
         self.solves = 0
 
-    def _factorize(self, keep, sigma: float) -> None:
+    def _factorize(self, keep, sigma: float, deadline: Deadline | None = None) -> None:
         """Factor N = σB − A on the face (pinned dofs: +c on the diagonal). With σ above the
         face's spectrum N is positive definite: PARDISO then takes its Cholesky mode (solves
-        1.7× faster than its LDLᵀ at 10⁶ unknowns) and falls back to LDLᵀ when it refuses."""
+        1.7× faster than its LDLᵀ at 10⁶ unknowns) and falls back to LDLᵀ when it refuses.
+        With ``deadline``, in the slack of the promise (a polish: the grace of meicp._deadline)
+        and only when the predicted factorisation fits (OutOfTime otherwise)."""
         P = self._pattern
         values = sigma * self._b - self._a
         pinned = ~keep
         values[pinned[self._row] | pinned[P.indices]] = 0.0
         values[self._diag & pinned[self._row]] = max(self.norm_A, abs(sigma) * self.norm_B)
         N = sp.csr_matrix((values, P.indices, P.indptr), shape=(self.n, self.n))
+        label = "polish face: factorisation of σB − A"
         if self.factor is not None:
             try:
-                self.factor.refactorize(N)
+                self.factor.refactorize_within(N, deadline, label, grace=True)
                 self.factorizations += 1
                 return
             except SingularMatrix:
@@ -271,24 +276,25 @@ class FaceEigensolver:
         proves = backends.get(backends.choose(self.n)).proves_definiteness
         kind = "spd" if self.factor is None and proves else "symmetric"
         try:
-            self.factor = factorize(N, kind)
+            self.factor = factorize(N, kind, deadline=deadline, label=label, grace=True)
         except SingularMatrix:         # not positive definite: σ is inside the spectrum
             if kind == "symmetric":
                 raise
-            self.factor = factorize(N, "symmetric")
+            self.factor = factorize(N, "symmetric", deadline=deadline, label=label, grace=True)
         self.factorizations += 1
 
     def pairs(self, keep, x0, sigma: float, *, tol: float = 1e-15, max_dim: int = 30,
-              k: int = 3):
+              k: int = 3, deadline: Deadline | None = None):
         """Up to k eigenpairs (λ, unit x) of the face, the one x0 approximates best first, from
         Rayleigh–Ritz on span{x0, Tx0, T²x0, ...}, T = (A_JJ − σB_JJ)⁻¹B_JJ. x vanish off
         ``keep``. Stops when the first pair's ‖A_JJx − λB_JJx‖∞ / (‖A‖₁ + |λ|‖B‖₁) <= tol (or
-        when the space has ``max_dim`` vectors: the pairs are then the best found)."""
+        when the space has ``max_dim`` vectors: the pairs are then the best found). With
+        ``deadline``: OutOfTime when the factorisation cannot fit (the promise's slack)."""
         keep = np.ones(self.n, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
         scale = self.norm_A / max(self.norm_B, 1e-300)
         for attempt in range(4):
             try:
-                self._factorize(keep, sigma)
+                self._factorize(keep, sigma, deadline)
                 break
             except SingularMatrix:    # σ exactly an eigenvalue
                 sigma += 1e-10 * 10 ** attempt * max(abs(sigma), scale)
@@ -298,7 +304,10 @@ class FaceEigensolver:
         H = np.zeros((max_dim, max_dim))
         v = np.where(keep, np.asarray(x0, dtype=np.float64), 0.0)
         m = 0
+        end = None if deadline is None or not deadline.limited else deadline.hard_at
         while m < max_dim:
+            if end is not None and m and time.perf_counter() >= end:
+                break                                # the promise: the pairs found so far
             for _ in range(2):                       # B-orthogonalise twice (CGS2), B symmetric
                 v -= V[:, :m] @ (V[:, :m].T @ self._on(keep, self.B @ v))
             bv = self._on(keep, self.B @ v)
@@ -334,12 +343,14 @@ class FaceEigensolver:
         return x, float(np.abs(r).max() / (self.norm_A + abs(theta) * self.norm_B))
 
 
-def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3):
+def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3,
+                  deadline: Deadline | None = None):
     """The (up to) k eigenpairs of (A, B) nearest σ, nearest first, as [(λ, unit x), ...].
 
     Dense LAPACK for small pencils, shift-invert at σ (eigsh, or eigs when nonsymmetric) for large
     sparse ones (very large faces: FaceEigensolver). Real eigenpairs only for nonsymmetric
-    pencils."""
+    pencils. With ``deadline`` a sparse face is factorised only when its prediction fits in the
+    promise's slack, and its iterations stop at the promise (OutOfTime: a polish stage)."""
     n = A.shape[0]
     if not sparse_path(A, B) or n <= k + 2:
         Ad, Bd = dense(A), dense(B)
@@ -358,19 +369,24 @@ def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3):
         shift = sigma
         for attempt in range(4):
             try:
+                label = "polish face: factorisation of A − σB"
                 if symmetric:  # symmetric LDLᵀ: less fill than eigsh's own (COLAMD) LU
-                    inv = factorize((A - shift * B).tocsr(), "symmetric").operator()
-                    vals, vecs = spla.eigsh(A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv,
+                    inv = factorize((A - shift * B).tocsr(), "symmetric", deadline=deadline,
+                                    label=label, grace=True).operator()
+                    vals, vecs = spla.eigsh(A, k=kk, M=B, sigma=shift, which="LM",
+                                            OPinv=guarded(inv, deadline, label, grace=True),
                                             v0=arpack_start(n))
                 else:
-                    vals, vecs = spla.eigs(A, k=kk, M=B, sigma=shift, which="LM",
+                    inv = general_inverse((A - shift * B).tocsc(), deadline, label)
+                    vals, vecs = spla.eigs(A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv,
                                            v0=arpack_start(n))
                     real = real_eigenvalues(vals)
                     vals, vecs = vals[real].real, vecs[:, real].real
                 break
-            except RuntimeError:  # σ an eigenvalue: the factorisation is singular
+            except (RuntimeError, SingularMatrix):  # σ an eigenvalue: a singular factorisation
                 shift += 1e-10 * 10 ** attempt * max(abs(shift), scale)
         else:
             return []
     order = np.argsort(np.abs(vals - sigma))[:k]
     return [(float(vals[i]), unit(vecs[:, i])) for i in order]
+

@@ -17,9 +17,11 @@ the MEiCP; once it is known, this costs one eigensolve.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
-from ._deadline import Deadline, stored_entries
+from ._deadline import Deadline, OutOfTime
 from ._linalg import DENSE_MAX, FACE_KRYLOV_MIN, FaceEigensolver, eigpairs_near
 from ._problem import MEiCP, normalise, residual
 
@@ -37,9 +39,10 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: in
     exact, they restart from the supports {x̂_i > t·max x̂_C} (t = 1e-3, 1e-6, 1e-9) and
     {ŵ_i < 1e-3·max ŵ_C}, read off the same iterate (on small faces only). At most ``max_faces``
     face eigensolves in all: a support that does not settle is left to a tighter iterate. With
-    ``deadline`` (meicp._deadline) a face starts only when its estimated cost fits in what is left
-    and the slack of the promise (meicp._deadline: the first one may not start either, and the pair
-    then comes back unpolished)."""
+    ``deadline`` (meicp._deadline) a face starts only before the end of the promise, and a sparse
+    face's factorisation only when its predicted cost fits in what is left of the promise
+    (meicp.factorize: the first one may not start either, and the pair then comes back
+    unpolished)."""
     x = normalise(problem, x)
     best_res = residual(problem, lam, x)
     if not np.isfinite(best_res) or best_res <= target:
@@ -72,9 +75,9 @@ def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: in
 
 
 def _fits(deadline, problem) -> bool:
-    """Whether one more face eigensolve fits before the deadline (one face at 10⁶ unknowns: a
-    minute)."""
-    return deadline is None or deadline.fits("face", problem.n, stored_entries(problem), grace=True)
+    """Whether one more face may start: the promise has not passed (its factorisation is
+    predicted where it is made, meicp._linalg)."""
+    return deadline is None or deadline.hard_at is None or time.perf_counter() < deadline.hard_at
 
 
 def _active_set(problem, lam0, x, support, scale, max_rounds, seen, deadline=None, faces=None):
@@ -92,18 +95,20 @@ def _active_set(problem, lam0, x, support, scale, max_rounds, seen, deadline=Non
             keep = problem.free.copy()
             keep[support] = True
             # the pairs x approximates, at a shift above the face's top (λ + |λ|)
-            if deadline is None:
-                full = faces.pairs(keep, x_cur, lam0 + abs(lam0))
-            else:
-                with deadline.timed("face", problem.n, stored_entries(problem)):
-                    full = faces.pairs(keep, x_cur, lam0 + abs(lam0))
+            try:
+                full = faces.pairs(keep, x_cur, lam0 + abs(lam0), deadline=deadline)
+            except OutOfTime:          # its factorisation would not fit: the best so far
+                break
         else:
             AJ, BJ, J = problem.face(support)
             if J.size == 0:
                 break
             # the few face eigenpairs nearest λ: the nearest exact one if any (a wrong support or
             # a near-degenerate λ can put it second), else the nearest, to update the support from
-            pairs = eigpairs_near(AJ, BJ, lam0, symmetric=symmetric, k=6)
+            try:
+                pairs = eigpairs_near(AJ, BJ, lam0, symmetric=symmetric, k=6, deadline=deadline)
+            except OutOfTime:          # its factorisation would not fit: the best so far
+                break
             full = []
             for lam_c, xJ in pairs + _cluster_projection(pairs, BJ, x_cur[J], problem):
                 x_c = np.zeros(problem.n)

@@ -295,6 +295,8 @@ def _final(call: Call, best: Solution, plan: StartSet,
                 message += "; certified: λ is the proven top eigenvalue of (A, B)"
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
+    if plan.note:
+        message += f"; {plan.note}"
     if n_runs > 1:
         n_ok = sum(r <= tol for _, r in found)
         message += f"; {n_ok}/{len(found)} starts valid, largest valid λ kept"

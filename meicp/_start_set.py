@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._bounds import certify_gap
-from ._deadline import Deadline
+from ._deadline import Deadline, OutOfTime
 from ._linalg import largest_eigpair
 from ._problem import MEiCP, QuadraticMEiCP
 from ._solution import Solution
@@ -41,21 +41,21 @@ def eigenvector_starts(problem: MEiCP, quadratic: QuadraticMEiCP | None = None,
                        deadline: Deadline | None = None) -> StartSet:
     """spg's start set (the module docstring): the projections of ±v, v the top eigenvector of
     (A, B), then x_C = 1 and |v|. Its eigensolve starts only when it fits in ``deadline``
-    (meicp._deadline.OutOfTime otherwise). None of it for a quadratic problem's linearization
-    (its pencil is not symmetric) or above START_SET_MAX_N unknowns."""
+    (its factorisation predicted, meicp.factorize); when it cannot, the one start x_C = 1, which
+    needs no eigensolve, and a note saying why. None of it for a quadratic problem's
+    linearization (its pencil is not symmetric) or above START_SET_MAX_N unknowns."""
     if problem.n > START_SET_MAX_N or quadratic is not None:
         return StartSet()
     clock = Deadline.of(deadline)
-    nnz = getattr(problem.A, "nnz", None)
-    clock.require("eigensolve", problem.n, nnz, "start eigensolve (the default start set)")
-    with clock.timed("eigensolve", problem.n, nnz):
-        lam, v, _ = largest_eigpair(problem.A, problem.B)
+    try:
+        lam, v, _ = largest_eigpair(problem.A, problem.B, deadline=clock,
+                                    label="start eigensolve (the default start set)")
+    except OutOfTime as exc:
+        return StartSet(ones_start(problem), note=f"started from x_C = 1: {exc}")
     plus, minus = problem.project(v), problem.project(-v)
     if problem.rayleigh(minus) > problem.rayleigh(plus):   # the better one first, as before
         plus, minus = minus, plus
-    ones = np.zeros(problem.n)
-    ones[problem.comp_idx] = 1.0
-    extra = dict(ones=ones, abs=np.abs(v), other=minus)
+    extra = dict(ones=ones_start(problem), abs=np.abs(v), other=minus)
     out: list[np.ndarray] = []
     for c in [plus] + [extra[e] for e in EXTRAS]:
         if np.any(c) and not any(np.array_equal(c, o) for o in out):
@@ -63,6 +63,13 @@ def eigenvector_starts(problem: MEiCP, quadratic: QuadraticMEiCP | None = None,
     if not out:
         return StartSet(top=lam, top_vector=v)
     return StartSet(out[0], out[1:], top=lam, top_vector=v)
+
+
+def ones_start(problem: MEiCP) -> np.ndarray:
+    """x_C = 1, x_F = 0 (x_F = 1 when C is empty): a start on the cone that needs no eigensolve."""
+    x = np.zeros(problem.n)
+    x[problem.comp_idx if problem.comp_idx.size else problem.free_idx] = 1.0
+    return x
 
 
 def reduction_first(problem: MEiCP, quadratic: QuadraticMEiCP | None = None,

@@ -158,6 +158,7 @@ class StartSet:
     top_vector: np.ndarray | None = None  # its eigenvector
     solution: Solution | None = None
     via_reduction: bool = False         # a quadratic problem: solve() tries its 2n reduction first
+    note: str = ""                      # what the Solution's message should say of the start set
 
 
 #: what a start provider is: (problem, its quadratic form or None, the clock) → the start set

@@ -156,7 +156,12 @@ def test_time_limit_stops_ipopt(monkeypatch):
     """The iteration callback stops IPOPT at the deadline (every stage counted as negligible, so
     that IPOPT starts at all: tests/test_time_limit.py has the refusal)."""
     import meicp._deadline
+    from meicp._formulations import nlp as nlp_package
+    from meicp._formulations.nlp import solver
     monkeypatch.setattr(meicp._deadline, "NEGLIGIBLE", float("inf"))
+    monkeypatch.setattr(solver, "require_first_iteration", lambda *a: None)
+    monkeypatch.setattr(nlp_package, "require_first_iteration", lambda *a: None)
+    monkeypatch.setattr(solver, "kkt_prediction", lambda *a: None)
     p = scenes.build("lattice", nx=30, ny=15).problem()
     sol = solve(p, method="ipopt", time_limit=1e-3, polish=False)
     assert "stopped at the time limit" in sol.message and sol.status == "time_limit"

@@ -18,9 +18,10 @@ from contextlib import contextmanager
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 import meicp
-from meicp import scenes
+from meicp import factorize, scenes
 from meicp._deadline import Deadline, OutOfTime, estimate, promise
 
 SLACK = 2.0
@@ -67,17 +68,115 @@ def test_a_solve_ends_within_the_promise(lattice, method):
     assert sol.success == (sol.residual <= 1e-10)
 
 
-@pytest.mark.parametrize("method, stage", [("spg", "start eigensolve"),
-                                           ("clarabel", "start eigensolve"),
+@pytest.mark.parametrize("method, stage", [("clarabel", "start eigensolve"),
                                            ("ipopt", "IPOPT set-up and first iteration")])
-def test_a_first_stage_that_cannot_fit_is_refused_with_its_estimate(lattice, method, stage):
+def test_a_first_stage_past_the_limit_is_not_started(lattice, method, stage):
     t = time.perf_counter()
     sol = meicp.solve(lattice, method=method, time_limit=1e-3)
     assert time.perf_counter() - t < 0.5           # refused, not run
     assert sol.status == "time_limit" and not sol.success and math.isnan(sol.lam)
-    assert stage in sol.message and f"n = {lattice.n}" in sol.message
-    assert "needs about" in sol.message and "time_limit = 0.001 s" in sol.message
-    assert sol.extras["needed_seconds"] > 1e-3
+    assert stage in sol.message and "not started" in sol.message
+    assert "time_limit = 0.001 s" in sol.message
+
+
+def test_spg_without_room_for_its_eigensolve_starts_from_ones(lattice):
+    """spg's iterations stop at a deadline, so a start eigensolve that cannot fit is skipped,
+    saying so, and spg runs from x_C = 1 instead of refusing."""
+    sol = meicp.solve(lattice, method="spg", time_limit=1e-3)
+    assert sol.status == "time_limit" and not sol.success and np.isfinite(sol.lam)
+    assert "started from x_C = 1" in sol.message and "start eigensolve" in sol.message
+
+
+def random_sparse(n: int, seed: int = 0, per_row: int = 6, symmetric: bool = True):
+    """The issue's pattern: random A with about ``per_row`` entries a row (symmetrised) plus a
+    random diagonal; B = I."""
+    rng = np.random.default_rng(seed)
+    m = n * per_row // 2
+    r, c = rng.integers(0, n, m), rng.integers(0, n, m)
+    A = sp.coo_matrix((rng.standard_normal(m), (r, c)), shape=(n, n)).tocsr()
+    A = A + (A.T if symmetric else sp.coo_matrix((rng.standard_normal(m), (c, r)),
+                                                 shape=(n, n)).tocsr())
+    A = (A + sp.diags(3.0 * rng.standard_normal(n))).tocsr()
+    return meicp.MEiCP(A, sp.identity(n, format="csr"))
+
+
+def test_a_refusal_says_what_the_symbolic_analysis_predicted():
+    """At n = 10⁴ a random pattern fills in: one factorisation of A − σB is seconds. With
+    0.3 s it is not started, and the message gives the prediction and where it came from."""
+    p = random_sparse(10_000, seed=1)
+    t = time.perf_counter()
+    sol = meicp.solve(p, method="clarabel", time_limit=0.3)
+    assert time.perf_counter() - t <= promise(0.3)
+    assert sol.status == "time_limit" and math.isnan(sol.lam)
+    assert "needs about" in sol.message and "predicted from" in sol.message
+    assert "factor entries" in sol.message and "flops" in sol.message
+    assert sol.extras["needed_seconds"] > 0.3
+
+
+@pytest.mark.parametrize("backend", ["superlu", "pardiso"])
+def test_the_symbolic_analysis_predicts_the_factor_exactly(backend):
+    """Each back-end's analysis gives the entries its factorisation then has (PARDISO: its
+    phase 11; SuperLU: the symbolic Cholesky counts of its own ordering), on a random, a banded
+    and an arrow-head pattern."""
+    if backend not in factorize.available():
+        pytest.skip(f"{backend} is not installed")
+    n = 3000
+    band = sp.diags([np.full(n - k, 5.0 if k == 0 else -1.0) for k in range(8)], range(8))
+    arrow = sp.lil_matrix((n, n))
+    arrow.setdiag(10.0)
+    arrow[0, :] = 1.0
+    arrow[:, 0] = 1.0
+    arrow.setdiag(10.0)
+    cases = [random_sparse(n, seed=2).A - 20.0 * sp.identity(n), band + band.T, arrow]
+    cls = factorize.get(backend)
+    for M in cases:
+        analysis = cls.analyse(sp.csr_matrix(M), "symmetric")
+        p = analysis.prediction
+        factor = analysis.factor()
+        assert p is not None and p.seconds > 0 and p.flops >= 0
+        assert p.entries == pytest.approx(factor.factor_entries, rel=0.01)
+        x = factor.solve(np.ones(n))
+        assert np.abs(M @ x - 1.0).max() < 1e-8
+
+
+#: a small, fast subset of docs/time-limits.md's table: (pattern, n, function, T)
+SUBSET = [("random symmetric", 10_000, "solve", 1.0), ("random nonsymmetric", 8_000, "solve", 1.0),
+          ("random symmetric", 5_000, "largest", 1.0), ("arrow-head", 20_000, "solve", 1.0)]
+
+
+@pytest.mark.parametrize("pattern, n, function, T", SUBSET)
+def test_the_promise_holds_on_patterns_that_fill_in(pattern, n, function, T):
+    """The issue's broken cells, held to max(1.5·T, T + 1 s) itself."""
+    from meicp.bench import deadline as bench
+    p = bench.problem(pattern, n, seed=1)
+    call = meicp.solve if function == "solve" else meicp.largest
+    t = time.perf_counter()
+    sol = call(p, time_limit=T)
+    elapsed = time.perf_counter() - t
+    assert elapsed <= promise(T), f"{function} on {pattern} n = {n}: {elapsed:.2f} s"
+    if not sol.success:
+        assert sol.status == "time_limit" and "time limit" in sol.message
+
+
+def test_a_stage_in_a_worker_is_killed_at_its_limit_and_leaves_its_progress():
+    from meicp import _stoppable
+    if not _stoppable.available():
+        pytest.skip("no os.fork here: stages run in the process")
+    assert _stoppable.run(lambda: 6 * 7, time.perf_counter() + 10.0) == (True, 42)
+    progress = _stoppable.Progress(3)
+
+    def slow():
+        for k in range(100):
+            progress.write(np.array([k, k, k], dtype=float))
+            time.sleep(0.02)
+        return "done"
+
+    t = time.perf_counter()
+    done, result = _stoppable.run(slow, time.perf_counter() + 0.3)
+    assert not done and result is None and time.perf_counter() - t < 0.6
+    assert 3 <= progress.writes < 100 and progress.read()[0] == progress.writes - 1
+    done, err = _stoppable.run(lambda: 1 / 0, time.perf_counter() + 10.0)
+    assert done and isinstance(err, _stoppable.ChildError) and "ZeroDivisionError" in str(err)
 
 
 def test_a_stage_that_does_not_fit_raises_out_of_time():
@@ -85,6 +184,10 @@ def test_a_stage_that_does_not_fit_raises_out_of_time():
     with pytest.raises(OutOfTime, match="needs about .* for the face at n = 1000000"):
         d.require("face", 1_000_000)
     d.require("face", 10)          # a negligible stage always starts
+    with pytest.raises(OutOfTime, match=r"needs about 5 s for the x at n = 7 \(predicted from y\)"):
+        d.require_seconds(5.0, "x", 7, "y")
+    part = Deadline(10.0).within(0.5)
+    assert part.end == part.at and 4.9 < part.left() <= 5.0 and not part.fits_seconds(6.0)
 
 
 def test_largest_keeps_the_time_limit(lattice):

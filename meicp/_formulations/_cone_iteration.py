@@ -251,9 +251,8 @@ def cone_inverse_iteration(problem: MEiCP, make_step, *, tol: float, x0=None, ma
     maxiter = 1000 if maxiter is None else int(maxiter)
     nnz = getattr(problem.A, "nnz", None)
     # the shift needs λ_max: the first stage, refused (OutOfTime) when it cannot fit
-    deadline.require("eigensolve", problem.n, nnz, "start eigensolve (the shift's λ_max)")
-    with deadline.timed("eigensolve", problem.n, nnz):
-        lam_max, v_max, eig = largest_eigpair(problem.A, problem.B)
+    lam_max, v_max, eig = largest_eigpair(problem.A, problem.B, deadline=deadline,
+                                          label="start eigensolve (the shift's λ_max)")
     eig_seconds = CLOCK() - c0
     x, how = problem.start_on_cone(x0, v_max)
     x /= np.linalg.norm(x)

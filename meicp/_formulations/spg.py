@@ -17,7 +17,7 @@ from collections import deque
 import numpy as np
 import scipy.sparse as sp
 
-from .._deadline import Deadline
+from .._deadline import Deadline, OutOfTime
 from .._errors import InputError
 from .._linalg import largest_eigpair
 from .._problem import MEiCP, residual_formula
@@ -53,20 +53,20 @@ def initial_point(problem: MEiCP, x0=None, start: str = "eigenvector",
     (meicp._deadline.OutOfTime otherwise)."""
     x, how = problem.start_on_cone(x0, None)
     if x is None and start == "eigenvector":   # the eigensolve only when x0 gives no start
-        clock = Deadline.of(deadline)
-        nnz = getattr(problem.A, "nnz", None)
-        clock.require("eigensolve", problem.n, nnz, "start eigensolve")
-        with clock.timed("eigensolve", problem.n, nnz):
+        try:
             v = largest_eigpair(problem.A, problem.B, near_null=problem.near_null_space,
-                                rtol=START_RTOL)[1]
-        x, how = problem.start_on_cone(None, v)
+                                rtol=START_RTOL, deadline=Deadline.of(deadline))[1]
+        except OutOfTime as exc:        # no eigenvector within the time limit: x_C = 1
+            x, how = None, f"ones ({exc})"
+        else:
+            x, how = problem.start_on_cone(None, v)
     if x is not None:
         return x, how
     x = np.zeros(problem.n)
     x[problem.comp_idx] = 1.0
     if not np.any(x):
         x[problem.free_idx] = 1.0
-    return x, "ones"
+    return x, how if how.startswith("ones") else "ones"
 
 
 def _best_step(lam, a1, a2, b1, b2, R):

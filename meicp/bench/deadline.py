@@ -1,67 +1,160 @@
-"""time_limit as a promise: the wall time of solve(time_limit=T) against max(1.5·T, T + 1 s).
+"""time_limit as a promise on any sparsity: the wall time of solve, largest and stability with
+time_limit=T against max(1.5·T, T + 1 s), over patterns that fill in and patterns that do not.
 
-    nice -n 10 python -m meicp.bench.deadline [--nx 250 --ny 200] [--limits 1 5] [--repeats 3]
+    nice -n 10 python -m meicp.bench.deadline [--patterns ...] [--sizes ...] [--limits 1 3 10]
+        [--functions solve largest stability] [--out docs/bench/deadline]
 
-The lattice scene at nx × ny (250 × 200: 99,200 unknowns, issue 13's case), each method at each
-time limit, one at a time: the wall time from the call to solve() until it returns (median and
-largest of ``repeats`` runs after a warm-up, BLAS on one thread, solve's default), the promise,
-the status and residual of the last run, and what stopped it (its message, shortened).
+Patterns (:func:`problem`): the issue's random sparse A (about 6 entries a row plus a random
+diagonal; symmetric, nonsymmetric, and symmetric with half the indices free), B = I; the
+lattice scene (its elastic problem, the size chosen by nx × ny near n); a band of half-width
+8 and an arrow-head (a tridiagonal matrix with a dense first row and column), both symmetric
+indefinite. Every cell runs in a fresh process (so that the first call's lazy loads count, as
+for a user), timed there around the call alone, and killed at 4× the promise (then reported as
+"killed"). The table gives the wall time, the promise, whether it was kept, the status, and
+for a stop short of an answer what the refusal said was predicted.
 """
 from __future__ import annotations
 
 import argparse
+import json
+import multiprocessing as mp
 import time
+from pathlib import Path
+from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 
-from .. import scenes
 from .._deadline import promise
-from .._solve import solve
 from .._text import table
 
+PATTERNS = ("random symmetric", "random nonsymmetric", "random half free", "lattice", "banded",
+            "arrow-head")
+SIZES = (2_000, 10_000, 30_000, 100_000)
+LIMITS = (1.0, 3.0, 10.0)
+FUNCTIONS = ("solve", "largest", "stability")
+COLUMNS = ["pattern", "n", "function", "T", "seconds", "promise", "kept", "status", "lam",
+           "predicted"]
 
-def run(nx: int = 250, ny: int = 200, limits=(1.0, 5.0), methods=("spg", "clarabel", "ipopt"),
-        repeats: int = 3):
-    problem = scenes.build("lattice", nx=nx, ny=ny).problem()
+
+def problem(pattern: str, n: int, seed: int = 0):
+    """The benchmark's problem of ``pattern`` with about n unknowns (module docstring)."""
+    import meicp
+    if pattern == "lattice":
+        from .. import scenes
+        ny = max(int(round(np.sqrt(n / 2.0 / 1.25))), 2)
+        nx = max(int(round(n / 2.0 / ny)), 2)
+        return scenes.build("lattice", nx=nx, ny=ny).problem()
+    rng = np.random.default_rng(seed)
+    eye = sp.identity(n, format="csr")
+    if pattern.startswith("random"):
+        m = n * 3
+        r, c = rng.integers(0, n, m), rng.integers(0, n, m)
+        A = sp.coo_matrix((rng.standard_normal(m), (r, c)), shape=(n, n)).tocsr()
+        if pattern == "random nonsymmetric":
+            A = A + sp.coo_matrix((rng.standard_normal(m), (c, r)), shape=(n, n)).tocsr()
+        else:
+            A = A + A.T
+        A = (A + sp.diags(3.0 * rng.standard_normal(n))).tocsr()
+        free = np.arange(n // 2) if pattern == "random half free" else None
+        return meicp.MEiCP(A, eye, free, name=f"{pattern} n={n}")
+    if pattern == "banded":
+        offsets = range(1, 9)
+        upper = sp.diags([rng.standard_normal(n - k) for k in offsets], list(offsets))
+        A = (upper + upper.T + sp.diags(3.0 * rng.standard_normal(n))).tocsr()
+        return meicp.MEiCP(A, eye, name=f"banded n={n}")
+    if pattern == "arrow-head":
+        d = 3.0 * rng.standard_normal(n)
+        off = rng.standard_normal(n - 1)
+        A = sp.diags([off, d, off], [-1, 0, 1], format="lil")
+        A[0, :] = rng.standard_normal(n) / np.sqrt(n)
+        A[:, 0] = A[0, :].T
+        return meicp.MEiCP(sp.csr_matrix(A), eye, name=f"arrow-head n={n}")
+    raise ValueError(f"unknown pattern {pattern!r}: choose one of {', '.join(PATTERNS)}")
+
+
+def _cell(pattern: str, n: int, function: str, T: float, out) -> None:
+    """One cell, in its own process: build, then time the call alone."""
+    import meicp
+    p = problem(pattern, n, seed=1)
+    t = time.perf_counter()
+    if function == "stability":
+        v = meicp.stability(p, time_limit=T)
+        seconds = time.perf_counter() - t
+        sol, status, message = v.solution, v.verdict, v.proof
+        if sol is not None:
+            message = f"{message}; {sol.message}"
+    else:
+        sol = (meicp.solve if function == "solve" else meicp.largest)(p, time_limit=T)
+        seconds = time.perf_counter() - t
+        status, message = sol.status, sol.message
+    lam = float("nan") if sol is None else float(sol.lam)
+    out.put(dict(seconds=seconds, status=status, lam=lam, message=message, n=p.n))
+
+
+def predicted(message: str) -> str:
+    """What a refusal in ``message`` said was predicted ("" when nothing was refused)."""
+    i = message.find("needs about")
+    if i < 0:
+        i = message.find("not started:")
+        return "" if i < 0 else message[i:i + 70]
+    j = message.find(", time_limit", i)
+    return message[i:j if j > 0 else i + 200]
+
+
+def run_cell(pattern: str, n: int, function: str, T: float) -> dict[str, Any]:
+    ctx = mp.get_context("spawn")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_cell, args=(pattern, n, function, T, queue))
+    proc.start()
+    limit = 4.0 * promise(T) + 60.0          # problem build and imports come first
+    row = dict(pattern=pattern, n=n, function=function, T=T, promise=promise(T))
+    try:
+        got = queue.get(timeout=limit)
+    except Exception:                        # the queue's Empty: killed
+        proc.kill()
+        proc.join()
+        row.update(seconds=f"> {limit:.0f} (killed)", kept="NO", status="killed", lam="",
+                   predicted="")
+        return row
+    proc.join()
+    kept = got["seconds"] <= promise(T)
+    row.update(n=got["n"], seconds=round(got["seconds"], 2), kept="yes" if kept else "NO",
+               status=got["status"], lam=f"{got['lam']:.6g}", predicted=predicted(got["message"]))
+    return row
+
+
+def run(patterns=PATTERNS, sizes=SIZES, limits=LIMITS, functions=FUNCTIONS, out=None):
     rows = []
-    for method in methods:
-        for T in limits:
-            times, sol = [], None
-            for k in range(repeats + 1):            # k = 0: the warm-up (CasADi build, caches)
-                t = time.perf_counter()
-                sol = solve(problem, method=method, time_limit=T)
-                if k:
-                    times.append(time.perf_counter() - t)
-            worst = max(times)
-            rows.append(dict(method=method, n=problem.n, time_limit=T, promise=promise(T),
-                             median_s=float(np.median(times)), max_s=worst,
-                             kept="yes" if worst <= promise(T) else "NO", status=sol.status,
-                             residual=f"{sol.residual:.1e}", how=_how(sol.message)))
-            print(rows[-1], flush=True)
+    path = None if out is None else Path(out)
+    if path is not None:
+        path.mkdir(parents=True, exist_ok=True)
+    for pattern in patterns:
+        for n in sizes:
+            for function in functions:
+                for T in limits:
+                    row = run_cell(pattern, n, function, T)
+                    rows.append(row)
+                    print(json.dumps(row), flush=True)
+                    if path is not None:
+                        with open(path / "rows.jsonl", "a") as f:
+                            f.write(json.dumps(row) + "\n")
     return rows
-
-
-def _how(message: str) -> str:
-    """The part of the message that says how the run ended."""
-    for key in ("needs about", "time limit", "converged", "Solve_Succeeded"):
-        i = message.find(key)
-        if i >= 0:
-            return message[max(i - 20, 0):i + 70].replace("|", "/")
-    return message[:90].replace("|", "/")
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--nx", type=int, default=250)
-    ap.add_argument("--ny", type=int, default=200)
-    ap.add_argument("--limits", type=float, nargs="+", default=[1.0, 5.0])
-    ap.add_argument("--methods", nargs="+", default=["spg", "clarabel", "ipopt"])
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--patterns", nargs="+", default=list(PATTERNS), choices=PATTERNS)
+    ap.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    ap.add_argument("--limits", type=float, nargs="+", default=list(LIMITS))
+    ap.add_argument("--functions", nargs="+", default=list(FUNCTIONS), choices=FUNCTIONS)
+    ap.add_argument("--out", default=None, help="folder for rows.jsonl and table.md")
     args = ap.parse_args(argv)
-    rows = run(args.nx, args.ny, args.limits, args.methods, args.repeats)
-    print(table(rows, ["method", "n", "time_limit", "promise", "median_s", "max_s", "kept",
-                       "status",
-                       "residual", "how"]))
+    rows = run(args.patterns, args.sizes, args.limits, args.functions, args.out)
+    text = table(rows, COLUMNS)
+    print(text)
+    if args.out:
+        (Path(args.out) / "table.md").write_text(text + "\n")
 
 
 if __name__ == "__main__":

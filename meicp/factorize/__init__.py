@@ -17,8 +17,11 @@ from . import _backends  # noqa: F401  (registers every back-end)
 from ._core import (
            ENV,
            KINDS,
+           Analysis,
            Factor,
+           Prediction,
            SingularMatrix,
+           analysed,
            available,
            backends,
            choose,
@@ -27,9 +30,10 @@ from ._core import (
            get,
            register_backend,
            registered_backend,
+           start_predicted,
            unregister_backend,
 )
 
-__all__ = ["ENV", "KINDS", "Factor", "SingularMatrix", "available", "backends", "choose",
-           "factorize", "forced", "get", "register_backend", "registered_backend",
-           "unregister_backend"]
+__all__ = ["ENV", "KINDS", "Analysis", "Factor", "Prediction", "SingularMatrix", "analysed",
+           "available", "backends", "choose", "factorize", "forced", "get", "register_backend",
+           "registered_backend", "start_predicted", "unregister_backend"]

@@ -7,19 +7,31 @@ unknowns when it is installed; among the back-ends that qualify, the one with th
 is not positive definite, so a successful factorisation is a proof) and ``missing`` (what to
 install, said once when a problem of its size falls back to another back-end). docs/sparse.md has
 the measurements behind each back-end's ``min_n``.
+
+Prediction (docs/time-limits.md): a back-end that can tell a factorisation's cost before doing it
+declares ``predicts = True`` and implements :meth:`Factor.analyse`, its symbolic analysis
+(PARDISO's phase 11; for SuperLU its own ordering and the symbolic column counts of that
+ordering): the factor's entries and flops, turned into seconds by ``cost`` (per flop, per entry,
+fixed; measured here) times the speed measured on this process's factorisations so far. Given a
+limited ``deadline``, :func:`factorize` analyses first and starts the numerical factorisation
+only when its predicted seconds fit, raising meicp._deadline.OutOfTime with the prediction
+otherwise; a back-end that cannot predict is started only while the deadline has not expired.
 """
 from __future__ import annotations
 
 import logging
 import os
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._deadline import Deadline, OutOfTime
 from .._errors import BackendUnavailable, InputError, SolverError
 
 KINDS = ("spd", "symmetric")
@@ -27,6 +39,41 @@ KINDS = ("spd", "symmetric")
 ENV = "MEICP_FACTORIZATION"
 
 log = logging.getLogger("meicp")
+
+#: the measured speed (seconds taken / seconds predicted) is kept within these bounds
+SPEED_RANGE = (0.5, 8.0)
+#: factorisations shorter than this (predicted) say more about overheads than about speed
+LEARN_MIN_SECONDS = 0.05
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """What a back-end's symbolic analysis says a factorisation will cost, before it starts."""
+    backend: str            # the back-end's title
+    n: int
+    entries: int            # entries of the factor(s)
+    flops: float            # floating-point operations of the numerical factorisation
+    seconds: float          # at the speed measured so far (``Factor.cost`` × speed)
+    how: str                # where the figures come from
+
+    def __str__(self) -> str:
+        return (f"{self.backend}, {self.how}: {self.entries:.3g} factor entries, "
+                f"{self.flops:.3g} flops")
+
+
+class Analysis:
+    """A symbolic analysis, ready for its numerical factorisation: ``prediction`` (None when the
+    back-end cannot predict) and :meth:`factor`, which does the rest of the work (the analysis
+    is not repeated)."""
+
+    def __init__(self, cls: type["Factor"], M: Any, kind: str,
+                 prediction: Prediction | None = None, state: Any = None) -> None:
+        self.cls, self.M, self.kind, self.prediction, self.state = cls, M, kind, prediction, state
+
+    def factor(self) -> "Factor":
+        factor = self.cls._from_analysis(self)
+        factor.prediction = self.prediction
+        return factor
 
 
 class SingularMatrix(SolverError):
@@ -52,12 +99,72 @@ class Factor:
     missing: ClassVar[str] = ""
     #: its name in messages
     title: ClassVar[str] = ""
+    #: :meth:`analyse` predicts the factorisation's cost from its symbolic analysis
+    predicts: ClassVar[bool] = False
+    #: seconds per flop, per factor entry, per row and fixed, at speed 1 (docs/time-limits.md)
+    cost: ClassVar[tuple[float, float, float, float]] = (0.0, 0.0, 0.0, 0.0)
+    #: seconds of the symbolic analysis per stored entry and per row, at speed 1 (None: it is
+    #: not predictable, and :meth:`analyse` runs it where it can be stopped)
+    analysis_cost: ClassVar[tuple[float, float] | None] = None
+    #: seconds of one solve (forward and back substitution) per factor entry and per row
+    solve_cost: ClassVar[tuple[float, float]] = (0.0, 0.0)
+    #: seconds taken / seconds predicted on this process's factorisations (the machine's load)
+    speed: ClassVar[float] = 1.0
 
     n: int
     kind: str
+    #: the prediction it was started on (None: made without one)
+    prediction: Prediction | None = None
 
     def __init__(self, M: Any, kind: str = "symmetric") -> None:
         raise NotImplementedError
+
+    @classmethod
+    def analyse(cls, M: Any, kind: str = "symmetric", deadline: Deadline | None = None,
+                label: str = "a sparse factorisation", grace: bool = False) -> Analysis:
+        """The symbolic analysis of M (a back-end that ``predicts`` overrides this): by default
+        no prediction, and :meth:`Analysis.factor` factorises from scratch. With ``deadline``
+        the analysis itself starts only when its own prediction fits (or runs where it can be
+        stopped), raising OutOfTime otherwise."""
+        return Analysis(cls, M, kind)
+
+    @classmethod
+    def _from_analysis(cls, analysis: Analysis) -> "Factor":
+        return cls(analysis.M, analysis.kind)
+
+    @classmethod
+    def require_analysis(cls, M: Any, deadline: Deadline | None, label: str,
+                         grace: bool = False) -> None:
+        """OutOfTime unless the analysis (an ordering: about linear in the entries, with
+        ``analysis_cost``) fits in ``deadline``."""
+        if deadline is None or not deadline.limited or cls.analysis_cost is None:
+            return
+        per_entry, per_row = cls.analysis_cost
+        seconds = (per_entry * M.nnz + per_row * M.shape[0]) * cls.speed
+        deadline.require_seconds(seconds, f"{label} (its symbolic analysis)", M.shape[0],
+                                 f"{M.nnz:.3g} stored entries", grace=grace)
+
+    @classmethod
+    def predicted_seconds(cls, flops: float, entries: float, n: int) -> float:
+        """Seconds of a numerical factorisation with these figures, at the speed measured so far."""
+        per_flop, per_entry, per_row, fixed = cls.cost
+        return (per_flop * flops + per_entry * entries + per_row * n + fixed) * cls.speed
+
+    @classmethod
+    def learn(cls, prediction: Prediction, seconds: float) -> None:
+        """Follow the machine's speed: a slower run is believed at once, a faster one halfway."""
+        model = prediction.seconds / cls.speed
+        if model < LEARN_MIN_SECONDS:
+            return
+        lo, hi = SPEED_RANGE
+        ratio = seconds / model
+        speed = ratio if ratio > cls.speed else 0.5 * (cls.speed + ratio)
+        cls.speed = min(max(speed, lo), hi)
+
+    def solve_seconds(self) -> float:
+        """Predicted seconds of one solve with this factor."""
+        per_entry, per_row = self.solve_cost
+        return (per_entry * self.factor_entries + per_row * self.n) * type(self).speed
 
     @classmethod
     def available(cls) -> bool:
@@ -73,6 +180,22 @@ class Factor:
 
     def refactorize(self, M: Any) -> None:
         raise NotImplementedError
+
+    def refactorize_within(self, M: Any, deadline: Deadline | None, label: str,
+                           grace: bool = False) -> None:
+        """:meth:`refactorize` when the first factorisation's prediction (the same pattern, the
+        same cost) fits in ``deadline``; OutOfTime otherwise."""
+        p = self.prediction
+        if deadline is not None and deadline.limited:
+            if deadline.expired():
+                raise OutOfTime(label, 0.0, self.n, deadline, "the time limit has passed")
+            if p is not None:
+                seconds = type(self).predicted_seconds(p.flops, p.entries, p.n)
+                deadline.require_seconds(seconds, label, p.n, str(p), grace=grace)
+        t = time.perf_counter()
+        self.refactorize(M)
+        if p is not None:
+            type(self).learn(p, time.perf_counter() - t)
 
     @property
     def inertia(self) -> tuple[int, int, int] | None:
@@ -187,7 +310,9 @@ def forced(backend: str | None) -> Iterator[None]:
         _forced = previous
 
 
-def factorize(M: Any, kind: str = "symmetric", backend: str | None = None) -> Factor:
+def factorize(M: Any, kind: str = "symmetric", backend: str | None = None, *,
+              deadline: Deadline | None = None, label: str = "a sparse factorisation",
+              grace: bool = False) -> Factor:
     """The factorisation of the sparse symmetric matrix M.
 
     Parameters
@@ -200,6 +325,13 @@ def factorize(M: Any, kind: str = "symmetric", backend: str | None = None) -> Fa
         matrix, LDLᵀ with the inertia where the back-end gives it.
     backend : str, optional
         A registered back-end's name; by default :func:`choose` picks one by size.
+    deadline : meicp.Deadline, optional
+        With a limit: the symbolic analysis first, and the numerical factorisation only when
+        its predicted seconds fit (:meth:`meicp.Deadline.require_seconds`).
+    label : str
+        What the factorisation is for, in the refusal's message.
+    grace : bool
+        The factorisation may end in the slack of the promise (the final polish of a pair).
 
     Returns
     -------
@@ -209,7 +341,44 @@ def factorize(M: Any, kind: str = "symmetric", backend: str | None = None) -> Fa
     ------
     SingularMatrix
         M is exactly singular, or not positive definite in "spd" mode on a back-end that checks.
+    OutOfTime
+        The predicted factorisation does not fit in ``deadline`` (nothing was factorised).
     """
     if kind not in KINDS:
         raise InputError(f"kind must be one of {KINDS}, got {kind!r}")
-    return get(choose(M.shape[0], backend))(M, kind)
+    cls = get(choose(M.shape[0], backend))
+    analysis = analysed(cls, M, kind, deadline, label, grace)
+    if analysis is None:
+        return cls(M, kind)
+    return start_predicted(analysis, deadline, label, grace)
+
+
+def analysed(cls: type[Factor], M: Any, kind: str, deadline: Deadline | None, label: str,
+             grace: bool = False) -> Analysis | None:
+    """The analysis of M by back-end ``cls`` for a factorisation under ``deadline``: None when
+    no prediction is needed (no limit, or a factorisation that fits even if nothing of M were
+    sparse); OutOfTime when the limit has passed or the analysis itself cannot fit."""
+    if deadline is None or not deadline.limited:
+        return None
+    n = M.shape[0]
+    if deadline.expired():
+        raise OutOfTime(label, 0.0, n, deadline, "the time limit has passed")
+    if deadline.fits_seconds(cls.predicted_seconds(n ** 3 / 3.0, n * (n + 1) / 2.0, n), grace):
+        return None
+    return cls.analyse(M, kind, deadline, label, grace)
+
+
+def start_predicted(analysis: Analysis, deadline: Deadline | None, label: str,
+                    grace: bool = False) -> Factor:
+    """The numerical factorisation of ``analysis`` when its prediction fits in ``deadline``
+    (OutOfTime otherwise); the time it took teaches the back-end the machine's speed."""
+    p = analysis.prediction
+    if deadline is not None and p is not None:
+        deadline.require_seconds(p.seconds, label, p.n, str(p), grace=grace)
+    t = time.perf_counter()
+    factor = analysis.factor()
+    if p is not None:
+        seconds = time.perf_counter() - t
+        log.debug("%s: %s, predicted %.3g s, took %.3g s", label, p, p.seconds, seconds)
+        analysis.cls.learn(p, seconds)
+    return factor

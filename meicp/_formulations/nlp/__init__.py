@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..._deadline import Deadline
+from ..._deadline import Deadline, OutOfTime
 from ..._errors import InputError
 from ..._problem import QuadraticMEiCP
 from ..._solution import Stats
@@ -144,18 +144,34 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
         # predictor: the max-type solution of a symmetric relative, from which the gap form finds
         # the largest λ far more often than from the top eigenvector (formulations/nlp.md)
         sym_pieces = scaled(sym)
-        lam_s, x = starting_point(sym, sym_pieces, None, (-np.inf, np.inf), deadline)
-        pre = run_ipopt(ca, "rayleigh", sym_pieces, sym.n, lam_s, x, None, ipopt_tol, maxiter,
-                     verbose, deadline)
-        x0 = pre.x[:n]
-        iterations, seconds, built = pre.iterations, pre.seconds, pre.built or 0.0
-        notes.append(f"predictor (rayleigh form on a symmetric relative): IPOPT {pre.status} "
-                     f"after {pre.iterations} iterations")
+        # at most half of what is left: the gap form from its result needs the rest
+        part = deadline.within(0.5)
+        try:
+            lam_s, x = starting_point(sym, sym_pieces, None, (-np.inf, np.inf), part)
+            pre = run_ipopt(ca, "rayleigh", sym_pieces, sym.n, lam_s, x, None, ipopt_tol,
+                            maxiter, verbose, part)
+        except OutOfTime as exc:     # no predictor within its part: the gap form's own start
+            notes.append(f"no predictor: {exc}")
+            sym = None
+        else:
+            x0 = pre.x[:n] if np.all(np.isfinite(pre.x[:n])) else None
+            iterations, seconds, built = pre.iterations, pre.seconds, pre.built or 0.0
+            notes.append(f"predictor (rayleigh form on a symmetric relative): IPOPT "
+                         f"{pre.status} after {pre.iterations} iterations")
     pieces = scaled(problem)
     lam_bounds_s = (max(lam_bounds[0] / pieces.s, -LAM_FAR), min(lam_bounds[1] / pieces.s, LAM_FAR))
     lam_s, x = starting_point(problem, pieces, x0, lam_bounds_s, deadline)
-    out = run_ipopt(ca, form, pieces, n, lam_s, x, lam_bounds_s, ipopt_tol, maxiter, verbose,
-                    deadline)
+    try:
+        out = run_ipopt(ca, form, pieces, n, lam_s, x, lam_bounds_s, ipopt_tol, maxiter, verbose,
+                        deadline)
+    except OutOfTime as exc:
+        if not notes:
+            raise
+        # the predictor ran: its note and the refusal, no pair (its x is a relative's)
+        notes.append(str(exc))
+        nan = np.full(problem.n if not pieces.quadratic else 2 * n, np.nan)
+        return Raw(float("nan"), nan, iterations, "; ".join(notes), status="time_limit",
+                   stats=Stats(setup_seconds=built), extras=dict(form=form))
     iterations += out.iterations
     seconds += out.seconds
     built += out.built or 0.0

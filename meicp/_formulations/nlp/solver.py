@@ -1,11 +1,16 @@
 """One IPOPT solve of an NLP form: the solver built once per pattern and cached, a deadline
 callback for the time limit and Ctrl-C, IPOPT's statuses in meicp's vocabulary.
 
-The time limit (meicp._deadline): IPOPT's set-up and first iteration (MUMPS's analysis and first
-KKT factorisation: 20 s at 10⁵ unknowns) cannot be interrupted, so a solve starts only when their
-estimate fits in what is left; after that the iteration callback stops IPOPT at the deadline
-(IPOPT's max_wall_time would do the same between iterations, but it is fixed when the solver is
-built, and the solver is cached across time limits).
+The time limit (meicp._deadline, docs/time-limits.md): IPOPT's set-up and first iteration
+(MUMPS's analysis and KKT factorisations, as many as its inertia correction needs) cannot be
+interrupted, and they cannot be predicted either: measured against one factorisation of the same
+KKT matrix predicted by meicp.factorize, the first iteration took 2–40× longer depending on the
+pattern and the form. So a solve starts only when that one factorisation fits (a lower bound: a
+refusal says what it predicted), and with a limit it runs in a forked worker process killed at
+the end of the time limit (meicp._stoppable), whose iteration callback leaves each iterate in
+shared memory: a killed run still returns its last iterate. The iteration callback also stops
+IPOPT at the deadline between iterations (IPOPT's max_wall_time would do the same, but it is
+fixed when the solver is built, and the solver is cached across time limits).
 Ctrl-C: CasADi catches the KeyboardInterrupt raised inside a callback and IPOPT went on for
 minutes. During a solve (in the main thread) a SIGINT handler only sets a flag; the callback
 returns "stop" at the next iteration, and :func:`run_ipopt` raises KeyboardInterrupt once IPOPT
@@ -22,8 +27,11 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
-from ..._deadline import Deadline
+from ... import _stoppable
+from ... import factorize as backends
+from ..._deadline import Deadline, OutOfTime
 from ..._problem import residual_formula
 from .forms import NORM_BLOCK, Layout, build, chain_start
 from .scaling import Pieces
@@ -74,6 +82,7 @@ def deadline_callback(ca, nx: int, ng: int, np_: int):
             ca.Callback.__init__(self)
             self.deadline = None
             self.interrupted = False
+            self.progress = None       # a meicp._stoppable.Progress: each iterate (x, lam_g)
             self.construct("deadline", {})
 
         def get_n_in(self):
@@ -93,6 +102,9 @@ def deadline_callback(ca, nx: int, ng: int, np_: int):
             return ca.Sparsity.dense(size, 1)
 
         def eval(self, arg):
+            if self.progress is not None:
+                self.progress.write(np.concatenate([np.asarray(arg[0]).ravel(),
+                                                    np.asarray(arg[4]).ravel()]))
             late = self.deadline is not None and time.perf_counter() > self.deadline
             return [int(late or self.interrupted)]
 
@@ -184,9 +196,37 @@ def nlp_size(form: str, n: int, nc: int) -> int:
 
 
 def require_first_iteration(deadline: Deadline, form: str, n: int, nc: int) -> None:
-    """OutOfTime unless IPOPT's set-up and first iteration are expected to fit."""
-    deadline.require("ipopt_first", nlp_size(form, n, nc), None,
-                     f"IPOPT set-up and first iteration ({form} form)")
+    """OutOfTime when the time limit has passed already (before the start's eigensolve): the
+    first iteration itself is predicted from its KKT matrix once the solver is built
+    (:func:`kkt_prediction`)."""
+    if deadline.limited and deadline.expired():
+        raise OutOfTime(f"IPOPT set-up and first iteration ({form} form)", 0.0,
+                        nlp_size(form, n, nc), deadline, "the time limit has passed")
+
+
+def _pattern(sparsity) -> sp.csc_matrix:
+    colind, row = sparsity.get_ccs()
+    return sp.csc_matrix((np.ones(len(row)), np.asarray(row, dtype=np.int64),
+                          np.asarray(colind, dtype=np.int64)), shape=sparsity.shape)
+
+
+def kkt_prediction(entry: "Solver", deadline: Deadline, form: str):
+    """One factorisation of IPOPT's KKT matrix [[H + Σ, Jᵀ], [J, −δI]] (H the Lagrangian's
+    Hessian, J the constraints' Jacobian, their patterns from CasADi) as meicp.factorize
+    predicts it from its symbolic analysis: a lower bound of the first iteration (MUMPS does at
+    least one). OutOfTime when even that does not fit."""
+    label = f"IPOPT set-up and first iteration ({form} form): one KKT factorisation"
+    H = _pattern(entry.solver.get_function("nlp_hess_l").sparsity_out(0))
+    J = _pattern(entry.solver.get_function("nlp_jac_g").sparsity_out(1))
+    nv, m = H.shape[0], J.shape[0]
+    K = sp.block_array([[H + H.T + sp.identity(nv), J.T], [J, sp.identity(m)]], format="csr")
+    cls = backends.get(backends.choose(K.shape[0]))
+    analysis = backends.analysed(cls, K, "symmetric", deadline, label)
+    p = None if analysis is None else analysis.prediction
+    if p is not None:
+        deadline.require_seconds(p.seconds, label, K.shape[0],
+                                 f"{p}; MUMPS inside IPOPT is slower still")
+    return p
 
 
 def run_ipopt(ca, form, pieces: Pieces, n, lam_s, x, lam_bounds_s, tol, maxiter, verbose, deadline):
@@ -196,6 +236,8 @@ def run_ipopt(ca, form, pieces: Pieces, n, lam_s, x, lam_bounds_s, tol, maxiter,
     deadline = Deadline.of(deadline)
     require_first_iteration(deadline, form, n, pieces.comp_idx.size)
     entry, cached = cached_solver(ca, form, pieces, n, tol, maxiter, verbose)
+    if deadline.limited:
+        kkt_prediction(entry, deadline, form)
     entry.deadline.deadline = deadline.at
     entry.deadline.interrupted = False
     lay = entry.layout
@@ -230,19 +272,33 @@ def run_ipopt(ca, form, pieces: Pieces, n, lam_s, x, lam_bounds_s, tol, maxiter,
     z0 = np.clip(z0, lbx, ubx)
     iterations, status, seconds = 0, "not run", 0.0
     for pk in params:
-        try:
-            with interruptible(entry.deadline):
-                out = entry.solver(x0=z0, p=pk, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0,
-                                   lam_x0=lam_x0, lam_g0=lam_g0)
-        except RuntimeError as exc:   # an evaluation error inside CasADi or IPOPT
-            status = "error: " + str(exc).strip().splitlines()[-1]
-            break
-        finally:
-            if entry.deadline.interrupted:
-                entry.deadline.interrupted = False
-                raise KeyboardInterrupt("Ctrl-C during an IPOPT solve (stopped at its next "
-                                        "iteration)")
-        stats = entry.solver.stats()
+        args = dict(x0=z0, p=pk, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0, lam_x0=lam_x0,
+                    lam_g0=lam_g0)
+        if deadline.limited and _stoppable.available():
+            done, result = _in_worker(entry, args, deadline)
+            if not done:             # killed at the time limit: its last iterate, if any
+                iterations += result[2]
+                status = "stopped at the time limit (worker killed)"
+                if result[0] is not None:
+                    z0, lam_g0 = result[0], result[1]
+                break
+            if isinstance(result, _stoppable.ChildError):
+                status = "error: " + str(result).strip().splitlines()[-1]
+                break
+            out, stats = result
+        else:
+            try:
+                with interruptible(entry.deadline):
+                    out = entry.solver(**args)
+            except RuntimeError as exc:   # an evaluation error inside CasADi or IPOPT
+                status = "error: " + str(exc).strip().splitlines()[-1]
+                break
+            finally:
+                if entry.deadline.interrupted:
+                    entry.deadline.interrupted = False
+                    raise KeyboardInterrupt("Ctrl-C during an IPOPT solve (stopped at its next "
+                                            "iteration)")
+            stats = entry.solver.stats()
         iterations += int(stats["iter_count"])
         seconds += float(stats.get("t_wall_total", 0.0))
         status = stats["return_status"]
@@ -254,6 +310,36 @@ def run_ipopt(ca, form, pieces: Pieces, n, lam_s, x, lam_bounds_s, tol, maxiter,
     lam_s = float(lam_g0[0]) if form == "rayleigh" else float(z0[0])
     return Run(lam_s * pieces.s, lay.x(z0).copy(), iterations, status, seconds,
                 None if cached else entry.build_seconds)
+
+
+def _in_worker(entry: Solver, args: dict, deadline: Deadline):
+    """One IPOPT call in a forked worker killed at the end of the time limit
+    (meicp._stoppable): (True, (out, stats)) or (True, ChildError) when it returned, else
+    (False, (z, lam_g, iterations)) from the last iterate its callback left (None, None, 0
+    when it finished none)."""
+    nx, ng = entry.solver.size1_out("x"), entry.solver.size1_out("g")
+    progress = _stoppable.Progress(nx + ng)
+    entry.deadline.progress = progress
+
+    def call():
+        out = entry.solver(**args)
+        stats = entry.solver.stats()
+        keep = {k: stats[k] for k in ("iter_count", "t_wall_total", "return_status") if k in stats}
+        return {k: np.asarray(v) for k, v in out.items()}, keep
+
+    try:
+        # IPOPT's callback stops it at the part's end between iterations; the kill comes halfway
+        # from there to the end of T (the rest of T is the polish's, and the slack is margin)
+        done, result = _stoppable.run(call, deadline.at + 0.5 * max(deadline.end - deadline.at,
+                                                                    0.0))
+    finally:
+        entry.deadline.progress = None
+    if done:
+        return True, result
+    if progress.writes == 0:
+        return False, (None, None, 0)
+    values = progress.read()
+    return False, (values[:nx], values[nx:nx + ng], progress.writes - 1)
 
 
 def stuck_on_bound(pieces: Pieces, out: Run, lam_bounds_s) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from ..._deadline import Deadline
+from ..._deadline import Deadline, OutOfTime
 from ..._linalg import dense, largest_eigpair, real_eigenvalues
 from ..._problem import QuadraticMEiCP, residual_formula
 from .scaling import Pieces
@@ -36,15 +36,15 @@ def eigen_guess(problem, deadline: Deadline | None = None):
     Symmetric with B positive definite (also: the symmetric part of A when only A is
     nonsymmetric): one largest_eigpair, dense or shift-invert. Otherwise a dense generalized
     eig, only up to DENSE_GUESS_MAX unknowns (LAPACK's ggev costs seconds beyond). The
-    eigensolve starts only when it fits in ``deadline`` (meicp._deadline.OutOfTime otherwise)."""
+    eigensolve's factorisation starts only when its prediction fits in ``deadline``; None when it
+    does not (the start is then x_C = 1)."""
     linear = problem.linearized() if isinstance(problem, QuadraticMEiCP) else problem
     if not isinstance(problem, QuadraticMEiCP) and problem.B_is_spd:
         A = problem.A if problem.is_symmetric else (problem.A + problem.A.T) * 0.5
-        clock = Deadline.of(deadline)
-        nnz = getattr(A, "nnz", None)
-        clock.require("eigensolve", problem.n, nnz, "start eigensolve")
-        with clock.timed("eigensolve", problem.n, nnz):
-            lam, x, _ = largest_eigpair(A, problem.B)
+        try:
+            lam, x, _ = largest_eigpair(A, problem.B, deadline=Deadline.of(deadline))
+        except OutOfTime:       # no eigenvector start within the time limit: x_C = 1
+            return None
         return lam, x
     if linear.n > DENSE_GUESS_MAX:
         return None

@@ -166,6 +166,7 @@ class Handle:
             # of 7e2; with them, 1e-13; at 10⁶ unknowns of the lattice they cost nothing measurable
             iparm[10] = iparm[12] = 1
         iparm[17] = -1               # report the number of entries in the factors
+        iparm[18] = -1               # report the factorisation's flops (MFLOP) after phase 11
         iparm[20] = 1                # Bunch–Kaufman 1×1 and 2×2 pivots (indefinite)
         iparm[34] = 1                # zero-based indices
         self.iparm = iparm
@@ -206,6 +207,11 @@ class Handle:
     @property
     def factor_entries(self) -> int:
         return int(self.iparm[17])
+
+    @property
+    def factor_flops(self) -> float:
+        """The numerical factorisation's floating-point operations, from the analysis."""
+        return 1e6 * float(self.iparm[18])
 
     def release(self) -> None:
         self._finalizer()

@@ -11,7 +11,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .._core import Factor, SingularMatrix, register_backend
+from ..._deadline import Deadline
+from .._core import Analysis, Factor, Prediction, SingularMatrix, register_backend
 from . import _mkl
 
 #: from this many unknowns PARDISO, when installed, is chosen over SuperLU (docs/sparse.md)
@@ -27,11 +28,24 @@ class PardisoFactor(Factor):
     missing = ("pip install 'meicp[fast]' (Linux or Windows on x86_64) for the fast back-end: "
                "2-5x faster than SciPy's SuperLU from 10^5 unknowns, with half its memory")
 
+    predicts = True
+    #: seconds per flop, per factor entry, per row and fixed; of the analysis per stored entry
+    #: and row; of a solve per factor entry and row (docs/time-limits.md: measured on random
+    #: sparse, banded, arrow-head and lattice patterns, 2·10³…10⁵ unknowns, one thread, and
+    #: kept above the slowest runs)
+    cost = (2.5e-10, 8e-8, 4e-7, 0.02)
+    analysis_cost = (1.5e-6, 1.5e-6)
+    solve_cost = (8e-9, 2e-7)
+
     @classmethod
     def available(cls) -> bool:
         return _mkl.available()
 
     def __init__(self, M: Any, kind: str = "symmetric") -> None:
+        self._analyse(M, kind)
+        self._factor()
+
+    def _analyse(self, M: Any, kind: str) -> None:
         M = sp.csr_matrix(M)
         M.sort_indices()
         self.n, self.kind = M.shape[0], kind
@@ -39,8 +53,29 @@ class PardisoFactor(Factor):
         # the upper triangle, and where its entries come from in M's data (for refactorisations)
         U, self._upper = _upper_triangle(M)
         mtype = _mkl.SPD if kind == "spd" else _mkl.SYMMETRIC_INDEFINITE
-        self.handle = _mkl.Handle(U, mtype)
-        self._factor()
+        self.handle = _mkl.Handle(U, mtype)       # phase 11: ordering and symbolic analysis
+
+    @classmethod
+    def analyse(cls, M: Any, kind: str = "symmetric", deadline: Deadline | None = None,
+                label: str = "a sparse factorisation", grace: bool = False) -> Analysis:
+        """PARDISO's phase 11 (METIS ordering, symbolic factorisation): it reports the factor's
+        entries (iparm 18) and the factorisation's flops (iparm 19). It starts only when its
+        own prediction (linear in the entries) fits in ``deadline``."""
+        cls.require_analysis(M, deadline, label, grace)
+        factor = cls.__new__(cls)
+        factor._analyse(M, kind)
+        h = factor.handle
+        flops, entries = h.factor_flops, h.factor_entries
+        prediction = Prediction(cls.title, factor.n, entries, flops,
+                                cls.predicted_seconds(flops, entries, factor.n),
+                                "its analysis (phase 11)")
+        return Analysis(cls, M, kind, prediction, factor)
+
+    @classmethod
+    def _from_analysis(cls, analysis: Analysis) -> "PardisoFactor":
+        factor = analysis.state
+        factor._factor()
+        return factor
 
     def _factor(self, values: np.ndarray | None = None) -> None:
         try:

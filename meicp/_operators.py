@@ -1,0 +1,69 @@
+"""Inverse operators that keep a time limit (docs/time-limits.md).
+
+Every function of meicp._linalg that factorises takes a ``deadline``: a factorisation starts
+only when the back-end's prediction from its own symbolic analysis fits (meicp.factorize), and
+the Krylov iterations that follow check the deadline at every solve (:func:`guarded`), so that
+they stop at the time limit like any iteration; a nonsymmetric shifted pencil is factorised only
+when its predicted cost fits (:func:`general_inverse`). All raise meicp._deadline.OutOfTime,
+which the caller turns into a skipped stage.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from . import factorize as backends
+from ._deadline import Deadline, OutOfTime
+from .factorize import SingularMatrix
+
+
+def guarded(op: spla.LinearOperator, deadline: Deadline | None, stage: str,
+            grace: bool = False) -> spla.LinearOperator:
+    """``op`` checking ``deadline`` before each application: past the time limit (with
+    ``grace``, past the promise) it raises OutOfTime, which stops the Krylov iteration that
+    applies it (ARPACK's reverse communication runs in Python)."""
+    if deadline is None or not deadline.limited:
+        return op
+    n = op.shape[0]
+    end = deadline.hard_at if grace else deadline.end
+
+    def apply(v):
+        if time.perf_counter() >= end:
+            raise OutOfTime(stage, 0.0, n, deadline, "stopped at the time limit")
+        return op.matvec(v) if np.ndim(v) == 1 or np.shape(v)[1] == 1 else op.matmat(v)
+
+    return spla.LinearOperator(op.shape, matvec=apply, matmat=apply, dtype=op.dtype)
+
+
+def general_inverse(M, deadline: Deadline | None, label: str) -> spla.LinearOperator:
+    """(A − σB)⁻¹ of a nonsymmetric pencil as a LinearOperator: SciPy's SuperLU with threshold
+    pivoting on the ordering MMD(Aᵀ + A), started only when the symbolic prediction of that
+    ordering (diagonal pivots kept; pivoting off the diagonal can fill more) fits in the promise's
+    slack, and checking the promise at every solve (the iterations of a polish)."""
+    M = sp.csc_matrix(M)
+    superlu = backends.get("superlu")
+    analysis = backends.analysed(superlu, M, "symmetric", deadline, label, grace=True)
+    if analysis is not None and analysis.prediction is not None:
+        p = analysis.prediction
+        deadline.require_seconds(p.seconds, label, p.n, str(p), grace=True)
+    try:
+        lu = spla.splu(M, permc_spec="MMD_AT_PLUS_A")
+    except RuntimeError as exc:
+        raise SingularMatrix(str(exc)) from None
+    op = spla.LinearOperator(M.shape, matvec=lu.solve, matmat=lu.solve, dtype=np.float64)
+    return guarded(op, deadline, label, grace=True)
+
+
+def spd_inverse(B, deadline: Deadline | None = None,
+                      label: str = "start eigensolve") -> spla.LinearOperator:
+    """B⁻¹ for B SPD: a division for a diagonal B (a lumped mass matrix), else a factorisation."""
+    n = B.shape[0]
+    if sp.issparse(B) and B.nnz == np.count_nonzero(B.diagonal()):
+        d = np.asarray(B.diagonal(), dtype=np.float64)
+        return spla.LinearOperator((n, n), matvec=lambda v: v.ravel() / d, dtype=np.float64)
+    op = backends.factorize(B, "spd", deadline=deadline,
+                            label=f"{label}: factorisation of B").operator()
+    return guarded(op, deadline, label)
