@@ -60,6 +60,16 @@ class Stats:
     face_solves: int = 0
     #: (λ, residual) of every start, in the order they ran
     starts: list = field(default_factory=list)
+    #: the relative condition number of λ on its face (formulations/conventions.md §6; nan:
+    #: not estimated)
+    condition: float = float("nan")
+    #: a bound on |λ − λ*|, λ* the nearest exact eigenvalue of the returned pair's face (§6;
+    #: nan: not estimated)
+    lam_error_bound: float = float("nan")
+    #: λ is trusted: lam_error_bound is at most meicp._accuracy.TRUST·|λ| (None: not estimated)
+    lam_trusted: bool | None = None
+    #: max e / min e of the diagonal equilibration solve worked in (§6; 1.0: none was needed)
+    equilibration: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -85,6 +95,14 @@ class Solution:
     upper_bound: float = math.inf
     #: λ is proven the largest to within tol: success and λ ≥ upper_bound − tol·(‖A‖₁/‖B‖₁ + |λ|)
     certified: bool = False
+
+    @property
+    def trusted(self) -> bool:
+        """A solution whose λ is not flagged as untrustworthy: ``success``, and the forward-error
+        bound of ``stats`` at most a fraction meicp._accuracy.TRUST of |λ| (or not estimated).
+        ``success`` judges the pair by its backward error (the residual); ``trusted`` adds what
+        the conditioning makes of it (formulations/conventions.md §6)."""
+        return self.success and self.stats.lam_trusted is not False
 
     def __repr__(self) -> str:
         return (f"Solution(method={self.method!r}, lam={self.lam:.12g}, "

@@ -23,6 +23,7 @@ a Solution after ``judge``.
 """
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import replace
 from typing import Any
@@ -37,14 +38,18 @@ from . import (
 )
 from . import _reduction as reduction
 from . import _start_set as start_set
+from ._accuracy import TRUST, Accuracy, accuracy
 from ._bounds import certify_gap, pencil, proven_bound
 from ._deadline import Deadline, OutOfTime
+from ._equilibrate import equilibration
 from ._errors import InputError
 from ._formulations.enumerate import all_solutions
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution, Stats
 from ._stages import Call, run_start
 from .registry import StartSet
+
+log = logging.getLogger("meicp")
 
 #: solve() tries the cheap certificate (one Cholesky of λB − A) up to this many unknowns
 CERTIFY_MAX_N = 4000
@@ -198,12 +203,17 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
     m = registry.get(method)
     m.check_options(options)
     # entries near the float range: the method and the polish get A·2^−e, B·2^−e (exact, the same
-    # solutions); the Solution is judged, and its w given, in the problem's own units
+    # solutions); rows of very different size: a diagonal congruence EAE, EBE (meicp._equilibrate);
+    # the Solution is judged, and its w given, in the problem's own units
     work = linear.rescaled()
+    scaling = equilibration(work)
+    if scaling is not None:
+        work = scaling.apply(work)
+        x0 = None if x0 is None else scaling.forward(x0)
     given = quadratic if (quadratic is not None and m.quadratic) else work
     m.require(given)
     call = Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
-                 polish, verbose, start_set, options)
+                 polish, verbose, start_set, options, scaling)
     with threadpool_limits(limits=blas_threads, user_api="blas"):
         return _solve(call, x0)
 
@@ -264,7 +274,7 @@ def _solve(call: Call, x0: np.ndarray | None) -> Solution:
             break
         nit_total += run.nit
         first_nit = run.nit if k == 0 else first_nit
-        sol = judge(problem, run.lam, run.x, tol=tol, method=m.name, nit=run.nit,
+        sol = judge(problem, run.lam, call.user_x(run.x), tol=tol, method=m.name, nit=run.nit,
                     message=run.message, status=run.status, stats=run.stats, extras=run.extras)
         found.append((sol.lam, sol.residual))
         if _better(sol, best):
@@ -287,7 +297,7 @@ def _final(call: Call, best: Solution, plan: StartSet,
         status = "time_limit"
     upper_bound, certified = best.upper_bound, best.certified
     if plan.top is not None and best.success and not clock.expired():
-        bound = _cheap_bound(call.problem, best, plan.top, plan.top_vector, tol)
+        bound = _cheap_bound(call, best, plan.top, plan.top_vector, tol)
         if bound is not None:
             upper_bound = bound
             certified = bool(best.lam >= bound - certify_gap(call.problem, best.lam, tol))
@@ -297,12 +307,22 @@ def _final(call: Call, best: Solution, plan: StartSet,
         message = f"auto chose {call.name!r}: {call.why}; {message}"
     if plan.note:
         message += f"; {plan.note}"
+    acc = accuracy(call.work, best.lam, call.work_x(best.x)) if best.success else Accuracy()
+    if acc.trusted is False:
+        message += (f"; λ not trusted: its forward-error bound {acc.bound:.1e} exceeds "
+                    f"{TRUST:g}·|λ| (condition {acc.condition:.1e})")
+        log.warning("%s: λ = %.6g is not trusted: its forward-error bound %.1e exceeds %g·|λ|",
+                    call.problem.name, best.lam, acc.bound, TRUST)
+    spread = 1.0 if call.scaling is None else call.scaling.spread
     if n_runs > 1:
         n_ok = sum(r <= tol for _, r in found)
         message += f"; {n_ok}/{len(found)} starts valid, largest valid λ kept"
     return replace(best, status=status, message=message, nit=nit_total,
                    time=time.perf_counter() - clock.start, upper_bound=upper_bound,
-                   certified=certified, stats=replace(best.stats, starts=found))
+                   certified=certified,
+                   stats=replace(best.stats, starts=found, condition=acc.condition,
+                                 lam_error_bound=acc.bound, lam_trusted=acc.trusted,
+                                 equilibration=spread))
 
 
 def _out_of_time(call: Call, exc: OutOfTime | None) -> Solution:
@@ -346,13 +366,15 @@ def _via_reduction(call: Call) -> StartSet:
     return StartSet(solution=sol)
 
 
-def _cheap_bound(problem: MEiCP, sol: Solution, lam_top: float, v: np.ndarray | None,
+def _cheap_bound(call: Call, sol: Solution, lam_top: float, v: np.ndarray | None,
                  tol: float) -> float | None:
     """The proven bound when λ is the top eigenvalue of (A, B) to within tol: then one Cholesky
-    proves it (meicp._bounds); None otherwise. Anything more costs more: meicp.largest."""
+    proves it (meicp._bounds; on the pencil the start set saw, ``call.work``: the same
+    eigenvalues); None otherwise. Anything more costs more: meicp.largest."""
+    problem = call.problem
     if problem.n > CERTIFY_MAX_N or sol.lam < lam_top - certify_gap(problem, sol.lam, tol):
         return None
-    P = pencil(problem)
+    P = pencil(call.work)
     if P is None:
         return None
     return proven_bound(P, max(lam_top, sol.lam), vector=v,

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from ._deadline import Deadline, OutOfTime, stored_entries
+from ._equilibrate import Equilibration
 from ._polish import EXACT
 from ._polish import polish as polish_pair
 from ._problem import MEiCP, QuadraticMEiCP, residual
@@ -40,10 +41,20 @@ class Call:
     verbose: bool
     start_set: bool
     options: dict[str, Any] = field(default_factory=dict)
+    #: the diagonal equilibration ``work`` and ``given`` are in (meicp._equilibrate), or None
+    scaling: Equilibration | None = None
 
     @property
     def name(self) -> str:
         return self.method.name
+
+    def user_x(self, x: np.ndarray) -> np.ndarray:
+        """A pair's vector from the units of ``work`` to the problem's own."""
+        return x if self.scaling is None else self.scaling.invert(x)
+
+    def work_x(self, x: np.ndarray) -> np.ndarray:
+        """A vector of the problem's own units in those of ``work``."""
+        return x if self.scaling is None else self.scaling.forward(x)
 
     def run(self, start: np.ndarray | None, tol: float, maxiter: int | None,
             time_limit: Deadline, rng: np.random.Generator) -> Raw:

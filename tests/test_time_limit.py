@@ -84,7 +84,7 @@ def test_spg_without_room_for_its_eigensolve_starts_from_ones(lattice):
     saying so, and spg runs from x_C = 1 instead of refusing."""
     sol = meicp.solve(lattice, method="spg", time_limit=1e-3)
     assert sol.status == "time_limit" and not sol.success and np.isfinite(sol.lam)
-    assert "started from x_C = 1" in sol.message and "start eigensolve" in sol.message
+    assert "ones" in sol.message and "start eigensolve" in sol.message
 
 
 def random_sparse(n: int, seed: int = 0, per_row: int = 6, symmetric: bool = True):

@@ -26,7 +26,11 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._deadline import promise
+from .._largest import largest
+from .._problem import MEiCP
+from .._solve import solve
 from .._text import table
+from .._verdict import stability
 
 PATTERNS = ("random symmetric", "random nonsymmetric", "random half free", "lattice", "banded",
             "arrow-head")
@@ -39,7 +43,6 @@ COLUMNS = ["pattern", "n", "function", "T", "seconds", "promise", "kept", "statu
 
 def problem(pattern: str, n: int, seed: int = 0):
     """The benchmark's problem of ``pattern`` with about n unknowns (module docstring)."""
-    import meicp
     if pattern == "lattice":
         from .. import scenes
         ny = max(int(round(np.sqrt(n / 2.0 / 1.25))), 2)
@@ -57,35 +60,34 @@ def problem(pattern: str, n: int, seed: int = 0):
             A = A + A.T
         A = (A + sp.diags(3.0 * rng.standard_normal(n))).tocsr()
         free = np.arange(n // 2) if pattern == "random half free" else None
-        return meicp.MEiCP(A, eye, free, name=f"{pattern} n={n}")
+        return MEiCP(A, eye, free, name=f"{pattern} n={n}")
     if pattern == "banded":
         offsets = range(1, 9)
         upper = sp.diags([rng.standard_normal(n - k) for k in offsets], list(offsets))
         A = (upper + upper.T + sp.diags(3.0 * rng.standard_normal(n))).tocsr()
-        return meicp.MEiCP(A, eye, name=f"banded n={n}")
+        return MEiCP(A, eye, name=f"banded n={n}")
     if pattern == "arrow-head":
         d = 3.0 * rng.standard_normal(n)
         off = rng.standard_normal(n - 1)
         A = sp.diags([off, d, off], [-1, 0, 1], format="lil")
         A[0, :] = rng.standard_normal(n) / np.sqrt(n)
         A[:, 0] = A[0, :].T
-        return meicp.MEiCP(sp.csr_matrix(A), eye, name=f"arrow-head n={n}")
+        return MEiCP(sp.csr_matrix(A), eye, name=f"arrow-head n={n}")
     raise ValueError(f"unknown pattern {pattern!r}: choose one of {', '.join(PATTERNS)}")
 
 
 def _cell(pattern: str, n: int, function: str, T: float, out) -> None:
     """One cell, in its own process: build, then time the call alone."""
-    import meicp
     p = problem(pattern, n, seed=1)
     t = time.perf_counter()
     if function == "stability":
-        v = meicp.stability(p, time_limit=T)
+        v = stability(p, time_limit=T)
         seconds = time.perf_counter() - t
         sol, status, message = v.solution, v.verdict, v.proof
         if sol is not None:
             message = f"{message}; {sol.message}"
     else:
-        sol = (meicp.solve if function == "solve" else meicp.largest)(p, time_limit=T)
+        sol = (solve if function == "solve" else largest)(p, time_limit=T)
         seconds = time.perf_counter() - t
         status, message = sol.status, sol.message
     lam = float("nan") if sol is None else float(sol.lam)
