@@ -19,8 +19,9 @@ bound is at most TRUST·|λ|.
 """
 from __future__ import annotations
 
+import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
@@ -35,14 +36,35 @@ TRUST = 1e-6
 LEFT_MAX = DENSE_MAX
 
 
+log = logging.getLogger("meicp")
+
+
 @dataclass(frozen=True)
 class Accuracy:
     """The condition estimate, the forward-error bound on λ (absolute; NaN: not estimated),
-    whether that bound is rigorous, and whether λ is trusted (None: not estimated)."""
+    whether that bound is rigorous, whether λ is trusted (None: not estimated), and what the
+    Solution's message adds ("" unless λ is not trusted)."""
     condition: float = math.nan
     bound: float = math.nan
     rigorous: bool = False
     trusted: bool | None = None
+    note: str = ""
+
+
+def judged_accuracy(work: MEiCP, sol, x_work: np.ndarray, name: str) -> Accuracy:
+    """The Accuracy of a judged Solution ``sol`` (estimated for a success only) on ``work``
+    (the problem the pair was found on, ``x_work`` its vector there), with the note and the
+    warning on the "meicp" logger when λ is not trusted."""
+    if not sol.success:
+        return Accuracy()
+    acc = accuracy(work, sol.lam, x_work)
+    if acc.trusted is not False:
+        return acc
+    log.warning("%s: λ = %.6g is not trusted: its forward-error bound %.1e exceeds %g·|λ|",
+                name, sol.lam, acc.bound, TRUST)
+    note = (f"; λ not trusted: its forward-error bound {acc.bound:.1e} exceeds {TRUST:g}·|λ| "
+            f"(condition {acc.condition:.1e})")
+    return replace(acc, note=note)
 
 
 def _norm1(M) -> float:

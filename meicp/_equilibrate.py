@@ -104,3 +104,12 @@ def equilibration(problem: MEiCP) -> Equilibration | None:
             break
     e = np.ldexp(1.0, np.round(np.log2(e / np.sqrt(e.max() * e.min()))).astype(int))
     return Equilibration(e)
+
+
+def equilibrated(problem: MEiCP, x0: np.ndarray | None = None
+                 ) -> tuple[MEiCP, np.ndarray | None, Equilibration | None]:
+    """(the problem solve() works on, its start x0 in those units, the Equilibration or None)."""
+    scaling = equilibration(problem)
+    if scaling is None:
+        return problem, x0, None
+    return scaling.apply(problem), None if x0 is None else scaling.forward(x0), scaling

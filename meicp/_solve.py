@@ -23,7 +23,6 @@ a Solution after ``judge``.
 """
 from __future__ import annotations
 
-import logging
 import time
 from dataclasses import replace
 from typing import Any
@@ -38,18 +37,16 @@ from . import (
 )
 from . import _reduction as reduction
 from . import _start_set as start_set
-from ._accuracy import TRUST, Accuracy, accuracy
+from ._accuracy import judged_accuracy
 from ._bounds import certify_gap, pencil, proven_bound
 from ._deadline import Deadline, OutOfTime
-from ._equilibrate import equilibration
+from ._equilibrate import equilibrated
 from ._errors import InputError
 from ._formulations.enumerate import all_solutions
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution, Stats
 from ._stages import Call, run_start
 from .registry import StartSet
-
-log = logging.getLogger("meicp")
 
 #: solve() tries the cheap certificate (one Cholesky of λB − A) up to this many unknowns
 CERTIFY_MAX_N = 4000
@@ -205,11 +202,7 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
     # entries near the float range: the method and the polish get A·2^−e, B·2^−e (exact, the same
     # solutions); rows of very different size: a diagonal congruence EAE, EBE (meicp._equilibrate);
     # the Solution is judged, and its w given, in the problem's own units
-    work = linear.rescaled()
-    scaling = equilibration(work)
-    if scaling is not None:
-        work = scaling.apply(work)
-        x0 = None if x0 is None else scaling.forward(x0)
+    work, x0, scaling = equilibrated(linear.rescaled(), x0)
     given = quadratic if (quadratic is not None and m.quadratic) else work
     m.require(given)
     call = Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
@@ -307,13 +300,8 @@ def _final(call: Call, best: Solution, plan: StartSet,
         message = f"auto chose {call.name!r}: {call.why}; {message}"
     if plan.note:
         message += f"; {plan.note}"
-    acc = accuracy(call.work, best.lam, call.work_x(best.x)) if best.success else Accuracy()
-    if acc.trusted is False:
-        message += (f"; λ not trusted: its forward-error bound {acc.bound:.1e} exceeds "
-                    f"{TRUST:g}·|λ| (condition {acc.condition:.1e})")
-        log.warning("%s: λ = %.6g is not trusted: its forward-error bound %.1e exceeds %g·|λ|",
-                    call.problem.name, best.lam, acc.bound, TRUST)
-    spread = 1.0 if call.scaling is None else call.scaling.spread
+    acc = judged_accuracy(call.work, best, call.work_x(best.x), call.problem.name)
+    message += acc.note
     if n_runs > 1:
         n_ok = sum(r <= tol for _, r in found)
         message += f"; {n_ok}/{len(found)} starts valid, largest valid λ kept"
@@ -322,7 +310,7 @@ def _final(call: Call, best: Solution, plan: StartSet,
                    certified=certified,
                    stats=replace(best.stats, starts=found, condition=acc.condition,
                                  lam_error_bound=acc.bound, lam_trusted=acc.trusted,
-                                 equilibration=spread))
+                                 equilibration=getattr(call.scaling, "spread", 1.0)))
 
 
 def _out_of_time(call: Call, exc: OutOfTime | None) -> Solution:
