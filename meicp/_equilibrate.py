@@ -41,9 +41,12 @@ def _scaled_row_max(M, e: np.ndarray) -> np.ndarray:
     """max_j |M_ij|·e_j for every row i."""
     if sp.issparse(M):
         M = sp.csr_matrix(M)
-        scaled = sp.csr_matrix((np.abs(M.data) * e[M.indices], M.indices, M.indptr),
-                               shape=M.shape)
-        return np.asarray(scaled.max(axis=1).todense(), dtype=np.float64).ravel()
+        out = np.zeros(M.shape[0])
+        rows = np.flatnonzero(np.diff(M.indptr))          # rows with stored entries
+        if rows.size:
+            values = np.abs(M.data) * e[M.indices]
+            out[rows] = np.maximum.reduceat(values, M.indptr[rows])
+        return out
     return (np.abs(np.asarray(M, dtype=np.float64)) * e[None, :]).max(axis=1, initial=0.0)
 
 

@@ -6,6 +6,12 @@ the Krylov iterations that follow check the deadline at every solve (:func:`guar
 they stop at the time limit like any iteration; a nonsymmetric shifted pencil is factorised only
 when its predicted cost fits (:func:`general_inverse`). All raise meicp._deadline.OutOfTime,
 which the caller turns into a skipped stage.
+
+Some stages' cost cannot be predicted before they run: PARDISO's own analysis (phase 11) took
+10 s on a random pattern of 10⁵ unknowns, whose factor would have had 7.6·10⁸ entries, against
+1.4 s on the lattice of the same size. :func:`stoppable` runs such a stage (a whole start
+eigensolve, a whole polish) in a forked worker killed at its limit; inside, every prediction
+still refuses what cannot fit, and the refusal comes back to the caller as OutOfTime.
 """
 from __future__ import annotations
 
@@ -15,9 +21,15 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from . import _stoppable
 from . import factorize as backends
 from ._deadline import Deadline, OutOfTime
+from ._errors import SolverError
 from .factorize import SingularMatrix
+
+#: a stage of this many unknowns or more, under a time limit, runs in a forked worker
+#: (meicp._stoppable): a fork costs 10–50 ms, and below this size the stages are short
+WORKER_MIN = 5_000
 
 
 def guarded(op: spla.LinearOperator, deadline: Deadline | None, stage: str,
@@ -67,3 +79,45 @@ def spd_inverse(B, deadline: Deadline | None = None,
     op = backends.factorize(B, "spd", deadline=deadline,
                             label=f"{label}: factorisation of B").operator()
     return guarded(op, deadline, label)
+
+
+def stoppable(fn, deadline: Deadline | None, stage: str, n: int, grace: bool = False):
+    """``fn()`` in a forked worker killed at the end of the time limit (with ``grace``: shortly
+    before the end of the promise), when ``deadline`` is limited, the stage has at least
+    WORKER_MIN unknowns and a fork is possible; ``fn()`` itself otherwise. OutOfTime when it was
+    killed or refused a stage inside; SolverError for an exception inside the worker."""
+    if (deadline is None or not deadline.limited or n < WORKER_MIN
+            or not _stoppable.available()):
+        return fn()
+    if deadline.expired() and not grace:
+        raise OutOfTime(stage, 0.0, n, deadline, "the time limit has passed")
+
+    def marked():
+        try:
+            return ("done", fn())
+        except OutOfTime as exc:
+            return ("refused", (exc.stage, exc.needed, exc.n, exc.predicted))
+
+    if grace:   # the polish: up to the promise, less a margin for what follows it
+        until = deadline.hard_at - 0.1 * (deadline.hard_at - deadline.end)
+    else:
+        until = deadline.end
+    report = _stoppable.Progress(4)
+    backends.REPORT[:] = [report]          # the child's factorisations report here
+    try:
+        done, result = _stoppable.run(marked, until)
+    finally:
+        backends.REPORT.clear()
+    if not done:
+        why = "stopped at the time limit (its worker process was killed)"
+        if report.writes:
+            seconds, entries, flops, _ = report.read()
+            why += (f" after its factorisation was predicted to take {seconds:.2g} s "
+                    f"({entries:.3g} factor entries, {flops:.3g} flops)")
+        raise OutOfTime(stage, 0.0, n, deadline, why)
+    if isinstance(result, _stoppable.ChildError):
+        raise SolverError(f"{stage} failed in its worker process: {result}")
+    kind, value = result
+    if kind == "refused":
+        raise OutOfTime(value[0], value[1], value[2], deadline, value[3])
+    return value

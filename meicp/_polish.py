@@ -23,6 +23,7 @@ import numpy as np
 
 from ._deadline import Deadline, OutOfTime
 from ._linalg import DENSE_MAX, FACE_KRYLOV_MIN, FaceEigensolver, eigpairs_near
+from ._operators import stoppable
 from ._problem import MEiCP, normalise, residual
 
 #: a face eigenpair with a residual below this is taken as the solution
@@ -33,6 +34,19 @@ SIGN_TOL = 1e-14
 
 def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: int = 16,
            target: float = 1e-15, deadline: Deadline | None = None):
+    """:func:`polish_pair`, under a time limit in a forked worker killed shortly before the end
+    of the promise when the problem is large (meicp._operators.stoppable): None when it was."""
+    def run():
+        return polish_pair(problem, lam, x, max_rounds=max_rounds, max_faces=max_faces,
+                           target=target, deadline=deadline)
+    try:
+        return stoppable(run, deadline, "polish", problem.n, grace=True)
+    except OutOfTime:
+        return None
+
+
+def polish_pair(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: int = 16,
+                target: float = 1e-15, deadline: Deadline | None = None):
     """Polished (λ, x, info) if it lowers the residual of (λ, x), else None.
 
     The active-set rounds start from the support guess S = {x̂_i·s > ŵ_i}; when they do not end

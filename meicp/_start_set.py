@@ -46,7 +46,8 @@ def eigenvector_starts(problem: MEiCP, quadratic: QuadraticMEiCP | None = None,
     linearization (its pencil is not symmetric) or above START_SET_MAX_N unknowns."""
     if problem.n > START_SET_MAX_N or quadratic is not None:
         return StartSet()
-    clock = Deadline.of(deadline)
+    # at most 60 % of what is left: the method's own iterations need the rest
+    clock = Deadline.of(deadline).within(0.6)
     try:
         lam, v, _ = largest_eigpair(problem.A, problem.B, deadline=clock,
                                     label="start eigensolve (the default start set)")

@@ -19,7 +19,8 @@ LIMIT = 400
 FLOORS = {
     "meicp._errors": 0, "meicp._text": 0, "meicp._solution": 0, "meicp._rows": 0,
     "meicp._deadline": 0, "meicp._stoppable": 0,
-    "meicp._linalg": 1, "meicp._operators": 1, "meicp._inputs": 1, "meicp.factorize": 1,
+    "meicp._linalg": 1, "meicp._operators": 1, "meicp._face_eigensolver": 1, "meicp._inputs": 1,
+    "meicp.factorize": 1,
     "meicp._amg": 1,
     "meicp._proofs": 1,
     "meicp._problem": 2, "meicp._clarabel_qp": 2, "meicp._equilibrate": 2, "meicp._accuracy": 2,

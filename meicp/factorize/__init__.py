@@ -17,6 +17,7 @@ from . import _backends  # noqa: F401  (registers every back-end)
 from ._core import (
            ENV,
            KINDS,
+           REPORT,
            Analysis,
            Factor,
            Prediction,
@@ -34,6 +35,6 @@ from ._core import (
            unregister_backend,
 )
 
-__all__ = ["ENV", "KINDS", "Analysis", "Factor", "Prediction", "SingularMatrix", "analysed",
-           "available", "backends", "choose", "factorize", "forced", "get", "register_backend",
-           "registered_backend", "start_predicted", "unregister_backend"]
+__all__ = ["ENV", "KINDS", "REPORT", "Analysis", "Factor", "Prediction", "SingularMatrix",
+           "analysed", "available", "backends", "choose", "factorize", "forced", "get",
+           "register_backend", "registered_backend", "start_predicted", "unregister_backend"]

@@ -368,11 +368,18 @@ def analysed(cls: type[Factor], M: Any, kind: str, deadline: Deadline | None, la
     return cls.analyse(M, kind, deadline, label, grace)
 
 
+#: where a worker process reports its last prediction (meicp._operators.stoppable sets it
+#: before a fork: a killed worker's refusal can still say what was predicted)
+REPORT: list = []
+
+
 def start_predicted(analysis: Analysis, deadline: Deadline | None, label: str,
                     grace: bool = False) -> Factor:
     """The numerical factorisation of ``analysis`` when its prediction fits in ``deadline``
     (OutOfTime otherwise); the time it took teaches the back-end the machine's speed."""
     p = analysis.prediction
+    if p is not None and REPORT:
+        REPORT[0].write(np.array([p.seconds, p.entries, p.flops, p.n]))
     if deadline is not None and p is not None:
         deadline.require_seconds(p.seconds, label, p.n, str(p), grace=grace)
     t = time.perf_counter()
