@@ -347,10 +347,24 @@ def factorize(M: Any, kind: str = "symmetric", backend: str | None = None, *,
     if kind not in KINDS:
         raise InputError(f"kind must be one of {KINDS}, got {kind!r}")
     cls = get(choose(M.shape[0], backend))
+    if (deadline is not None and deadline.limited and cls.analysis_cost is None
+            and not (backend or _forced or os.environ.get(ENV))):
+        cls = _quickly_predicted(cls)
     analysis = analysed(cls, M, kind, deadline, label, grace)
     if analysis is None:
         return cls(M, kind)
     return start_predicted(analysis, deadline, label, grace)
+
+
+def _quickly_predicted(cls: type[Factor]) -> type[Factor]:
+    """Under a time limit, a back-end whose analysis is itself predictable in place of ``cls``,
+    whose analysis is not (SuperLU's ordering: run in a worker, and its symbolic counts load
+    numba, 1–2 s the first time): PARDISO's phase 11 takes 0.03 s at 2,000 unknowns, and its
+    factorisation is as fast as SuperLU's there (docs/time-limits.md)."""
+    for other in _BACKENDS.values():
+        if other.predicts and other.analysis_cost is not None and other.available():
+            return other
+    return cls
 
 
 def analysed(cls: type[Factor], M: Any, kind: str, deadline: Deadline | None, label: str,
