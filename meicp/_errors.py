@@ -14,6 +14,9 @@ analyses built on solutions (meicp.physics) raise NotSolved.
 """
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 
 class MEiCPError(Exception):
     """The base of every error meicp raises on purpose."""
@@ -33,3 +36,17 @@ class SolverError(MEiCPError, RuntimeError):
 
 class NotSolved(MEiCPError, RuntimeError):
     """An analysis needed a solution that the solver did not deliver (see the message)."""
+
+
+@contextmanager
+def in_family(what: str) -> Iterator[None]:
+    """Let only the error family (and KeyboardInterrupt, and other BaseExceptions) leave the
+    block: any other exception from inside ``what`` (a back-end's ValueError, a LinAlgError, a
+    FloatingPointError) becomes a SolverError that names it, chained to it (``__cause__``)."""
+    try:
+        yield
+    except MEiCPError:
+        raise
+    except Exception as exc:
+        raise SolverError(f"{what} failed inside: {type(exc).__name__}: {exc} (a bug in meicp or "
+                          "a back-end: please report it with the problem)") from exc

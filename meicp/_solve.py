@@ -41,7 +41,7 @@ from ._accuracy import judged_accuracy
 from ._bounds import certify_gap, pencil, proven_bound
 from ._deadline import Deadline, OutOfTime
 from ._equilibrate import equilibrated
-from ._errors import InputError
+from ._errors import InputError, in_family
 from ._formulations.enumerate import all_solutions
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution, Stats
@@ -182,6 +182,9 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
         Bad input, or a method that cannot take the problem (naming the ones that can).
     BackendUnavailable
         The method's package is not installed.
+    SolverError
+        A failure inside (any exception that is not one of meicp's own becomes one, naming it:
+        only the error family and KeyboardInterrupt leave solve()).
     """
     t_call = time.perf_counter()        # the promise counts every stage from here
     # a QuadraticMEiCP, or the 2n linearization of one (a visco-elastic scene's problem())
@@ -194,21 +197,22 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
         x0 = quadratic.lift(0.0, x0) if np.asarray(x0).size == quadratic.n else x0
     x0 = _check_args(linear, tol, x0, maxiter, time_limit, starts, seed)
     clock = Deadline.of(time_limit, t_call)
-    why = ""
-    if method == "auto":
-        method, why = registry.choose(linear, quadratic is not None)
-    m = registry.get(method)
-    m.check_options(options)
-    # entries near the float range: the method and the polish get A·2^−e, B·2^−e (exact, the same
-    # solutions); rows of very different size: a diagonal congruence EAE, EBE (meicp._equilibrate);
-    # the Solution is judged, and its w given, in the problem's own units
-    work, x0, scaling = equilibrated(linear.rescaled(), x0)
-    given = quadratic if (quadratic is not None and m.quadratic) else work
-    m.require(given)
-    call = Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
-                 polish, verbose, start_set, options, scaling)
-    with threadpool_limits(limits=blas_threads, user_api="blas"):
-        return _solve(call, x0)
+    with in_family("solve()"):     # only the error family leaves (meicp._errors)
+        why = ""
+        if method == "auto":
+            method, why = registry.choose(linear, quadratic is not None)
+        m = registry.get(method)
+        m.check_options(options)
+        # entries near the float range: the method and the polish get A·2^−e, B·2^−e (exact,
+        # the same solutions); rows of very different size: a diagonal congruence EAE, EBE
+        # (meicp._equilibrate); the Solution is judged, and its w given, in the user's units
+        work, x0, scaling = equilibrated(linear.rescaled(), x0)
+        given = quadratic if (quadratic is not None and m.quadratic) else work
+        m.require(given)
+        call = Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
+                     polish, verbose, start_set, options, scaling)
+        with threadpool_limits(limits=blas_threads, user_api="blas"):
+            return _solve(call, x0)
 
 
 def _plan(call: Call, x0: np.ndarray | None) -> StartSet:
