@@ -1,18 +1,21 @@
 """One clock for a solve with a time limit, handed down to every stage.
 
 ``solve(time_limit=T)`` promises to end within ``promise(T)`` = max(1.5·T, T + 1 s) of the call.
-It makes one :class:`Deadline` at the call and passes it (or a part of it, :meth:`Deadline.before`)
-to each stage: the start eigensolve, the method's iterations, each polish face, IPOPT's set-up and
-first iteration. Iterations check :meth:`Deadline.expired` between steps; a stage that cannot be
-interrupted (a sparse factorisation, IPOPT's first iteration) starts only when its estimated cost
-fits in what is left of T (:meth:`Deadline.fits`). The estimates are models of the problem's size
-(:data:`MODELS`, measured on the lattice scene at 4·10³…10⁵ unknowns, 2 cores) scaled by the speed
-seen on the stages already run (:meth:`Deadline.timed`), so a loaded machine shows up after the
-first one. The slack between T and the promise absorbs what the estimates miss.
+It makes one :class:`Deadline` at the call and passes it (or a part of it, :meth:`Deadline.before`,
+:meth:`Deadline.within`) to each stage: the start eigensolve, the method's iterations, each polish
+face, IPOPT's set-up and first iteration. Iterations check :meth:`Deadline.expired` between steps.
+A stage that cannot be interrupted is predicted from the problem itself before it starts
+(docs/time-limits.md): a sparse factorisation from its back-end's own symbolic analysis
+(meicp.factorize: PARDISO's phase 11, SuperLU's ordering and its symbolic counts), checked with
+:meth:`Deadline.require_seconds`; a stage that cannot be predicted (IPOPT's first iteration, a
+minimum-degree ordering, PARDISO's analysis of a pattern that fills in) runs in a forked worker
+killed at the limit (meicp._stoppable). What is left of the older size models (:data:`MODELS`,
+fitted on the lattice) only splits the clock between a method and its polish and gates
+Clarabel's first QP and largest()'s eigen bound.
 
-A stage that does not fit raises :class:`OutOfTime` (with its estimate): solve() then returns the
-best judged pair so far or, with none, a "time_limit" Solution whose message says what the first
-stage needed.
+A stage that does not fit raises :class:`OutOfTime` (with its prediction and what it was
+predicted from): solve() then returns the best judged pair so far or, with none, a "time_limit"
+Solution whose message says what the first stage needed.
 """
 from __future__ import annotations
 
@@ -199,3 +202,14 @@ class Deadline:
         if model > 0.05:       # small stages say more about overheads than about speed
             lo, hi = SPEED_RANGE
             self._speed[0] = min(max((time.perf_counter() - t) / model, lo), hi)
+
+
+def dnn_setup_seconds(n: int, nc: int) -> tuple[float, str]:
+    """Predicted seconds of the DNN relaxation's set-up (the CVXPY compile of max ⟨A, X⟩ with
+    X ⪰ 0 of order n and X_CC ≥ 0, SCS's set-up and its first iteration: everything before SCS
+    checks its own time limit), and what the prediction is made from. Measured here at one BLAS
+    thread (docs/time-limits.md): 0.02, 0.03, 0.05, 0.07, 0.13 s at n = 20, 40, 80, 120, 160
+    (|C| = n); the model is twice that. meicp._dnn calls it before it builds the relaxation."""
+    rows = n * (n + 1) // 2 + nc * nc + 1
+    seconds = 0.02 + 8e-6 * rows + 4e-9 * float(n) ** 3
+    return seconds, f"the SDP's size: a PSD cone of order {n}, {rows} constraint rows"

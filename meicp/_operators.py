@@ -82,8 +82,8 @@ def spd_inverse(B, deadline: Deadline | None = None,
 
 
 def stoppable(fn, deadline: Deadline | None, stage: str, n: int, grace: bool = False):
-    """``fn()`` in a forked worker killed at the end of the time limit (with ``grace``: shortly
-    before the end of the promise), when ``deadline`` is limited, the stage has at least
+    """``fn()`` in a forked worker killed at the end of the time limit (with ``grace``: halfway
+    through the slack of the promise), when ``deadline`` is limited, the stage has at least
     WORKER_MIN unknowns and a fork is possible; ``fn()`` itself otherwise. OutOfTime when it was
     killed or refused a stage inside; SolverError for an exception inside the worker."""
     if (deadline is None or not deadline.limited or n < WORKER_MIN
@@ -98,8 +98,8 @@ def stoppable(fn, deadline: Deadline | None, stage: str, n: int, grace: bool = F
         except OutOfTime as exc:
             return ("refused", (exc.stage, exc.needed, exc.n, exc.predicted))
 
-    if grace:   # the polish: up to the promise, less a margin for what follows it
-        until = deadline.hard_at - 0.1 * (deadline.hard_at - deadline.end)
+    if grace:   # a polish: into half the slack (the other half for the caller, largest() say)
+        until = deadline.end + 0.5 * (deadline.hard_at - deadline.end)
     else:
         until = deadline.end
     report = _stoppable.Progress(4)

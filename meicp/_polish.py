@@ -34,8 +34,9 @@ SIGN_TOL = 1e-14
 
 def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: int = 16,
            target: float = 1e-15, deadline: Deadline | None = None):
-    """:func:`polish_pair`, under a time limit in a forked worker killed shortly before the end
-    of the promise when the problem is large (meicp._operators.stoppable): None when it was."""
+    """:func:`polish_pair`, under a time limit in a forked worker killed halfway through the
+    slack of the promise when the problem is large (meicp._operators.stoppable): None when
+    it was."""
     def run():
         return polish_pair(problem, lam, x, max_rounds=max_rounds, max_faces=max_faces,
                            target=target, deadline=deadline)
