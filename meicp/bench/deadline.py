@@ -9,7 +9,7 @@ diagonal; symmetric, nonsymmetric, and symmetric with half the indices free), B 
 lattice scene (its elastic problem, the size chosen by nx × ny near n); a band of half-width
 8 and an arrow-head (a tridiagonal matrix with a dense first row and column), both symmetric
 indefinite. Every cell runs in a fresh process (so that the first call's lazy loads count, as
-for a user), timed there around the call alone, and killed at 4× the promise (then reported as
+for a user), timed there around the call alone, and killed at 2× the promise + 20 s (then reported as
 "killed"). The table gives the wall time, the promise, whether it was kept, the status, and
 for a stop short of an answer what the refusal said was predicted.
 """
@@ -109,7 +109,7 @@ def run_cell(pattern: str, n: int, function: str, T: float) -> dict[str, Any]:
     queue = ctx.Queue()
     proc = ctx.Process(target=_cell, args=(pattern, n, function, T, queue))
     proc.start()
-    limit = 4.0 * promise(T) + 60.0          # problem build and imports come first
+    limit = 2.0 * promise(T) + 20.0          # problem build and imports come first
     row = dict(pattern=pattern, n=n, function=function, T=T, promise=promise(T))
     try:
         got = queue.get(timeout=limit)
