@@ -3,15 +3,21 @@ time_limit=T against max(1.5·T, T + 1 s), over patterns that fill in and patter
 
     nice -n 10 python -m meicp.bench.deadline [--patterns ...] [--sizes ...] [--limits 1 3 10]
         [--functions solve largest stability] [--out docs/bench/deadline]
+    nice -n 10 python -m meicp.bench.deadline --calibrate [--sizes ...]
+
+``--calibrate`` measures the predictions themselves: for each pattern and size, one
+factorisation of A (indefinite) by each installed back-end, its symbolic analysis's predicted
+factor entries and seconds against the factor's entries and the seconds it took (one BLAS
+thread, in this process).
 
 Patterns (:func:`problem`): the issue's random sparse A (about 6 entries a row plus a random
 diagonal; symmetric, nonsymmetric, and symmetric with half the indices free), B = I; the
 lattice scene (its elastic problem, the size chosen by nx × ny near n); a band of half-width
 8 and an arrow-head (a tridiagonal matrix with a dense first row and column), both symmetric
 indefinite. Every cell runs in a fresh process (so that the first call's lazy loads count, as
-for a user), timed there around the call alone, and killed at 2× the promise + 20 s (then reported as
-"killed"). The table gives the wall time, the promise, whether it was kept, the status, and
-for a stop short of an answer what the refusal said was predicted.
+for a user), timed there around the call alone, and killed at 2× the promise + 20 s (then
+reported as "killed"). The table gives the wall time, the promise, whether it was kept, the
+status, and for a stop short of an answer what the refusal said was predicted.
 """
 from __future__ import annotations
 
@@ -144,6 +150,38 @@ def run(patterns=PATTERNS, sizes=SIZES, limits=LIMITS, functions=FUNCTIONS, out=
     return rows
 
 
+def calibrate(patterns=PATTERNS, sizes=SIZES):
+    """Predicted against measured factorisations (module docstring, ``--calibrate``)."""
+    from threadpoolctl import threadpool_limits
+
+    from .. import factorize
+    rows = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        for backend in factorize.available():
+            cls = factorize.get(backend)
+            for pattern in patterns:
+                for n in sizes:
+                    M = sp.csr_matrix(problem(pattern, n, seed=1).A)
+                    t = time.perf_counter()
+                    analysis = cls.analyse(M, "symmetric")
+                    t_analysis = time.perf_counter() - t
+                    p = analysis.prediction
+                    t = time.perf_counter()
+                    factor = analysis.factor()
+                    t_factor = time.perf_counter() - t
+                    rows.append(dict(backend=backend, pattern=pattern, n=M.shape[0],
+                                     analysis_s=round(t_analysis, 3),
+                                     entries_predicted=p.entries if p else "",
+                                     entries=factor.factor_entries,
+                                     flops=f"{p.flops:.3g}" if p else "",
+                                     predicted_s=f"{p.seconds:.3g}" if p else "",
+                                     measured_s=f"{t_factor:.3g}",
+                                     ratio=f"{t_factor / p.seconds:.2f}" if p else ""))
+                    print(json.dumps(rows[-1]), flush=True)
+                    del factor, analysis
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--patterns", nargs="+", default=list(PATTERNS), choices=PATTERNS)
@@ -151,7 +189,13 @@ def main(argv=None):
     ap.add_argument("--limits", type=float, nargs="+", default=list(LIMITS))
     ap.add_argument("--functions", nargs="+", default=list(FUNCTIONS), choices=FUNCTIONS)
     ap.add_argument("--out", default=None, help="folder for rows.jsonl and table.md")
+    ap.add_argument("--calibrate", action="store_true",
+                    help="predicted against measured factorisations instead")
     args = ap.parse_args(argv)
+    if args.calibrate:
+        rows = calibrate(args.patterns, args.sizes)
+        print(table(rows, list(rows[0])))
+        return
     rows = run(args.patterns, args.sizes, args.limits, args.functions, args.out)
     text = table(rows, COLUMNS)
     print(text)
