@@ -43,6 +43,8 @@ PATTERNS = ("random symmetric", "random nonsymmetric", "random half free", "latt
 SIZES = (2_000, 10_000, 30_000, 100_000)
 LIMITS = (1.0, 3.0, 10.0)
 FUNCTIONS = ("solve", "largest", "stability")
+#: --calibrate leaves out factorisations predicted to take longer than this
+CALIBRATE_MAX_SECONDS = 60.0
 COLUMNS = ["pattern", "n", "function", "T", "seconds", "promise", "kept", "status", "lam",
            "predicted"]
 
@@ -166,6 +168,8 @@ def calibrate(patterns=PATTERNS, sizes=SIZES):
                     analysis = cls.analyse(M, "symmetric")
                     t_analysis = time.perf_counter() - t
                     p = analysis.prediction
+                    if p is not None and p.seconds > CALIBRATE_MAX_SECONDS:
+                        continue            # predicted too long to measure here
                     t = time.perf_counter()
                     factor = analysis.factor()
                     t_factor = time.perf_counter() - t
