@@ -173,14 +173,21 @@ class Deadline:
             return GRACE_MARGIN * need <= self.hard_at - time.perf_counter()
         return need <= self.end - time.perf_counter()
 
+    def ends(self) -> tuple[float, float, float]:
+        """(the part's end, the end of T, the end of the promise) of a limited clock."""
+        if self.at is None or self.end is None or self.hard_at is None:
+            raise ValueError("internal: a clock without a limit has no ends")
+        return self.at, self.end, self.hard_at
+
     def fits_seconds(self, seconds: float, grace: bool = False) -> bool:
         """Whether a stage predicted to take ``seconds`` ends within T (with ``grace``:
         GRACE_MARGIN times it before the end of the promise)."""
         if self.at is None or seconds <= NEGLIGIBLE:
             return True
+        _, end, hard_at = self.ends()
         if grace:
-            return GRACE_MARGIN * seconds <= self.hard_at - time.perf_counter()
-        return seconds <= self.end - time.perf_counter()
+            return GRACE_MARGIN * seconds <= hard_at - time.perf_counter()
+        return seconds <= end - time.perf_counter()
 
     def require_seconds(self, seconds: float, stage: str, n: int, predicted: str = "",
                         grace: bool = False) -> None:

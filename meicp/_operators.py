@@ -58,7 +58,7 @@ def general_inverse(M, deadline: Deadline | None, label: str) -> spla.LinearOper
     M = sp.csc_matrix(M)
     superlu = backends.get("superlu")
     analysis = backends.analysed(superlu, M, "symmetric", deadline, label, grace=True)
-    if analysis is not None and analysis.prediction is not None:
+    if deadline is not None and analysis is not None and analysis.prediction is not None:
         p = analysis.prediction
         deadline.require_seconds(p.seconds, label, p.n, str(p), grace=True)
     try:
@@ -98,10 +98,9 @@ def stoppable(fn, deadline: Deadline | None, stage: str, n: int, grace: bool = F
         except OutOfTime as exc:
             return ("refused", (exc.stage, exc.needed, exc.n, exc.predicted))
 
-    if grace:   # a polish: into half the slack (the other half for the caller, largest() say)
-        until = deadline.end + 0.5 * (deadline.hard_at - deadline.end)
-    else:
-        until = deadline.end
+    _, end, hard_at = deadline.ends()
+    # a polish: into half the slack (the other half for the caller, largest() say)
+    until = end + 0.5 * (hard_at - end) if grace else end
     report = _stoppable.Progress(4)
     backends.REPORT[:] = [report]          # the child's factorisations report here
     try:

@@ -25,6 +25,7 @@ import time
 from collections import OrderedDict
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -131,8 +132,8 @@ def interruptible(callback):
 
 @dataclass
 class Solver:
-    solver: object
-    deadline: object
+    solver: Any          # a CasADi Function (nlpsol)
+    deadline: Any        # its iteration callback (deadline_callback)
     layout: Layout
     build_seconds: float
 
@@ -330,8 +331,8 @@ def _in_worker(entry: Solver, args: dict, deadline: Deadline):
     try:
         # IPOPT's callback stops it at the part's end between iterations; the kill comes halfway
         # from there to the end of T (the rest of T is the polish's, and the slack is margin)
-        done, result = _stoppable.run(call, deadline.at + 0.5 * max(deadline.end - deadline.at,
-                                                                    0.0))
+        at, end, _ = deadline.ends()
+        done, result = _stoppable.run(call, at + 0.5 * max(end - at, 0.0))
     finally:
         entry.deadline.progress = None
     if done:

@@ -63,9 +63,10 @@ class SuperLUFactor(Factor):
         M = sp.csr_matrix(M)
         M.sort_indices()
         n = M.shape[0]
-        limited = deadline is not None and deadline.limited
-        if limited and M.nnz > cls.IN_PROCESS_MAX and _stoppable.available():
-            until = deadline.hard_at if grace else deadline.end
+        if (deadline is not None and deadline.limited and M.nnz > cls.IN_PROCESS_MAX
+                and _stoppable.available()):
+            _, end, hard_at = deadline.ends()
+            until = hard_at if grace else end
             done, perm = _stoppable.run(lambda: _ordering(M), until)
             if not done:
                 raise OutOfTime(f"{label} (its ordering)", 0.0, n, deadline,
