@@ -52,12 +52,19 @@ def guarded(op: spla.LinearOperator, deadline: Deadline | None, stage: str,
 
 def general_inverse(M, deadline: Deadline | None, label: str) -> spla.LinearOperator:
     """(A − σB)⁻¹ of a nonsymmetric pencil as a LinearOperator: SciPy's SuperLU with threshold
-    pivoting on the ordering MMD(Aᵀ + A), started only when the symbolic prediction of that
-    ordering (diagonal pivots kept; pivoting off the diagonal can fill more) fits in the promise's
-    slack, and checking the promise at every solve (the iterations of a polish)."""
+    pivoting on the ordering MMD(Aᵀ + A), started only when a symmetric factorisation of the
+    pattern of |M| + |Mᵀ| is predicted to fit in the promise's slack (an estimate: pivoting off
+    the diagonal can fill more), and checking the promise at every solve (a polish's
+    iterations)."""
     M = sp.csc_matrix(M)
-    superlu = backends.get("superlu")
-    analysis = backends.analysed(superlu, M, "symmetric", deadline, label, grace=True)
+    n = M.shape[0]
+    # the fill of an LU with diagonal pivots: a symmetric factorisation of |M| + |Mᵀ|'s pattern
+    # (made diagonally dominant so that no pivot is perturbed) by the predicting back-end
+    S = sp.csr_matrix(M, copy=True)
+    S.data = np.ones_like(S.data)
+    S = (S + S.T + sp.diags(np.full(n, 2.0 * n))).tocsr()
+    cls = backends.predicting_backend(n)
+    analysis = backends.analysed(cls, S, "symmetric", deadline, label, grace=True)
     if deadline is not None and analysis is not None and analysis.prediction is not None:
         p = analysis.prediction
         deadline.require_seconds(p.seconds, label, p.n, str(p), grace=True)

@@ -29,6 +29,7 @@ from ._core import (
            factorize,
            forced,
            get,
+           predicting_backend,
            register_backend,
            registered_backend,
            start_predicted,
@@ -37,4 +38,5 @@ from ._core import (
 
 __all__ = ["ENV", "KINDS", "REPORT", "Analysis", "Factor", "Prediction", "SingularMatrix",
            "analysed", "available", "backends", "choose", "factorize", "forced", "get",
-           "register_backend", "registered_backend", "start_predicted", "unregister_backend"]
+           "predicting_backend", "register_backend", "registered_backend", "start_predicted",
+           "unregister_backend"]

@@ -24,7 +24,6 @@ import os
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -33,6 +32,7 @@ import scipy.sparse.linalg as spla
 
 from .._deadline import Deadline, OutOfTime
 from .._errors import BackendUnavailable, InputError, SolverError
+from ._prediction import Analysis, Prediction
 
 KINDS = ("spd", "symmetric")
 #: the environment variable that forces a back-end everywhere (e.g. to test a fallback)
@@ -44,36 +44,6 @@ log = logging.getLogger("meicp")
 SPEED_RANGE = (0.5, 8.0)
 #: factorisations shorter than this (predicted) say more about overheads than about speed
 LEARN_MIN_SECONDS = 0.05
-
-
-@dataclass(frozen=True)
-class Prediction:
-    """What a back-end's symbolic analysis says a factorisation will cost, before it starts."""
-    backend: str            # the back-end's title
-    n: int
-    entries: int            # entries of the factor(s)
-    flops: float            # floating-point operations of the numerical factorisation
-    seconds: float          # at the speed measured so far (``Factor.cost`` × speed)
-    how: str                # where the figures come from
-
-    def __str__(self) -> str:
-        return (f"{self.backend}, {self.how}: {self.entries:.3g} factor entries, "
-                f"{self.flops:.3g} flops")
-
-
-class Analysis:
-    """A symbolic analysis, ready for its numerical factorisation: ``prediction`` (None when the
-    back-end cannot predict) and :meth:`factor`, which does the rest of the work (the analysis
-    is not repeated)."""
-
-    def __init__(self, cls: type["Factor"], M: Any, kind: str,
-                 prediction: Prediction | None = None, state: Any = None) -> None:
-        self.cls, self.M, self.kind, self.prediction, self.state = cls, M, kind, prediction, state
-
-    def factor(self) -> "Factor":
-        factor = self.cls._from_analysis(self)
-        factor.prediction = self.prediction
-        return factor
 
 
 class SingularMatrix(SolverError):
@@ -354,6 +324,16 @@ def factorize(M: Any, kind: str = "symmetric", backend: str | None = None, *,
     if analysis is None:
         return cls(M, kind)
     return start_predicted(analysis, deadline, label, grace)
+
+
+def predicting_backend(n: int) -> type[Factor]:
+    """The back-end whose analysis predicts a factorisation of n unknowns under a time limit:
+    the one :func:`choose` picks, or, when its analysis is itself unpredictable and no
+    back-end is forced, one whose analysis is (:func:`_quickly_predicted`)."""
+    cls = get(choose(n))
+    if cls.analysis_cost is None and not (_forced or os.environ.get(ENV)):
+        cls = _quickly_predicted(cls)
+    return cls
 
 
 def _quickly_predicted(cls: type[Factor]) -> type[Factor]:

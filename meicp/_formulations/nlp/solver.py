@@ -221,7 +221,7 @@ def kkt_prediction(entry: "Solver", deadline: Deadline, form: str):
     J = _pattern(entry.solver.get_function("nlp_jac_g").sparsity_out(1))
     nv, m = H.shape[0], J.shape[0]
     K = sp.block_array([[H + H.T + sp.identity(nv), J.T], [J, sp.identity(m)]], format="csr")
-    cls = backends.get(backends.choose(K.shape[0]))
+    cls = backends.predicting_backend(K.shape[0])
     analysis = backends.analysed(cls, K, "symmetric", deadline, label)
     p = None if analysis is None else analysis.prediction
     if p is not None:
