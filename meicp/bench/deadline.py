@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .._deadline import promise
+from .._deadline import Deadline, OutOfTime, promise
 from .._largest import largest
 from .._problem import MEiCP
 from .._solve import solve
@@ -43,7 +43,7 @@ PATTERNS = ("random symmetric", "random nonsymmetric", "random half free", "latt
 SIZES = (2_000, 10_000, 30_000, 100_000)
 LIMITS = (1.0, 3.0, 10.0)
 FUNCTIONS = ("solve", "largest", "stability")
-#: --calibrate leaves out factorisations predicted to take longer than this
+#: --calibrate leaves out analyses and factorisations (predicted) longer than this
 CALIBRATE_MAX_SECONDS = 60.0
 COLUMNS = ["pattern", "n", "function", "T", "seconds", "promise", "kept", "status", "lam",
            "predicted"]
@@ -165,7 +165,11 @@ def calibrate(patterns=PATTERNS, sizes=SIZES):
                 for n in sizes:
                     M = sp.csr_matrix(problem(pattern, n, seed=1).A)
                     t = time.perf_counter()
-                    analysis = cls.analyse(M, "symmetric")
+                    try:       # an ordering that runs away is stopped (a worker, killed)
+                        analysis = cls.analyse(M, "symmetric",
+                                               Deadline(CALIBRATE_MAX_SECONDS), "calibration")
+                    except OutOfTime:
+                        continue
                     t_analysis = time.perf_counter() - t
                     p = analysis.prediction
                     if p is not None and p.seconds > CALIBRATE_MAX_SECONDS:
