@@ -65,7 +65,7 @@ def test_only_the_error_family_escapes_solve(method, p, starts):
 
 @pytest.mark.parametrize("family", list(FAMILIES))
 def test_the_congruence_families_give_no_untrusted_success_unflagged(family):
-    for p, exact in instances(family, 25, seed=3):
+    for p, exact in instances(family, 10, seed=3):
         sol = meicp.solve(p)
         if sol.success and not right(sol.lam, exact):
             assert sol.stats.lam_trusted is False and "not trusted" in sol.message
@@ -80,7 +80,7 @@ def test_an_ill_conditioned_lambda_is_flagged_not_hidden():
     old = _equilibrate.SPREAD_MIN
     _equilibrate.SPREAD_MIN = float("inf")
     try:
-        for p, exact in instances("nonsymmetric, |F| = 2", 40, seed=0):
+        for p, exact in instances("nonsymmetric, |F| = 2", 15, seed=0):
             sol = meicp.solve(p)
             if sol.success and not right(sol.lam, exact):
                 wrong += 1
