@@ -14,6 +14,9 @@ analyses built on solutions (meicp.physics) raise NotSolved.
 """
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 
 class MEiCPError(Exception):
     """The base of every error meicp raises on purpose.
@@ -83,3 +86,44 @@ class NotSolved(MEiCPError, RuntimeError):
         Which solution was missing (the solver missed its tolerance, no threshold in range) and
         what to change.
     """
+
+
+@contextmanager
+def in_family(what: str) -> Iterator[None]:
+    """Let only the error family (and KeyboardInterrupt, and other BaseExceptions) leave a block.
+
+    Any other exception from inside ``what`` (a back-end's ValueError, a LinAlgError, a
+    FloatingPointError) becomes a SolverError that names it, chained to it (``__cause__``).
+
+    Parameters
+    ----------
+    what : str
+        What runs in the block, for the message.
+
+    Yields
+    ------
+    None
+        The block runs inside.
+
+    Raises
+    ------
+    SolverError
+        For any exception from the block that is not a MEiCPError.
+
+    Examples
+    --------
+    >>> from meicp._errors import SolverError, in_family
+    >>> try:
+    ...     with in_family("a solve"):
+    ...         raise ValueError("array must not contain infs or NaNs")
+    ... except SolverError as exc:
+    ...     print(str(exc)[:58])
+    a solve failed inside: ValueError: array must not contain i
+    """
+    try:
+        yield
+    except MEiCPError:
+        raise
+    except Exception as exc:
+        raise SolverError(f"{what} failed inside: {type(exc).__name__}: {exc} (a bug in meicp or "
+                          "a back-end: please report it with the problem)") from exc

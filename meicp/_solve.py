@@ -37,9 +37,11 @@ from . import (
 )
 from . import _reduction as reduction
 from . import _start_set as start_set
+from ._accuracy import judged_accuracy
 from ._bounds import certify_gap, pencil, proven_bound
 from ._deadline import Deadline, OutOfTime
-from ._errors import InputError
+from ._equilibrate import equilibrated
+from ._errors import InputError, in_family
 from ._formulations.enumerate import all_solutions
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution, Stats
@@ -180,6 +182,9 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
         Bad input, or a method that cannot take the problem (naming the ones that can).
     BackendUnavailable
         The method's package is not installed.
+    SolverError
+        A failure inside (any exception that is not one of meicp's own becomes one, naming it:
+        only the error family and KeyboardInterrupt leave solve()).
     """
     t_call = time.perf_counter()        # the promise counts every stage from here
     # a QuadraticMEiCP, or the 2n linearization of one (a visco-elastic scene's problem())
@@ -192,20 +197,22 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
         x0 = quadratic.lift(0.0, x0) if np.asarray(x0).size == quadratic.n else x0
     x0 = _check_args(linear, tol, x0, maxiter, time_limit, starts, seed)
     clock = Deadline.of(time_limit, t_call)
-    why = ""
-    if method == "auto":
-        method, why = registry.choose(linear, quadratic is not None)
-    m = registry.get(method)
-    m.check_options(options)
-    # entries near the float range: the method and the polish get A·2^−e, B·2^−e (exact, the same
-    # solutions); the Solution is judged, and its w given, in the problem's own units
-    work = linear.rescaled()
-    given = quadratic if (quadratic is not None and m.quadratic) else work
-    m.require(given)
-    call = Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
-                 polish, verbose, start_set, options)
-    with threadpool_limits(limits=blas_threads, user_api="blas"):
-        return _solve(call, x0)
+    with in_family("solve()"):     # only the error family leaves (meicp._errors)
+        why = ""
+        if method == "auto":
+            method, why = registry.choose(linear, quadratic is not None)
+        m = registry.get(method)
+        m.check_options(options)
+        # entries near the float range: the method and the polish get A·2^−e, B·2^−e (exact,
+        # the same solutions); rows of very different size: a diagonal congruence EAE, EBE
+        # (meicp._equilibrate); the Solution is judged, and its w given, in the user's units
+        work, x0, scaling = equilibrated(linear.rescaled(), x0)
+        given = quadratic if (quadratic is not None and m.quadratic) else work
+        m.require(given)
+        call = Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
+                     polish, verbose, start_set, options, scaling)
+        with threadpool_limits(limits=blas_threads, user_api="blas"):
+            return _solve(call, x0)
 
 
 def _plan(call: Call, x0: np.ndarray | None) -> StartSet:
@@ -264,7 +271,7 @@ def _solve(call: Call, x0: np.ndarray | None) -> Solution:
             break
         nit_total += run.nit
         first_nit = run.nit if k == 0 else first_nit
-        sol = judge(problem, run.lam, run.x, tol=tol, method=m.name, nit=run.nit,
+        sol = judge(problem, run.lam, call.user_x(run.x), tol=tol, method=m.name, nit=run.nit,
                     message=run.message, status=run.status, stats=run.stats, extras=run.extras)
         found.append((sol.lam, sol.residual))
         if _better(sol, best):
@@ -287,7 +294,7 @@ def _final(call: Call, best: Solution, plan: StartSet,
         status = "time_limit"
     upper_bound, certified = best.upper_bound, best.certified
     if plan.top is not None and best.success and not clock.expired():
-        bound = _cheap_bound(call.problem, best, plan.top, plan.top_vector, tol)
+        bound = _cheap_bound(call, best, plan.top, plan.top_vector, tol)
         if bound is not None:
             upper_bound = bound
             certified = bool(best.lam >= bound - certify_gap(call.problem, best.lam, tol))
@@ -295,12 +302,19 @@ def _final(call: Call, best: Solution, plan: StartSet,
                 message += "; certified: λ is the proven top eigenvalue of (A, B)"
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
+    if plan.note:
+        message += f"; {plan.note}"
+    acc = judged_accuracy(call.work, best, call.work_x(best.x), call.problem.name)
+    message += acc.note
     if n_runs > 1:
         n_ok = sum(r <= tol for _, r in found)
         message += f"; {n_ok}/{len(found)} starts valid, largest valid λ kept"
     return replace(best, status=status, message=message, nit=nit_total,
                    time=time.perf_counter() - clock.start, upper_bound=upper_bound,
-                   certified=certified, stats=replace(best.stats, starts=found))
+                   certified=certified,
+                   stats=replace(best.stats, starts=found, condition=acc.condition,
+                                 lam_error_bound=acc.bound, lam_trusted=acc.trusted,
+                                 equilibration=getattr(call.scaling, "spread", 1.0)))
 
 
 def _out_of_time(call: Call, exc: OutOfTime | None) -> Solution:
@@ -344,13 +358,15 @@ def _via_reduction(call: Call) -> StartSet:
     return StartSet(solution=sol)
 
 
-def _cheap_bound(problem: MEiCP, sol: Solution, lam_top: float, v: np.ndarray | None,
+def _cheap_bound(call: Call, sol: Solution, lam_top: float, v: np.ndarray | None,
                  tol: float) -> float | None:
     """The proven bound when λ is the top eigenvalue of (A, B) to within tol: then one Cholesky
-    proves it (meicp._bounds); None otherwise. Anything more costs more: meicp.largest."""
+    proves it (meicp._bounds; on the pencil the start set saw, ``call.work``: the same
+    eigenvalues); None otherwise. Anything more costs more: meicp.largest."""
+    problem = call.problem
     if problem.n > CERTIFY_MAX_N or sol.lam < lam_top - certify_gap(problem, sol.lam, tol):
         return None
-    P = pencil(problem)
+    P = pencil(call.work)
     if P is None:
         return None
     return proven_bound(P, max(lam_top, sol.lam), vector=v,

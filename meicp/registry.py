@@ -285,6 +285,9 @@ class StartSet:
         A solution already found (solve() returns it without running the method).
     via_reduction : bool
         A quadratic problem: solve() tries its 2n reduction first.
+    note : str
+        What the Solution's message should say of the start set (e.g. why a start eigensolve
+        was left out under a time limit).
     """
     first: np.ndarray | None = None
     extras: list = field(default_factory=list)
@@ -292,6 +295,7 @@ class StartSet:
     top_vector: np.ndarray | None = None
     solution: Solution | None = None
     via_reduction: bool = False
+    note: str = ""
 
 
 #: what a start provider is: (problem, its quadratic form or None, the clock) → the start set

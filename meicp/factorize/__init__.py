@@ -17,19 +17,26 @@ from . import _backends  # noqa: F401  (registers every back-end)
 from ._core import (
            ENV,
            KINDS,
+           REPORT,
+           Analysis,
            Factor,
+           Prediction,
            SingularMatrix,
+           analysed,
            available,
            backends,
            choose,
            factorize,
            forced,
            get,
+           predicting_backend,
            register_backend,
            registered_backend,
+           start_predicted,
            unregister_backend,
 )
 
-__all__ = ["ENV", "KINDS", "Factor", "SingularMatrix", "available", "backends", "choose",
-           "factorize", "forced", "get", "register_backend", "registered_backend",
+__all__ = ["ENV", "KINDS", "REPORT", "Analysis", "Factor", "Prediction", "SingularMatrix",
+           "analysed", "available", "backends", "choose", "factorize", "forced", "get",
+           "predicting_backend", "register_backend", "registered_backend", "start_predicted",
            "unregister_backend"]
