@@ -117,8 +117,8 @@ def in_family(what: str) -> Iterator[None]:
     ...     with in_family("a solve"):
     ...         raise ValueError("array must not contain infs or NaNs")
     ... except SolverError as exc:
-    ...     print(str(exc)[:58])
-    a solve failed inside: ValueError: array must not contain i
+    ...     print(type(exc).__name__, "from", type(exc.__cause__).__name__)
+    SolverError from ValueError
     """
     try:
         yield
