@@ -163,7 +163,7 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
     blas_threads : int or None
         Caps the BLAS threads during the solve (None: leave them as they are). The work is
         sparse products, vector operations and small dense eigensolves, where threads gain
-        little; formulations/conventions.md §6 has the measurement behind the default.
+        little; formulations/conventions.md §7 has the measurement behind the default.
     start_set : bool
         Without x0, start from the method's default start set (meicp._start_set); False gives
         the method's own single start instead (the benchmarks' baseline).
