@@ -11,6 +11,7 @@ import logging
 # meicp.scenes.build, meicp.dynamics.simulate and meicp.physics.critical_shortening after
 # `import meicp`
 from . import dynamics, physics, scenes  # noqa: F401
+from ._batch import solve_batch, stacked_problems
 from ._bounds import certify_gap
 from ._deadline import Deadline
 from ._errors import BackendUnavailable, InputError, MEiCPError, NotSolved, SolverError
@@ -22,7 +23,7 @@ from ._verdict import VERDICTS, Stability, stability
 
 __all__ = [
     "MEiCP", "QuadraticMEiCP", "residual",
-    "solve", "methods", "show_options", "spectrum",
+    "solve", "solve_batch", "stacked_problems", "methods", "show_options", "spectrum",
     "largest", "certify_gap", "stability", "Stability", "VERDICTS",
     "Solution", "Stats", "STATUSES", "Deadline",
     "MEiCPError", "InputError", "BackendUnavailable", "SolverError", "NotSolved",

@@ -30,11 +30,14 @@ from typing import Any
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from . import _compiled as compiled
+
 # importing the package registers every method
 from . import (
     _formulations,  # noqa: F401
     registry,
 )
+from . import _lean as lean
 from . import _reduction as reduction
 from . import _start_set as start_set
 from ._bounds import certify_gap, pencil, proven_bound
@@ -204,8 +207,8 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
     m.require(given)
     call = Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
                  polish, verbose, start_set, options)
-    with threadpool_limits(limits=blas_threads, user_api="blas"):
-        return _solve(call, x0)
+    with compiled.blas_threads(blas_threads):      # a controller made once: 2 ms a call less
+        return lean.attempt(call, x0) or _solve(call, x0)   # small problems: meicp._lean
 
 
 def _plan(call: Call, x0: np.ndarray | None) -> StartSet:

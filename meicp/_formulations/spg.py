@@ -17,6 +17,7 @@ from collections import deque
 import numpy as np
 import scipy.sparse as sp
 
+from .. import _compiled as compiled
 from .._deadline import Deadline
 from .._errors import InputError
 from .._linalg import largest_eigpair
@@ -114,9 +115,13 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
         problem = scaled(problem, d)
         x0 = None if x0 is None else np.asarray(x0, dtype=np.float64) / d
     x, how = initial_point(problem, x0, start, deadline)
-    lam, x, it, status, res = _ascend(problem, x, tol=tol, deadline=deadline, verbose=verbose,
+    # the compiled loop once it is loaded (meicp._compiled), the numpy one otherwise
+    ascend = _ascend if verbose or compiled.kernels() is None else compiled.spg_ascent
+    lam, x, it, status, res = ascend(problem, x, tol=tol, deadline=deadline, verbose=verbose,
                                       maxiter=20000 if maxiter is None else int(maxiter),
                                       memory=memory, gamma=gamma, refresh=refresh)
+    if ascend is _ascend:
+        compiled.count_iterations(it)          # loads the compiled loop once it pays
     note = "" if d is None else f", equilibrated (diagonal spread {d.max() / d.min():.1e})"
     return Raw(lam, x if d is None else d * x, it,
                f"spg {status} after {it} iterations (start: {how}{note})",

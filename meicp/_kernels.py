@@ -1,0 +1,771 @@
+"""The lean path's loops, compiled by numba (installed with ``pip install "meicp[fast]"``).
+
+Imported only by meicp._compiled when compiled code pays (``import meicp`` never loads numba).
+Two things live here:
+
+- :func:`ascend`, the spectral projected gradient ascent of meicp._formulations.spg, step for
+  step (the same formulas in the same order, the same BLAS calls for its products), for
+  matrices given as a ``(dense, indptr, indices, data)`` tuple: ``dense`` a C-ordered n×n
+  array, or an empty 0×0 one when the matrix is held in CSR form by the other three (whose
+  products are summed in scipy's order); B = I is flagged and never multiplied.
+- :func:`spg_solve`, a whole solve of a small dense problem by spg as meicp._solve runs it: the
+  default start set, each start's run, the face polish of meicp._polish and the judgement of
+  meicp._problem, decision for decision. Its eigensolves are the LAPACK calls scipy makes
+  (dsygvx, dsygvd through scipy's cython_lapack, the same arguments and workspace), so the
+  numbers are those of the numpy code; the sums of its loops are formed in order.
+
+Compiled code is cached on disk (``cache=True``); a LAPACK routine's address is therefore passed
+in at run time (:func:`lapack_addresses`), never compiled in.
+
+Over 400 lines: one room, the compiled mirror of spg's solve, in one file because numba's cache
+is keyed by the file a function is in: a kernel calling another from a second file would keep
+running the old one after that file changed.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+#: stop reasons of :func:`ascend`, as meicp._formulations.spg.STATUS_MAP's keys
+RUNNING, CONVERGED, ITERATION_LIMIT = 0, 1, 2
+
+
+@njit(cache=True, nogil=True)
+def matvec(M, x, out):
+    """out = M·x for M = (dense, indptr, indices, data)."""
+    dense, indptr, indices, data = M
+    n = x.shape[0]
+    if dense.shape[0] == n:
+        out[:] = np.dot(dense, x)            # BLAS dgemv
+    else:
+        for i in range(n):
+            s = 0.0
+            for k in range(indptr[i], indptr[i + 1]):
+                s += data[k] * x[indices[k]]
+            out[i] = s
+
+
+@njit(cache=True, nogil=True)
+def dot(a, b):
+    return np.dot(a, b)                      # BLAS ddot, as numpy's a @ b
+
+
+@njit(cache=True, nogil=True)
+def scaled_residual(w, s, x, free, comp):
+    """max(‖ŵ_F‖∞ / s, ‖min(x̂_C, ŵ_C / s)‖∞) with x̂ = x/‖x‖₂ given as x and its norm folded
+    into w and s by the caller (meicp._problem.residual_formula for one candidate)."""
+    out = 0.0
+    for k in range(free.shape[0]):
+        i = free[k]
+        r = abs(w[i] / s) if s > 0 else 0.0
+        if r > out:
+            out = r
+    for k in range(comp.shape[0]):
+        i = comp[k]
+        ratio = w[i] / s if s > 0 else 0.0
+        r = abs(min(x[i], ratio))
+        if r > out:
+            out = r
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _ratio(lam, a1, a2, b1, b2, t):
+    return (lam + 2 * t * a1 + t * t * a2) / (1 + 2 * t * b1 + t * t * b2)
+
+
+@njit(cache=True, nogil=True)
+def best_step(lam, a1, a2, b1, b2):
+    """argmax of R on (0, 1] among t = 1 and the real roots in (0, 1] of the stationarity
+    quadratic (a2·b1 − a1·b2)t² + (a2 − λ·b2)t + (a1 − λ·b1) (spg._best_step; a root with an
+    imaginary part below 1e-12 counts as real, as there)."""
+    p, q, r = a2 * b1 - a1 * b2, a2 - lam * b2, a1 - lam * b1
+    best_t, best_r = 1.0, _ratio(lam, a1, a2, b1, b2, 1.0)
+    roots = np.empty(2)
+    count = 0
+    if p != 0.0:
+        disc = q * q - 4.0 * p * r
+        if disc >= 0.0:
+            sq = np.sqrt(disc)
+            h = -0.5 * (q + sq) if q >= 0 else -0.5 * (q - sq)
+            if h != 0.0:
+                roots[0], roots[1] = h / p, r / h
+                count = 2
+            else:                     # q = 0 and disc = 0: a double root at 0
+                roots[0] = 0.0
+                count = 1
+        elif np.sqrt(-disc) / (2.0 * abs(p)) < 1e-12:
+            roots[0] = -q / (2.0 * p)
+            roots[1] = roots[0]
+            count = 2
+    elif q != 0.0:
+        roots[0] = -r / q
+        count = 1
+    for k in range(count):
+        t = roots[k]
+        if 0.0 < t <= 1.0:
+            v = _ratio(lam, a1, a2, b1, b2, t)
+            if v > best_r:
+                best_t, best_r = t, v
+    return best_t, best_r
+
+
+@njit(cache=True, nogil=True)
+def ascend(A, B, b_identity, free, comp, scale_A, scale_B, x, ax, bx, g, state, recent, tol,
+           maxiter, iterations, gamma, refresh):
+    """Up to ``iterations`` SPG steps (meicp._formulations.spg._ascend) from the state kept in
+    the arrays: x, Ax, Bx, the gradient g, ``state`` = [λ, α, it, residual, status, ring
+    position, ring count] and ``recent`` (the last values of λ, a ring). Returns the status
+    (RUNNING while neither tol nor maxiter is reached). The caller starts the state with
+    :func:`start` and may stop between calls (a time limit)."""
+    n = x.shape[0]
+    memory = recent.shape[0]
+    d = np.empty(n)
+    ad = np.empty(n)
+    bd = np.empty(n)
+    x_new = np.empty(n)
+    g_new = np.empty(n)
+    lam, alpha, it = state[0], state[1], int(state[2])
+    pos, count = int(state[5]), int(state[6])
+    status = RUNNING
+    res = state[3]
+    stop = min(maxiter, it + iterations)
+    while True:
+        nx = np.sqrt(dot(x, x))
+        s = scale_A + abs(lam) * scale_B
+        # ŵ = −g/(2‖x‖) and x̂ = x/‖x‖: the residual of the unit pair (residual_formula)
+        res = 0.0
+        for k in range(free.shape[0]):
+            i = free[k]
+            r = abs(-0.5 * g[i] / nx / s) if s > 0 else 0.0
+            if r > res:
+                res = r
+        for k in range(comp.shape[0]):
+            i = comp[k]
+            ratio = -0.5 * g[i] / nx / s if s > 0 else 0.0
+            r = abs(min(x[i] / nx, ratio))
+            if r > res:
+                res = r
+        if res <= tol:
+            status = CONVERGED
+            break
+        if it == maxiter:
+            status = ITERATION_LIMIT
+            break
+        if it == stop:
+            break
+        for i in range(n):
+            d[i] = x[i] + alpha * g[i]
+        for k in range(comp.shape[0]):
+            i = comp[k]
+            if d[i] < 0.0:
+                d[i] = 0.0
+        for i in range(n):
+            d[i] -= x[i]
+        matvec(A, d, ad)
+        if b_identity:
+            bd[:] = d
+        else:
+            matvec(B, d, bd)
+        a1, a2 = dot(d, ax), dot(d, ad)
+        b1, b2 = dot(d, bx), dot(d, bd)
+        slope = dot(g, d)
+        floor = recent[0]
+        for k in range(1, count):
+            floor = min(floor, recent[k])
+        t, rt = 1.0, _ratio(lam, a1, a2, b1, b2, 1.0)
+        if rt < floor + gamma * slope:
+            t, rt = best_step(lam, a1, a2, b1, b2)
+        q = 1 + 2 * t * b1 + t * t * b2
+        for i in range(n):
+            x_new[i] = x[i] + t * d[i]
+        if (it + 1) % refresh == 0:              # recomputed from x: no drift
+            matvec(A, x_new, ad)
+            if b_identity:
+                bd[:] = x_new
+            else:
+                matvec(B, x_new, bd)
+            sc = 1.0 / np.sqrt(dot(x_new, bd))
+            for i in range(n):
+                x_new[i] *= sc
+                ad[i] *= sc
+                bd[i] *= sc
+            lam_new = dot(x_new, ad)
+        else:
+            sc = 1.0 / np.sqrt(q)
+            for i in range(n):
+                x_new[i] *= sc
+                ad[i] = (ax[i] + t * ad[i]) * sc
+                bd[i] = (bx[i] + t * bd[i]) * sc
+            lam_new = rt
+        ss, curvature = 0.0, 0.0
+        for i in range(n):
+            g_new[i] = 2.0 * (ad[i] - lam_new * bd[i])
+            step = x_new[i] - x[i]
+            ss += step * step
+            curvature -= step * (g_new[i] - g[i])
+        alpha = ss / curvature if curvature > 0 else 1e30
+        alpha = min(max(alpha, 1e-30), 1e30)
+        x[:] = x_new
+        ax[:] = ad
+        bx[:] = bd
+        g[:] = g_new
+        lam = lam_new
+        recent[pos] = lam
+        pos = (pos + 1) % memory
+        count = min(count + 1, memory)
+        it += 1
+    state[0], state[1], state[2], state[3], state[4] = lam, alpha, it, res, status
+    state[5], state[6] = pos, count
+    return status
+
+
+@njit(cache=True, nogil=True)
+def start(A, B, b_identity, x, ax, bx, g, state, recent):
+    """The state of :func:`ascend` at x (normalised to xᵀBx = 1 in place)."""
+    n = x.shape[0]
+    if b_identity:
+        bx[:] = x
+    else:
+        matvec(B, x, bx)
+    matvec(A, x, ax)
+    sc = 1.0 / np.sqrt(dot(x, bx))
+    top = 0.0
+    for i in range(n):
+        x[i] *= sc
+        ax[i] *= sc
+        bx[i] *= sc
+    lam = dot(x, ax)
+    for i in range(n):
+        g[i] = 2.0 * (ax[i] - lam * bx[i])
+        top = max(top, abs(g[i]))
+    state[0], state[1], state[2], state[3], state[4] = lam, 1.0 / max(top, 1e-300), 0, np.inf, 0
+    recent[0] = lam
+    state[5], state[6] = 1 % recent.shape[0], 1
+
+
+# -- the whole spg solve of a small dense problem (meicp._lean) ------------------------------
+# Each function mirrors the numpy code named in its docstring, decision for decision; the
+# eigensolves are LAPACK's symmetric ones (numba's eigh) on the Cholesky-reduced pencil.
+
+@njit(cache=True, nogil=True)
+def unit(x):
+    """(ok, x/‖x‖₂) formed after scaling by the largest |entry| (meicp._problem.unit)."""
+    top = 0.0
+    for v in x:
+        top = max(top, abs(v))
+    if not (np.isfinite(top) and top > 0.0):
+        return False, x.copy()
+    y = x / top
+    return True, y / np.sqrt(dot(y, y))
+
+
+@njit(cache=True, nogil=True)
+def normalise(x, comp):
+    """meicp._problem.normalise: unit, with Σx_C ≥ 0 (or the largest |x_i| > 0 when C = ∅)."""
+    ok, y = unit(x)
+    if not ok:
+        return y
+    total, nonzero = 0.0, False
+    for i in comp:
+        total += y[i]
+        nonzero = nonzero or y[i] != 0.0
+    if nonzero:
+        if total < 0.0:
+            y = -y
+    elif comp.shape[0] == 0 and y[np.argmax(np.abs(y))] < 0.0:
+        y = -y
+    return y
+
+
+@njit(cache=True, nogil=True)
+def product(M, identity, x):
+    return x.copy() if identity else np.dot(M, x)
+
+
+@njit(cache=True, nogil=True)
+def scaled_w(A, B, identity, e, sa, sb, lam, xh):
+    """meicp._problem.scaled_w: (ŵ·2^−k, s·2^−k, k) of a unit x̂."""
+    p = math.frexp(max(1.0, abs(lam)))[1]
+    lam_p, one_p = math.ldexp(lam, -p), math.ldexp(1.0, -p)
+    if abs(e) <= 900:
+        ax, bx = np.dot(A, xh), product(B, identity, xh)
+        for i in range(xh.shape[0]):
+            ax[i], bx[i] = math.ldexp(ax[i], -e), math.ldexp(bx[i], -e)
+    else:
+        y = np.empty_like(xh)
+        for i in range(xh.shape[0]):
+            y[i] = math.ldexp(xh[i], -e)
+        ax, bx = np.dot(A, y), product(B, identity, y)
+    return lam_p * bx - one_p * ax, one_p * sa + abs(lam_p) * sb, e + p
+
+
+@njit(cache=True, nogil=True)
+def residual(A, B, identity, free, comp, e, sa, sb, lam, x):
+    """meicp._problem.residual of (λ, x)."""
+    ok, xh = unit(x)
+    if not ok or not np.isfinite(lam):
+        return np.inf
+    w, s, _ = scaled_w(A, B, identity, e, sa, sb, lam, xh)
+    return scaled_residual(w, s, xh, free, comp)
+
+
+# LAPACK through scipy's cython_lapack: the routine's address is passed in at run time (an
+# address compiled in would not survive numba's cache), and called with pointer arguments
+@intrinsic
+def call_pointer(typingctx, address, args):
+    """Call the void C function at ``address`` with the pointers in the tuple ``args``."""
+    if not (isinstance(address, types.Integer) and isinstance(args, types.UniTuple)):
+        return None
+    count = args.count
+
+    def codegen(context, builder, signature, values):
+        where, pack = values
+        items = cgutils.unpack_tuple(builder, pack, count)
+        pointer = ir.IntType(8).as_pointer()
+        function = builder.inttoptr(where, ir.FunctionType(ir.VoidType(),
+                                                           [pointer] * count).as_pointer())
+        builder.call(function, [builder.inttoptr(v, pointer) for v in items])
+        return context.get_dummy_value()
+    return types.void(address, args), codegen
+
+
+#: the LAPACK routines :func:`sygvx` and :func:`sygvd_values` call, by position in the address
+#: array (meicp._compiled.lapack_addresses)
+LAPACK = ("dsygvx", "dsygvd")
+
+
+_ADDRESSES: list = []
+
+
+def lapack_addresses() -> np.ndarray:
+    """The addresses of the LAPACK routines (LAPACK) in scipy's cython_lapack, looked up once."""
+    if not _ADDRESSES:
+        from numba.extending import get_cython_function_address
+        _ADDRESSES.append(np.array([get_cython_function_address("scipy.linalg.cython_lapack", r)
+                                    for r in LAPACK], dtype=np.int64))
+    return _ADDRESSES[0]
+
+
+@njit(cache=True, nogil=True)
+def _chars(text):
+    out = np.empty(len(text), np.uint8)
+    for i, c in enumerate(text):
+        out[i] = ord(c)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def sygvx(lapack, A, B, il, iu):
+    """Eigenpairs il..iu (1-based, ascending) of the pencil (A, B), B positive definite: dsygvx
+    called as scipy.linalg.eigh(A, B, subset_by_index=[il − 1, iu − 1]) calls it (the lower
+    triangles, abstol 0, the optimal workspace), so the same bits. (ok, values, vectors)."""
+    n = A.shape[0]
+    a, b = np.asfortranarray(A), np.asfortranarray(B)
+    k = iu - il + 1
+    ints = np.array([1, n, il, iu, 0, 0, -1], np.int32)      # itype n il iu m info lwork
+    reals = np.array([0.0, 1.0, 0.0])                           # vl vu abstol
+    jobz, rng, uplo = _chars("V"), _chars("I"), _chars("L")
+    w = np.empty(n)
+    z = np.empty((k, n)).T                                      # Fortran n×k
+    iwork, ifail = np.empty(5 * n, np.int32), np.empty(n, np.int32)
+    query = np.empty(1)
+    for attempt in range(2):
+        work = query if attempt == 0 else np.empty(int(query[0]))
+        ints[6] = -1 if attempt == 0 else work.shape[0]
+        call_pointer(lapack[0], (
+            ints[0:].ctypes.data, jobz.ctypes.data, rng.ctypes.data, uplo.ctypes.data,
+            ints[1:].ctypes.data, a.ctypes.data, ints[1:].ctypes.data, b.ctypes.data,
+            ints[1:].ctypes.data, reals[0:].ctypes.data, reals[1:].ctypes.data,
+            ints[2:].ctypes.data, ints[3:].ctypes.data, reals[2:].ctypes.data,
+            ints[4:].ctypes.data, w.ctypes.data, z.ctypes.data, ints[1:].ctypes.data,
+            work.ctypes.data, ints[6:].ctypes.data, iwork.ctypes.data, ifail.ctypes.data,
+            ints[5:].ctypes.data))
+        if ints[5] != 0:
+            return False, w[:0], z[:, :0]
+    return True, w[:ints[4]].copy(), z[:, :ints[4]]
+
+
+@njit(cache=True, nogil=True)
+def sygvd_values(lapack, A, B):
+    """Every eigenvalue of (A, B), ascending: dsygvd as scipy.linalg.eigvalsh(A, B) calls it
+    (jobz N, the lower triangles, scipy's workspace 2n + 1). (ok, values)."""
+    n = A.shape[0]
+    a, b = np.asfortranarray(A), np.asfortranarray(B)
+    ints = np.array([1, n, 2 * n + 1, 1, 0], np.int32)          # itype n lwork liwork info
+    jobz, uplo = _chars("N"), _chars("L")
+    w, work, iwork = np.empty(n), np.empty(2 * n + 1), np.empty(1, np.int32)
+    call_pointer(lapack[1], (
+        ints[0:].ctypes.data, jobz.ctypes.data, uplo.ctypes.data, ints[1:].ctypes.data,
+        a.ctypes.data, ints[1:].ctypes.data, b.ctypes.data, ints[1:].ctypes.data,
+        w.ctypes.data, work.ctypes.data, ints[2:].ctypes.data, iwork.ctypes.data,
+        ints[3:].ctypes.data, ints[4:].ctypes.data))
+    return ints[4] == 0, w
+
+
+@njit(cache=True, nogil=True)
+def unit_columns(Z):
+    """Each column over its norm (meicp._linalg.unit)."""
+    out = np.empty_like(Z)
+    for c in range(Z.shape[1]):
+        v = Z[:, c].copy()
+        out[:, c] = v / np.sqrt(np.dot(v, v))
+    return out
+
+
+@njit(cache=True, nogil=True)
+def face(A, B, J):
+    """(A_JJ, B_JJ)."""
+    m = J.shape[0]
+    AJ, BJ = np.empty((m, m)), np.empty((m, m))
+    for a in range(m):
+        for b in range(m):
+            AJ[a, b] = A[J[a], J[b]]
+            BJ[a, b] = B[J[a], J[b]]
+    return AJ, BJ
+
+
+@njit(cache=True, nogil=True)
+def pairs_near(lapack, AJ, BJ, sigma, k):
+    """meicp._linalg.eigpairs_near, dense and symmetric: the (up to) k eigenpairs nearest σ,
+    nearest first, unit vectors. (ok, values, vectors as columns)."""
+    ok, every = sygvd_values(lapack, AJ, BJ)
+    if not ok:
+        return False, every[:0], np.empty((AJ.shape[0], 0))
+    near = np.sort(np.argsort(np.abs(every - sigma))[:k])
+    ok, vals, vecs = sygvx(lapack, AJ, BJ, near[0] + 1, near[-1] + 1)
+    if not ok:
+        return False, vals, np.empty((AJ.shape[0], 0))
+    order = np.argsort(np.abs(vals - sigma))[:k]
+    return True, vals[order], unit_columns(vecs[:, order])
+
+
+@njit(cache=True, nogil=True)
+def top_pair(lapack, A, B):
+    """λ_max(A, B) and its unit eigenvector (meicp._linalg.largest_eigpair, dense)."""
+    n = A.shape[0]
+    ok, vals, vecs = sygvx(lapack, A, B, n, n)
+    if not ok:
+        return False, np.nan, np.zeros(n)
+    v = vecs[:, 0].copy()
+    return True, vals[0], v / np.sqrt(np.dot(v, v))
+
+
+@njit(cache=True, nogil=True)
+def rayleigh(A, B, identity, x):
+    bx = product(B, identity, x)
+    q = dot(x, bx)
+    return dot(x, np.dot(A, x)) / q if q > 0 else -np.inf
+
+
+@njit(cache=True, nogil=True)
+def projected(x, comp):
+    y = x.copy()
+    for i in comp:
+        y[i] = max(y[i], 0.0)
+    return y
+
+
+@njit(cache=True, nogil=True)
+def cluster_projection(vals, V, count, BJ, identity, xJ, scale):
+    """meicp._polish._cluster_projection: the B-orthogonal projection of x onto the eigenspace
+    of a cluster of the nearest eigenvalues; (False, ...) when there is none."""
+    if count < 2:
+        return False, 0.0, xJ
+    lam1 = vals[0]
+    tol = 1e-8 * (scale + abs(lam1))
+    members = np.zeros(count, np.bool_)
+    size, total = 0, 0.0
+    for c in range(count):
+        if abs(vals[c] - lam1) <= tol:
+            members[c] = True
+            size += 1
+            total += vals[c]
+    if size < 2:
+        return False, 0.0, xJ
+    M = np.empty((V.shape[0], size))
+    q = 0
+    for c in range(count):
+        if members[c]:
+            M[:, q] = V[:, c]
+            q += 1
+    BV = M.copy() if identity else np.dot(BJ, M)
+    coef = np.linalg.lstsq(np.dot(M.T, BV), np.dot(BV.T, xJ))[0]
+    x = np.dot(M, coef)
+    bx = x.copy() if identity else np.dot(BJ, x)
+    if not dot(x, bx) > 0:
+        return False, 0.0, xJ
+    return True, total / size, x
+
+
+@njit(cache=True, nogil=True)
+def active_set(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, norm_b, lam0, x,
+               support, scale, max_rounds, seen, n_seen, exact, sign_tol):
+    """meicp._polish._active_set from one support guess (a mask over C's positions): returns
+    (found, residual, λ, x, rounds, support size, faces seen)."""
+    n, nc = x.shape[0], comp.shape[0]
+    best_res, best_lam, best_x = np.inf, 0.0, x
+    best_rounds, best_size, found, stalled = 0, 0, False, 0
+    x_cur = x
+    sup = support.copy()
+    for rounds in range(1, max_rounds + 1):
+        repeat = False
+        for r in range(n_seen):
+            if np.array_equal(seen[r], sup):
+                repeat = True
+                break
+        if repeat or n_seen >= seen.shape[0]:
+            break
+        seen[n_seen] = sup
+        n_seen += 1
+        keep = free_mask.copy()
+        for q in range(nc):
+            if sup[q]:
+                keep[comp[q]] = True
+        J = np.flatnonzero(keep)
+        if J.shape[0] == 0:
+            break
+        AJ, BJ = face(A, B, J)
+        ok, near_vals, near = pairs_near(lapack, AJ, BJ, lam0, 6)
+        if not ok:
+            break
+        count = near_vals.shape[0]
+        has_cluster, lam_cl, x_cl = cluster_projection(near_vals, near, count, BJ, identity,
+                                                       x_cur[J], norm_a / norm_b)
+        total = count + (1 if has_cluster else 0)
+        cand_res = np.empty(total)
+        cand_lam = np.empty(total)
+        cand_x = np.zeros((total, n))
+        any_support = False
+        for q in range(nc):
+            any_support = any_support or sup[q]
+        for c in range(total):
+            xc = np.zeros(n)
+            if c < count:
+                xc[J] = near[:, c]
+                lam_c = near_vals[c]
+            else:
+                xc[J] = x_cl
+                lam_c = lam_cl
+            if not any_support and dot(xc, x_cur) < 0:
+                xc = -xc
+            xc = normalise(xc, comp)
+            cand_res[c] = residual(A, B, identity, free, comp, e, sa, sb, lam_c, xc)
+            cand_lam[c], cand_x[c] = lam_c, xc
+        pick = 0
+        for c in range(total):
+            if cand_res[c] <= exact:
+                pick = c
+                break
+        res, lam_new, x_new = cand_res[pick], cand_lam[pick], cand_x[pick].copy()
+        if res < best_res:
+            best_res, best_lam, best_x = res, lam_new, x_new
+            best_rounds, best_size, found, stalled = rounds, int(sup.sum()), True, 0
+        else:
+            stalled += 1
+            if stalled >= 3:
+                break
+        if res <= exact:
+            break
+        w_new = lam_new * product(B, identity, x_new) - np.dot(A, x_new)
+        changed = False
+        for q in range(nc):
+            i = comp[q]
+            if sup[q] and x_new[i] < -sign_tol:
+                sup[q] = False             # negative: dropped
+                changed = True
+            elif not sup[q] and w_new[i] < -sign_tol * scale:
+                sup[q] = True              # violated: added
+                changed = True
+        if not changed:
+            break
+        x_cur = x_new
+    return found, best_res, best_lam, best_x, best_rounds, best_size, n_seen
+
+
+@njit(cache=True, nogil=True)
+def polish(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, norm_b, lam, x,
+           max_faces, exact, sign_tol, target):
+    """meicp._polish.polish on a small dense problem: (improved, λ, x, rounds, support size)."""
+    nc = comp.shape[0]
+    x = normalise(x, comp)
+    best_res = residual(A, B, identity, free, comp, e, sa, sb, lam, x)
+    if not np.isfinite(best_res) or best_res <= target:
+        return False, lam, x, 0, 0
+    w = lam * product(B, identity, x) - np.dot(A, x)
+    scale = norm_a + abs(lam) * norm_b
+    guesses = np.zeros((5 if nc else 1, nc), np.bool_)
+    xc, wc = x[comp], w[comp]
+    guesses[0] = xc * scale > wc
+    if nc:
+        top_x, top_w = xc.max(), max(wc.max(), 0.0)
+        guesses[1], guesses[2], guesses[3] = xc > 1e-3 * top_x, xc > 1e-6 * top_x, xc > 1e-9 * top_x
+        guesses[4] = wc < 1e-3 * top_w
+    seen = np.zeros((max_faces, nc), np.bool_)
+    n_seen = 0
+    improved, best_lam, best_x, best_rounds, best_size = False, lam, x, 0, 0
+    for g in range(guesses.shape[0]):
+        repeat = False
+        for r in range(n_seen):
+            if np.array_equal(seen[r], guesses[g]):
+                repeat = True
+                break
+        if repeat:
+            continue
+        if n_seen >= max_faces:
+            break
+        found, res, lam_f, x_f, rounds, size, n_seen = active_set(
+            lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, norm_b, lam, x,
+            guesses[g], scale, min(10, max_faces - n_seen), seen, n_seen, exact, sign_tol)
+        if found and res < best_res:
+            best_res, best_lam, best_x, best_rounds, best_size = res, lam_f, x_f, rounds, size
+            improved = True
+        if best_res <= exact:
+            break
+    return improved, best_lam, best_x, best_rounds, best_size
+
+
+@njit(cache=True, nogil=True)
+def spg_run(lapack, A, B, identity, free, comp, norm_a, norm_b, x0, has_x0, tol, maxiter, memory,
+            gamma, refresh, start_eigen):
+    """meicp._formulations.spg.run without equilibration: its start on the cone (x0 projected,
+    else the better projection of ±v, else x_C = 1) and the ascent. Returns (λ, x, iterations,
+    status, residual, how: 0 x0, 1 projected top eigenvector, 2 ones)."""
+    n = A.shape[0]
+    how, x = -1, np.zeros(n)
+    if has_x0:
+        x = projected(x0, comp)
+        if np.any(x != 0.0):
+            how = 0
+    if how < 0 and start_eigen:
+        _, _, v = top_pair(lapack, A, B)
+        plus, minus = projected(v, comp), projected(-v, comp)
+        if np.any(plus != 0.0) and np.any(minus != 0.0):
+            how = 1
+            x = minus if rayleigh(A, B, identity, minus) > rayleigh(A, B, identity, plus) else plus
+        elif np.any(plus != 0.0):
+            how, x = 1, plus
+        elif np.any(minus != 0.0):
+            how, x = 1, minus
+    if how < 0:
+        how, x = 2, np.zeros(n)
+        x[comp] = 1.0
+        if comp.shape[0] == 0:
+            x[free] = 1.0
+    empty_i, empty_d = np.zeros(1, np.int64), np.zeros(1)
+    Am, Bm = (A, empty_i, empty_i, empty_d), (B, empty_i, empty_i, empty_d)
+    ax, bx, g = np.empty(n), np.empty(n), np.empty(n)
+    state, recent = np.zeros(7), np.zeros(max(memory, 1))
+    start(Am, Bm, identity, x, ax, bx, g, state, recent)
+    status = ascend(Am, Bm, identity, free, comp, norm_a, norm_b, x, ax, bx, g, state, recent,
+                    tol, maxiter, maxiter, gamma, refresh)
+    return state[0], x, int(state[2]), status, state[3], how
+
+
+#: what :func:`spg_solve` reports beside the pair, by position in its ``info`` array
+INFO = ("nit", "status", "iterations", "how", "rounds", "support", "spg_residual", "top",
+        "bailed", "planned")
+
+
+@njit(cache=True, nogil=True)
+def spg_solve(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, norm_b, tol, coarse,
+              maxiter, x0, has_x0, start_set, memory, gamma, refresh, start_eigen, exact,
+              sign_tol, target, coarse_faces, final_faces, cap_min, cap_factor, level):
+    """meicp._solve's starts for spg on a small dense problem (one start, the default start set
+    without x0), each run, polished and judged as in meicp._stages.run_start: returns (λ, x,
+    residual, w, the (λ, residual) of each start, info (INFO), the top eigenvector). ``bailed`` is
+    1 when a start needed a refinement stage, which this does not do (the caller then solves
+    the problem the ordinary way)."""
+    n = A.shape[0]
+    info = np.zeros(len(INFO))
+    cap_none = 20000 if maxiter < 0 else maxiter
+    gap_scale = sa / sb if sb > 0 else np.inf
+    starts = np.zeros((4, n))
+    count, top, top_v = 1, np.nan, np.zeros(n)
+    have_first = has_x0
+    if has_x0:
+        starts[0] = x0
+    elif start_set:
+        ok, top, top_v = top_pair(lapack, A, B)
+        if not ok:
+            info[8] = 1.0                                    # LAPACK failed: not here
+            return 0.0, top_v, np.inf, top_v, np.zeros((0, 2)), info, top_v
+        plus, minus = projected(top_v, comp), projected(-top_v, comp)
+        if rayleigh(A, B, identity, minus) > rayleigh(A, B, identity, plus):
+            plus, minus = minus, plus
+        ones = np.zeros(n)
+        ones[comp] = 1.0
+        count = 0
+        for c in range(4):
+            cand = plus if c == 0 else ones if c == 1 else np.abs(top_v) if c == 2 else minus
+            fresh = np.any(cand != 0.0)
+            for o in range(count):
+                fresh = fresh and not np.array_equal(cand, starts[o])
+            if fresh:
+                starts[count] = cand
+                count += 1
+        have_first = count > 0
+        count = max(count, 1)
+    found = np.zeros((count, 2))
+    n_found = 0
+    best_ok, best_success, best_lam, best_res = False, False, 0.0, np.inf
+    best_x = np.zeros(n)
+    nit_total, first_nit = 0, 0
+    run_tol = max(tol, coarse)
+    for k in range(count):
+        extra = k > 0
+        if extra and (not best_ok or not best_success
+                      or best_lam >= top - tol * (gap_scale + abs(best_lam))):
+            continue                                         # settled: no start can do better
+        x_start, has_start = starts[k], have_first or extra
+        cap = cap_none if (not extra or maxiter >= 0) else max(cap_min, cap_factor * first_nit)
+        if extra:                                            # screened at the coarse tolerance
+            lam_s, x_s, it_s, _, _, _ = spg_run(lapack, A, B, identity, free, comp, norm_a, norm_b,
+                                                x_start, True, run_tol, cap, memory, gamma,
+                                                refresh, start_eigen)
+            nit_total += it_s
+            if best_ok and best_success and np.isfinite(lam_s) and not (
+                    lam_s > best_lam + level * (gap_scale + abs(best_lam))):
+                found[n_found, 0], found[n_found, 1] = lam_s, np.inf
+                n_found += 1
+                continue
+            x_start = x_s
+        lam, x, it, status, spg_res, how = spg_run(lapack, A, B, identity, free, comp, norm_a,
+                                                   norm_b, x_start, has_start, run_tol, cap,
+                                                   memory, gamma, refresh, start_eigen)
+        rounds, size = -1, 0
+        if np.all(np.isfinite(x)) and np.any(x != 0.0):
+            improved, lam_p, x_p, r_p, s_p = polish(
+                lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, norm_b, lam, x,
+                coarse_faces if run_tol > tol else final_faces, exact, sign_tol, target)
+            if improved:
+                lam, x, rounds, size = lam_p, x_p, r_p, s_p
+        if run_tol > tol and residual(A, B, identity, free, comp, e, sa, sb, lam, x) > tol:
+            info[8] = 1.0                                    # a refinement stage: not here
+            return best_lam, best_x, best_res, best_x, found[:n_found], info, top_v
+        nit_total += it
+        if k == 0:
+            first_nit = it
+        x = normalise(x, comp)
+        res = residual(A, B, identity, free, comp, e, sa, sb, lam, x)
+        success = res <= tol
+        found[n_found, 0], found[n_found, 1] = lam, res
+        n_found += 1
+        better = (not best_ok or (success != best_success and success)
+                  or (success == best_success and (lam > best_lam if success else res < best_res)))
+        if better:
+            best_ok, best_success, best_lam, best_res, best_x = True, success, lam, res, x
+            info[1], info[2], info[3], info[4], info[5] = status, it, how, rounds, size
+            info[6] = spg_res
+    info[0], info[7], info[9] = nit_total, top, count
+    w = np.full(n, np.nan)
+    if np.isfinite(best_res):
+        w_scaled, _, k = scaled_w(A, B, identity, e, sa, sb, best_lam, best_x)
+        for i in range(n):
+            w[i] = math.ldexp(w_scaled[i], k)
+    return best_lam, best_x, best_res, w, found[:n_found], info, top_v

@@ -1,0 +1,61 @@
+"""meicp.solve_batch: one Solution per problem, in order, each the one solve() returns for it."""
+import numpy as np
+import pytest
+
+import meicp
+from meicp import instances, peer, scenes
+from meicp.instances import random_symmetric
+
+
+def mixed_batch():
+    rng = np.random.default_rng(0)
+    out = [random_symmetric(int(n), rng, f) for n, f in zip(rng.integers(11, 50, 12),
+                                                             np.tile([0.0, 0.3, 0.6], 4))]
+    out.append(random_symmetric(5, rng))                    # small: enumerate
+    out.append(instances.symmetric(rng, 12, 12))           # all free: eig
+    out.append(instances.nonsymmetric(rng, 6, 1))          # nonsymmetric: enumerate / ipopt
+    out.append(peer.load("RANDEICP_-1_1_50").problem)
+    out.append(scenes.build("seed-16").problem())
+    return out
+
+
+def test_batch_answers_are_the_single_answers():
+    problems = mixed_batch()
+    sols = meicp.solve_batch(problems)
+    assert len(sols) == len(problems)
+    for p, s in zip(problems, sols):
+        single = meicp.solve(p)
+        assert s.method == single.method and s.status == single.status
+        assert s.lam == single.lam and np.array_equal(s.x, single.x)
+        assert s.residual == single.residual and s.certified == single.certified
+        assert s.success and meicp.residual(p, s.lam, s.x) == pytest.approx(s.residual, abs=1e-16)
+
+
+def test_batch_passes_solves_arguments_and_starts():
+    rng = np.random.default_rng(2)
+    problems = [random_symmetric(20, rng, 0.2) for _ in range(4)]
+    x0 = [np.ones(20), None, np.arange(20.0), None]
+    sols = meicp.solve_batch(problems, method="spg", tol=1e-12, x0=x0, start_set=False)
+    for p, start, s in zip(problems, x0, sols):
+        single = meicp.solve(p, method="spg", tol=1e-12, x0=start, start_set=False)
+        assert s.lam == single.lam and np.array_equal(s.x, single.x)
+
+
+def test_stacked_arrays_make_one_problem_each():
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((5, 8, 8))
+    A = (A + A.transpose(0, 2, 1)) / 2
+    problems = meicp.stacked_problems(A, np.eye(8), free=[0, 1])
+    assert len(problems) == 5 and all(p.free_idx.tolist() == [0, 1] for p in problems)
+    sols = meicp.solve_batch(problems)
+    assert [s.lam for s in sols] == [meicp.solve(p).lam for p in problems]
+
+
+def test_a_bad_problem_is_named_by_its_position():
+    rng = np.random.default_rng(4)
+    with pytest.raises(meicp.InputError, match="problem 1 of the batch"):
+        meicp.solve_batch([random_symmetric(6, rng), "not a problem"])
+    with pytest.raises(meicp.InputError, match="one start per problem"):
+        meicp.solve_batch([random_symmetric(6, rng)], x0=[None, None])
+    with pytest.raises(meicp.InputError, match="shape"):
+        meicp.stacked_problems(np.zeros((3, 4)), np.eye(4))

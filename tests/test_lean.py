@@ -1,0 +1,122 @@
+"""The lean path of solve() (meicp._lean, meicp._kernels) returns the Solution the ordinary path
+returns: the same λ, x, residual, certificate, status and method, and a message of the same form,
+on the problems the other tests solve; what it does not take goes the ordinary way."""
+from contextlib import contextmanager
+
+import numpy as np
+import pytest
+
+import meicp
+from meicp import _compiled, _lean, instances, peer, scenes
+from meicp.instances import random_symmetric
+
+pytest.importorskip("numba", reason="the lean path's kernels need numba (meicp[fast])")
+
+
+@contextmanager
+def ordinary_path():
+    """solve() as before this path: no lean path and spg's numpy loop."""
+    kernels, lean = _compiled._state["kernels"], _lean.LEAN
+    _compiled._state["kernels"], _lean.LEAN = None, {}
+    try:
+        yield
+    finally:
+        _compiled._state["kernels"], _lean.LEAN = kernels, lean
+
+
+def problems():
+    out = []
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        for n in (12, 20, 40, 64):
+            out.append(instances.symmetric(rng, n, n // 4))
+        out.append(random_symmetric(30, rng, 0.0, "identity"))
+        out.append(random_symmetric(25, rng, 0.3, "diag"))
+        out.append(random_symmetric(20, rng, 0.5, "spd"))
+        out.append(instances.symmetric(rng, 15, 15))            # all free: method "eig"
+    out.append(peer.load("RANDEICP_-1_1_50").problem)
+    out.append(peer.load("RANDEICP_-10_10_50").problem)
+    out += [scenes.build(name).problem() for name in ("seed-quad4", "seed-16")]
+    return out
+
+
+def same(a, b):
+    assert a.method == b.method and a.status == b.status and a.success == b.success
+    assert a.certified == b.certified and a.upper_bound == pytest.approx(b.upper_bound, rel=1e-12)
+    assert a.lam == pytest.approx(b.lam, rel=1e-13, abs=1e-13)
+    assert np.abs(a.x - b.x).max() <= 1e-11
+    assert abs(a.residual - b.residual) <= 1e-15
+    assert a.nit == b.nit and a.stats.face_solves == b.stats.face_solves
+    # the message says the same things (its residual printed from each one's own)
+    said = a.message.replace(f"{a.residual:.2e}", "#"), b.message.replace(f"{b.residual:.2e}", "#")
+    assert said[0] == said[1]
+
+
+def test_the_lean_path_gives_the_ordinary_solution():
+    assert _compiled.load() is not None
+    for p in problems():
+        with ordinary_path():
+            before = meicp.solve(p)
+        lean = meicp.solve(p)
+        same(lean, before)
+
+
+def test_the_lean_path_is_taken_and_its_answer_is_judged():
+    assert _compiled.load() is not None
+    p = instances.symmetric(np.random.default_rng(7), 30, 5)
+    calls = []
+    spg_lean = _lean.LEAN[meicp.registry.get("spg").run]
+    lean = {**_lean.LEAN, meicp.registry.get("spg").run:
+            lambda call, x0: calls.append(1) or spg_lean(call, x0)}
+    saved, _lean.LEAN = _lean.LEAN, lean
+    try:
+        sol = meicp.solve(p)
+    finally:
+        _lean.LEAN = saved
+    assert calls and sol.success
+    assert meicp.residual(p, sol.lam, sol.x) == pytest.approx(sol.residual, abs=1e-16)
+    w = sol.lam * (p.B @ sol.x) - p.A @ sol.x
+    assert np.allclose(sol.w, w, atol=1e-13)
+
+
+def test_a_certificate_from_the_lean_path_is_the_ordinary_one():
+    # all but two dofs free: the top eigenvector lies in the cone and one Cholesky proves it
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        p = instances.symmetric(rng, 24, 22)
+        with ordinary_path():
+            before = meicp.solve(p)
+        same(meicp.solve(p), before)
+
+
+@pytest.mark.parametrize("kwargs", [dict(x0="ones"), dict(start_set=False), dict(maxiter=7),
+                                    dict(tol=1e-13)])
+def test_the_lean_path_follows_solves_arguments(kwargs):
+    p = instances.symmetric(np.random.default_rng(3), 40, 8)
+    if kwargs.get("x0") == "ones":
+        kwargs = dict(x0=np.ones(p.n))
+    with ordinary_path():
+        before = meicp.solve(p, method="spg", **kwargs)
+    same(meicp.solve(p, method="spg", **kwargs), before)
+
+
+def test_what_the_lean_path_does_not_take_goes_the_ordinary_way():
+    p = instances.symmetric(np.random.default_rng(4), 30, 4)
+    call_args = [dict(time_limit=5.0), dict(starts=3, seed=1), dict(verbose=True),
+                 dict(memory=5), dict(polish=False)]
+    for kwargs in call_args:
+        with ordinary_path():
+            before = meicp.solve(p, method="spg", **kwargs)
+        after = meicp.solve(p, method="spg", **kwargs)
+        assert after.lam == pytest.approx(before.lam, rel=1e-12) and after.status == before.status
+
+
+def test_import_meicp_then_one_solve_does_not_load_numba():
+    import subprocess
+    import sys
+    code = ("import sys, numpy as np, meicp; from meicp import instances; "
+            "meicp.solve(instances.symmetric(np.random.default_rng(0), 20, 2)); "
+            "print('numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**__import__("os").environ, "MEICP_COMPILED": ""}, check=True)
+    assert out.stdout.strip() == "False"
