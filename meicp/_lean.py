@@ -5,7 +5,8 @@ milliseconds (the issue's table: 8–18 ms against a 0.06–0.6 ms dense eigh at
 methods listed in ``LEAN`` (keyed by their ``run``), a call that fits the lean path is answered
 here with the same steps as meicp._solve and meicp._stages, in fewer and cheaper calls:
 
-- spg (symmetric A, B positive definite, n ≤ SMALL_N, dense or densified): the default start
+- spg (symmetric A, B positive definite, dense with n ≤ SMALL_N or sparse with n ≤
+  SPARSE_MIN, where the ordinary path's eigensolves are dense LAPACK too): the default start
   set, every start's run, polish and judgement in one compiled call (meicp._kernels.spg_solve,
   decision for decision as the numpy code), then the cheap certificate as in
   meicp._solve._final. It needs the compiled kernels (meicp._compiled says when they load); a
@@ -32,16 +33,17 @@ from scipy.linalg import lapack
 from . import _compiled as compiled
 from ._bounds import certify_gap, pencil, proven_bound
 from ._formulations import eig, spg
-from ._linalg import DENSE_MAX, sparse_path
+from ._linalg import DENSE_MAX, SPARSE_MIN, sparse_path
 from ._polish import EXACT, SIGN_TOL
 from ._problem import MEiCP, normalise, residual, scaled_w
 from ._solution import Solution, Stats
 from ._stages import COARSE_FACES, FINAL_FACES, Call
 from ._start_set import CAP_FACTOR, CAP_MIN, LEVEL
 
-#: spg's lean path takes problems up to this many unknowns (its face eigensolves reduce the
-#: pencil by loops, O(n³) at a loop's speed: beyond, LAPACK's own reduction is faster)
-SMALL_N = 64
+#: spg's lean path takes dense problems up to this many unknowns (meicp._linalg.DENSE_MAX: the
+#: ordinary path's eigensolves are dense LAPACK up to there), and sparse ones up to SPARSE_MIN
+#: (beyond, the ordinary path may solve a face by shift-invert)
+SMALL_N = DENSE_MAX
 #: solve() tries the cheap certificate up to this many unknowns (meicp._solve.CERTIFY_MAX_N)
 CERTIFY_MAX_N = 4000
 #: the polish's target residual (meicp._polish.polish's default)
@@ -86,7 +88,7 @@ def dense_form(problem: MEiCP) -> tuple:
 def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
     p = call.problem
     opts = {**SPG_DEFAULTS, **call.options}
-    if p.n > SMALL_N or opts["start"] not in spg.STARTS:
+    if p.n > (SPARSE_MIN if p.is_sparse else SMALL_N) or opts["start"] not in spg.STARTS:
         return None
     if opts["equilibrate"] and spg.diagonal_scaling(p) is not None:
         return None

@@ -28,7 +28,7 @@ def problems():
     out = []
     for seed in range(6):
         rng = np.random.default_rng(seed)
-        for n in (12, 20, 40, 64):
+        for n in (12, 20, 40, 64, 150):
             out.append(instances.symmetric(rng, n, n // 4))
         out.append(random_symmetric(30, rng, 0.0, "identity"))
         out.append(random_symmetric(25, rng, 0.3, "diag"))
