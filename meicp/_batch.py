@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import _compiled as compiled
+from . import _lean as lean
 from ._errors import InputError, MEiCPError
 from ._problem import MEiCP, QuadraticMEiCP
 from ._solution import Solution
@@ -105,11 +106,13 @@ def solve_batch(problems: Sequence[MEiCP | QuadraticMEiCP], method: str = "auto"
         raise InputError(f"x0 must give one start per problem ({len(items)}), got "
                          f"{len(starts)}.")
     if items:
-        compiled.load()
+        compiled.load(wait=len(items) >= compiled.WAIT_FROM)
     step = max(1, int(LOG_EVERY * len(items)))
     out: list[Solution] = []
     with compiled.blas_threads(blas_threads):
         for k, (problem, start) in enumerate(zip(items, starts)):
+            if isinstance(problem, MEiCP):
+                lean.prime(problem)
             try:
                 out.append(solve(problem, method, tol, x0=start, blas_threads=None, **kwargs))
             except MEiCPError as exc:

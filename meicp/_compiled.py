@@ -11,15 +11,26 @@ when the switch happens does not depend on the clock). The environment variable
 ``MEICP_COMPILED`` overrides it: ``1`` loads them at the first use, ``0`` never. Before, and
 without numba, everything runs as numpy code. ``import meicp`` never loads numba.
 
+Compiling the kernels (once after an install or an upgrade: numba keeps them in its disk cache)
+takes about a minute of CPU. A solve that reaches the threshold does not wait for it: the
+compile runs in a background process (one per cache: a lock file) while the numpy code goes on,
+and the kernels are loaded once it is done. A large ``solve_batch`` (WAIT_FROM problems or more)
+and ``MEICP_COMPILED=1`` compile in the foreground instead, with a warning.
+
 :func:`spg_ascent` is meicp._formulations.spg's iteration through the kernel: the same steps, the
 time limit checked between chunks of about a millisecond of work.
 """
 from __future__ import annotations
 
+import hashlib
+import logging
 import os
+import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -28,32 +39,58 @@ import scipy.sparse as sp
 
 from . import registry
 
+log = logging.getLogger(__name__)
+
 #: spg's numpy loop runs this many steps in a process before the kernels are loaded
 LOAD_AFTER_ITERATIONS = 50_000
 #: work of one chunk of spg iterations between two looks at the clock (stored entries × steps)
 CHUNK_WORK = 2_000_000
+#: solve_batch compiles cold kernels in the foreground from this many problems on
+WAIT_FROM = 1000
+#: a compile lock older than this (seconds) is taken to be left by a process that died
+STALE_LOCK = 900
 ENV = "MEICP_COMPILED"
 
-_state: dict[str, Any] = {"kernels": None, "tried": False, "iterations": 0}
+_state: dict[str, Any] = {"kernels": None, "tried": False, "iterations": 0, "warming": None}
 
 
 def kernels() -> ModuleType | None:
     """meicp._kernels when loaded (None before, and without numba); with MEICP_COMPILED=1 it
-    loads them."""
-    if _state["kernels"] is None and not _state["tried"] and (
-            os.environ.get(ENV) == "1" or "numba" in sys.modules):
-        load()
+    loads them (compiling them first if need be)."""
+    if _state["kernels"] is None and not _state["tried"]:
+        if os.environ.get(ENV) == "1":
+            load(wait=True)
+        elif "numba" in sys.modules:
+            load(wait=False)
     return _state["kernels"]
 
 
-def load() -> ModuleType | None:
-    """Load the compiled kernels now (once; None without numba, or with MEICP_COMPILED=0)."""
-    if not _state["tried"]:
+def load(wait: bool = True) -> ModuleType | None:
+    """The compiled kernels, loaded now when numba's disk cache holds them; None without numba
+    or with MEICP_COMPILED=0. When the cache is cold they are compiled here (``wait``) or in a
+    background process, None being returned until it is done (module docstring)."""
+    if _state["kernels"] is not None or _state["tried"]:
+        return _state["kernels"]
+    if os.environ.get(ENV) == "0" or not registry.installed("numba"):
         _state["tried"] = True
-        if os.environ.get(ENV) != "0" and registry.installed("numba"):
-            from . import _kernels
-            _state["kernels"] = _kernels
-    return _state["kernels"]
+        return None
+    try:
+        from . import _kernels
+        marker = cache_marker(_kernels)
+    except (RuntimeError, OSError) as exc:     # numba found no writable cache directory
+        log.warning("meicp: the compiled kernels are not used (%s); set NUMBA_CACHE_DIR to a "
+                    "writable directory to use them", exc)
+        _state["tried"] = True
+        return None
+    if not marker.exists():
+        if not wait:
+            _compile_in_background(marker)
+            return None
+        log.warning("meicp: compiling its kernels once (numba, about a minute of CPU); they "
+                    "are kept in numba's disk cache")
+        warm(_kernels)
+    _state["kernels"] = _kernels
+    return _kernels
 
 
 def count_iterations(steps: int) -> None:
@@ -61,7 +98,87 @@ def count_iterations(steps: int) -> None:
     docstring)."""
     _state["iterations"] += int(steps)
     if _state["iterations"] >= LOAD_AFTER_ITERATIONS and _state["kernels"] is None:
-        load()
+        job = _state["warming"]
+        if job is None or job.poll() is not None:
+            load(wait=False)
+
+
+def cache_marker(K: ModuleType) -> Path:
+    """The file that says numba's cache holds these kernels for this source, numba, numpy and
+    Python (beside the cache itself)."""
+    import numba
+    source = Path(str(K.__file__)).read_bytes()
+    digest = hashlib.sha1(source + f"{numba.__version__} {np.__version__} "
+                                   f"{sys.version}".encode()).hexdigest()[:16]
+    where = getattr(getattr(K.spg_solve, "_cache", None), "_cache_path", None)
+    folder = Path(where) if where else Path(str(K.__file__)).parent / "__pycache__"
+    return folder / f"meicp-kernels-{digest}.ok"
+
+
+def _compile_in_background(marker: Path) -> None:
+    """Start the compile in a low-priority process, unless one runs already (its lock)."""
+    if _state["warming"] is not None:
+        return
+    lock = marker.with_suffix(".lock")
+    try:
+        lock.parent.mkdir(parents=True, exist_ok=True)
+        if lock.exists() and time.time() - lock.stat().st_mtime > STALE_LOCK:
+            lock.unlink()
+        fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        os.close(fd)
+    except OSError:                              # another process compiles: wait for it
+        _state["warming"] = _Waiting(marker)
+        return
+    log.info("meicp: compiling its kernels in the background (once)")
+    code = ("import os; os.nice(10); from meicp import _compiled as c; from meicp import "
+            f"_kernels as K; c.warm(K); os.unlink({str(lock)!r})")
+    _state["warming"] = subprocess.Popen([sys.executable, "-c", code],
+                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+class _Waiting:
+    """A compile another process runs: done once the marker exists, or once its lock is gone
+    or stale (then this process may compile in its turn)."""
+
+    def __init__(self, marker: Path):
+        self.marker, self.lock = marker, marker.with_suffix(".lock")
+
+    def poll(self) -> int | None:
+        try:
+            stale = time.time() - self.lock.stat().st_mtime > STALE_LOCK
+        except OSError:                          # no lock: that process finished or died
+            stale = True
+        if self.marker.exists() or stale:
+            _state["warming"] = None
+            return 0
+        return None
+
+
+def warm(K: ModuleType) -> None:
+    """Compile every entry point of the kernels for the argument types meicp calls them with
+    (into numba's disk cache), then write the cache marker."""
+    from ._problem import MEiCP
+    A = np.array([[2.0, 1.0, 0.0], [1.0, -1.0, 0.5], [0.0, 0.5, 1.0]])
+    for B in (np.eye(3), np.diag([1.0, 2.0, 0.5])):
+        p = MEiCP(A, B, [0])
+        Ad, Bd = np.ascontiguousarray(p.A), np.ascontiguousarray(p.B)
+        identity, _ = K.dense_checks(Ad, Bd, 10.0)
+        sa, sb = p.scaled_norms
+        K.spg_solve(K.lapack_addresses(), Ad, Bd, identity, p.free.copy(),
+                    p.free_idx.astype(np.int64), p.comp_idx.astype(np.int64), p.scale_exponent,
+                    sa, sb, p.norm_A, p.norm_B, 1e-10, 1e-6, -1, np.zeros(3), False, True, 10,
+                    1e-4, 50, True, 1e-13, 1e-14, 1e-15, 6, 16, 50, 2, 1e-12)
+        from ._deadline import Deadline
+        for q in (p, MEiCP(sp.csr_matrix(A), sp.csr_matrix(B), [0])):
+            _state_kernels, _state["kernels"] = _state["kernels"], K
+            try:
+                spg_ascent(q, np.ones(3), tol=1e-10, deadline=Deadline.of(None), verbose=False,
+                           maxiter=100, memory=10, gamma=1e-4, refresh=50)
+            finally:
+                _state["kernels"] = _state_kernels
+    marker = cache_marker(K)
+    marker.parent.mkdir(parents=True, exist_ok=True)
+    marker.write_text("numba's cache holds meicp's kernels for this source and these versions\n")
 
 
 # -- BLAS threads, without threadpoolctl's scan of the loaded libraries on every call ---------
@@ -122,6 +239,7 @@ def spg_ascent(problem, x, *, tol, deadline, verbose, maxiter, memory, gamma, re
     result (λ, x, iterations, status, residual)); the deadline is looked at between chunks of
     about CHUNK_WORK stored entries × steps."""
     K = _state["kernels"]
+    assert K is not None, "the compiled kernels are not loaded"
     A, B, identity = kernel_form(problem)
     n = problem.n
     x = np.array(x, dtype=np.float64)

@@ -769,3 +769,21 @@ def spg_solve(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, 
         for i in range(n):
             w[i] = math.ldexp(w_scaled[i], k)
     return best_lam, best_x, best_res, w, found[:n_found], info, top_v
+
+
+@njit(cache=True, nogil=True)
+def dense_checks(A, B, spread):
+    """(B is exactly I, spg would equilibrate): meicp._compiled.is_identity and whether
+    meicp._formulations.spg.diagonal_scaling gives a scaling (its d spreads over more than
+    ``spread``), by the same operations."""
+    n = A.shape[0]
+    identity = True
+    for r in range(n):
+        for c in range(n):
+            if B[r, c] != (1.0 if r == c else 0.0):
+                identity = False
+    a, b = np.abs(np.diag(A).copy()), np.diag(B).copy()
+    top_a, top_b = a.max(), b.max()
+    weight = (a / top_a if top_a > 0 else np.zeros(n)) + b / top_b
+    d = 1.0 / np.sqrt(weight)
+    return identity, d.max() > spread * d.min()

@@ -33,6 +33,7 @@ from scipy.linalg import lapack
 from . import _compiled as compiled
 from ._bounds import certify_gap, pencil, proven_bound
 from ._formulations import eig, spg
+from ._inputs import is_symmetric_to
 from ._linalg import DENSE_MAX, SPARSE_MIN, sparse_path
 from ._polish import EXACT, SIGN_TOL
 from ._problem import MEiCP, normalise, residual, scaled_w
@@ -46,10 +47,16 @@ from ._start_set import CAP_FACTOR, CAP_MIN, LEVEL
 SMALL_N = DENSE_MAX
 #: solve() tries the cheap certificate up to this many unknowns (meicp._solve.CERTIFY_MAX_N)
 CERTIFY_MAX_N = 4000
+#: seconds per n³ a time limit must leave for the lean path (:func:`room`)
+ROOM = 1e-8
 #: the polish's target residual (meicp._polish.polish's default)
 TARGET = 1e-15
 SPG_STATUS = {1: ("converged", "converged"), 2: ("iteration limit", "max_iter")}
 HOW = ("x0", "projected top eigenvector", "ones")
+#: where :func:`run_spg`'s kernel says it handed the call back (meicp._kernels.INFO)
+BAILED = 8
+#: spg equilibrates when its diagonal scaling spreads over more than this (spg.diagonal_scaling)
+EQUILIBRATE_SPREAD = 10.0
 SPG_DEFAULTS = dict(start="eigenvector", memory=10, gamma=1e-4, refresh=50, equilibrate=True)
 
 
@@ -62,11 +69,19 @@ def attempt(call: Call, x0: np.ndarray | None) -> Solution | None:
 
 
 def _plain(call: Call) -> bool:
-    """What every lean path needs: one start, polished, no time limit, no logging, the problem
-    handed to the method as it is (not rescaled, not quadratic)."""
-    return (call.starts == 1 and call.polish and not call.verbose and not call.clock.limited
+    """What every lean path needs: one start, polished, no logging, the problem handed to the
+    method as it is (not rescaled, not quadratic), and no time limit or one that leaves room
+    (:func:`room`)."""
+    return (call.starts == 1 and call.polish and not call.verbose
             and call.work is call.problem and call.given is call.problem
-            and call.quadratic is None)
+            and call.quadratic is None and room(call))
+
+
+def room(call: Call) -> bool:
+    """No time limit, or at least max(1 s, ROOM·n³) seconds of it left: the lean path is not
+    interrupted, and a small solve takes milliseconds (ROOM·n³: 5 s at n = 800, where it took
+    0.3 s on the loaded test machine)."""
+    return not call.clock.limited or call.clock.left() >= max(1.0, ROOM * call.problem.n ** 3)
 
 
 # -- the problem's arrays, made once per problem object --------------------------------------
@@ -76,12 +91,54 @@ def dense_form(problem: MEiCP) -> tuple:
     if form is None:
         A = problem.A.toarray() if sp.issparse(problem.A) else problem.A
         B = problem.B.toarray() if sp.issparse(problem.B) else problem.B
-        identity = compiled.is_identity(B)
-        form = (np.ascontiguousarray(A, dtype=np.float64),
-                np.ascontiguousarray(B, dtype=np.float64), identity, problem.free.copy(),
-                problem.free_idx.astype(np.int64), problem.comp_idx.astype(np.int64))
+        A = np.ascontiguousarray(A, dtype=np.float64)
+        B = np.ascontiguousarray(B, dtype=np.float64)
+        K = compiled.kernels()
+        if K is not None:
+            identity, spread = K.dense_checks(A, B, EQUILIBRATE_SPREAD)
+        else:
+            identity, spread = compiled.is_identity(B), None
+        form = (A, B, identity, problem.free.copy(), problem.free_idx.astype(np.int64),
+                problem.comp_idx.astype(np.int64), spread)
         problem.__dict__["_lean_form"] = form
     return form
+
+
+# -- the problem's checks, by the LAPACK calls their properties make ------------------------
+_LWORK: dict[tuple[str, int], Any] = {}
+
+
+def is_spd_dense(M: np.ndarray) -> bool:
+    """meicp._linalg.is_spd of a dense matrix by the same LAPACK calls (dpotrf, then the
+    smallest eigenvalue by dsyevr) without scipy's wrappers around them: the same answer."""
+    n = M.shape[0]
+    scale = float(np.abs(M).max())
+    if scale == 0.0:
+        return False
+    if lapack.dpotrf(M, lower=1, clean=1)[1] != 0:
+        return False
+    key = ("syevr", n)
+    if key not in _LWORK:
+        _LWORK[key] = tuple(int(v) for v in lapack.dsyevr_lwork(n, lower=1)[:2])
+    lwork, liwork = _LWORK[key]
+    w, _, _, _, info = lapack.dsyevr(M, compute_v=0, range="I", lower=1, il=1, iu=1,
+                                     lwork=lwork, liwork=liwork)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dsyevr failed with info = {info}")
+    return bool(w[0] > n * np.finfo(float).eps * scale)
+
+
+def prime(problem: MEiCP) -> None:
+    """Compute a dense problem's cached checks (``is_symmetric``, ``B_is_spd``) the way their
+    properties do, with :func:`is_spd_dense`: a batch of small fresh problems spent 40 % of its
+    time in scipy's wrappers there."""
+    if problem.is_sparse or problem.n > DENSE_MAX or "B_is_spd" in problem.__dict__:
+        return
+    symmetric_b = is_symmetric_to(problem.B, problem.norm_B)
+    problem.__dict__["B_is_spd"] = symmetric_b and is_spd_dense(problem.B)
+    if "is_symmetric" not in problem.__dict__:
+        problem.__dict__["is_symmetric"] = symmetric_b and is_symmetric_to(problem.A,
+                                                                         problem.norm_A)
 
 
 # -- spg ------------------------------------------------------------------------------------
@@ -90,10 +147,10 @@ def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
     opts = {**SPG_DEFAULTS, **call.options}
     if p.n > (SPARSE_MIN if p.is_sparse else SMALL_N) or opts["start"] not in spg.STARTS:
         return None
-    if opts["equilibrate"] and spg.diagonal_scaling(p) is not None:
-        return None
     K = compiled.kernels()
     if K is None:
+        return None
+    if opts["equilibrate"] and dense_form(p)[6]:       # spg would equilibrate: not here
         return None
     out = run_spg(K, p, call.tol, call.method.coarse_tol or 0.0, call.maxiter, x0,
                   call.start_set and call.method.starts is not None, opts)
@@ -106,7 +163,7 @@ def run_spg(K: Any, p: MEiCP, tol: float, coarse: float, maxiter: int | None,
             x0: np.ndarray | None, start_set: bool, opts: dict[str, Any]) -> tuple | None:
     """The compiled spg solve of one problem (meicp._kernels.spg_solve), or None when it handed
     the call back."""
-    A, B, identity, free_mask, free, comp = dense_form(p)
+    A, B, identity, free_mask, free, comp, _ = dense_form(p)
     sa, sb = p.scaled_norms
     has_x0 = x0 is not None
     out = K.spg_solve(K.lapack_addresses(), A, B, identity, free_mask, free, comp,
@@ -116,7 +173,7 @@ def run_spg(K: Any, p: MEiCP, tol: float, coarse: float, maxiter: int | None,
                       int(opts["memory"]), float(opts["gamma"]), int(opts["refresh"]),
                       opts["start"] == "eigenvector", EXACT, SIGN_TOL, TARGET, COARSE_FACES,
                       FINAL_FACES, CAP_MIN, CAP_FACTOR, LEVEL)
-    if out[5][K.INFO.index("bailed")]:
+    if out[5][BAILED]:
         return None
     return out
 
@@ -124,22 +181,22 @@ def run_spg(K: Any, p: MEiCP, tol: float, coarse: float, maxiter: int | None,
 def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w: np.ndarray,
                  found: np.ndarray, info: np.ndarray, top_v: np.ndarray) -> Solution:
     """The Solution meicp._solve makes of spg's best start (its message, certificate, stats)."""
-    K = compiled.kernels()
-    get = dict(zip(K.INFO, info.tolist()))
+    nit, status, iterations, how_k, rounds, support, spg_res, top, _, planned = info.tolist()
     tol = call.tol
     success = bool(res <= tol)
-    spg_status, method_status = SPG_STATUS[int(get["status"])]
-    how = HOW[int(get["how"])]
-    rounds = int(get["rounds"])
-    message = f"spg {spg_status} after {int(get['iterations'])} iterations (start: {how})"
-    extras: dict[str, Any] = dict(spg_residual=float(get["spg_residual"]), start=how,
-                                  equilibrated=False)
+    spg_status, method_status = SPG_STATUS[int(status)]
+    how = HOW[int(how_k)]
+    rounds = int(rounds)
+    message = f"spg {spg_status} after {int(iterations)} iterations (start: {how})"
+    extras: dict[str, Any] = dict(spg_residual=spg_res, start=how, equilibrated=False)
     if rounds >= 0:
         message += f"; polished ({rounds} face solves)"
-        extras["support"] = int(get["support"])
+        extras["support"] = int(support)
     message += f"; residual {res:.2e} {'<=' if success else '>'} tol {tol:.0e}"
+    if call.clock.limited and not success and call.clock.expired():
+        method_status = "time_limit"
+        message += "; stopped at the time limit"
     upper_bound, certified = np.inf, False
-    top = float(get["top"])
     if np.isfinite(top) and success:
         bound = cheap_bound(p, float(lam), top, top_v, tol)
         if bound is not None:
@@ -149,12 +206,12 @@ def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w:
                 message += "; certified: λ is the proven top eigenvalue of (A, B)"
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
-    starts = [(float(a), float(b)) for a, b in found]
-    if int(get["planned"]) > 1:
+    starts = [(a, b) for a, b in found.tolist()]
+    if int(planned) > 1:
         n_ok = sum(r <= tol for _, r in starts)
         message += f"; {n_ok}/{len(starts)} starts valid, largest valid λ kept"
     return Solution(lam=float(lam), x=x, w=w, success=success, residual=float(res),
-                    nit=int(get["nit"]), time=time.perf_counter() - call.clock.start,
+                    nit=int(nit), time=time.perf_counter() - call.clock.start,
                     method=call.name, message=message,
                     status="solved" if success else method_status,
                     stats=Stats(face_solves=max(rounds, 0), starts=starts), extras=extras,

@@ -90,7 +90,7 @@ def test_a_certificate_from_the_lean_path_is_the_ordinary_one():
 
 
 @pytest.mark.parametrize("kwargs", [dict(x0="ones"), dict(start_set=False), dict(maxiter=7),
-                                    dict(tol=1e-13)])
+                                    dict(tol=1e-13), dict(time_limit=60.0)])
 def test_the_lean_path_follows_solves_arguments(kwargs):
     p = instances.symmetric(np.random.default_rng(3), 40, 8)
     if kwargs.get("x0") == "ones":
@@ -102,7 +102,7 @@ def test_the_lean_path_follows_solves_arguments(kwargs):
 
 def test_what_the_lean_path_does_not_take_goes_the_ordinary_way():
     p = instances.symmetric(np.random.default_rng(4), 30, 4)
-    call_args = [dict(time_limit=5.0), dict(starts=3, seed=1), dict(verbose=True),
+    call_args = [dict(time_limit=0.5), dict(starts=3, seed=1), dict(verbose=True),
                  dict(memory=5), dict(polish=False)]
     for kwargs in call_args:
         with ordinary_path():
@@ -120,3 +120,33 @@ def test_import_meicp_then_one_solve_does_not_load_numba():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env={**__import__("os").environ, "MEICP_COMPILED": ""}, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_the_kernels_checks_are_the_ordinary_ones():
+    from meicp._formulations import spg
+    K = _compiled.load()
+    rng = np.random.default_rng(9)
+    for k in range(200):
+        n = int(rng.integers(1, 12))
+        A = rng.standard_normal((n, n)) * (10.0 ** rng.integers(-3, 3, n) if k % 2 else 1.0)
+        B = np.eye(n) if k % 3 == 0 else np.diag(rng.uniform(0.01, 2.0, n) ** (k % 5))
+        p = meicp.MEiCP((A + A.T) / 2, B)
+        identity, spreads = K.dense_checks(np.ascontiguousarray(p.A), p.B, 10.0)
+        assert identity == _compiled.is_identity(p.B)
+        assert spreads == (spg.diagonal_scaling(p) is not None)
+    for M in (np.eye(4), np.diag([1.0, 1.0, 2.0]), np.ones((2, 2))):
+        assert K.dense_checks(M, M, 10.0)[0] == _compiled.is_identity(M)
+
+
+def test_the_batchs_spd_check_is_the_ordinary_one():
+    from meicp._linalg import is_spd
+    rng = np.random.default_rng(10)
+    for k in range(300):
+        n = int(rng.integers(1, 25))
+        S = rng.standard_normal((n, n))
+        M = S @ S.T
+        if k % 3 == 1:                     # indefinite, or barely definite
+            M -= np.linalg.eigvalsh(M).min() * rng.uniform(0.5, 1.5) * np.eye(n)
+        if k % 3 == 2:                     # singular
+            M[0], M[:, 0] = 0.0, 0.0
+        assert _lean.is_spd_dense(M) == is_spd(M)

@@ -119,3 +119,49 @@ def csr_layout(n, i, j, indices):
             q += 1
             e += 1
     return indptr, lo0, lo1, d0, d1, up0, up1
+
+
+@njit(cache=True, nogil=True)
+def bond_matrix_data(n, i, j, weight, c, s, geometric, off_sign, lo0, lo1, d0, d1, up0, up1,
+                     nnz):
+    """The CSR data of Σ over bonds of X = [[xx, xy], [xy, yy]] placed as [[X, off·X], [off·X,
+    X]] (BondGraph.assemble, value for value): X = O = [[c², cs], [cs, s²]] times ``weight``
+    per bond (none when ``weight`` is empty), or with ``geometric`` (weight N/L)·(I − O) as
+    [[1 − c², −cs], [−cs, 1 − s²]]. One pass over the bonds; the diagonal blocks are summed
+    first over the bonds at their lower end, then at their upper end, in bond order (as two
+    bincounts added)."""
+    m = i.shape[0]
+    data = np.empty(nnz)
+    upper = np.zeros((n, 3))
+    lower = np.zeros((n, 3))
+    weighted = weight.shape[0] == m
+    for e in range(m):
+        ce, se = c[e], s[e]
+        if geometric:
+            g = weight[e]
+            xx, xy, yy = g * (1 - ce * ce), -g * ce * se, g * (1 - se * se)
+        elif weighted:
+            w = weight[e]
+            xx, xy, yy = w * ce * ce, w * ce * se, w * se * se
+        else:
+            xx, xy, yy = ce * ce, ce * se, se * se
+        a, b = i[e], j[e]
+        p, q = 2 * lo0[e], 2 * up0[e]
+        data[p], data[p + 1] = xx * off_sign, xy * off_sign
+        data[q], data[q + 1] = xx * off_sign, xy * off_sign
+        p, q = 2 * lo1[e], 2 * up1[e]
+        data[p], data[p + 1] = xy * off_sign, yy * off_sign
+        data[q], data[q + 1] = xy * off_sign, yy * off_sign
+        upper[a, 0] += xx
+        upper[a, 1] += xy
+        upper[a, 2] += yy
+        lower[b, 0] += xx
+        lower[b, 1] += xy
+        lower[b, 2] += yy
+    for r in range(n):
+        dxx, dxy = upper[r, 0] + lower[r, 0], upper[r, 1] + lower[r, 1]
+        dyy = upper[r, 2] + lower[r, 2]
+        p, q = 2 * d0[r], 2 * d1[r]
+        data[p], data[p + 1] = dxx, dxy
+        data[q], data[q + 1] = dxy, dyy
+    return data

@@ -215,24 +215,42 @@ class BondGraph:
         A.has_sorted_indices = True
         return A
 
-    def adjacency(self):
+    def bond_matrix(self, weight, off_sign: float, geometric: bool = False):
+        """Σ over bonds of weight·O (weight None: O itself), or with ``geometric`` of
+        weight·(I − O), placed by :meth:`assemble`. Large graphs go through one compiled pass
+        (meicp.assembly._compiled.bond_matrix_data: the same values, no temporaries), when
+        numba is installed; the numpy path forms xx, xy, yy first."""
         c, s = self.c, self.s
-        return self.assemble(c * c, c * s, s * s, +1.0)
+        loops = compiled_loops(self.n)
+        if loops is not None:
+            (lo0, lo1), (d0, d1), (up0, up1) = self._positions
+            w = np.zeros(0) if weight is None else weight
+            data = loops.bond_matrix_data(self.n, self.i, self.j, w, c, s, geometric,
+                                          float(off_sign), lo0, lo1, d0, d1, up0, up1,
+                                          self._nnz)
+            A = sp.csr_matrix((data, self._indices, self._indptr), shape=(2 * self.n,
+                                                                          2 * self.n))
+            A.has_sorted_indices = True
+            return A
+        if geometric:
+            g = weight
+            return self.assemble(g * (1 - c * c), -g * c * s, g * (1 - s * s), off_sign)
+        if weight is None:
+            return self.assemble(c * c, c * s, s * s, off_sign)
+        return self.assemble(weight * c * c, weight * c * s, weight * s * s, off_sign)
+
+    def adjacency(self):
+        return self.bond_matrix(None, +1.0)
 
     def stiffness(self, k):
-        kk = self.per_bond(k, "k (stiffness)", nonnegative=True)
-        c, s = self.c, self.s
-        return self.assemble(kk * c * c, kk * c * s, kk * s * s, -1.0)
+        return self.bond_matrix(self.per_bond(k, "k (stiffness)", nonnegative=True), -1.0)
 
     def viscosity(self, mu):
-        mm = self.per_bond(mu, "mu (viscosity)", nonnegative=True)
-        c, s = self.c, self.s
-        return self.assemble(mm * c * c, mm * c * s, mm * s * s, -1.0)
+        return self.bond_matrix(self.per_bond(mu, "mu (viscosity)", nonnegative=True), -1.0)
 
     def geometric(self, forces):
         g = self.per_bond(forces, "forces", nonnegative=False) / self.length
-        c, s = self.c, self.s
-        return self.assemble(g * (1 - c * c), -g * c * s, g * (1 - s * s), -1.0)
+        return self.bond_matrix(g, -1.0, geometric=True)
 
     def axial_strain(self, strain) -> np.ndarray:
         """tᵀ ε t per bond (graph order) for a homogeneous small strain ε (2×2)."""

@@ -3,6 +3,7 @@
     python -m meicp.bench.assembly [--sizes 10000 100000 1000000] [--kinds random lattice]
                                    [--repeats 3] [--clock process] [--numpy]
     python -m meicp.bench.assembly --parts | --memory | --cache | --first-call
+    python -m meicp.bench.assembly --public [--sizes 200000 1000000] [--repeats 5] [--clock wall]
 
 Two point kinds, radius 1.5 (unit mean spacing): ``random``, uniform points
 ``rng.random((N, 2)) * sqrt(N)`` (about 7 in-range neighbours on average, 28 % of the nodes with
@@ -21,6 +22,12 @@ time, steadier than wall time on a shared machine for this single-threaded work.
 reports instead the peak resident memory (VmHWM) of a fresh process that builds the bonds, the
 graph and A, K, M, per bond; ``--cache`` what the documented functions' shared BondGraph saves;
 ``--first-call`` numba's start-up cost; ``--parts`` the steps of the reduction.
+
+``--public`` is issue 22's measure: the documented functions as a user calls them, bonds +
+adjacency_matrix + stiffness_matrix + mass_matrix of random points, against query_pairs of the
+same points, the two timed alternately in each of ``repeats`` rounds (medians; numba warm, the
+graph cache emptied before each round), and then each in a fresh process, once: the one-shot
+cost, numba's import and cache load included.
 """
 from __future__ import annotations
 
@@ -213,6 +220,71 @@ def parts(sizes=(200_000, 1_000_000), kind="random", repeats=3, clock="process")
     return "\n".join(lines)
 
 
+_TINY = (np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0, 1]]))
+
+
+def public_calls(pts):
+    """bonds + adjacency_matrix + stiffness_matrix + mass_matrix, as a user calls them (the
+    graph cache holding another model first, so that adjacency_matrix lays the graph out)."""
+    assembly.adjacency_matrix(*_TINY)
+    b = bonds(pts, RADIUS)
+    labels = (pts[:, 1] < np.median(pts[:, 1])).astype(int)
+    return (assembly.adjacency_matrix(pts, b),
+            assembly.stiffness_matrix(pts, b, pair_constants(labels, b, 1.0, 1e-2)),
+            mass_matrix(np.ones(len(pts))))
+
+
+def query_pairs(pts):
+    return cKDTree(pts).query_pairs(RADIUS, output_type="ndarray")
+
+
+def public(sizes=(200_000, 1_000_000), repeats=5, clock="wall"):
+    """Issue 22's measure (module docstring): (points, bonds, median seconds of query_pairs
+    and of the four calls, their ratio, the fresh-process seconds of each and their ratio)."""
+    tick = CLOCKS[clock]
+    rows = []
+    for n in sizes:
+        pts = points_of("random", n)
+        public_calls(pts)                                        # numba warm
+        t_qp, t_calls = [], []
+        for _ in range(repeats):
+            t = tick()
+            query_pairs(pts)
+            t_qp.append(tick() - t)
+            t = tick()
+            public_calls(pts)
+            t_calls.append(tick() - t)
+        fresh = subprocess.run([sys.executable, "-c", _PUBLIC_CHILD.format(n=n, clock=clock)],
+                               check=True, capture_output=True, text=True).stdout.split()
+        qp, calls = float(np.median(t_qp)), float(np.median(t_calls))
+        rows.append(dict(points=n, qp_s=qp, calls_s=calls, ratio=calls / qp,
+                         fresh_qp_s=float(fresh[0]), fresh_calls_s=float(fresh[1]),
+                         fresh_ratio=float(fresh[1]) / float(fresh[0]), clock=clock,
+                         loops="compiled" if assembly._bonding.compiled_loops(n) else "numpy"))
+    return rows
+
+
+_PUBLIC_CHILD = """
+import time
+from meicp.bench import assembly as bench
+tick = bench.CLOCKS["{clock}"]
+pts = bench.points_of("random", {n})
+t = tick(); bench.query_pairs(pts); qp = tick() - t
+t = tick(); bench.public_calls(pts); calls = tick() - t
+print(qp, calls)
+"""
+
+
+def public_table(rows) -> str:
+    lines = [header(["points", "loops", "clock", "query_pairs (s)", "the four calls (s)",
+                     "ratio", "fresh process: query_pairs (s)", "fresh process: the four "
+                     "calls (s)", "fresh ratio"])]
+    lines += [row([f"{r['points']:,}", r["loops"], r["clock"], f"{r['qp_s']:.3f}",
+                   f"{r['calls_s']:.3f}", f"**{r['ratio']:.2f}**", f"{r['fresh_qp_s']:.3f}",
+                   f"{r['fresh_calls_s']:.3f}", f"{r['fresh_ratio']:.2f}"]) for r in rows]
+    return "\n".join(lines)
+
+
 def cache(sizes=(100_000, 1_000_000), kind="random", repeats=3, clock="process"):
     """A, K, C and G through the documented functions, which share one cached BondGraph,
     against the same four calls each building its own graph (the behaviour before the cache)."""
@@ -297,8 +369,14 @@ def main(argv=None):
     ap.add_argument("--first-call", action="store_true",
                     help="numba's first-call cost in a fresh process, cache cold and warm")
     ap.add_argument("--parts", action="store_true", help="the steps of bonds() (random points)")
+    ap.add_argument("--public", action="store_true",
+                    help="issue 22's measure: the documented calls against query_pairs, "
+                         "interleaved, then once in a fresh process")
     args = ap.parse_args(argv)
-    if args.parts:
+    if args.public:
+        print(public_table(public(args.sizes or [200_000, 1_000_000], args.repeats,
+                                  args.clock)))
+    elif args.parts:
         print(parts(args.sizes or [200_000, 1_000_000], repeats=args.repeats, clock=args.clock))
     elif args.first_call:
         print(first_call())

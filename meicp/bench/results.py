@@ -23,7 +23,8 @@ from .suites import SUITES
 
 #: every file a run may write (the suites' tables and plots included)
 OUTPUT_FILES = ("results.csv", "results.json", "results.npz", "summary.md", "peer.md", "scaling.md",
-                "work-precision.png", "performance-profile.png", "scaling.png")
+                "work-precision.png", "performance-profile.png", "scaling.png", "small.md",
+                "small.png")
 
 
 def prepare(out: Path, overwrite: bool = False) -> Path:

@@ -9,7 +9,7 @@ for its own rows; meicp/bench/results.py writes them when the suite ran (name ea
 results.OUTPUT_FILES). The peer suite's own rows (the toolbox, the certified bound) are
 interleaved per instance through measure.instance_rows' ``before``/``after`` (peer.PeerRows).
 """
-from . import peer, scaling, scenes, stress
+from . import peer, scaling, scenes, small, stress
 
 #: name → module, in the order `meicp bench --suite all` runs them
-SUITES = {"peer": peer, "scenes": scenes, "stress": stress, "scaling": scaling}
+SUITES = {"peer": peer, "scenes": scenes, "stress": stress, "scaling": scaling, "small": small}
