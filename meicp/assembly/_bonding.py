@@ -24,9 +24,13 @@ below ``COMPILED_FROM`` points, and numba may be missing (it lags new Python and
 releases), so the rounds stay as the small-model and no-numba path. Both are held to the same
 bits by the tests.
 
-The KD-tree is built with sliding-midpoint splits (``balanced_tree=False``,
-``compact_nodes=False``): it finds the same pairs as the default median-split tree in 0.6–0.75
-of its time, build plus query, on random points and lattices alike.
+The pairs in range come, on the models that take the compiled loops, from a grid of cells a
+little wider than the radius (each cell against itself and four neighbours: 0.22× query_pairs
+on 10⁶ random points, where the tree below takes 0.66×); otherwise from a KD-tree built with
+sliding-midpoint splits (``balanced_tree=False``, ``compact_nodes=False``), which finds the same
+pairs as the default median-split tree in 0.6–0.75 of its time, build plus query. All three
+keep a pair when (x_i − x_j)² + (y_i − y_j)² <= radius², query_pairs' test; the order in which
+they come does not matter (the reduction sorts them, the output is lexicographic).
 """
 from __future__ import annotations
 
@@ -47,6 +51,10 @@ logger = logging.getLogger("meicp")
 #: about 0.4 s of CPU even from its disk cache (2.2 s when it must compile), which a small model
 #: (every scene, the CLI, the tests) should not pay.
 COMPILED_FROM = 50_000
+#: the grid search takes point sets whose bounding box holds at most this many cells of side
+#: ``radius`` per point (the seed's rule, 1.5 at unit density: 0.44); sparser sets (a few far
+#: outliers stretch the box) take the KD-tree
+GRID_CELLS = 8
 
 
 def compiled_loops(n_points: int):
@@ -73,10 +81,19 @@ def _compiled_module():
 
 
 def in_range_pairs(points, radius: float) -> np.ndarray:
-    """All pairs (i, j), i < j, closer than ``radius`` (seed Figure 1A), by KD-tree."""
+    """All pairs (i, j), i < j, at most ``radius`` apart (seed Figure 1A), in no particular
+    order: by a grid of cells on large models with the compiled loops (the module docstring),
+    else by KD-tree; both decide (x_i − x_j)² + (y_i − y_j)² <= radius², the same pairs."""
     pts = check_points(points)
     if not (np.isfinite(radius) and radius > 0):
         raise InputError(f"radius must be a positive finite number, got {radius}.")
+    loops = compiled_loops(pts.shape[0])
+    if loops is not None:
+        found, pairs = loops.grid_pairs(np.ascontiguousarray(pts[:, 0]),
+                                        np.ascontiguousarray(pts[:, 1]), float(radius),
+                                        GRID_CELLS * pts.shape[0])
+        if found:
+            return pairs
     tree = cKDTree(pts, balanced_tree=False, compact_nodes=False)
     pairs = tree.query_pairs(float(radius), output_type="ndarray")
     return pairs.astype(np.int64, copy=False).reshape(-1, 2)
@@ -170,20 +187,23 @@ def bonds(points, radius: float, max_bonds: int = 8) -> np.ndarray:
                          f"{d[:, 1].min():.3g} apart; use a radius larger than that "
                          f"(about 1.5× the mean spacing {d[:, 1].mean():.3g}).")
     n = pts.shape[0]
-    i, j = pairs.T.copy()                     # contiguous columns: gathers below are faster
     x, y = pts[:, 0].copy(), pts[:, 1].copy()
-    length = np.hypot(x[j] - x[i], y[j] - y[i])
+    loops = compiled_loops(n)
+    if loops is not None:
+        i, j, length, contested = loops.pair_geometry(n, x, y, pairs, max_bonds)
+    else:
+        i, j = pairs.T.copy()                 # contiguous columns: gathers below are faster
+        length = np.hypot(x[j] - x[i], y[j] - y[i])
+        over = (np.bincount(i, minlength=n) + np.bincount(j, minlength=n)) > max_bonds
+        contested = np.flatnonzero(over[i] | over[j])
     if np.any(length == 0.0):
         k = int(np.argmax(length == 0.0))
         raise InputError(f"points {i[k]} and {j[k]} coincide: a bond needs two distinct points; "
                          "remove duplicate points.")
-    over = (np.bincount(i, minlength=n) + np.bincount(j, minlength=n)) > max_bonds
-    contested = np.flatnonzero(over[i] | over[j])
     keep = np.ones(i.size, dtype=bool)
     if contested.size:
         order = contested[shortest_first(i[contested], j[contested], length[contested], radius)]
         keep[order] = greedy_reduction(n, i[order], j[order], max_bonds)
-    loops = compiled_loops(n)
     if loops is not None:
         return loops.lexicographic_rows(n, i, j, keep)
     key = np.sort(i[keep] * n + j[keep])

@@ -165,3 +165,89 @@ def bond_matrix_data(n, i, j, weight, c, s, geometric, off_sign, lo0, lo1, d0, d
         data[p], data[p + 1] = dxx, dxy
         data[q], data[q + 1] = dxy, dyy
     return data
+
+
+@njit(cache=True, nogil=True)
+def grid_pairs(x, y, radius, max_cells):
+    """Every pair (i, j), i < j, with (x_i − x_j)² + (y_i − y_j)² <= radius² (the test of
+    cKDTree.query_pairs), found on a grid of cells a little wider than the radius: each cell
+    against itself and four of its neighbours. Returns (ok, pairs); ok is False, and nothing
+    searched, when the grid would need more than ``max_cells`` cells (very spread-out points)."""
+    n = x.shape[0]
+    empty = np.empty((0, 2), np.int64)
+    if n < 2:
+        return True, empty
+    h = radius * (1.0 + 1e-9)          # a pair within the radius is never two cells apart
+    x0, y0 = x.min(), y.min()
+    nx = int((x.max() - x0) / h) + 1
+    ny = int((y.max() - y0) / h) + 1
+    if nx * ny > max_cells:
+        return False, empty
+    cell = np.empty(n, np.int64)
+    start = np.zeros(nx * ny + 1, np.int64)
+    for p in range(n):
+        c = min(int((y[p] - y0) / h), ny - 1) * nx + min(int((x[p] - x0) / h), nx - 1)
+        cell[p] = c
+        start[c + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    members = np.empty(n, np.int64)
+    fill = start[:-1].copy()
+    for p in range(n):
+        members[fill[cell[p]]] = p
+        fill[cell[p]] += 1
+    xs, ys = x[members], y[members]          # coordinates in cell order: contiguous per cell
+    r2 = radius * radius
+    out = np.empty((max(16, 8 * n), 2), np.int64)
+    count = 0
+    for cy in range(ny):
+        for cx in range(nx):
+            c = cy * nx + cx
+            for k in range(5):                 # itself, then E, NW, N, NE
+                dx_c = (0, 1, -1, 0, 1)[k]
+                dy_c = (0, 0, 1, 1, 1)[k]
+                ex, ey = cx + dx_c, cy + dy_c
+                if ex < 0 or ex >= nx or ey >= ny:
+                    continue
+                d = ey * nx + ex
+                for a in range(start[c], start[c + 1]):
+                    first = a + 1 if k == 0 else start[d]
+                    for b in range(first, start[d + 1]):
+                        dx, dy = xs[a] - xs[b], ys[a] - ys[b]
+                        if dx * dx + dy * dy <= r2:
+                            if count == out.shape[0]:
+                                grown = np.empty((2 * count, 2), np.int64)
+                                grown[:count] = out
+                                out = grown
+                            p, q = members[a], members[b]
+                            out[count, 0], out[count, 1] = min(p, q), max(p, q)
+                            count += 1
+    return True, out[:count]
+
+
+@njit(cache=True, nogil=True)
+def pair_geometry(n, x, y, pairs, max_bonds):
+    """The columns of the pairs in range, their lengths (np.hypot of the coordinate
+    differences, as bonding.bonds forms them) and the pairs contested by the reduction (an end
+    with more than ``max_bonds`` pairs), in one pass each."""
+    m = pairs.shape[0]
+    i, j = np.empty(m, np.int64), np.empty(m, np.int64)
+    length = np.empty(m)
+    degree = np.zeros(n, np.int64)
+    for e in range(m):
+        a, b = pairs[e, 0], pairs[e, 1]
+        i[e], j[e] = a, b
+        length[e] = np.hypot(x[b] - x[a], y[b] - y[a])
+        degree[a] += 1
+        degree[b] += 1
+    count = 0
+    for e in range(m):
+        if degree[i[e]] > max_bonds or degree[j[e]] > max_bonds:
+            count += 1
+    contested = np.empty(count, np.int64)
+    count = 0
+    for e in range(m):
+        if degree[i[e]] > max_bonds or degree[j[e]] > max_bonds:
+            contested[count] = e
+            count += 1
+    return i, j, length, contested

@@ -224,13 +224,12 @@ _TINY = (np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0, 1]]))
 
 
 def public_calls(pts):
-    """bonds + adjacency_matrix + stiffness_matrix + mass_matrix, as a user calls them (the
-    graph cache holding another model first, so that adjacency_matrix lays the graph out)."""
+    """bonds + adjacency_matrix + stiffness_matrix (one material: k = 1) + mass_matrix, as a
+    user calls them (the graph cache holding another model first, so that adjacency_matrix
+    lays the graph out)."""
     assembly.adjacency_matrix(*_TINY)
     b = bonds(pts, RADIUS)
-    labels = (pts[:, 1] < np.median(pts[:, 1])).astype(int)
-    return (assembly.adjacency_matrix(pts, b),
-            assembly.stiffness_matrix(pts, b, pair_constants(labels, b, 1.0, 1e-2)),
+    return (assembly.adjacency_matrix(pts, b), assembly.stiffness_matrix(pts, b, 1.0),
             mass_matrix(np.ones(len(pts))))
 
 
