@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from ... import _compiled as compiled
 from ... import peer
 from ..._errors import MEiCPError
 from ..._largest import largest
@@ -39,6 +40,9 @@ BOUND_TIME_LIMIT = 10.0   # seconds of meicp.largest per instance (--bound-time-
 
 
 def instances(quick: bool) -> list[Instance]:
+    """The public instances (with --quick three of them). The compiled kernels are loaded first
+    (meicp._compiled), as they are in a session that has solved many problems."""
+    compiled.load()
     if not peer.available():
         try:
             peer.data_dir()
