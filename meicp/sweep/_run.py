@@ -1,6 +1,12 @@
 """A sweep's tasks on dask.distributed: one grid point per task (:func:`run_point`, which
 workers import by name), rows appended to the CSV as they finish, failed tasks rerun and then
-kept as error rows."""
+kept as error rows.
+
+A grid point is no batch of plain solves (its local solves from several starts feed a stability
+verdict), so the sweep takes from meicp.solve_batch what applies to it: each worker loads the
+compiled kernels of the lean path at its first point (meicp._compiled; in the background when
+numba's cache is cold), so that every small solve of its later points is one compiled call.
+"""
 from __future__ import annotations
 
 import asyncio
@@ -13,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _compiled as compiled
 from .. import physics
 from .._errors import BackendUnavailable, InputError, MEiCPError, NotSolved
 from .._rows import RowWriter, replace_csv
@@ -43,6 +50,7 @@ def run_point(scene: str, params: dict, regime: str | None = None, method: str =
     (phase "error"), so one point cannot end a long sweep."""
     t0 = time.perf_counter()
     row = dict(params)
+    compiled.load(wait=False)           # a worker's small solves: one compiled call each
     try:
         sc = build(scene, **params)
         try:
