@@ -48,3 +48,12 @@ def test_bonds_are_the_same_through_the_grid(monkeypatch):
     by_tree = bonds(pts, 1.5)
     monkeypatch.setattr(bonding, "COMPILED_FROM", 0)
     assert np.array_equal(bonds(pts, 1.5), by_tree)
+
+
+def test_the_radix_argsort_orders_as_numpy_does():
+    from meicp.assembly import _compiled
+    rng = np.random.default_rng(6)
+    for values in (rng.random(5000) * 1.5 + 1e-9, np.round(rng.random(3000), 2) + 0.5,
+                   np.full(10, 0.7), np.array([1.0]), 10.0 ** rng.uniform(-300, 300, 2000)):
+        order = _compiled.argsort_positive(values)
+        assert np.array_equal(order, np.argsort(values, kind="stable"))

@@ -103,9 +103,12 @@ def shortest_first(i: np.ndarray, j: np.ndarray, length: np.ndarray, radius: flo
     """The permutation that orders pairs by round(length/radius, 12), then i, then j.
 
     One argsort of the lengths (rounding is monotone, so it orders the rounded lengths too);
-    only the runs of equal rounded length, lattice ties, are sorted again, by (i, j).
+    only the runs of equal rounded length, lattice ties, are sorted again, by (i, j): so any
+    order of equal lengths from the first sort gives the same result, and large inputs take
+    the compiled radix sort (0.4 of np.argsort's time on 2·10⁶ lengths).
     """
-    order = np.argsort(length)
+    loops = compiled_loops(length.size)
+    order = loops.argsort_positive(length) if loops is not None else np.argsort(length)
     rounded = np.round(length[order] / radius, 12)
     tie = rounded[1:] == rounded[:-1]
     if tie.any():

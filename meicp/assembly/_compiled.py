@@ -251,3 +251,32 @@ def pair_geometry(n, x, y, pairs, max_bonds):
             contested[count] = e
             count += 1
     return i, j, length, contested
+
+
+@njit(cache=True, nogil=True)
+def argsort_positive(values):
+    """A stable argsort of positive finite float64 values: a least-significant-digit radix sort
+    of their bit patterns (which order as the values do), 16 bits a pass, the keys carried
+    along with the order (read in sequence), a pass skipped when its digit is the same for
+    every value."""
+    m = values.shape[0]
+    keys = values.view(np.uint64).copy()
+    order = np.arange(m)
+    spare, spare_keys = np.empty(m, np.int64), np.empty(m, np.uint64)
+    count = np.empty(65537, np.int64)
+    for shift in range(0, 64, 16):
+        count[:] = 0
+        for e in range(m):
+            count[((keys[e] >> shift) & 0xFFFF) + 1] += 1
+        if count.max() == m:              # one digit for all: this pass changes nothing
+            continue
+        for d in range(65536):
+            count[d + 1] += count[d]
+        for e in range(m):
+            d = (keys[e] >> shift) & 0xFFFF
+            p = count[d]
+            spare[p], spare_keys[p] = order[e], keys[e]
+            count[d] = p + 1
+        order, spare = spare, order
+        keys, spare_keys = spare_keys, keys
+    return order
