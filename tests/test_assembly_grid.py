@@ -57,3 +57,23 @@ def test_the_radix_argsort_orders_as_numpy_does():
                    np.full(10, 0.7), np.array([1.0]), 10.0 ** rng.uniform(-300, 300, 2000)):
         order = _compiled.argsort_positive(values)
         assert np.array_equal(order, np.argsort(values, kind="stable"))
+
+
+def test_the_compiled_graph_refuses_bad_bonds_as_the_numpy_one_does(monkeypatch):
+    import meicp
+    from meicp.assembly import BondGraph
+    pts = lattice(4, 3)
+    good = bonds(pts, 1.5)
+    cases = [(np.vstack([good, [[0, 99]]]), "must lie in"), (np.vstack([good, [[5, 5]]]),
+                                                             "to itself"),
+             (good, "coincide")]
+    for threshold in (2**62, 0):
+        monkeypatch.setattr(bonding, "COMPILED_FROM", threshold)
+        for b, words in cases:
+            p = pts.copy()
+            if words == "coincide":
+                p[good[3, 1]] = p[good[3, 0]]
+            with pytest.raises(meicp.InputError, match=words):
+                BondGraph(p, b)
+        g = BondGraph(pts, good)
+        assert g.order is None and np.array_equal(g.i, good[:, 0])

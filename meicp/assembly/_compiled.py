@@ -57,15 +57,11 @@ def lexicographic_rows(n, i, j, keep):
 
 
 @njit(cache=True, nogil=True)
-def csr_layout(n, i, j, indices):
+def csr_rows(n, i, j, indices):
     """The CSR layout of BondGraph (arrangement in BondGraph._layout) for bonds i < j in
-    lexicographic order: fills ``indices`` and returns indptr and the pair positions
-    (lower q0, q1, diagonal q0, q1, upper q0, q1) of every block's two rows.
-
-    The lower blocks of row r are the bonds with j = r; their columns are first gathered per
-    row (one scattered write of a small integer per bond), then every row is written in order,
-    which on randomly numbered points takes 0.75 of writing each block where it goes.
-    """
+    lexicographic order, written row by row: fills ``indices`` and returns indptr and what
+    :func:`bond_matrix_rows` reads, (the bonds of each row's lower blocks by j then i, where
+    each row's lower blocks start, where its upper bonds start, where its blocks start)."""
     m = i.shape[0]
     n_upper = np.zeros(n, np.int64)
     n_lower = np.zeros(n, np.int64)
@@ -73,97 +69,82 @@ def csr_layout(n, i, j, indices):
         n_upper[i[e]] += 1
         n_lower[j[e]] += 1
     bptr = np.zeros(n + 1, np.int64)                 # first block of each block row
-    lptr = np.zeros(n + 1, np.int64)                 # first lower block of each row, in lower_col
+    lptr = np.zeros(n + 1, np.int64)                 # first lower block of each row
+    first = np.zeros(n + 1, np.int64)                # first bond with i = row
     for r in range(n):
         bptr[r + 1] = bptr[r] + n_lower[r] + 1 + n_upper[r]
         lptr[r + 1] = lptr[r] + n_lower[r]
+        first[r + 1] = first[r] + n_upper[r]
+    lower_bond = np.empty(m, np.int64)
+    fill = lptr[:n].copy()
+    for e in range(m):                               # stable: each row's lower bonds by i
+        b = j[e]
+        lower_bond[fill[b]] = e
+        fill[b] += 1
     indptr = np.empty(2 * n + 1, np.int64)
     for r in range(n):
         indptr[2 * r] = 4 * bptr[r]
         indptr[2 * r + 1] = 4 * bptr[r] + 2 * (bptr[r + 1] - bptr[r])
     indptr[2 * n] = 4 * bptr[n]
-    lo0, lo1 = np.empty(m, np.int64), np.empty(m, np.int64)
-    up0, up1 = np.empty(m, np.int64), np.empty(m, np.int64)
-    d0, d1 = np.empty(n, np.int64), np.empty(n, np.int64)
-    lower_col = np.empty(m, indices.dtype)
-    lower_fill = lptr[:n].copy()
-    row_start = 0
-    for e in range(m):
-        a, b = i[e], j[e]
-        if e > 0 and a != i[e - 1]:
-            row_start = e
-        q = 2 * bptr[a] + n_lower[a] + 1 + (e - row_start)   # block (a, b) in row a
-        up0[e], up1[e] = q, q + bptr[a + 1] - bptr[a]
-        k = lower_fill[b]                                    # block (b, a) in row b: by i
-        lower_fill[b] = k + 1
-        lower_col[k] = a
-        p = 2 * bptr[b] + k - lptr[b]
-        lo0[e], lo1[e] = p, p + bptr[b + 1] - bptr[b]
-    e = 0
-    for r in range(n):                               # row r: lower, diagonal, upper columns
+    for r in range(n):
         nb = bptr[r + 1] - bptr[r]
-        q = 2 * bptr[r]
+        p0 = 4 * bptr[r]
+        p1 = p0 + 2 * nb
         for k in range(lptr[r], lptr[r + 1]):
-            c = lower_col[k]
-            indices[2 * q], indices[2 * q + 1] = 2 * c, 2 * c + 1
-            indices[2 * (q + nb)], indices[2 * (q + nb) + 1] = 2 * c, 2 * c + 1
-            q += 1
-        d0[r], d1[r] = q, q + nb
-        indices[2 * q], indices[2 * q + 1] = 2 * r, 2 * r + 1
-        indices[2 * (q + nb)], indices[2 * (q + nb) + 1] = 2 * r, 2 * r + 1
-        q += 1
-        while e < m and i[e] == r:
-            c = j[e]
-            indices[2 * q], indices[2 * q + 1] = 2 * c, 2 * c + 1
-            indices[2 * (q + nb)], indices[2 * (q + nb) + 1] = 2 * c, 2 * c + 1
-            q += 1
-            e += 1
-    return indptr, lo0, lo1, d0, d1, up0, up1
+            col = 2 * i[lower_bond[k]]
+            indices[p0], indices[p0 + 1], indices[p1], indices[p1 + 1] = col, col + 1, col, col + 1
+            p0 += 2
+            p1 += 2
+        indices[p0], indices[p0 + 1], indices[p1], indices[p1 + 1] = 2 * r, 2 * r + 1, 2 * r, \
+            2 * r + 1
+        p0 += 2
+        p1 += 2
+        for e in range(first[r], first[r + 1]):
+            col = 2 * j[e]
+            indices[p0], indices[p0 + 1], indices[p1], indices[p1 + 1] = col, col + 1, col, col + 1
+            p0 += 2
+            p1 += 2
+    return indptr, lower_bond, lptr, first, bptr
 
 
 @njit(cache=True, nogil=True)
-def bond_matrix_data(n, i, j, weight, c, s, geometric, off_sign, lo0, lo1, d0, d1, up0, up1,
-                     nnz):
-    """The CSR data of Σ over bonds of X = [[xx, xy], [xy, yy]] placed as [[X, off·X], [off·X,
-    X]] (BondGraph.assemble, value for value): X = O = [[c², cs], [cs, s²]] times ``weight``
-    per bond (none when ``weight`` is empty), or with ``geometric`` (weight N/L)·(I − O) as
-    [[1 − c², −cs], [−cs, 1 − s²]]. One pass over the bonds; the diagonal blocks are summed
-    first over the bonds at their lower end, then at their upper end, in bond order (as two
-    bincounts added)."""
-    m = i.shape[0]
-    data = np.empty(nnz)
-    upper = np.zeros((n, 3))
-    lower = np.zeros((n, 3))
-    weighted = weight.shape[0] == m
-    for e in range(m):
-        ce, se = c[e], s[e]
-        if geometric:
-            g = weight[e]
-            xx, xy, yy = g * (1 - ce * ce), -g * ce * se, g * (1 - se * se)
-        elif weighted:
-            w = weight[e]
-            xx, xy, yy = w * ce * ce, w * ce * se, w * se * se
-        else:
-            xx, xy, yy = ce * ce, ce * se, se * se
-        a, b = i[e], j[e]
-        p, q = 2 * lo0[e], 2 * up0[e]
-        data[p], data[p + 1] = xx * off_sign, xy * off_sign
-        data[q], data[q + 1] = xx * off_sign, xy * off_sign
-        p, q = 2 * lo1[e], 2 * up1[e]
-        data[p], data[p + 1] = xy * off_sign, yy * off_sign
-        data[q], data[q + 1] = xy * off_sign, yy * off_sign
-        upper[a, 0] += xx
-        upper[a, 1] += xy
-        upper[a, 2] += yy
-        lower[b, 0] += xx
-        lower[b, 1] += xy
-        lower[b, 2] += yy
+def bond_matrix_rows(n, xx, xy, yy, off_sign, lower_bond, lptr, first, bptr):
+    """The CSR data of Σ over bonds of X = [[xx, xy], [xy, yy]] (one value per bond) placed as
+    [[X, off·X], [off·X, X]] (BondGraph.assemble, value for value), written row by row in
+    memory order: each row's lower blocks, its diagonal block (the sum over its upper bonds,
+    then over its lower ones, in bond order, added as bincount(i) + bincount(j) are), its upper
+    blocks."""
+    data = np.empty(4 * bptr[n])
     for r in range(n):
-        dxx, dxy = upper[r, 0] + lower[r, 0], upper[r, 1] + lower[r, 1]
-        dyy = upper[r, 2] + lower[r, 2]
-        p, q = 2 * d0[r], 2 * d1[r]
-        data[p], data[p + 1] = dxx, dxy
-        data[q], data[q + 1] = dxy, dyy
+        nb = bptr[r + 1] - bptr[r]
+        p0 = 4 * bptr[r]
+        p1 = p0 + 2 * nb
+        lxx, lxy, lyy = 0.0, 0.0, 0.0
+        for k in range(lptr[r], lptr[r + 1]):
+            e = lower_bond[k]
+            a, b, d = xx[e], xy[e], yy[e]
+            data[p0], data[p0 + 1] = a * off_sign, b * off_sign
+            data[p1], data[p1 + 1] = b * off_sign, d * off_sign
+            lxx += a
+            lxy += b
+            lyy += d
+            p0 += 2
+            p1 += 2
+        diag0, diag1 = p0, p1
+        p0 += 2
+        p1 += 2
+        uxx, uxy, uyy = 0.0, 0.0, 0.0
+        for e in range(first[r], first[r + 1]):
+            a, b, d = xx[e], xy[e], yy[e]
+            data[p0], data[p0 + 1] = a * off_sign, b * off_sign
+            data[p1], data[p1 + 1] = b * off_sign, d * off_sign
+            uxx += a
+            uxy += b
+            uyy += d
+            p0 += 2
+            p1 += 2
+        data[diag0], data[diag0 + 1] = uxx + lxx, uxy + lxy
+        data[diag1], data[diag1 + 1] = uxy + lxy, uyy + lyy
     return data
 
 
@@ -280,3 +261,36 @@ def argsort_positive(values):
         order, spare = spare, order
         keys, spare_keys = spare_keys, keys
     return order
+
+
+@njit(cache=True, nogil=True)
+def bond_geometry(n, x, y, b):
+    """One pass over the bonds (m, 2) for BondGraph: (problem, where, i, j, length, c, s) with
+    problem 0 when every bond joins two different points of [0, n) and the bonds come with
+    i < j in strictly increasing lexicographic order (then i, j are the columns, length is
+    np.hypot of the coordinate differences, c and s the direction cosines, as BondGraph forms
+    them), 1: an index out of range, 2: a bond joins a point to itself, 3: not in that order
+    (the caller then sorts them itself), 4: the two points of bond ``where`` coincide."""
+    m = b.shape[0]
+    i, j = np.empty(m, np.int64), np.empty(m, np.int64)
+    length, c, s = np.empty(m), np.empty(m), np.empty(m)
+    ordered = True
+    for e in range(m):
+        a, d = b[e, 0], b[e, 1]
+        if a < 0 or a >= n or d < 0 or d >= n:
+            return 1, e, i, j, length, c, s
+        if a == d:
+            return 2, e, i, j, length, c, s
+        lo, hi = min(a, d), max(a, d)
+        if lo != a or (e > 0 and (lo < i[e - 1] or (lo == i[e - 1] and hi <= j[e - 1]))):
+            ordered = False
+        i[e], j[e] = lo, hi
+    if not ordered:
+        return 3, -1, i, j, length, c, s
+    for e in range(m):
+        dx, dy = x[j[e]] - x[i[e]], y[j[e]] - y[i[e]]
+        L = np.hypot(dx, dy)
+        if L == 0.0:
+            return 4, e, i, j, length, c, s
+        length[e], c[e], s[e] = L, dx / L, dy / L
+    return 0, -1, i, j, length, c, s

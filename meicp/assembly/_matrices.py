@@ -25,8 +25,9 @@ from ._bonding import compiled_loops
 from ._points import check_points
 
 
-def check_bonds(points, bond_array) -> tuple[np.ndarray, np.ndarray]:
-    """(points, bonds) validated: bonds an (m, 2) int array of distinct in-range indices."""
+def check_bonds(points, bond_array, values: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """(points, bonds) validated: bonds an (m, 2) int array of distinct in-range indices (the
+    indices themselves only with ``values``: BondGraph's compiled pass checks them otherwise)."""
     pts = check_points(points)
     b = np.asarray(bond_array)
     if b.size == 0:
@@ -38,6 +39,8 @@ def check_bonds(points, bond_array) -> tuple[np.ndarray, np.ndarray]:
         raise InputError(f"bonds must hold integer point indices, got dtype {b.dtype}.")
     b = b.astype(np.int64, copy=False)
     n = pts.shape[0]
+    if not values:
+        return pts, b
     if b.size and (b.min() < 0 or b.max() >= n):
         raise InputError(f"bond indices must lie in [0, {n - 1}] (0-based point numbers).")
     if np.any(b[:, 0] == b[:, 1]):
@@ -68,6 +71,10 @@ class BondGraph:
     """
 
     def __init__(self, points, bond_array):
+        loops = compiled_loops(np.shape(points)[0]) if np.ndim(points) == 2 else None
+        if loops is not None and self._compiled_geometry(loops, points, bond_array):
+            self._layout()
+            return
         pts, b = check_bonds(points, bond_array)
         n, m = pts.shape[0], b.shape[0]
         lo, hi = np.minimum(b[:, 0], b[:, 1]), np.maximum(b[:, 0], b[:, 1])
@@ -95,6 +102,30 @@ class BondGraph:
         self.c, self.s = dx / self.length, dy / self.length
         self._layout()
 
+    def _compiled_geometry(self, loops, points, bond_array) -> bool:
+        """The bonds' columns and geometry in one compiled pass (large models); False when the
+        bonds are not in BondGraph's order (the numpy path sorts them). The same values and
+        the same errors as that path."""
+        pts, b = check_bonds(points, bond_array, values=False)
+        n, m = pts.shape[0], b.shape[0]
+        x, y = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+        problem, where, i, j, length, c, s = loops.bond_geometry(n, x, y,
+                                                                 np.ascontiguousarray(b))
+        if problem == 1:
+            raise InputError(f"bond indices must lie in [0, {n - 1}] (0-based point numbers).")
+        if problem == 2:
+            raise InputError("a bond joins a point to itself: each bond needs two different "
+                             "points.")
+        if problem == 3 or m < 2:
+            return False
+        if problem == 4:
+            raise InputError(f"points {i[where]} and {j[where]} coincide: a bond needs two "
+                             "distinct points; remove duplicate points.")
+        self.order = None
+        self.points, self.n, self.m = pts, n, m
+        self.i, self.j, self.length, self.c, self.s = i, j, length, c, s
+        return True
+
     def _layout(self):
         """Where each block's scalars go in the CSR arrays.
 
@@ -113,9 +144,9 @@ class BondGraph:
         idx_dtype = np.int32 if 2 * n < 2**31 else np.int64
         indices = np.empty(nnz, dtype=idx_dtype)
         loops = compiled_loops(n)
+        self._rows = None
         if loops is not None:
-            indptr, lo0, lo1, d0, d1, up0, up1 = loops.csr_layout(n, i, j, indices)
-            self._positions = ((lo0, lo1), (d0, d1), (up0, up1))
+            indptr, *self._rows = loops.csr_rows(n, i, j, indices)
         else:
             indptr = self._layout_numpy(indices)
         self._indptr = indptr.astype(idx_dtype)
@@ -194,6 +225,13 @@ class BondGraph:
     def assemble(self, xx, xy, yy, off_sign: float):
         """Σ over bonds of X = [[xx, xy], [xy, yy]] (one value per bond, graph order) placed as
         [[X, off_sign·X], [off_sign·X, X]] on the dofs of its two ends: CSR, 2n × 2n."""
+        if self._rows is not None:       # laid out by the compiled loops: written row by row
+            data = compiled_loops(self.n).bond_matrix_rows(self.n, xx, xy, yy, float(off_sign),
+                                                           *self._rows)
+            A = sp.csr_matrix((data, self._indices, self._indptr),
+                              shape=(2 * self.n, 2 * self.n))
+            A.has_sorted_indices = True
+            return A
         n, i, j = self.n, self.i, self.j
         data = np.empty(self._nnz)
         pairs = data.view(np.complex128)  # data[2q], data[2q+1] = value.real, value.imag
@@ -215,42 +253,24 @@ class BondGraph:
         A.has_sorted_indices = True
         return A
 
-    def bond_matrix(self, weight, off_sign: float, geometric: bool = False):
-        """Σ over bonds of weight·O (weight None: O itself), or with ``geometric`` of
-        weight·(I − O), placed by :meth:`assemble`. Large graphs go through one compiled pass
-        (meicp.assembly._compiled.bond_matrix_data: the same values, no temporaries), when
-        numba is installed; the numpy path forms xx, xy, yy first."""
-        c, s = self.c, self.s
-        loops = compiled_loops(self.n)
-        if loops is not None:
-            (lo0, lo1), (d0, d1), (up0, up1) = self._positions
-            w = np.zeros(0) if weight is None else weight
-            data = loops.bond_matrix_data(self.n, self.i, self.j, w, c, s, geometric,
-                                          float(off_sign), lo0, lo1, d0, d1, up0, up1,
-                                          self._nnz)
-            A = sp.csr_matrix((data, self._indices, self._indptr), shape=(2 * self.n,
-                                                                          2 * self.n))
-            A.has_sorted_indices = True
-            return A
-        if geometric:
-            g = weight
-            return self.assemble(g * (1 - c * c), -g * c * s, g * (1 - s * s), off_sign)
-        if weight is None:
-            return self.assemble(c * c, c * s, s * s, off_sign)
-        return self.assemble(weight * c * c, weight * c * s, weight * s * s, off_sign)
-
     def adjacency(self):
-        return self.bond_matrix(None, +1.0)
+        c, s = self.c, self.s
+        return self.assemble(c * c, c * s, s * s, +1.0)
 
     def stiffness(self, k):
-        return self.bond_matrix(self.per_bond(k, "k (stiffness)", nonnegative=True), -1.0)
+        kk = self.per_bond(k, "k (stiffness)", nonnegative=True)
+        c, s = self.c, self.s
+        return self.assemble(kk * c * c, kk * c * s, kk * s * s, -1.0)
 
     def viscosity(self, mu):
-        return self.bond_matrix(self.per_bond(mu, "mu (viscosity)", nonnegative=True), -1.0)
+        mm = self.per_bond(mu, "mu (viscosity)", nonnegative=True)
+        c, s = self.c, self.s
+        return self.assemble(mm * c * c, mm * c * s, mm * s * s, -1.0)
 
     def geometric(self, forces):
         g = self.per_bond(forces, "forces", nonnegative=False) / self.length
-        return self.bond_matrix(g, -1.0, geometric=True)
+        c, s = self.c, self.s
+        return self.assemble(g * (1 - c * c), -g * c * s, g * (1 - s * s), -1.0)
 
     def axial_strain(self, strain) -> np.ndarray:
         """tᵀ ε t per bond (graph order) for a homogeneous small strain ε (2×2)."""
