@@ -1,4 +1,4 @@
-"""The grid search of the pairs in range (meicp.assembly._compiled.grid_pairs, used on large
+"""The grid search of the pairs in range (meicp.assembly._compiled.grid_search, used on large
 models with numba) finds exactly cKDTree.query_pairs' pairs, ties at the radius included, and
 hands very spread-out point sets to the KD-tree."""
 import numpy as np
@@ -34,8 +34,8 @@ def test_spread_out_points_take_the_kd_tree(compiled, monkeypatch):
     rng = np.random.default_rng(4)
     pts = np.vstack([rng.random((200, 2)) * 10, [[1e6, 1e6]]])      # one far outlier
     calls = []
-    grid = bonding._compiled_module().grid_pairs
-    monkeypatch.setattr(bonding._compiled_module(), "grid_pairs",
+    grid = bonding._compiled_module().grid_search
+    monkeypatch.setattr(bonding._compiled_module(), "grid_search",
                         lambda *a: calls.append(grid(*a)) or calls[-1])
     ours = in_range_pairs(pts, 1.5)
     assert calls and not calls[0][0]                                  # the grid refused

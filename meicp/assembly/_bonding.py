@@ -25,8 +25,9 @@ releases), so the rounds stay as the small-model and no-numba path. Both are hel
 bits by the tests.
 
 The pairs in range come, on the models that take the compiled loops, from a grid of cells a
-little wider than the radius (each cell against itself and four neighbours: 0.22× query_pairs
-on 10⁶ random points, where the tree below takes 0.66×); otherwise from a KD-tree built with
+little wider than the radius (each cell against itself and four neighbours, the pairs' lengths
+and the contested set found in the same pass: 0.22× query_pairs on 10⁶ random points, where the
+tree below takes 0.66×); otherwise from a KD-tree built with
 sliding-midpoint splits (``balanced_tree=False``, ``compact_nodes=False``), which finds the same
 pairs as the default median-split tree in 0.6–0.75 of its time, build plus query. All three
 keep a pair when (x_i − x_j)² + (y_i − y_j)² <= radius², query_pairs' test; the order in which
@@ -89,11 +90,15 @@ def in_range_pairs(points, radius: float) -> np.ndarray:
         raise InputError(f"radius must be a positive finite number, got {radius}.")
     loops = compiled_loops(pts.shape[0])
     if loops is not None:
-        found, pairs = loops.grid_pairs(np.ascontiguousarray(pts[:, 0]),
-                                        np.ascontiguousarray(pts[:, 1]), float(radius),
-                                        GRID_CELLS * pts.shape[0])
+        found, i, j, _, _ = loops.grid_search(np.ascontiguousarray(pts[:, 0]),
+                                              np.ascontiguousarray(pts[:, 1]), float(radius),
+                                              GRID_CELLS * pts.shape[0], -1)
         if found:
-            return pairs
+            return np.stack([i, j], axis=1)
+    return _tree_pairs(pts, radius)
+
+
+def _tree_pairs(pts: np.ndarray, radius: float) -> np.ndarray:
     tree = cKDTree(pts, balanced_tree=False, compact_nodes=False)
     pairs = tree.query_pairs(float(radius), output_type="ndarray")
     return pairs.astype(np.int64, copy=False).reshape(-1, 2)
@@ -174,31 +179,37 @@ def greedy_reduction(n: int, first: np.ndarray, second: np.ndarray, max_bonds: i
 def bonds(points, radius: float, max_bonds: int = 8) -> np.ndarray:
     """Bonds of the point model: (m, 2) int array, i < j per row, rows in lexicographic order.
 
-    All pairs closer than ``radius`` (KD-tree), then the shortest-first greedy reduction to at most
-    ``max_bonds`` bonds per node described in this module's docstring (seed Figure 1B).
+    All pairs at most ``radius`` apart (:func:`in_range_pairs`), then the shortest-first greedy
+    reduction to at most ``max_bonds`` bonds per node described in this module's docstring
+    (seed Figure 1B).
     """
     pts = check_points(points)
     if int(max_bonds) != max_bonds or max_bonds < 1:
         raise InputError(f"max_bonds must be a positive integer, got {max_bonds}.")
     max_bonds = int(max_bonds)
-    pairs = in_range_pairs(pts, radius)
-    if pairs.shape[0] == 0:
+    n = pts.shape[0]
+    x, y = pts[:, 0].copy(), pts[:, 1].copy()
+    loops = compiled_loops(n)
+    found = False
+    if loops is not None:
+        if not (np.isfinite(radius) and radius > 0):
+            raise InputError(f"radius must be a positive finite number, got {radius}.")
+        # the pairs with their lengths and the contested set, in one search
+        found, i, j, length, contested = loops.grid_search(x, y, float(radius),
+                                                           GRID_CELLS * n, max_bonds)
+    if not found:
+        pairs = in_range_pairs(pts, radius)
+        i, j = pairs.T.copy()                 # contiguous columns: gathers below are faster
+        length = np.hypot(x[j] - x[i], y[j] - y[i])
+        over = (np.bincount(i, minlength=n) + np.bincount(j, minlength=n)) > max_bonds
+        contested = np.flatnonzero(over[i] | over[j])
+    if i.size == 0:
         if pts.shape[0] < 2:
             raise InputError("a single point has no bonds: the model needs at least two points.")
         d, _ = cKDTree(pts).query(pts, k=2)
         raise InputError(f"radius {radius:g} gives no bonds: the closest pair of points is "
                          f"{d[:, 1].min():.3g} apart; use a radius larger than that "
                          f"(about 1.5× the mean spacing {d[:, 1].mean():.3g}).")
-    n = pts.shape[0]
-    x, y = pts[:, 0].copy(), pts[:, 1].copy()
-    loops = compiled_loops(n)
-    if loops is not None:
-        i, j, length, contested = loops.pair_geometry(n, x, y, pairs, max_bonds)
-    else:
-        i, j = pairs.T.copy()                 # contiguous columns: gathers below are faster
-        length = np.hypot(x[j] - x[i], y[j] - y[i])
-        over = (np.bincount(i, minlength=n) + np.bincount(j, minlength=n)) > max_bonds
-        contested = np.flatnonzero(over[i] | over[j])
     if np.any(length == 0.0):
         k = int(np.argmax(length == 0.0))
         raise InputError(f"points {i[k]} and {j[k]} coincide: a bond needs two distinct points; "

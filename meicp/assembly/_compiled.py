@@ -149,21 +149,24 @@ def bond_matrix_rows(n, xx, xy, yy, off_sign, lower_bond, lptr, first, bptr):
 
 
 @njit(cache=True, nogil=True)
-def grid_pairs(x, y, radius, max_cells):
+def grid_search(x, y, radius, max_cells, max_bonds):
     """Every pair (i, j), i < j, with (x_i − x_j)² + (y_i − y_j)² <= radius² (the test of
     cKDTree.query_pairs), found on a grid of cells a little wider than the radius: each cell
-    against itself and four of its neighbours. Returns (ok, pairs); ok is False, and nothing
+    against itself and four of its neighbours, the points of a cell contiguous. Returns (ok,
+    i, j, length, contested): the pairs' columns, their lengths (np.hypot of the coordinate
+    differences, as bonding.bonds forms them) and the pairs with an end of more than
+    ``max_bonds`` pairs (bonds' contested set; max_bonds < 0: none); ok is False, and nothing
     searched, when the grid would need more than ``max_cells`` cells (very spread-out points)."""
     n = x.shape[0]
-    empty = np.empty((0, 2), np.int64)
+    nothing = np.empty(0, np.int64)
     if n < 2:
-        return True, empty
+        return True, nothing, nothing, np.empty(0), nothing
     h = radius * (1.0 + 1e-9)          # a pair within the radius is never two cells apart
     x0, y0 = x.min(), y.min()
     nx = int((x.max() - x0) / h) + 1
     ny = int((y.max() - y0) / h) + 1
     if nx * ny > max_cells:
-        return False, empty
+        return False, nothing, nothing, np.empty(0), nothing
     cell = np.empty(n, np.int64)
     start = np.zeros(nx * ny + 1, np.int64)
     for p in range(n):
@@ -179,15 +182,16 @@ def grid_pairs(x, y, radius, max_cells):
         fill[cell[p]] += 1
     xs, ys = x[members], y[members]          # coordinates in cell order: contiguous per cell
     r2 = radius * radius
-    out = np.empty((max(16, 8 * n), 2), np.int64)
+    size = max(16, 4 * n)
+    at_a, at_b = np.empty(size, np.int64), np.empty(size, np.int64)   # cell-order ends
+    length = np.empty(size)
+    degree = np.zeros(n, np.int64)                                    # in cell order
     count = 0
     for cy in range(ny):
         for cx in range(nx):
             c = cy * nx + cx
             for k in range(5):                 # itself, then E, NW, N, NE
-                dx_c = (0, 1, -1, 0, 1)[k]
-                dy_c = (0, 0, 1, 1, 1)[k]
-                ex, ey = cx + dx_c, cy + dy_c
+                ex, ey = cx + (0, 1, -1, 0, 1)[k], cy + (0, 0, 1, 1, 1)[k]
                 if ex < 0 or ex >= nx or ey >= ny:
                     continue
                 d = ey * nx + ex
@@ -196,42 +200,29 @@ def grid_pairs(x, y, radius, max_cells):
                     for b in range(first, start[d + 1]):
                         dx, dy = xs[a] - xs[b], ys[a] - ys[b]
                         if dx * dx + dy * dy <= r2:
-                            if count == out.shape[0]:
-                                grown = np.empty((2 * count, 2), np.int64)
-                                grown[:count] = out
-                                out = grown
-                            p, q = members[a], members[b]
-                            out[count, 0], out[count, 1] = min(p, q), max(p, q)
+                            if count == at_a.shape[0]:
+                                at_a = np.concatenate((at_a, np.empty(count, np.int64)))
+                                at_b = np.concatenate((at_b, np.empty(count, np.int64)))
+                                length = np.concatenate((length, np.empty(count)))
+                            at_a[count], at_b[count] = a, b
+                            length[count] = np.hypot(dx, dy)   # = hypot(x_j − x_i, y_j − y_i)
+                            degree[a] += 1
+                            degree[b] += 1
                             count += 1
-    return True, out[:count]
-
-
-@njit(cache=True, nogil=True)
-def pair_geometry(n, x, y, pairs, max_bonds):
-    """The columns of the pairs in range, their lengths (np.hypot of the coordinate
-    differences, as bonding.bonds forms them) and the pairs contested by the reduction (an end
-    with more than ``max_bonds`` pairs), in one pass each."""
-    m = pairs.shape[0]
-    i, j = np.empty(m, np.int64), np.empty(m, np.int64)
-    length = np.empty(m)
-    degree = np.zeros(n, np.int64)
-    for e in range(m):
-        a, b = pairs[e, 0], pairs[e, 1]
-        i[e], j[e] = a, b
-        length[e] = np.hypot(x[b] - x[a], y[b] - y[a])
-        degree[a] += 1
-        degree[b] += 1
-    count = 0
-    for e in range(m):
-        if degree[i[e]] > max_bonds or degree[j[e]] > max_bonds:
-            count += 1
-    contested = np.empty(count, np.int64)
-    count = 0
-    for e in range(m):
-        if degree[i[e]] > max_bonds or degree[j[e]] > max_bonds:
-            contested[count] = e
-            count += 1
-    return i, j, length, contested
+    i, j = np.empty(count, np.int64), np.empty(count, np.int64)
+    n_contested = 0
+    for e in range(count):
+        p, q = members[at_a[e]], members[at_b[e]]
+        i[e], j[e] = min(p, q), max(p, q)
+        if max_bonds >= 0 and (degree[at_a[e]] > max_bonds or degree[at_b[e]] > max_bonds):
+            n_contested += 1
+    contested = np.empty(n_contested, np.int64)
+    n_contested = 0
+    for e in range(count):
+        if max_bonds >= 0 and (degree[at_a[e]] > max_bonds or degree[at_b[e]] > max_bonds):
+            contested[n_contested] = e
+            n_contested += 1
+    return True, i, j, length[:count].copy(), contested
 
 
 @njit(cache=True, nogil=True)

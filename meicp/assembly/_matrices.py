@@ -135,9 +135,9 @@ class BondGraph:
         [xx, xy] sit side by side at an even position p0 and its [xy, yy] at p1 = p0 + 2·nb_r.
         Side-by-side pairs are written as one complex (values) or one int64 (column pairs).
         Large graphs are laid out by one compiled loop when numba is installed
-        (meicp.assembly._compiled); the numpy path gives the same arrays. The whole BondGraph
-        takes 0.5–0.65× query_pairs on 10⁶ random points with it, 1.0–1.4× without, where the
-        stable argsort by j alone takes 0.45× (``python -m meicp.bench.assembly``).
+        (meicp.assembly._compiled.csr_rows), which writes every row in memory order and keeps,
+        instead of each block's positions, each row's lower bonds: every bond matrix is then
+        written row by row too (bond_matrix_rows). The numpy path gives the same arrays.
         """
         n, m, i, j = self.n, self.m, self.i, self.j
         nnz = 4 * (2 * m + n)                                        # 2m + n blocks of 4
