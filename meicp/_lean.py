@@ -27,8 +27,8 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.linalg import lapack
+import scipy.sparse as sp  # type: ignore[import-untyped]
+from scipy.linalg import lapack  # type: ignore[import-untyped]
 
 from . import _compiled as compiled
 from ._bounds import certify_gap, pencil, proven_bound

@@ -28,9 +28,12 @@ from __future__ import annotations
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from functools import partial
+from typing import TypeVar
 
 import numpy as np
-import scipy.linalg as sla
+import scipy.linalg as sla  # type: ignore[import-untyped]
 
 from ... import _compiled as compiled
 from ... import _lean as lean
@@ -58,6 +61,7 @@ SLOW_SECONDS = 2.0
 THROUGHPUT = (10_000, 20)
 METHODS = ("eigh", "solve", "solve_batch", "solve (ordinary path)")
 GOAL_FLOOR = 1e-3
+T = TypeVar("T")
 
 
 def family_problems(family: str, n: int, count: int, seed: int = 0) -> list[MEiCP]:
@@ -85,10 +89,14 @@ def eigensolve(p: MEiCP):
     return lambda: sla.eig(A, B)
 
 
-def _clocked(fn) -> tuple[float, float, object]:
+def _clocked(fn: Callable[[], T]) -> tuple[float, float, T]:
     wall, cpu = time.perf_counter(), time.process_time()
     out = fn()
     return time.perf_counter() - wall, time.process_time() - cpu, out
+
+
+def _solve_each(problems: list[MEiCP]) -> list:
+    return [solve(q) for q in problems]
 
 
 class _OrdinaryPath:
@@ -106,7 +114,7 @@ def measure(name: str, family: str, problems: list[MEiCP], repeats: int,
             ordinary: bool) -> list[Row]:
     """The rows of one problem set (one public instance, or one family at one size):
     interleaved repeats of eigh, solve, solve_batch (and the ordinary path)."""
-    from threadpoolctl import threadpool_limits
+    from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
     p = problems[0]
     times: dict[str, list[tuple[float, float]]] = {m: [] for m in METHODS}
     eigs = [eigensolve(q) for q in problems]
@@ -123,13 +131,13 @@ def measure(name: str, family: str, problems: list[MEiCP], repeats: int,
         with threadpool_limits(limits=1, user_api="blas"):
             per = [_clocked(f)[:2] for f in eigs]
         times["eigh"].append(tuple(np.median(per, axis=0)))
-        per = [_clocked(lambda q=q: solve(q))[:2] for q in problems]
+        per = [_clocked(partial(solve, q))[:2] for q in problems]
         times["solve"].append(tuple(np.median(per, axis=0)))
-        wall, cpu, batch_out = _clocked(lambda r=r: solve_batch(batch_in[r + 1]))
+        wall, cpu, batch_out = _clocked(partial(solve_batch, batch_in[r + 1]))
         times["solve_batch"].append((wall / len(problems), cpu / len(problems)))
         if ordinary:
             with _OrdinaryPath():
-                wall, cpu, _ = _clocked(lambda r=r: [solve(q) for q in ordinary_in[r + 1]])
+                wall, cpu, _ = _clocked(partial(_solve_each, ordinary_in[r + 1]))
             times["solve (ordinary path)"].append((wall / len(problems), cpu / len(problems)))
     rows = []
     for method, values in times.items():
@@ -169,7 +177,7 @@ def rows(methods, quick: bool, progress: bool = True, max_n: int | None = None,
          max_memory_gb: float = 8.0):
     """(row, None) per problem set and method, as each finishes (``methods``: not used; the
     suite measures solve()'s own choice)."""
-    from tqdm import tqdm
+    from tqdm import tqdm  # type: ignore[import-untyped]
     compiled.load()
     repeats = QUICK_REPEATS if quick else REPEATS
     sizes = [n for n in (QUICK_SIZES if quick else SIZES) if max_n is None or n <= max_n]
