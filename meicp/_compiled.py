@@ -89,7 +89,7 @@ def load(wait: bool = True) -> ModuleType | None:
         log.warning("meicp: compiling its kernels once (numba, about a minute of CPU); they "
                     "are kept in numba's disk cache")
         warm(_kernels)
-    _state["kernels"] = _kernels
+    _state["kernels"], _state["tried"] = _kernels, True
     return _kernels
 
 

@@ -246,46 +246,69 @@ def _by_set(rows):
 
 
 def small_table(rows) -> str:
+    """The ratio table: per problem set, eigh, solve, solve_batch and the ordinary path (ms,
+    wall clock, CPU in parentheses), and solve against the goal max(3·eigh, 1 ms) on each
+    clock; met when solved and within the goal on the CPU clock (the machine is shared: CPU
+    time is the work done, wall time adds the waiting for a core)."""
     sets = _by_set(rows)
-    lines, met, batch_fast = [], 0, []
+    lines, met, met_wall, batch_fast = [], 0, 0, []
+
+    def ms(r: Row | None) -> str:
+        return "-" if r is None else f"{1e3 * r.seconds:.3g} ({1e3 * r.cpu_seconds:.3g})"
     for name, m in sets.items():
         e, s, b = m.get("eigh"), m.get("solve"), m.get("solve_batch")
         if e is None or s is None:
             continue
-        limit = max(3 * e.seconds, GOAL_FLOOR)
-        ok = s.seconds <= limit and s.success
+        goal_wall = max(3 * e.seconds, GOAL_FLOOR)
+        goal_cpu = max(3 * e.cpu_seconds, GOAL_FLOOR)
+        ok = bool(s.success and s.cpu_seconds <= goal_cpu)
         met += ok
+        met_wall += bool(s.success and s.seconds <= goal_wall)
         o = m.get("solve (ordinary path)")
-        line = dict(problems=name, family=s.family, n=s.n, method=s.message.split(";")[0][7:],
-                    eigh_ms=f"{1e3 * e.seconds:.3g}", solve_ms=f"{1e3 * s.seconds:.3g}",
-                    solve_batch_ms=f"{1e3 * b.seconds:.3g}" if b else "-",
-                    ordinary_ms=f"{1e3 * o.seconds:.3g}" if o else "-",
-                    goal_ms=f"{1e3 * limit:.3g}", solve_over_goal=f"{s.seconds / limit:.2f}",
-                    met="✓" if ok else "✗", residual=f"{s.residual:.1e}",
-                    batch="=" if b and "equal" in b.message else "≠")
+        lines.append(dict(problems=name, n=s.n, method=s.message.split(";")[0][7:],
+                          eigh_ms=ms(e), solve_ms=ms(s), solve_batch_ms=ms(b),
+                          ordinary_ms=ms(o), solve_over_goal=f"{s.cpu_seconds / goal_cpu:.2f} "
+                          f"({s.seconds / goal_wall:.2f} wall)", met="✓" if ok else "✗",
+                          residual=f"{s.residual:.1e}",
+                          batch="=" if b and "equal" in b.message else "≠"))
         if o and b and s.n <= 50:
-            batch_fast.append(o.seconds / b.seconds)
-        lines.append(line)
-    columns = ["problems", "family", "n", "method", "eigh_ms", "solve_ms", "solve_batch_ms",
-               "ordinary_ms", "goal_ms", "solve_over_goal", "met", "residual", "batch"]
+            batch_fast.append((o.cpu_seconds / b.cpu_seconds, o.seconds / b.seconds))
+    columns = ["problems", "n", "method", "eigh_ms", "solve_ms", "solve_batch_ms",
+               "ordinary_ms", "solve_over_goal", "met", "residual", "batch"]
     extra = [r for r in rows if r.family in ("throughput", "first call")]
-    notes = [f"{met} of {len(lines)} problem sets within the goal max(3·eigh, 1 ms)."]
+    notes = [f"{met} of {len(lines)} problem sets within the goal max(3·eigh, 1 ms) on the CPU "
+             f"clock ({met_wall} on the wall clock)."]
     if batch_fast:
-        notes.append(f"solve_batch against the ordinary path's loop over solve() at n ≤ 50: "
-                     f"{min(batch_fast):.0f}× to {max(batch_fast):.0f}× faster per problem.")
+        cpu, wall = zip(*batch_fast)
+        notes.append("solve_batch against a loop over solve() on the ordinary path, at n ≤ 50, "
+                     f"per problem: {min(cpu):.0f}× to {max(cpu):.0f}× faster on the CPU clock "
+                     f"({min(wall):.0f}× to {max(wall):.0f}× on the wall clock).")
     for r in extra:
         if r.family == "throughput":
             notes.append(f"{r.instance}: solve_batch {r.seconds:.2f} s wall, {r.cpu_seconds:.2f} s "
                          f"CPU, {'all solved' if r.success else 'NOT all solved'}.")
         else:
             notes.append(f"{r.instance}: {r.message}.")
-    legend = ("Per problem set, medians after a warm-up (wall clock, ms): eigh, one dense "
-              "eigensolve of the same pencil (every pair; eig when nonsymmetric); solve, "
-              "meicp.solve(problem); solve_batch, per problem of one solve_batch of fresh copies; "
-              "ordinary, per problem of a loop over solve() with the lean path and the compiled "
-              "kernels off. goal = max(3·eigh, 1 ms); met: solve ≤ goal and solved; batch: = "
-              "when every batch answer equals solve()'s bit for bit.")
+    legend = ("Per problem set, medians after a warm-up, ms on the wall clock (CPU in "
+              "parentheses): eigh, one dense eigensolve of the same pencil (every pair; eig when "
+              "nonsymmetric); solve, meicp.solve(problem); solve_batch, per problem of one "
+              "solve_batch of fresh copies; ordinary, per problem of a loop over solve() on fresh "
+              "copies with the lean path and the compiled kernels off. solve_over_goal: solve / "
+              "max(3·eigh, 1 ms) on the CPU clock (on the wall clock); met: solved and ≤ 1 on the "
+              "CPU clock; batch: = when every batch answer equals solve()'s bit for bit.")
     return table(lines, columns) + "\n\n" + legend + "\n\n" + "\n".join(f"- {n}" for n in notes)
+
+
+def rewrite(out) -> None:
+    """small.md and small.png again from a run's results.json (without measuring)."""
+    import json
+    from dataclasses import fields
+    from pathlib import Path
+    names = {f.name for f in fields(Row)}
+    data = json.loads((Path(out) / "results.json").read_text())["rows"]
+    rows = [Row(**{k: v for k, v in d.items() if k in names}) for d in data]
+    (Path(out) / "small.md").write_text(small_table(rows))
+    plots(Path(out), rows, [], {})
 
 
 def tables(rows, methods) -> dict[str, str]:
@@ -301,7 +324,7 @@ def plots(out, rows, methods, colors):
     from matplotlib.figure import Figure
 
     from ...plot import save_figure
-    fig = Figure(figsize=(8, 5.5), layout="tight")
+    fig = Figure(figsize=(10.5, 5.5), layout="tight")
     ax = fig.subplots()
     fam_colors = {f: f"C{k}" for k, f in enumerate(dict.fromkeys(
         r.family for m in sets.values() for r in m.values()))}
@@ -310,7 +333,7 @@ def plots(out, rows, methods, colors):
         members = sorted((m for m in sets.values() if next(iter(m.values())).family == family),
                          key=lambda m: next(iter(m.values())).n)
         for method, (marker, line) in styles.items():
-            pts = [(m[method].n, m[method].seconds) for m in members if method in m]
+            pts = [(m[method].n, m[method].cpu_seconds) for m in members if method in m]
             if not pts:
                 continue
             x, y = zip(*pts)
@@ -326,9 +349,9 @@ def plots(out, rows, methods, colors):
                 if method == "solve_batch" else "0.3", label=label)
     ax.axhline(GOAL_FLOOR, color="0.6", lw=0.8, ls="-.", label="1 ms")
     ax.set_xlabel("n (unknowns)")
-    ax.set_ylabel("seconds per problem (median)")
-    ax.set_title("Small problems: solve() and solve_batch() against one dense eigh")
+    ax.set_ylabel("CPU seconds per problem (median)")
+    ax.set_title("Small problems: solve() and solve_batch() against one dense eigh (CPU time)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, ncol=2, loc="upper left")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     save_figure(fig, out / "small.png")
 
