@@ -1,0 +1,280 @@
+"""The lean path of solve() for small problems: the same answer without the machinery.
+
+At a few dozen unknowns a solve's arithmetic takes microseconds and its Python path around it
+milliseconds (the issue's table: 8–18 ms against a 0.06–0.6 ms dense eigh at n = 5…50). For the
+methods listed in ``LEAN`` (keyed by their ``run``), a call that fits the lean path is answered
+here with the same steps as meicp._solve and meicp._stages, in fewer and cheaper calls:
+
+- spg (symmetric A, B positive definite, dense with n ≤ SMALL_N or sparse with n ≤
+  SPARSE_MIN, where the ordinary path's eigensolves are dense LAPACK too): the default start
+  set, every start's run, polish and judgement in one compiled call (meicp._kernels.spg_solve,
+  decision for decision as the numpy code), then the cheap certificate as in
+  meicp._solve._final. It needs the compiled kernels (meicp._compiled says when they load); a
+  start that would need a refinement stage hands the call back to the ordinary path.
+- eig (no complementarity dofs, symmetric, B positive definite, dense, n ≤ DENSE_MAX): one
+  LAPACK call, the same one meicp._linalg.largest_eigpair makes (so the same bits), judged.
+
+What the lean path does not take (a time limit, several random starts, ``verbose``, options
+other than the defaults, rescaled or quadratic problems, larger n) goes the ordinary way, as
+does any call when the method has no lean path: :func:`attempt` returns None then. The Solution
+is the ordinary one: the same λ, x, residual, certificate and status to round-off (tests/
+test_lean.py compares them), and a message of the same form.
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp  # type: ignore[import-untyped]
+from scipy.linalg import lapack  # type: ignore[import-untyped]
+
+from . import _compiled as compiled
+from ._bounds import certify_gap, pencil, proven_bound
+from ._formulations import eig, spg
+from ._inputs import is_symmetric_to
+from ._linalg import DENSE_MAX, SPARSE_MIN, sparse_path
+from ._polish import EXACT, SIGN_TOL
+from ._problem import MEiCP, normalise, residual, scaled_w
+from ._solution import Solution, Stats
+from ._stages import COARSE_FACES, FINAL_FACES, Call
+from ._start_set import CAP_FACTOR, CAP_MIN, LEVEL
+
+#: spg's lean path takes dense problems up to this many unknowns (meicp._linalg.DENSE_MAX: the
+#: ordinary path's eigensolves are dense LAPACK up to there), and sparse ones up to SPARSE_MIN
+#: (beyond, the ordinary path may solve a face by shift-invert)
+SMALL_N = DENSE_MAX
+#: solve() tries the cheap certificate up to this many unknowns (meicp._solve.CERTIFY_MAX_N)
+CERTIFY_MAX_N = 4000
+#: seconds per n³ a time limit must leave for the lean path (:func:`room`)
+ROOM = 1e-8
+#: the polish's target residual (meicp._polish.polish's default)
+TARGET = 1e-15
+SPG_STATUS = {1: ("converged", "converged"), 2: ("iteration limit", "max_iter")}
+HOW = ("x0", "projected top eigenvector", "ones")
+#: where :func:`run_spg`'s kernel says it handed the call back (meicp._kernels.INFO)
+BAILED = 8
+#: spg equilibrates when its diagonal scaling spreads over more than this (spg.diagonal_scaling)
+EQUILIBRATE_SPREAD = 10.0
+SPG_DEFAULTS = dict(start="eigenvector", memory=10, gamma=1e-4, refresh=50, equilibrate=True)
+
+
+def attempt(call: Call, x0: np.ndarray | None) -> Solution | None:
+    """The call's Solution by the lean path, or None when the path does not take the call."""
+    lean = LEAN.get(call.method.run)
+    if lean is None or not _plain(call):
+        return None
+    return lean(call, x0)
+
+
+def _plain(call: Call) -> bool:
+    """What every lean path needs: one start, polished, no logging, the problem handed to the
+    method as it is (not rescaled, not quadratic), and no time limit or one that leaves room
+    (:func:`room`)."""
+    return (call.starts == 1 and call.polish and not call.verbose
+            and call.work is call.problem and call.given is call.problem
+            and call.quadratic is None and room(call))
+
+
+def room(call: Call) -> bool:
+    """No time limit, or at least max(1 s, ROOM·n³) seconds of it left: the lean path is not
+    interrupted, and a small solve takes milliseconds (ROOM·n³: 5 s at n = 800, where it took
+    0.3 s on the loaded test machine)."""
+    return not call.clock.limited or call.clock.left() >= max(1.0, ROOM * call.problem.n ** 3)
+
+
+# -- the problem's arrays, made once per problem object --------------------------------------
+def dense_form(problem: MEiCP) -> tuple:
+    """(A, B, B is I, free mask, free, comp) as the kernels take them: C-ordered float64."""
+    form = problem.__dict__.get("_lean_form")
+    if form is None:
+        A = problem.A.toarray() if sp.issparse(problem.A) else problem.A
+        B = problem.B.toarray() if sp.issparse(problem.B) else problem.B
+        A = np.ascontiguousarray(A, dtype=np.float64)
+        B = np.ascontiguousarray(B, dtype=np.float64)
+        K = compiled.kernels()
+        if K is not None:
+            identity, spread = K.dense_checks(A, B, EQUILIBRATE_SPREAD)
+        else:
+            identity, spread = compiled.is_identity(B), None
+        form = (A, B, identity, problem.free.copy(), problem.free_idx.astype(np.int64),
+                problem.comp_idx.astype(np.int64), spread)
+        problem.__dict__["_lean_form"] = form
+    return form
+
+
+# -- the problem's checks, by the LAPACK calls their properties make ------------------------
+_LWORK: dict[tuple[str, int], Any] = {}
+
+
+def is_spd_dense(M: np.ndarray) -> bool:
+    """meicp._linalg.is_spd of a dense matrix by the same LAPACK calls (dpotrf, then the
+    smallest eigenvalue by dsyevr) without scipy's wrappers around them: the same answer."""
+    n = M.shape[0]
+    scale = float(np.abs(M).max())
+    if scale == 0.0:
+        return False
+    if lapack.dpotrf(M, lower=1, clean=1)[1] != 0:
+        return False
+    key = ("syevr", n)
+    if key not in _LWORK:
+        _LWORK[key] = tuple(int(v) for v in lapack.dsyevr_lwork(n, lower=1)[:2])
+    lwork, liwork = _LWORK[key]
+    w, _, _, _, info = lapack.dsyevr(M, compute_v=0, range="I", lower=1, il=1, iu=1,
+                                     lwork=lwork, liwork=liwork)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dsyevr failed with info = {info}")
+    return bool(w[0] > n * np.finfo(float).eps * scale)
+
+
+def prime(problem: MEiCP) -> None:
+    """Compute a dense problem's cached checks (``is_symmetric``, ``B_is_spd``) the way their
+    properties do, with :func:`is_spd_dense`: a batch of small fresh problems spent 40 % of its
+    time in scipy's wrappers there."""
+    if problem.is_sparse or problem.n > DENSE_MAX or "B_is_spd" in problem.__dict__:
+        return
+    symmetric_b = is_symmetric_to(problem.B, problem.norm_B)
+    problem.__dict__["B_is_spd"] = symmetric_b and is_spd_dense(problem.B)
+    if "is_symmetric" not in problem.__dict__:
+        problem.__dict__["is_symmetric"] = symmetric_b and is_symmetric_to(problem.A,
+                                                                         problem.norm_A)
+
+
+# -- spg ------------------------------------------------------------------------------------
+def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
+    p = call.problem
+    opts = {**SPG_DEFAULTS, **call.options}
+    if p.n > (SPARSE_MIN if p.is_sparse else SMALL_N) or opts["start"] not in spg.STARTS:
+        return None
+    K = compiled.kernels()
+    if K is None:
+        return None
+    if opts["equilibrate"] and dense_form(p)[6]:       # spg would equilibrate: not here
+        return None
+    out = run_spg(K, p, call.tol, call.method.coarse_tol or 0.0, call.maxiter, x0,
+                  call.start_set and call.method.starts is not None, opts)
+    if out is None:
+        return None
+    return spg_solution(call, p, *out)
+
+
+def run_spg(K: Any, p: MEiCP, tol: float, coarse: float, maxiter: int | None,
+            x0: np.ndarray | None, start_set: bool, opts: dict[str, Any]) -> tuple | None:
+    """The compiled spg solve of one problem (meicp._kernels.spg_solve), or None when it handed
+    the call back."""
+    A, B, identity, free_mask, free, comp, _ = dense_form(p)
+    sa, sb = p.scaled_norms
+    has_x0 = x0 is not None
+    out = K.spg_solve(K.lapack_addresses(), A, B, identity, free_mask, free, comp,
+                      p.scale_exponent, sa, sb, p.norm_A, p.norm_B, float(tol), float(coarse),
+                      -1 if maxiter is None else int(maxiter),
+                      x0 if has_x0 else np.zeros(p.n), has_x0, bool(start_set),
+                      int(opts["memory"]), float(opts["gamma"]), int(opts["refresh"]),
+                      opts["start"] == "eigenvector", EXACT, SIGN_TOL, TARGET, COARSE_FACES,
+                      FINAL_FACES, CAP_MIN, CAP_FACTOR, LEVEL)
+    if out[5][BAILED]:
+        return None
+    return out
+
+
+def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w: np.ndarray,
+                 found: np.ndarray, info: np.ndarray, top_v: np.ndarray) -> Solution:
+    """The Solution meicp._solve makes of spg's best start (its message, certificate, stats)."""
+    nit, status, iterations, how_k, rounds, support, spg_res, top, _, planned = info.tolist()
+    tol = call.tol
+    success = bool(res <= tol)
+    spg_status, method_status = SPG_STATUS[int(status)]
+    how = HOW[int(how_k)]
+    rounds = int(rounds)
+    message = f"spg {spg_status} after {int(iterations)} iterations (start: {how})"
+    extras: dict[str, Any] = dict(spg_residual=spg_res, start=how, equilibrated=False)
+    if rounds >= 0:
+        message += f"; polished ({rounds} face solves)"
+        extras["support"] = int(support)
+    message += f"; residual {res:.2e} {'<=' if success else '>'} tol {tol:.0e}"
+    if call.clock.limited and not success and call.clock.expired():
+        method_status = "time_limit"
+        message += "; stopped at the time limit"
+    upper_bound, certified = np.inf, False
+    if np.isfinite(top) and success:
+        bound = cheap_bound(p, float(lam), top, top_v, tol)
+        if bound is not None:
+            upper_bound = bound
+            certified = bool(lam >= bound - certify_gap(p, float(lam), tol))
+            if certified:
+                message += "; certified: λ is the proven top eigenvalue of (A, B)"
+    if call.why:
+        message = f"auto chose {call.name!r}: {call.why}; {message}"
+    starts = [(a, b) for a, b in found.tolist()]
+    if int(planned) > 1:
+        n_ok = sum(r <= tol for _, r in starts)
+        message += f"; {n_ok}/{len(starts)} starts valid, largest valid λ kept"
+    return Solution(lam=float(lam), x=x, w=w, success=success, residual=float(res),
+                    nit=int(nit), time=time.perf_counter() - call.clock.start,
+                    method=call.name, message=message,
+                    status="solved" if success else method_status,
+                    stats=Stats(face_solves=max(rounds, 0), starts=starts), extras=extras,
+                    upper_bound=upper_bound, certified=certified)
+
+
+def cheap_bound(p: MEiCP, lam: float, top: float, v: np.ndarray | None,
+                tol: float) -> float | None:
+    """meicp._solve's cheap certificate: the proven bound when λ is the top eigenvalue of
+    (A, B) to within tol (one Cholesky proves it), else None."""
+    gap = certify_gap(p, lam, tol)
+    if p.n > CERTIFY_MAX_N or lam < top - gap:
+        return None
+    P = pencil(p)
+    if P is None:
+        return None
+    return proven_bound(P, max(top, lam), vector=v, target=gap)
+
+
+# -- eig ------------------------------------------------------------------------------------
+_DSYGVX: dict[str, Any] = {}
+
+
+def top_eigpair(A: np.ndarray, B: np.ndarray) -> tuple[float, np.ndarray]:
+    """λ_max and its unit eigenvector by the LAPACK call scipy.linalg.eigh(A, B,
+    subset_by_index=[n−1, n−1]) makes (dsygvx), without its checks: the same bits."""
+    n = A.shape[0]
+    lwork = _DSYGVX.get(n)
+    if lwork is None:
+        lwork = _DSYGVX[n] = int(lapack.dsygvx_lwork(n, uplo="L")[0])
+    vals, vecs, _, _, info = lapack.dsygvx(A, B, itype=1, jobz="V", range="I", uplo="L", il=n,
+                                           iu=n, lwork=lwork)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dsygvx failed with info = {info}")
+    v = vecs[:, 0]
+    return float(vals[0]), v / np.linalg.norm(v)
+
+
+def _eig(call: Call, x0: np.ndarray | None) -> Solution | None:
+    p = call.problem
+    if p.n > DENSE_MAX or p.n < 4 or sparse_path(p.A, p.B) or not (p.is_symmetric
+                                                                  and p.B_is_spd):
+        return None
+    A, B = dense_form(p)[:2]
+    lam, x = top_eigpair(A, B)
+    x = normalise(p, x)
+    res = residual(p, lam, x)
+    if not res <= TARGET:           # the ordinary path polishes it
+        return None
+    w_scaled, _, k = scaled_w(p, lam, x)
+    with np.errstate(over="ignore"):
+        w = np.ldexp(w_scaled, k)
+    success = bool(res <= call.tol)
+    message = (f"largest eigenvalue by dense eigh; residual {res:.2e} "
+               f"{'<=' if success else '>'} tol {call.tol:.0e}")
+    if call.why:
+        message = f"auto chose {call.name!r}: {call.why}; {message}"
+    return Solution(lam=lam, x=x, w=w, success=success, residual=res, nit=1,
+                    time=time.perf_counter() - call.clock.start, method=call.name,
+                    message=message, status="solved" if success else "stalled",
+                    stats=Stats(), extras=dict(sigma=None))
+
+
+#: the methods with a lean path: their run → the lean solve
+LEAN: dict[Callable[..., Any], Callable[[Call, np.ndarray | None], Solution | None]] = {
+    spg.run: _spg, eig.run: _eig}
