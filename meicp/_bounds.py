@@ -118,9 +118,15 @@ def is_diagonal(M) -> bool:
     return bool(np.count_nonzero(M - np.diag(np.diagonal(M))) == 0)
 
 
-def proves_psd(P: Pencil, U: float, N=None, kind: str = "bound", a_priori: bool = False) -> bool:
-    """True only if U·B_s − A_s − N is proven positive semidefinite (N ≥ 0 on C×C, dense, or None;
-    A_s, B_s the exact symmetric parts). False also when the matrix is too large to factor here."""
+def proves_psd(P: Pencil, U: float, N=None, kind: str = "bound", a_priori: bool = False,
+               N_error=None) -> bool:
+    """True only if U·B_s − A_s − N is proven positive semidefinite (N on C×C, dense, or None;
+    A_s, B_s the exact symmetric parts). ``N_error``: row sums (on C) of a bound on how far the
+    given N is from the exact one it stands for (a certificate formed in floating point, as in
+    meicp._copositive), added to the shift. False also when the matrix is too large to factor
+    here."""
+    if not np.isfinite(U) or (N is not None and not np.all(np.isfinite(N))):
+        return False
     if P.sparse:
         M = sp.csr_matrix(U * P.B - P.A)
         T = abs(U) * abs(P.B) + abs(P.A)
@@ -128,7 +134,7 @@ def proves_psd(P: Pencil, U: float, N=None, kind: str = "bound", a_priori: bool 
             C = P.comp_idx
             rows, cols = np.meshgrid(C, C, indexing="ij")
             Ns = sp.csr_matrix((N.ravel(), (rows.ravel(), cols.ravel())), shape=(P.n, P.n))
-            M, T = sp.csr_matrix(M - Ns), T + Ns
+            M, T = sp.csr_matrix(M - Ns), T + abs(Ns)
     else:
         if P.n > DENSE_MAX:
             return False
@@ -137,9 +143,11 @@ def proves_psd(P: Pencil, U: float, N=None, kind: str = "bound", a_priori: bool 
         if N is not None:
             C = P.comp_idx
             M[np.ix_(C, C)] -= N
-            T[np.ix_(C, C)] += N
-    ok, hint = prove_psd(M, FORMING * row_sums(T),
-                         hint="a priori" if a_priori else P.hints.get(kind))
+            T[np.ix_(C, C)] += np.abs(N)
+    forming = FORMING * row_sums(T)
+    if N_error is not None:
+        forming[P.comp_idx] += np.asarray(N_error, dtype=np.float64)
+    ok, hint = prove_psd(M, forming, hint="a priori" if a_priori else P.hints.get(kind))
     if hint is not None:
         P.hints[kind] = hint
     return ok

@@ -41,7 +41,7 @@ from . import _proofs as proofs
 from . import _reduction as reduction
 from ._bounds import certify_gap
 from ._deadline import Deadline
-from ._errors import InputError
+from ._errors import InputError, MEiCPError, SolverError
 from ._linalg import dense
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution
@@ -54,32 +54,87 @@ BNB_MAX_C = 40
 BNB_MAX_C_NONSYMMETRIC = 12
 BNB_MAX_N = 2000
 MAX_NODES = 20_000
+#: what a numerical back-end raises on input it cannot take (NaN or inf reached from a badly
+#: scaled problem, a factorisation that fails): the bound it was computing is skipped
+NUMERICAL_FAILURES = (ValueError, ArithmeticError, np.linalg.LinAlgError, RuntimeError)
 
 
-def largest(problem, *, time_limit: float | None = None, tol: float = 1e-10, starts: int = 4,
-            seed: int = 0, dnn: bool = True, branch: bool = True, max_nodes: int = MAX_NODES,
-            verbose: bool = False, blas_threads: int | None = 1) -> Solution:
-    """The largest λ found, with ``upper_bound`` (proven) and ``certified`` (see the module
-    docstring). ``starts``: random starts after the default start set; ``dnn``, ``branch``:
-    switch the DNN bound and the branch and bound off; ``time_limit`` caps the search (the
-    bound then reported is the one proven so far): one clock (meicp._deadline) for the solve, the
-    eigen bound (skipped when its eigensolve cannot fit), the DNN step (SCS gets the seconds left
-    as its time_limit_secs: an inaccurate multiplier still gives a proven bound, or none) and the
-    branch and bound, so that largest() ends within max(1.5·T, T + 1 s) like solve()."""
+def guarded(compute, default, what: str):
+    """compute(), or ``default`` when a numerical back-end fails inside it (NUMERICAL_FAILURES,
+    logged): a bound that cannot be computed is skipped and the search goes on."""
+    try:
+        return compute()
+    except MEiCPError:
+        raise
+    except NUMERICAL_FAILURES as exc:
+        log.info("largest: the %s was skipped: %s: %s", what, type(exc).__name__, exc)
+        return default
+
+
+def largest(problem, *, time_limit: float | Deadline | None = None, tol: float = 1e-10,
+            starts: int = 4, seed: int = 0, dnn: bool = True, branch: bool = True,
+            max_nodes: int = MAX_NODES, verbose: bool = False,
+            blas_threads: int | None = 1) -> Solution:
+    """The largest λ found, with ``upper_bound`` (proven) and ``certified``.
+
+    Parameters
+    ----------
+    problem : MEiCP or QuadraticMEiCP
+    time_limit : float or Deadline, optional
+        Seconds, or a ``meicp.Deadline`` shared with a caller (nested calls share one clock):
+        the solve, the eigen bound (skipped when its eigensolve cannot fit), the DNN step (SCS
+        gets the seconds left: an inaccurate multiplier still gives a proven bound, or none) and
+        the branch and bound all run on it, so that largest() ends within max(1.5·T, T + 1 s)
+        like solve(); the bound then reported is the one proven so far.
+    tol : float
+        The residual's tolerance; certified means λ >= upper_bound − tol·(‖A‖₁/‖B‖₁ + |λ|).
+    starts, seed : int
+        Random starts after the default start set, and their seed.
+    dnn, branch : bool
+        Switch the DNN bound and the branch and bound off.
+    max_nodes : int
+        Faces visited by the branch and bound at most.
+    verbose : bool
+        Log each better λ the branch and bound finds.
+    blas_threads : int or None
+        BLAS threads while it runs (None: leave them).
+
+    Returns
+    -------
+    Solution
+        Judged by the one residual, with ``upper_bound`` (proven: no solution has λ above it)
+        and ``certified``; ``extras["bounds"]`` says which bounds were proven.
+
+    Raises
+    ------
+    InputError
+        Not an MEiCP or QuadraticMEiCP, or a time_limit that is not positive.
+    MEiCPError
+        Every failure inside is one: a bound whose back-end fails is skipped, and anything
+        else raises SolverError.
+    """
     if not isinstance(problem, MEiCP | QuadraticMEiCP):
         raise InputError("largest() takes an MEiCP or a QuadraticMEiCP, got "
                          f"{type(problem).__name__}.")
-    if time_limit is not None and not time_limit > 0:
-        raise InputError(f"time_limit must be positive seconds or None, got {time_limit}.")
+    if (time_limit is not None and not isinstance(time_limit, Deadline)
+            and not (isinstance(time_limit, int | float) and time_limit > 0)):
+        raise InputError(f"time_limit must be positive seconds, a Deadline or None, got "
+                         f"{time_limit!r}.")
     # one BLAS thread, as in solve(): dense eigensolves and Cholesky factorisations of a few
     # hundred unknowns ran 10–100× slower with OpenBLAS threads on this shared machine
-    with threadpool_limits(limits=blas_threads, user_api="blas"):
-        return _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, verbose)
+    try:
+        with threadpool_limits(limits=blas_threads, user_api="blas"):
+            return _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes,
+                            verbose)
+    except MEiCPError:
+        raise
+    except Exception as exc:  # noqa: BLE001  (the error family is the promise: say what failed)
+        raise SolverError(f"largest() failed inside: {type(exc).__name__}: {exc}") from exc
 
 
 def _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, verbose):
-    deadline = Deadline(time_limit)
-    t0 = deadline.start
+    deadline = Deadline.of(time_limit)
+    t0 = time.perf_counter()
     quadratic = problem if isinstance(problem, QuadraticMEiCP) else problem.quadratic
     linear = quadratic.linearized() if quadratic is not None else problem
     best = solve(problem, tol=tol, starts=starts, seed=seed, time_limit=deadline)
@@ -102,7 +157,7 @@ def _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, ver
 # -- MEiCP(A, B) ---------------------------------------------------------------------------
 def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_nodes, deadline,
                    verbose):
-    P = bounds.pencil(problem)
+    P = guarded(lambda: bounds.pencil(problem), None, "pencil")
     if P is None:
         notes.append("B_s not proven positive definite: no Rayleigh bound")
         return math.inf, best
@@ -110,7 +165,8 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
     if not deadline.fits("eigensolve", P.n, getattr(P.A, "nnz", None)):
         notes.append("eigen bound not started: its eigensolve does not fit in the time limit")
         return math.inf, best
-    U = bounds.eigen_bound(P, certify_gap(problem, lam, tol) if best.success else None)
+    U = guarded(lambda: bounds.eigen_bound(P, certify_gap(problem, lam, tol) if best.success
+                                           else None), math.inf, "eigen bound")
     notes.append(f"eigen {U:.12g}")
 
     def done(U):
@@ -130,12 +186,15 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
         if deadline.expired():
             break
         if way == "full":
-            Ud, info, best = _full_dnn(problem, P, best, tol, deadline)
+            Ud, info, best = guarded(lambda: _full_dnn(problem, P, best, tol, deadline),
+                                     (math.inf, dict(dnn="failed inside"), best), "DNN bound")
             lam = best.lam if best.success else -math.inf
             notes.append(f"DNN {Ud:.12g} ({info.get('dnn')})")
         else:
-            Ud, info = dnn_bounds.schur_dnn_bound(P, lam, best.x, certify_gap(problem, lam, tol),
-                                              time_limit=deadline.seconds_left())
+            Ud, info = guarded(lambda: dnn_bounds.schur_dnn_bound(
+                P, lam, best.x, certify_gap(problem, lam, tol),
+                time_limit=deadline.seconds_left()), (math.inf, dict(dnn="failed inside")),
+                "DNN bound on the Schur complement")
             notes.append(f"DNN at a fixed U on the Schur complement {Ud:.12g} ({info.get('dnn')})")
         U = min(U, Ud)
         if done(U):
@@ -144,7 +203,9 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
     # solution), so only while the faces are few
     max_c = BNB_MAX_C if (problem.is_symmetric and problem.B_is_spd) else BNB_MAX_C_NONSYMMETRIC
     if branch and nc <= max_c and problem.n <= BNB_MAX_N and not deadline.expired():
-        Ub, best, stats = _branch_and_bound(problem, P, best, tol, max_nodes, deadline, verbose)
+        Ub, best, stats = guarded(
+            lambda: _branch_and_bound(problem, P, best, tol, max_nodes, deadline, verbose),
+            (math.inf, best, dict(faces=0, complete=False, unproven=0)), "branch and bound")
         early = "" if stats["complete"] else ", stopped early"
         unproven = f", {stats['unproven']} exclusions unproven" if stats["unproven"] else ""
         notes.append(f"branch and bound {Ub:.12g} ({stats['faces']} faces{early}{unproven})")
@@ -256,7 +317,7 @@ def _branch_and_bound(problem: MEiCP, P, best: Solution, tol, max_nodes, deadlin
 # -- quadratic problems ---------------------------------------------------------------------
 def _quadratic_bounds(quadratic: QuadraticMEiCP, best: Solution, tol, notes, dnn, branch, max_nodes,
                       deadline, verbose):
-    U = bounds.quadratic_bound(quadratic)
+    U = guarded(lambda: bounds.quadratic_bound(quadratic), math.inf, "quadratic bound")
     notes.append(f"quadratic {U:.12g}")
     linear = quadratic.linearized()
     if best.success and best.lam >= U - certify_gap(linear, best.lam, tol):

@@ -15,10 +15,13 @@ A body is stable when no solution has λ >= 0. The verdict is
 
 Cheapest proof first (formulations/largest.md §8): a growth mode from the caller's own
 candidates or solve()'s default start set; the unconstrained bound (symmetric parts) or the
-quadratic bound; the DNN relaxation at the fixed U = λ/2 < 0 (one SDP on the cone dofs); for a
-quadratic problem the viscous pencil below; only then meicp.largest's whole search. The
-question is only the sign, so the search stops as soon as either proof is in hand (largest()
-itself runs on to a certificate of the largest λ).
+quadratic bound; copositivity of U·B_s − A_s on the cone at U = λ/10 < 0 (meicp._copositive: the
+DNN relaxation on the cone dofs, the cone cut into parts where it is not tight, each part's
+certificate a rounding-safe Cholesky proof); for a quadratic problem the viscous pencil below;
+only then meicp.largest's whole search. The question is only the sign, so the search stops as
+soon as either proof is in hand (largest() itself runs on to a certificate of the largest λ),
+and U is placed where the certificate has the most room: every solution has λ <= the largest
+found λ* < U, so U·B_s − A_s has the margin (U − λ*)·B_s on the cone, 90 % of |λ*| at λ*/10.
 
 A quadratic (visco-elastic) problem (λ²M + λC + K)v = w has one more proof of stability: a
 proven U < 0 for the viscous pencil (A, B) = (−K, C) gives vᵀK_s v >= |U|·vᵀC_s v > 0 on the
@@ -29,27 +32,29 @@ quadratic problem's λ too. The threshold is the same in every regime
 """
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from . import _bounds as bounds
-from . import _dnn as dnn_bounds
+from ._copositive import prove_copositive
 from ._deadline import Deadline
-from ._errors import InputError, MEiCPError
-from ._largest import BNB_MAX_C, largest
+from ._errors import InputError, MEiCPError, SolverError
+from ._largest import guarded, largest
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution
 from ._solve import solve
 
+log = logging.getLogger("meicp")
+
 VERDICTS = ("stable", "unstable", "undecided")
-#: under a time limit, DNN relaxations only up to this many cone dofs: SCS (to 1e-10, as
-#: meicp._bounds runs it) took 2 s at |C| = 20 (n = 160) and 195 s at |C| = 92 (n = 1288, the
-#: DNN at λ/2 of layer-in-matrix at s = 0.045); stopped at a limit of a minute or less its
-#: iterate proves nothing, and it would take the time branch and bound could use
-SCHUR_MAX_C = 40
+#: the copositivity proof is sought at U = MARGIN_SHARE·λ (λ < 0 the largest found): the
+#: certificate's room is (U − λ)·B_s, and the bound itself is not the question
+MARGIN_SHARE = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,56 +91,93 @@ class Stability:
                 f"{self.time:.3g} s; {self.proof})")
 
 
-def stability(problem, *, time_limit: float | None = None, tol: float = 1e-10, found=(),
-              starts: int = 4, seed: int = 0, dnn: bool = True, branch: bool = True,
+def stability(problem, *, time_limit: float | Deadline | None = None, tol: float = 1e-10,
+              found=(), starts: int = 4, seed: int = 0, dnn: bool = True, branch: bool = True,
               max_nodes: int | None = None, blas_threads: int | None = 1) -> Stability:
-    """The verdict on ``problem`` (an MEiCP, its 2n linearization of a quadratic problem, or a
-    QuadraticMEiCP); see the module docstring. ``found``: the caller's own Solutions of this
-    problem (re-judged here; None entries skipped), e.g. from better starts; when one of them
-    is valid, solve() is not run again (largest() still runs its own). ``time_limit`` caps the
-    search (a verdict then undecided says so; above SCHUR_MAX_C cone dofs it also drops the
-    DNN relaxations, for which SCS needs minutes there). ``starts``, ``seed``, ``dnn``,
-    ``branch``, ``max_nodes``, ``blas_threads`` go to meicp.largest."""
+    """The verdict on ``problem``: stable, unstable or undecided, each only as far as proven.
+
+    Parameters
+    ----------
+    problem : MEiCP or QuadraticMEiCP
+        An MEiCP (e.g. the 2n linearization of a quadratic problem) or a QuadraticMEiCP.
+    time_limit : float or Deadline, optional
+        Seconds, or a ``meicp.Deadline`` shared with a caller (nested calls share one clock):
+        the verdict ends within max(1.5·T, T + 1 s); one undecided for lack of time says so.
+    tol : float
+        The residual's tolerance (a growth mode must meet it).
+    found : sequence of Solution
+        The caller's own Solutions of this problem (re-judged here; None entries skipped), e.g.
+        from better starts; when one is valid, solve() is not run again.
+    starts, seed, dnn, branch, max_nodes, blas_threads
+        As in meicp.largest; ``dnn=False`` also drops the copositivity proof.
+
+    Returns
+    -------
+    Stability
+        The verdict, the largest λ found, the proven bound and the proof (module docstring).
+
+    Raises
+    ------
+    InputError
+        Not an MEiCP or QuadraticMEiCP, or a time_limit that is not positive.
+    MEiCPError
+        Every failure inside is one (a numerical failure not absorbed as a skipped bound is a
+        SolverError).
+    """
     if not isinstance(problem, MEiCP | QuadraticMEiCP):
         raise InputError("stability() takes an MEiCP or a QuadraticMEiCP, got "
                          f"{type(problem).__name__}.")
-    if time_limit is not None and not time_limit > 0:
-        raise InputError(f"time_limit must be positive seconds or None, got {time_limit}.")
+    if (time_limit is not None and not isinstance(time_limit, Deadline)
+            and not (isinstance(time_limit, int | float) and time_limit > 0)):
+        raise InputError(f"time_limit must be positive seconds, a Deadline or None, got "
+                         f"{time_limit!r}.")
+    clock = Deadline.of(time_limit)
+    options = dict(tol=tol, starts=starts, seed=seed, dnn=dnn, branch=branch,
+                   blas_threads=blas_threads)
+    if max_nodes is not None:
+        options["max_nodes"] = max_nodes
+    try:
+        with threadpool_limits(limits=blas_threads, user_api="blas"):
+            return _stability(problem, clock, found, options)
+    except MEiCPError:
+        raise
+    except Exception as exc:  # noqa: BLE001  (the error family is the promise: say what failed)
+        raise SolverError(f"stability() failed inside: {type(exc).__name__}: {exc}") from exc
+
+
+def _stability(problem, clock: Deadline, found, options) -> Stability:
     t0 = time.perf_counter()
-    deadline = Deadline(time_limit, t0)
+    tol = options["tol"]
     quadratic = problem if isinstance(problem, QuadraticMEiCP) else problem.quadratic
     best = None
     for sol in found:
         if sol is not None:
             best = _better(best, judge(problem, sol.lam, sol.x, tol=tol, method=sol.method))
     if best is None or not best.success:
-        best = _better(best, solve(problem, tol=tol, seed=seed, time_limit=deadline.seconds_left()))
+        best = _better(best, solve(problem, tol=tol, seed=options["seed"], time_limit=clock))
     if _grows(best):
         return _verdict("unstable", best, math.inf, t0, _mode_proof(problem, best, tol),
                         "growth mode")
 
-    U, how = _cheap_bound(problem, quadratic, best, dnn, limited=deadline.limited)
+    U, how = _cheap_bound(problem, quadratic, clock)
     if U < 0:
         return _verdict("stable", best, U, t0, f"proven bound {U:.6g} < 0 ({how})", _short(how))
-    # under a time limit, no SDP on many cone dofs (largest()'s would not stop in time either)
-    big = deadline.limited and problem.comp_idx.size > SCHUR_MAX_C
-    options = dict(tol=tol, starts=starts, seed=seed, dnn=dnn and not big, branch=branch,
-                   blas_threads=blas_threads)
-    if max_nodes is not None:
-        options["max_nodes"] = max_nodes
-    if quadratic is not None and not deadline.expired():
-        Uv, how_v = _viscous_bound(quadratic, deadline, options)
+    if quadratic is None and options["dnn"]:
+        Uc, how_c, by, best = _copositive_bound(problem, best, clock, tol)
+        if _grows(best):
+            return _verdict("unstable", best, math.inf, t0, _mode_proof(problem, best, tol),
+                            "growth mode")
+        if Uc < 0:
+            return _verdict("stable", best, Uc, t0, f"proven bound {Uc:.6g} < 0 ({how_c})", by)
+        how += f"; {how_c}"
+    if quadratic is not None and not clock.expired():
+        Uv, how_v = _viscous_bound(quadratic, clock, options)
         if Uv < 0:
             return _verdict("stable", best, min(U, Uv), t0,
                             f"the viscous pencil (−K, C) has proven bound {Uv:.6g} < 0 ({how_v}) "
                             "and M is diagonal >= 0: no λ > that bound", "viscous pencil")
-    # largest() adds the DNN and branch and bound (|C| <= largest.BNB_MAX_C); without either
-    # (a time limit and many cone dofs) it would add random starts only: skipped
-    if big and problem.comp_idx.size > BNB_MAX_C:
-        how += (f"; under a time limit, |C| = {problem.comp_idx.size} > {SCHUR_MAX_C}: no DNN, "
-                "no branch and bound")
-    elif not deadline.expired():
-        sol = largest(problem, time_limit=deadline.seconds_left(), **options)
+    if not clock.expired():
+        sol = largest(problem, time_limit=clock, **options)
         best = _better(best, sol)
         if sol.upper_bound < U:
             U, how = sol.upper_bound, "meicp.largest: " + ", ".join(sol.extras.get("bounds", []))
@@ -143,7 +185,7 @@ def stability(problem, *, time_limit: float | None = None, tol: float = 1e-10, f
             return _verdict("unstable", best, U, t0, _mode_proof(problem, best, tol), "growth mode")
         if U < 0:
             return _verdict("stable", best, U, t0, f"proven bound {U:.6g} < 0 ({how})", _short(how))
-    why = "the search stopped at time_limit; " if deadline.expired() else ""
+    why = "the search stopped at time_limit; " if clock.expired() else ""
     lam = _lam(best)
     seen = f"best λ found {lam:.6g} < 0" if np.isfinite(lam) else (
         "no real λ found" if lam == -math.inf else "no solution found")
@@ -179,30 +221,57 @@ def _mode_proof(problem, sol: Solution, tol: float) -> str:
             f"{tol:g} ({sol.method}){marginal}")
 
 
-def _cheap_bound(problem, quadratic, best: Solution | None, dnn: bool = True,
-                 limited: bool = False) -> tuple[float, str]:
-    """The cheap proofs, proven bounds (inf when none): a quadratic problem's own bound; a
-    linear one's unconstrained top eigenvalue λ_max(A_s, B_s), then, when that is >= 0 but a
-    solution λ < 0 is known, the DNN relaxation on the Schur complement at the fixed
-    U = λ/2 < 0 (one small SDP on the cone dofs: the sign is the question, not λ itself;
-    skipped without ``dnn``, and under a time limit above SCHUR_MAX_C cone dofs, where SCS needs
-    minutes)."""
+def _cheap_bound(problem, quadratic, clock: Deadline) -> tuple[float, str]:
+    """The cheap proofs, proven bounds (inf when none): a quadratic problem's own bound, a linear
+    one's unconstrained top eigenvalue λ_max(A_s, B_s)."""
     if quadratic is not None:
-        return bounds.quadratic_bound(quadratic), "the quadratic bound"
-    P = bounds.pencil(problem)
+        U = guarded(lambda: bounds.quadratic_bound(quadratic), math.inf, "quadratic bound")
+        return U, "the quadratic bound"
+    P = guarded(lambda: bounds.pencil(problem), None, "pencil")
     if P is None:
         return math.inf, "B_s not proven positive definite: no bound"
-    U = bounds.eigen_bound(P)
-    if (U < 0 or not dnn or best is None or not best.success or not best.lam < 0
-            or (limited and problem.comp_idx.size > SCHUR_MAX_C)):
-        return U, "the unconstrained top eigenvalue"
-    Us, info = dnn_bounds.schur_dnn_bound(P, best.lam, best.x, -best.lam)
-    if Us < U:
-        return Us, f"the DNN relaxation at U = λ/2 ({info.get('dnn')})"
+    if not clock.fits("eigensolve", P.n, getattr(P.A, "nnz", None)):
+        return math.inf, "the eigen bound does not fit in the time limit"
+    U = guarded(lambda: bounds.eigen_bound(P), math.inf, "eigen bound")
     return U, "the unconstrained top eigenvalue"
 
 
-def _viscous_bound(quadratic: QuadraticMEiCP, deadline, options) -> tuple[float, str]:
+def _copositive_bound(problem, best: Solution | None, clock: Deadline, tol: float):
+    """(U, how, by, best): U < 0 when U·B_s − A_s is proven copositive on the cone at
+    U = MARGIN_SHARE·λ (meicp._copositive), λ < 0 the largest found. A point of the cone above U
+    found on the way is a start for solve(): a larger λ (maybe >= 0) is sought from it, and the
+    proof tried once more at the new λ."""
+    if best is None or not best.success or not best.lam < 0:
+        return math.inf, "copositivity not tried: no solution with λ < 0 at hand", "", best
+    P = guarded(lambda: bounds.pencil(problem), None, "pencil")
+    if P is None:
+        return math.inf, "copositivity not tried: B_s not proven positive definite", "", best
+    how = ""
+    for _ in range(2):
+        if clock.expired():
+            break
+        U = MARGIN_SHARE * best.lam
+        result = guarded(lambda: prove_copositive(P, U, deadline=clock), None, "copositivity")
+        if result is None:
+            return math.inf, "copositivity failed inside", "", best
+        how = result.describe()
+        if result.proven:
+            by = "DNN relaxation" if result.parts == 1 else "DNN on cone parts"
+            return U, f"the DNN relaxation {how}", by, best
+        if result.point is None:
+            break
+        sol = solve(problem, tol=tol, x0=result.point, time_limit=clock)
+        if not (sol.success and sol.lam > best.lam):
+            break
+        log.info("stability: a larger λ = %.6g from the point the relaxation found above U",
+                 sol.lam)
+        best = sol
+        if _grows(best):
+            break
+    return math.inf, how or "copositivity not tried: the time limit", "", best
+
+
+def _viscous_bound(quadratic: QuadraticMEiCP, clock: Deadline, options) -> tuple[float, str]:
     """A proven bound for the viscous pencil (−K, C) on the quadratic's cone, when M is
     diagonal with entries >= 0 (inf otherwise): module docstring. Its own verdict (every proof
     above, largest() included, within the time left) decides."""
@@ -213,7 +282,7 @@ def _viscous_bound(quadratic: QuadraticMEiCP, deadline, options) -> tuple[float,
     viscous = MEiCP(-quadratic.K, quadratic.C, quadratic.free,
                     name=f"{quadratic.name} (viscous pencil)")
     try:
-        verdict = stability(viscous, time_limit=deadline.seconds_left(), **options)
+        verdict = stability(viscous, time_limit=clock, **options)
     except MEiCPError as exc:      # e.g. C not definite: this proof does not apply
         return math.inf, f"viscous pencil not solved ({exc})"
     return verdict.upper_bound, verdict.proof
@@ -224,7 +293,7 @@ def _verdict(verdict, best, U, t0, proof, by="") -> Stability:
 
 
 def _short(how: str) -> str:
-    for key, short in (("meicp.largest", "largest"), ("DNN", "DNN at λ/2"),
+    for key, short in (("meicp.largest", "largest"), ("DNN", "DNN relaxation"),
                        ("quadratic", "quadratic bound"), ("eigenvalue", "eigen bound")):
         if key in how:
             return short
