@@ -51,7 +51,7 @@ log = logging.getLogger("meicp")
 #: tolerance × ‖S‖_F) below zero: a part cut at once costs two solves at the first tolerance
 #: (measured on layer-in-matrix 0.02 % below its threshold: 400 iterations, 1 s, at 1e-4;
 #: 1,500–3,500 iterations, 5–11 s, at 1e-6)
-TOLERANCES = (1e-4, 1e-6)
+TOLERANCES = (1e-4, 1e-5, 1e-6)
 #: at most this many cuts on one part, and parts in all
 MAX_DEPTH = 8
 MAX_PARTS = 400

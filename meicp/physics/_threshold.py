@@ -13,10 +13,13 @@ The loads themselves (far-field strains, bond forces) are in meicp.assembly._loa
 """
 from __future__ import annotations
 
+import logging
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._deadline import Deadline
 from .._errors import InputError, MEiCPError, NotSolved
 from .._linalg import largest_eigpair
 from .._problem import MEiCP
@@ -26,7 +29,9 @@ from .._verdict import stability
 from ..registry import get
 from ..scenes import build
 
-#: seconds of proof search (meicp.largest's bounds) per loading in critical_shortening
+log = logging.getLogger("meicp")
+
+#: seconds per loading in critical_shortening: its local solves and its verdict, one clock
 PROOF_SECONDS = 30.0
 
 
@@ -51,6 +56,7 @@ class CriticalLoad:
     stable_proven: bool = False       # the verdict at ``stable`` is "stable" (a bound < 0)
     unstable_proven: bool = False     # the verdict at ``unstable`` is "unstable" (a growth mode)
     proven_stable: float = float("nan")   # the largest loading proven stable
+    seconds: list = field(default_factory=list)   # wall seconds of each step, in that order
 
     @property
     def bracketed(self) -> bool:
@@ -93,12 +99,12 @@ def held_contact_start(problem: MEiCP) -> np.ndarray | None:
 
 
 def _best_solution(problem, *, method: str, tol: float, starts: int, seed, extra_starts=(),
-                   found: Solution | None = None):
+                   found: Solution | None = None, time_limit=None):
     """solve() from its default start(s) (unless ``found`` is that result already) and, when
     the method takes a start, from each of ``extra_starts`` too (None entries skipped); the
-    valid solution with the largest λ."""
+    valid solution with the largest λ. ``time_limit``: seconds or a Deadline, shared."""
     sol = found if found is not None else solve(problem, method=method, tol=tol, starts=starts,
-                                                seed=seed)
+                                                seed=seed, time_limit=time_limit)
     if not get(sol.method).uses_start:
         return sol
     for x0 in extra_starts:
@@ -107,14 +113,15 @@ def _best_solution(problem, *, method: str, tol: float, starts: int, seed, extra
         x0 = np.asarray(x0, dtype=np.float64)
         if x0.size * 2 == problem.n:       # a displacement start for the 2n form: z = (v, 0)
             x0 = np.concatenate([x0, np.zeros(x0.size)])
-        alt = solve(problem, method=sol.method, tol=tol, x0=x0, seed=seed)
+        alt = solve(problem, method=sol.method, tol=tol, x0=x0, seed=seed, time_limit=time_limit)
         if alt.success and (not sol.success or alt.lam > sol.lam):
             sol = alt
     return sol
 
 
 def largest_growth(scene, regime: str | None = None, *, method: str = "auto", tol: float = 1e-10,
-                   starts: int = 1, seed=0, extra_starts=()) -> Solution | None:
+                   starts: int = 1, seed=0, extra_starts=(),
+                   time_limit: float | Deadline | None = None) -> Solution | None:
     """The solution with the largest λ of the scene's problem (in ``regime``), judged.
 
     A local method (one that takes a start) runs from its default start(s), from
@@ -122,10 +129,12 @@ def largest_growth(scene, regime: str | None = None, *, method: str = "auto", to
     "layer-in-matrix" each start alone misses the largest λ at some loadings. Returns None when
     an exact method (enumeration, dense eig) finds no real λ at all (an underdamped
     visco-elastic body: no real growth). Raises NotSolved when no run reaches ``tol`` (the
-    sign of λ would be a guess)."""
+    sign of λ would be a guess). ``time_limit`` (seconds or a Deadline) is shared by the
+    solves."""
     problem = scene.problem(regime)
     sol = _best_solution(problem, method=method, tol=tol, starts=starts, seed=seed,
-                         extra_starts=(held_contact_start(problem), *extra_starts))
+                         extra_starts=(held_contact_start(problem), *extra_starts),
+                         time_limit=time_limit)
     if sol.status == "no_solution":
         return None  # an exact method (enumerate, eig) found no real eigenvalue at all
     if not sol.success:
@@ -133,6 +142,59 @@ def largest_growth(scene, regime: str | None = None, *, method: str = "auto", to
                          "the stability of this state is undecided; try more starts or another "
                          "method.")
     return sol
+
+
+#: seconds of the default start set in a step of critical_shortening once the growth and
+#: buckling modes have given a solution
+DEFAULT_SECONDS = 3.0
+
+
+def _from_starts(problem, starts, *, method: str, tol: float, seed, time_limit):
+    """The valid solution with the largest λ from solve() at each start (a displacement start
+    of the 2n form padded with zero velocities), or None (no starts, or none valid)."""
+    best = None
+    for x0 in starts:
+        x0 = np.asarray(x0, dtype=np.float64)
+        if x0.size * 2 == problem.n:
+            x0 = np.concatenate([x0, np.zeros(x0.size)])
+        sol = solve(problem, method=method, tol=tol, x0=x0, seed=seed, time_limit=time_limit)
+        if sol.success and (best is None or sol.lam > best.lam):
+            best = sol
+        if not get(sol.method).uses_start:
+            break            # an exact method: every start gives the same answer
+    return best
+
+
+#: the final steps of critical_shortening sit this share of rtol below and above the threshold
+#: estimated from λ (linear in the loading near it), where each verdict has room to be proven
+MARGIN = 0.4
+#: the bracket is narrow enough for that estimate below this share of its upper end (on
+#: layer-in-matrix λ(s) is linear to 2 % within ±4 % of the threshold); wider, it is halved
+NARROW = 0.05
+
+
+def next_loading(lo: float, hi: float, lam_lo: float, lam_hi: float, rtol: float) -> float:
+    """Where critical_shortening evaluates next in the bracket [lo, hi] (λ(lo) < 0 <= λ(hi)).
+
+    Wide brackets are halved. Once narrower than NARROW·hi, the threshold is estimated by
+    linear interpolation of λ, s* = lo + (hi − lo)·λ(lo)/(λ(lo) − λ(hi)), and the next step is
+    placed h = MARGIN·rtol·s* below it (then above it): a bracket [s* − h, s* + h] ends the
+    search, and at a distance h from the threshold each verdict has a margin of about
+    |dλ/ds|·h to prove, where a midpoint may land arbitrarily close to it."""
+    width = hi - lo
+    mid = 0.5 * (lo + hi)
+    if not (np.isfinite(lam_lo) and np.isfinite(lam_hi) and lam_lo < 0 <= lam_hi) \
+            or width > NARROW * hi:
+        return mid
+    est = lo + width * (-lam_lo) / (lam_hi - lam_lo)
+    h = MARGIN * rtol * est
+    if est - lo > 1.5 * h:
+        target = est - h
+    elif hi - est > 1.5 * h:
+        target = est + h
+    else:
+        return mid
+    return float(min(max(target, lo + 0.01 * width), hi - 0.01 * width))
 
 
 def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening", lo: float = 0.0,
@@ -152,9 +214,13 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
     Each loading gets a verdict (meicp._verdict.stability): the local solver runs first from its
     default start, the held-contact start, the buckling mode (:func:`buckling_mode`) and the
     last growth mode found (on "layer-in-matrix" single starts miss the largest λ); a growth
-    mode proves instability; otherwise the bounds of meicp.largest are sought, for at most
-    ``time_limit`` seconds a step (None: no limit). An undecided step counts as stable, so the
-    result is a proven bracket when ``bracketed``, else an upper bound (CriticalLoad says which).
+    mode proves instability; otherwise the bounds (copositivity on the cone, then
+    meicp.largest's) are sought. ``time_limit`` is one clock per loading, the local solves and
+    the verdict together (None: no limit). The bracket is halved while wide; once narrow, the
+    steps are placed a margin below and above the threshold estimated from λ
+    (:func:`next_loading`), where each verdict can be proven. An undecided step counts as
+    stable, so the result is a proven bracket when ``bracketed``, else an upper bound
+    (CriticalLoad says which).
     """
     if not (0 < rtol < 1):
         raise InputError(f"rtol must lie in (0, 1), got {rtol}.")
@@ -168,27 +234,42 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
     except MEiCPError:
         buckled = []  # no positive definite K_e (a purely viscous body): no buckling EiCP
     grown = []        # the growth mode (displacement part) of the last unstable state
+    lam_at = {}
+    seconds = []      # wall seconds of each step
 
     def unstable(value: float) -> bool:
+        clock = Deadline(time_limit)
         sc = make(value)
         used_regime.append(regime or sc.regime)
         problem = sc.problem(regime)
+        # the last growth mode and the buckling mode first: near the threshold spg converges
+        # from them in a few hundred iterations, where from the default start set it crept for
+        # 10 s on layer-in-matrix; the default set then gets DEFAULT_SECONDS (it is the start
+        # that matters far from the threshold, where it is fast)
+        sol = _from_starts(problem, grown + buckled, method=method, tol=tol, seed=seed,
+                           time_limit=clock)
+        known = sol is not None and sol.success
         try:
-            sol = largest_growth(sc, regime, method=method, tol=tol, starts=starts, seed=seed)
+            local = largest_growth(sc, regime, method=method, tol=tol, starts=starts, seed=seed,
+                                   time_limit=Deadline(min(DEFAULT_SECONDS, clock.left()))
+                                   if known and clock.limited else clock)
         except NotSolved:
-            sol = None      # no local solution: the verdict runs its own search
-        if sol is not None and sol.lam < 0:
-            # any λ >= 0 a local solver finds is a real growth mode, but a stable verdict may
-            # have missed one: re-check it from the buckling mode and the last growth mode
-            sol = _best_solution(problem, method=method, tol=tol, starts=starts,
-                                 seed=seed, extra_starts=buckled + grown, found=sol)
+            local = None    # no local solution: the verdict runs its own search
+        if local is not None and (sol is None or not sol.success
+                                  or (local.success and local.lam > sol.lam)):
+            sol = local
         verdict = stability(problem, found=[sol] if sol is not None else [], tol=tol, seed=seed,
-                            time_limit=time_limit)
+                            time_limit=clock)
         if verdict.unstable:
             grown[:] = [sc.expand(verdict.solution.x)[sc.boundary.kept] * sc.boundary.sign]
         evaluations.append((float(value), float(verdict.lam)))
         verdicts.append((float(value), verdict.verdict, float(verdict.lam),
                          float(verdict.upper_bound)))
+        lam_at[float(value)] = float(verdict.lam)
+        log.info("critical_shortening: %s = %.6g: %s (λ = %.6g; %.1f s, the verdict %.1f s)",
+                 parameter, value, verdict.verdict, verdict.lam,
+                 time.perf_counter() - clock.start, verdict.time)
+        seconds.append(time.perf_counter() - clock.start)
         return verdict.unstable
 
     if unstable(lo):
@@ -206,16 +287,16 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         raise InputError(f"the body is still stable at hi = {hi:g}: choose a larger hi or leave it "
                          "out.")
     while hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        if unstable(mid):
-            hi = mid
+        step = next_loading(lo, hi, lam_at[float(lo)], lam_at[float(hi)], rtol)
+        if unstable(step):
+            hi = step
         else:
-            lo = mid
+            lo = step
     said = {value: verdict for value, verdict, _, _ in verdicts}
     proven = [value for value, verdict, _, _ in verdicts if verdict == "stable" and value <= lo]
     return CriticalLoad(0.5 * (lo + hi), lo, hi, parameter, used_regime[-1], evaluations, verdicts,
                         stable_proven=said[lo] == "stable", unstable_proven=said[hi] == "unstable",
-                        proven_stable=max(proven, default=float("nan")))
+                        proven_stable=max(proven, default=float("nan")), seconds=seconds)
 
 
 def buckling_mode(scene="layer-in-matrix", *, parameter: str = "shortening", method: str = "auto",
