@@ -51,7 +51,7 @@ log = logging.getLogger("meicp")
 #: tolerance × ‖S‖_F) below zero: a part cut at once costs two solves at the first tolerance
 #: (measured on layer-in-matrix 0.02 % below its threshold: 400 iterations, 1 s, at 1e-4;
 #: 1,500–3,500 iterations, 5–11 s, at 1e-6)
-TOLERANCES = (1e-4, 1e-5, 1e-6)
+TOLERANCES = (3e-4, 1e-4, 3e-5, 1e-5, 1e-6)
 #: at most this many cuts on one part, and parts in all
 MAX_DEPTH = 8
 MAX_PARTS = 400
@@ -148,44 +148,126 @@ def prove_copositive(P: Pencil, U: float, *, deadline: Deadline | float | None =
         return out
     S, lift = found
     scale = float(np.max(np.abs(np.diagonal(S)))) or 1.0
-    Sn = S / scale
-    m = C.size
-    stack: list[np.ndarray] = [np.zeros((m, 0))]
-    while stack:
-        if clock.expired():
-            out.reason = f"the time limit stopped it with {len(stack)} cone parts open"
-            break
-        if out.solves >= max_parts:
-            out.reason = f"{max_parts} parts visited, {len(stack)} open"
-            break
-        L = stack.pop()
-        cert = _certificate(Sn, L, clock, out)
-        if cert is None:
-            out.reason = "SCS returned no certificate"
-            break
-        N, W, D, t, X = cert
-        if t > 0 and _proves(P, U, N * scale, W * scale, D * scale, L):
-            out.parts += 1
-            out.depth = max(out.depth, L.shape[1])
-            out.margins.append(t)
-            continue
-        point = _point_above(Sn, L, X)
-        if point is not None:
-            out.point = P.to_problem(lift(point))
-            out.reason = "a point of the cone with yᵀ(U·B − A)y < 0: U is below the maximum"
-            break
-        if L.shape[1] >= max_depth:
-            out.reason = f"a cone part still not proven after {max_depth} cuts"
-            break
-        a = _cut(X)
-        stack.append(np.column_stack([L, -a]))
-        stack.append(np.column_stack([L, a]))
-    else:
-        out.proven = True
+    search = _Search(P, U, S / scale, scale, lift, clock, max_depth, max_parts, out)
+    leaves = search.part(np.zeros((C.size, 0)), _symmetries(search.S))
+    out.proven = leaves is not None
+    if out.proven:
         out.reason = ""
+        out.parts = len(leaves)
+        out.depth = max(L.shape[1] for L, *_ in leaves)
     out.seconds = time.perf_counter() - t0
     log.debug("copositivity: %s (%.2f s)", out.describe(), out.seconds)
     return out
+
+
+class _Search:
+    """The partition of the cone, depth first: :meth:`part` proves one part or cuts it in two."""
+
+    def __init__(self, P, U, S, scale, lift, clock, max_depth, max_parts, out):
+        self.P, self.U, self.S, self.scale, self.lift = P, U, S, scale, lift
+        self.clock, self.max_depth, self.max_parts, self.out = clock, max_depth, max_parts, out
+
+    def stop(self, reason: str) -> None:
+        self.out.reason = self.out.reason or reason
+
+    def part(self, L: np.ndarray, symmetries: list) -> list | None:
+        """The proven leaves (L, N, W, D) covering the part {y_C >= 0, Lᵀy_C >= 0}, or None.
+        ``symmetries``: the involutions p of S that map every cut of L to itself; a cut that
+        one of them maps to its negative is proven on one side only, the other side's
+        certificates are the mirror images (proven again, by Cholesky)."""
+        out = self.out
+        if self.clock.expired():
+            self.stop("the time limit stopped it")
+            return None
+        if out.solves >= self.max_parts:
+            self.stop(f"{self.max_parts} SDP solves")
+            return None
+        cert = _certificate(self.S, L, self.clock, out)
+        if cert is None:
+            self.stop("SCS returned no certificate")
+            return None
+        N, W, D, t, X = cert
+        leaf = (L, N * self.scale, W * self.scale, D * self.scale)
+        if t > 0 and _proves(self.P, self.U, *leaf[1:], L):
+            out.margins.append(t)
+            return [leaf]
+        point = _point_above(self.S, L, X)
+        if point is not None:
+            out.point = self.P.to_problem(self.lift(point))
+            self.stop("a point of the cone with yᵀ(U·B − A)y < 0: U is below the maximum")
+            return None
+        if L.shape[1] >= self.max_depth:
+            self.stop(f"a cone part still not proven after {self.max_depth} cuts")
+            return None
+        a, anti, keep = _symmetric_cut(_cut(X), symmetries)
+        plus = self.part(np.column_stack([L, a]), keep)
+        if plus is None:
+            return None
+        for p in anti:        # the other side as the mirror image of this one
+            mirrored = [(Lp[p], N_[np.ix_(p, p)], W_[p], D_) for Lp, N_, W_, D_ in plus]
+            if all(_proves(self.P, self.U, N_, W_, D_, Lp) for Lp, N_, W_, D_ in mirrored):
+                log.debug("copositivity: %d parts proven as mirror images", len(mirrored))
+                return plus + mirrored
+        minus = self.part(np.column_stack([L, -a]), keep)
+        return None if minus is None else plus + minus
+
+
+def _symmetries(S: np.ndarray, tol: float = 1e-12) -> list[np.ndarray]:
+    """Involutive permutations p ≠ id with S[p][:, p] = S to ``tol``·max|S| (the mirror
+    symmetries of a symmetric scene): found by matching each index to one with the same diagonal
+    entry and row norm, consistently with the indices already matched."""
+    m = S.shape[0]
+    if m < 2:
+        return []
+    size = float(np.abs(S).max()) or 1.0
+    eq = tol * size
+    diag, norms = np.diagonal(S), np.linalg.norm(S, axis=1)
+    same = (np.abs(diag[:, None] - diag[None, :]) <= eq) \
+        & (np.abs(norms[:, None] - norms[None, :]) <= eq * m)
+    order = np.argsort(-np.abs(diag - diag.mean()), kind="stable")
+    first = order[0]
+    found = []
+    for j0 in np.flatnonzero(same[first]):
+        if j0 == first:
+            continue
+        p = np.full(m, -1)
+        p[first], p[j0] = j0, first
+        done = [first, j0]
+        ok = True
+        for i in order[1:]:
+            if p[i] >= 0:
+                continue
+            cands = np.flatnonzero(same[i] & (p < 0))
+            fits = [j for j in cands
+                    if np.all(np.abs(S[j, p[done]] - S[i, done]) <= eq)]
+            if not fits:
+                ok = False
+                break
+            j = fits[0]
+            p[i], p[j] = j, i
+            done += [i, j] if j != i else [i]
+        if ok and np.all(p[p] == np.arange(m)) and np.abs(S[np.ix_(p, p)] - S).max() <= eq:
+            found.append(p)
+    return found
+
+
+def _symmetric_cut(a: np.ndarray, symmetries: list, tol: float = 0.05):
+    """(a, anti, keep): the cut made exactly antisymmetric under the involutions that nearly
+    map it to −a (a ← (a − a[p])/2) and exactly symmetric under those that nearly keep it
+    (a ← (a + a[p])/2), within ``tol`` of its norm; ``anti`` and ``keep`` the involutions for
+    which that then holds exactly (a cut that no symmetry maps is returned as it is)."""
+    anti, keep = [], []
+    size = float(np.linalg.norm(a))
+    for p in symmetries:
+        if np.linalg.norm(a[p] + a) <= tol * size:
+            a = (a - a[p]) * 0.5
+            anti.append(p)
+        elif np.linalg.norm(a[p] - a) <= tol * size:
+            a = (a + a[p]) * 0.5
+            keep.append(p)
+    anti = [p for p in anti if np.array_equal(a[p], -a)]
+    keep = [p for p in keep if np.array_equal(a[p], a)]
+    return a, anti, keep
 
 
 # -- one part: min ⟨S, X⟩ s.t. tr X = 1, X ⪰ 0, X ≥ 0, X·L ≥ 0, Lᵀ·X·L ≥ 0 --------------------

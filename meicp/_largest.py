@@ -42,6 +42,7 @@ from . import _reduction as reduction
 from ._bounds import certify_gap
 from ._deadline import Deadline
 from ._errors import InputError, MEiCPError, SolverError
+from ._formulations import enumerate as enumeration
 from ._linalg import dense
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution
@@ -173,6 +174,15 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
         return best.success and lam >= U - certify_gap(problem, lam, tol)
     if done(U):
         return U, best
+    # every face, each eigenvalue enclosed: a proof for any pencil, symmetric or not, while
+    # 2^|C| dense face eigensolves fit in enumerate's budget (meicp._formulations.enumerate)
+    if exhaustive_fits(problem) and not deadline.expired():
+        Ue, best = _exhaustive(problem, best, tol, deadline)
+        lam = best.lam if best.success else -math.inf
+        notes.append(f"every face enclosed {Ue:.12g}")
+        U = min(U, Ue)
+        if done(U):
+            return U, best
     # the DNN relaxation, two ways: over the whole n×n cone (its multiplier fitted to the best
     # solution), and at a fixed U = λ + δ/2 on the Schur complement of the free dofs (|C|×|C|);
     # the smaller SDP first (formulations/largest.md §4 measures both)
@@ -210,6 +220,30 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
         unproven = f", {stats['unproven']} exclusions unproven" if stats["unproven"] else ""
         notes.append(f"branch and bound {Ub:.12g} ({stats['faces']} faces{early}{unproven})")
         U = min(U, Ub)
+    return U, best
+
+
+def exhaustive_fits(problem: MEiCP) -> bool:
+    """Whether the exhaustive proof (every face enclosed) fits enumerate's work budget."""
+    try:
+        enumeration.check(problem)
+    except InputError:
+        return False
+    return True
+
+
+def _exhaustive(problem: MEiCP, best: Solution, tol, deadline):
+    """(U, best): the bound of every face enclosed (meicp._formulations.enumerate.exhaustive)
+    and the best of its solutions and ``best`` (its pairs are judged by the residual here)."""
+    pairs, U = guarded(lambda: enumeration.exhaustive(problem, deadline=deadline),
+                       ([], math.inf), "exhaustive proof")
+    for lam, x in reversed(pairs):
+        if best.success and lam <= best.lam:
+            break
+        sol = judge(problem, lam, x, tol=tol, method="enumerate")
+        if sol.success:
+            best = sol
+            break
     return U, best
 
 
@@ -322,6 +356,14 @@ def _quadratic_bounds(quadratic: QuadraticMEiCP, best: Solution, tol, notes, dnn
     linear = quadratic.linearized()
     if best.success and best.lam >= U - certify_gap(linear, best.lam, tol):
         return U
+    # every face of the quadratic, each enclosed through its companion pencil
+    if exhaustive_fits(linear) and not deadline.expired():
+        Ue = guarded(lambda: enumeration.exhaustive_quadratic(quadratic, deadline=deadline),
+                     math.inf, "exhaustive proof")
+        notes.append(f"every face enclosed {Ue:.12g}")
+        U = min(U, Ue)
+        if best.success and best.lam >= U - certify_gap(linear, best.lam, tol):
+            return U
     if deadline.expired():
         return U
     # every solution with λ > 0 solves the 2n reduction (no symmetry needed, meicp._reduction): its

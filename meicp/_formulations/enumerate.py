@@ -3,8 +3,11 @@
 A solution with support S (x_S > 0, x_{C∖S} = 0) is an eigenpair of (A_JJ, B_JJ), J = F ∪ S,
 whose eigenvector is positive on S and whose w = λBx − Ax is nonnegative on C∖S. Visiting all
 2^|C| faces finds every solution with simple eigenvalues on its face. Symmetric pencils with B
-positive definite use LAPACK's eigh; others eig, real eigenvalues only. See
-formulations/enumerate.md.
+positive definite use LAPACK's eigh; others eig, real eigenvalues only — including those that
+rounding splits into λ ± iε within their own error bound (a Jordan block: meicp._linalg.
+real_eigenpairs), each judged by the residual. :func:`exhaustive` also encloses every face's
+eigenvalues (meicp._enclosure) and proves that no solution lies above a bound U: the answer is
+then certified. See formulations/enumerate.md.
 """
 from __future__ import annotations
 
@@ -13,9 +16,12 @@ import itertools
 import numpy as np
 import scipy.linalg as sla
 
+from .._deadline import Deadline
+from .._enclosure import enclose
 from .._errors import InputError
-from .._linalg import dense, real_eigenvalues
+from .._linalg import dense, real_eigenpairs
 from .._problem import MEiCP, normalise, residual_formula
+from .._proofs import SUM_SLACK, gamma
 from ..registry import AutoRule, Raw, register
 
 MAX_C = 16
@@ -39,7 +45,8 @@ def _last_resort(problem: MEiCP, quadratic: bool) -> str | None:
     return None
 
 
-def _check(problem: MEiCP, max_flops: float = MAX_FLOPS) -> None:
+def check(problem: MEiCP, max_flops: float = MAX_FLOPS) -> None:
+    """InputError unless enumeration takes the problem within the ``max_flops`` budget."""
     nc = problem.comp_idx.size
     if nc > MAX_C:
         raise InputError(f"enumerate visits 2^|C| faces and |C| = {nc} > {MAX_C}")
@@ -58,30 +65,52 @@ def all_solutions(problem: MEiCP, accept: float = 1e-9, max_flops: float = MAX_F
 
     All eigenpairs of a face are screened at once (dense products, no per-pair Python work).
     ``max_flops`` raises the work budget (the benchmarks' exact checks wait longer than solve)."""
-    _check(problem, max_flops)
-    return _unique(_faces(problem, accept))
+    check(problem, max_flops)
+    return _unique(_faces(problem, accept, prove=False)[0])
 
 
-def _faces(problem: MEiCP, accept: float):
+def exhaustive(problem: MEiCP, accept: float = 1e-9, max_flops: float = MAX_FLOPS,
+               deadline=None):
+    """(solutions, U): every solution found face by face (as :func:`all_solutions`) and a
+    proven U with no solution's λ above it (inf when a face could not be enclosed, or the
+    ``deadline`` stopped the search).
+
+    Every solution with support S is a real eigenpair of its face (A_JJ, B_JJ), J = F ∪ S,
+    with x_S > 0 and w_{C∖S} >= 0. Each face's eigenvalues are enclosed rigorously
+    (meicp._enclosure): an eigenvalue whose disc misses the real axis is not real; a simple real
+    one is excluded when its eigenvector's enclosure proves a sign on S wrong or some w_j < 0
+    outside; every other one (a solution, or a cluster whose eigenvectors are not enclosed)
+    counts with the top of its enclosure."""
+    check(problem, max_flops)
+    pairs, U = _faces(problem, accept, prove=True, deadline=deadline)
+    return _unique(pairs), U
+
+
+def _faces(problem: MEiCP, accept: float, prove: bool, deadline=None):
     A, B = dense(problem.A), dense(problem.B)
     n = problem.n
     F, C = problem.free_idx, problem.comp_idx
     symmetric = problem.is_symmetric and problem.B_is_spd
     norm_A, norm_B = problem.norm_A, problem.norm_B
     out = []
+    bound = -np.inf
     for size in range(C.size + 1):
         for S in itertools.combinations(C.tolist(), size):
+            if deadline is not None and deadline.expired():
+                return out, np.inf
             S = np.array(S, dtype=np.int64)
             J = np.union1d(F, S)
             if J.size == 0:
                 continue
             AJ, BJ = A[np.ix_(J, J)], B[np.ix_(J, J)]
+            enc = enclose(AJ, BJ, symmetric) if (prove or not symmetric) else None
+            if prove:
+                bound = max(bound, _face_bound(A, B, J, S, C, enc))
             if symmetric:
                 vals, vecs = sla.eigh(AJ, BJ)
             else:
-                vals, vecs = sla.eig(AJ, BJ)
-                real = real_eigenvalues(vals)
-                vals, vecs = vals[real].real, vecs[:, real].real
+                vals, vecs = real_eigenpairs(AJ, BJ, enc.values, enc.vectors,
+                                             enc.radius if enc.ok else None)
             if vals.size == 0:
                 continue
             V = vecs / np.linalg.norm(vecs, axis=0)          # unit columns
@@ -101,7 +130,107 @@ def _faces(problem: MEiCP, accept: float):
             res = residual_formula(W, norm_A + np.abs(vals) * norm_B, X, F, C)
             for k in np.flatnonzero(res <= accept):
                 out.append((float(vals[k]), normalise(problem, X[:, k])))
+    return out, bound
+
+
+def _face_bound(A, B, J, S, C, enc) -> float:
+    """The largest λ a solution with support S could have on the face J (proven; −inf when the
+    face holds none, inf when it could not be enclosed): module docstring of exhaustive()."""
+    if not enc.ok:
+        return np.inf
+    bound, real, V, E, lam, r = _real_discs(enc)
+    if real.size == 0:
+        return bound
+    O = np.setdiff1d(C, S)                    # cone dofs outside the support: w_O >= 0
+    W = Werr = None
+    if O.size:
+        BO, AO = B[np.ix_(O, J)], A[np.ix_(O, J)]
+        W = (BO @ V) * lam - AO @ V           # ŵ_O of each computed pair
+        absV, absB, absA = np.abs(V), np.abs(BO), np.abs(AO)
+        g = gamma(2 * J.size + 8)
+        Werr = (r * (absB @ (absV + E)) + np.abs(lam) * (absB @ E) + absA @ E
+                + g * (np.abs(lam) * (absB @ absV) + absA @ absV)) * SUM_SLACK ** 2
+    kept = ~_excluded(V, E, np.searchsorted(J, S), W, Werr)
+    return max(bound, float((lam[kept] + r[kept]).max(initial=-np.inf)))
+
+
+def _real_discs(enc):
+    """(bound of the clusters that may hold real eigenvalues, indices of the simple real ones,
+    their vectors, vector radii, centres and radii)."""
+    top = enc.component_top()
+    clusters = enc.component_meets_axis() & ~enc.real
+    bound = float(top[clusters].max(initial=-np.inf))
+    real = np.flatnonzero(enc.real)
+    return (bound, real, enc.vectors[:, real].real, enc.vector_radius[:, real],
+            enc.values[real].real, enc.radius[real])
+
+
+def _excluded(V, E, pos_S, W, Werr) -> np.ndarray:
+    """Per column: the exact eigenvector x ∈ V ± E (entrywise) is proven no solution of the
+    face with support at positions ``pos_S``: both signs on S, or, with x_S > 0 (x times its
+    sign), some w_O < 0, w ∈ W ± Werr (None: no cone dofs outside S); with S empty, w_O of
+    both signs (neither x nor −x has w_O >= 0)."""
+    out = np.zeros(V.shape[1], dtype=bool)
+    sign = np.ones(V.shape[1])
+    if pos_S.size:
+        lo, hi = V[pos_S] - E[pos_S], V[pos_S] + E[pos_S]
+        pos, neg = (lo > 0).any(axis=0), (hi < 0).any(axis=0)
+        out |= pos & neg
+        sign = np.where(pos, 1.0, np.where(neg, -1.0, 0.0))
+    if W is not None:
+        below, above = (W + Werr < 0).any(axis=0), (W - Werr > 0).any(axis=0)
+        if pos_S.size:
+            out |= ((sign > 0) & below) | ((sign < 0) & above)
+        else:
+            out |= below & above
     return out
+
+
+def exhaustive_quadratic(quadratic, deadline=None) -> float:
+    """A proven U with no solution of the QuadraticMEiCP above it (inf when a face could not be
+    enclosed): every solution with support S is a real eigenpair of its face's quadratic
+    (λ²M_JJ + λC_JJ + K_JJ)v = 0, J = F ∪ S, with v_S > 0 and w_O = (λ²M + λC + K)_OJ·v_J >= 0 on
+    the cone dofs O outside S. Each face is enclosed through its companion pencil
+    ([[−C, −K], [I, 0]], [[M, 0], [0, I]]) in z = (λv, v) (nonsingular while M_JJ is), whose
+    second block is v; the linearized MEiCP's own faces keep the velocities of the dofs off the
+    face free, a singular B."""
+    M, Cq, K = (dense(X) for X in (quadratic.M, quadratic.C, quadratic.K))
+    F, C = quadratic.free_idx, quadratic.comp_idx
+    bound = -np.inf
+    for size in range(C.size + 1):
+        for S in itertools.combinations(C.tolist(), size):
+            if deadline is not None and deadline.expired():
+                return np.inf
+            S = np.array(S, dtype=np.int64)
+            J = np.union1d(F, S)
+            m = J.size
+            if m == 0:
+                continue
+            MJ, CJ, KJ = (X[np.ix_(J, J)] for X in (M, Cq, K))
+            I, Z = np.eye(m), np.zeros((m, m))
+            enc = enclose(np.block([[-CJ, -KJ], [I, Z]]), np.block([[MJ, Z], [Z, I]]))
+            if not enc.ok:
+                return np.inf
+            face, real, Vz, Ez, lam, r = _real_discs(enc)
+            bound = max(bound, face)
+            if real.size == 0:
+                continue
+            V, E = Vz[m:], Ez[m:]
+            O = np.setdiff1d(C, S)
+            W = Werr = None
+            if O.size:
+                MO, CO, KO = (X[np.ix_(O, J)] for X in (M, Cq, K))
+                W = (MO @ V) * lam ** 2 + (CO @ V) * lam + KO @ V
+                absV, aM, aC, aK = np.abs(V), np.abs(MO), np.abs(CO), np.abs(KO)
+                l2 = (np.abs(lam) + r) ** 2
+                g = gamma(2 * m + 10)
+                Werr = ((r * (2 * np.abs(lam) + r)) * (aM @ (absV + E)) + r * (aC @ (absV + E))
+                        + l2 * (aM @ E) + (np.abs(lam) + r) * (aC @ E) + aK @ E
+                        + g * (lam ** 2 * (aM @ absV) + np.abs(lam) * (aC @ absV) + aK @ absV)
+                        ) * SUM_SLACK ** 2
+            kept = ~_excluded(V, E, np.searchsorted(J, S), W, Werr)
+            bound = max(bound, float((lam[kept] + r[kept]).max(initial=-np.inf)))
+    return bound
 
 
 def _unique(pairs):
@@ -118,19 +247,32 @@ def _unique(pairs):
     return [pairs[i] for i in first]
 
 
-@register("enumerate", check=_check,
+@register("enumerate", check=check,
           domain="any A, B (symmetric: eigh; else eig, real λ); |C| <= 16",
           cost="2^|C| dense face eigensolves, O(2^|C|·n³)",
-          accuracy="exact to round-off (residual ~1e-16)", uses_start=False,
+          accuracy="exact to round-off (residual ~1e-16); the answer proven the largest when "
+                   "every face's eigenvalues are enclosed",
+          uses_start=False, time_limit=True,
           # small problems first (before any iterative method); the last resort otherwise
           auto=(AutoRule(20, _small), AutoRule(70, _last_resort)))
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False):
-    sols = all_solutions(problem)
+    clock = Deadline.of(time_limit)
+    sols, bound = exhaustive(problem, deadline=clock)
+    stopped = clock.expired()
+    extras = dict(solutions=len(sols), upper_bound=bound)
     if not sols:
+        if stopped:
+            return Raw(np.nan, np.zeros(problem.n), 0, "stopped at the time limit before any "
+                       "solution was found", status="time_limit", extras=extras)
         return Raw(np.nan, np.zeros(problem.n), 2 ** problem.comp_idx.size,
                    "no solution on any face: this MEiCP has none", status="no_solution",
-                   extras=dict(solutions=0))
+                   extras=extras)
     lam, x = sols[-1]
+    proof = f"; no solution above {bound:.12g} (every face enclosed)" if np.isfinite(bound) \
+        else ""
+    if stopped:
+        return Raw(lam, x, 0, f"largest of {len(sols)} solutions on the faces visited before "
+                   "the time limit", status="time_limit", extras=extras)
     return Raw(lam, x, 2 ** problem.comp_idx.size,
-               f"largest of {len(sols)} solutions over 2^{problem.comp_idx.size} faces",
-               extras=dict(solutions=len(sols)))
+               f"largest of {len(sols)} solutions over 2^{problem.comp_idx.size} faces{proof}",
+               extras=extras)

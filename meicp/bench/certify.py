@@ -82,9 +82,12 @@ def check(seed: int, tol: float = 1e-10) -> dict:
     slack = certify_gap(p, top if np.isfinite(top) else 0.0, 1e-12)
     wrong_bound = bool(top > sol.upper_bound + slack)
     wrong_cert = bool(sol.certified and top > sol.lam + certify_gap(p, sol.lam, tol) + slack)
+    # no solution at all, and none possible: the bound −inf is the proof of that answer
+    none = bool(not sol.success and sol.upper_bound == -np.inf)
     return dict(seed=seed, family=family, bounds=mode, n=p.n, top=top, lam=sol.lam,
                 bound=sol.upper_bound,
-                certified=sol.certified, wrong_bound=wrong_bound, wrong_certificate=wrong_cert,
+                certified=bool(sol.certified or none), wrong_bound=wrong_bound,
+                wrong_certificate=wrong_cert or bool(none and np.isfinite(top)),
                 found_top=bool(sol.success and abs(sol.lam - top) <= certify_gap(p, top, 1e-8))
                 or bool(not np.isfinite(top) and not sol.success))     # none exists, none found
 
@@ -130,14 +133,15 @@ def summary(rows):
             out.append(dict(family=fam, bounds=mode, problems=len(r),
                             certified=f"{np.mean([_true(x['certified']) for x in r]):.1%}",
                             found_largest=f"{np.mean([_true(x['found_top']) for x in r]):.1%}",
-                            finite_bound=f"{np.mean([_finite(x['bound']) for x in r]):.1%}",
+                            proven_bound=f"{np.mean([_proven(x['bound']) for x in r]):.1%}",
                             wrong_bounds=sum(_true(x["wrong_bound"]) for x in r),
                             wrong_certificates=sum(_true(x["wrong_certificate"]) for x in r)))
     return out
 
 
-def _finite(value) -> bool:
-    return bool(np.isfinite(float(value)))
+def _proven(value) -> bool:
+    """A bound was proven: below +inf (−inf proves that there is no solution)."""
+    return bool(float(value) < np.inf)
 
 
 def _true(v) -> bool:
@@ -217,7 +221,7 @@ def main(argv=None):
         out = summary(rows)
     else:
         out, rows = run(args.count, args.seed, args.out, args.progress)
-    print(table(out, ["family", "bounds", "problems", "certified", "found_largest", "finite_bound",
+    print(table(out, ["family", "bounds", "problems", "certified", "found_largest", "proven_bound",
                       "wrong_bounds", "wrong_certificates"]))
     bad = [r for r in rows if _true(r["wrong_bound"]) or _true(r["wrong_certificate"])]
     print(f"{len(rows)} problems in {time.perf_counter() - t:.0f} s; wrong bounds or certificates: "

@@ -34,8 +34,12 @@ def _print_table(columns, rows):
 
 def critical(cases=({}, {"stiffness_contrast": 30}, {"stiffness_contrast": 300},
                     {"stiffness_contrast": 1000}, {"rows_layer": 3}, {"nx": 96}, {"lid": False})):
+    """The bisection on the verdict (physics.critical_shortening, 30 s a step) per parameter row:
+    its bracket, whether both ends are proven, the steps within 1 % of the threshold and how
+    many of them were decided, the slowest step; beside it the buckling EiCP's 1/θ."""
     columns = ["layer-in-matrix parameters", "bisection s_cr", "bracket", "proven", "evaluations",
-               "s", "buckling EiCP 1/θ", "s", "fastest mode just past it"]
+               "within 1 %: decided", "slowest step s", "s", "buckling EiCP 1/θ", "s",
+               "fastest mode just past it"]
     print(header(columns))
     for kw in cases:
         tb, res = timed(lambda: physics.critical_shortening("layer-in-matrix", rtol=1e-3, **kw), 1,
@@ -46,8 +50,11 @@ def critical(cases=({}, {"stiffness_contrast": 30}, {"stiffness_contrast": 300},
         shape = physics.classify_mode(sc, physics.largest_growth(sc).x)
         label = ", ".join(f"{k}={v}" for k, v in kw.items()) or "defaults"
         proven = "both ends" if res.bracketed else f"stable up to {res.proven_stable:.5f}"
+        near = [v for s, v, _, _ in res.verdicts if abs(s - res.value) <= 0.01 * res.value]
+        decided = sum(v != "undecided" for v in near)
         print(f"| {label} | {res.value:.5f} | [{res.stable:.5f}, {res.unstable:.5f}] | {proven} | "
-              f"{len(res.evaluations)} | {tb:.1f} | {direct:.5f} | {td:.1f} | "
+              f"{len(res.evaluations)} | {decided}/{len(near)} | {max(res.seconds):.1f} | "
+              f"{tb:.1f} | {direct:.5f} | {td:.1f} | "
               f"{shape.kind}, wavelength {shape.wavelength:.3g} |", flush=True)
 
 

@@ -147,6 +147,10 @@ def largest_growth(scene, regime: str | None = None, *, method: str = "auto", to
 #: seconds of the default start set in a step of critical_shortening once the growth and
 #: buckling modes have given a solution
 DEFAULT_SECONDS = 3.0
+#: the local solves of a step end by this share of its clock at the latest (the verdict has
+#: the rest): on layer-in-matrix without the lid, spg from the last growth mode once crept for
+#: the whole 30 s and left the verdict none
+LOCAL_SHARE = 0.5
 
 
 def _from_starts(problem, starts, *, method: str, tol: float, seed, time_limit):
@@ -165,9 +169,11 @@ def _from_starts(problem, starts, *, method: str, tol: float, seed, time_limit):
     return best
 
 
-#: the final steps of critical_shortening sit this share of rtol below and above the threshold
-#: estimated from λ (linear in the loading near it), where each verdict has room to be proven
-MARGIN = 0.4
+#: the final steps of critical_shortening sit these shares of rtol below and above the threshold
+#: estimated from λ (linear in the loading near it): a stable verdict needs room to be proven
+#: (its certificate's margin is about |λ|), an unstable one only a growth mode, which a local
+#: solver finds at any λ >= 0
+STABLE_MARGIN, UNSTABLE_MARGIN = 0.7, 0.2
 #: the bracket is narrow enough for that estimate below this share of its upper end (on
 #: layer-in-matrix λ(s) is linear to 2 % within ±4 % of the threshold); wider, it is halved
 NARROW = 0.05
@@ -178,20 +184,20 @@ def next_loading(lo: float, hi: float, lam_lo: float, lam_hi: float, rtol: float
 
     Wide brackets are halved. Once narrower than NARROW·hi, the threshold is estimated by
     linear interpolation of λ, s* = lo + (hi − lo)·λ(lo)/(λ(lo) − λ(hi)), and the next step is
-    placed h = MARGIN·rtol·s* below it (then above it): a bracket [s* − h, s* + h] ends the
-    search, and at a distance h from the threshold each verdict has a margin of about
-    |dλ/ds|·h to prove, where a midpoint may land arbitrarily close to it."""
+    placed STABLE_MARGIN·rtol·s* below it (then UNSTABLE_MARGIN·rtol·s* above it): that bracket
+    ends the search, and at that distance from the threshold the stable verdict has a margin of
+    about |dλ/ds|·0.7·rtol·s* to prove, where a midpoint may land arbitrarily close to it."""
     width = hi - lo
     mid = 0.5 * (lo + hi)
     if not (np.isfinite(lam_lo) and np.isfinite(lam_hi) and lam_lo < 0 <= lam_hi) \
             or width > NARROW * hi:
         return mid
     est = lo + width * (-lam_lo) / (lam_hi - lam_lo)
-    h = MARGIN * rtol * est
-    if est - lo > 1.5 * h:
-        target = est - h
-    elif hi - est > 1.5 * h:
-        target = est + h
+    below, above = STABLE_MARGIN * rtol * est, UNSTABLE_MARGIN * rtol * est
+    if est - lo > 1.2 * below:
+        target = est - below
+    elif hi - est > 1.5 * above:
+        target = est + above
     else:
         return mid
     return float(min(max(target, lo + 0.01 * width), hi - 0.01 * width))
@@ -246,13 +252,14 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         # from them in a few hundred iterations, where from the default start set it crept for
         # 10 s on layer-in-matrix; the default set then gets DEFAULT_SECONDS (it is the start
         # that matters far from the threshold, where it is fast)
+        local_clock = clock.before(LOCAL_SHARE * time_limit) if clock.limited else clock
         sol = _from_starts(problem, grown + buckled, method=method, tol=tol, seed=seed,
-                           time_limit=clock)
+                           time_limit=local_clock)
         known = sol is not None and sol.success
         try:
             local = largest_growth(sc, regime, method=method, tol=tol, starts=starts, seed=seed,
-                                   time_limit=Deadline(min(DEFAULT_SECONDS, clock.left()))
-                                   if known and clock.limited else clock)
+                                   time_limit=Deadline(min(DEFAULT_SECONDS, local_clock.left()))
+                                   if known and clock.limited else local_clock)
         except NotSolved:
             local = None    # no local solution: the verdict runs its own search
         if local is not None and (sol is None or not sol.success
@@ -286,12 +293,21 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
     elif not unstable(hi):
         raise InputError(f"the body is still stable at hi = {hi:g}: choose a larger hi or leave it "
                          "out.")
+    moved, streak = None, 0     # the end that the last steps moved, and how many in a row
     while hi - lo > rtol * hi:
-        step = next_loading(lo, hi, lam_at[float(lo)], lam_at[float(hi)], rtol)
-        if unstable(step):
+        # Illinois: an end kept while the other moved twice or more weighs half as much each
+        # time, so that the estimate does not creep towards the threshold from one side
+        keep = 0.5 ** max(streak - 1, 0)
+        lam_lo = lam_at[float(lo)] * (keep if moved == "hi" else 1.0)
+        lam_hi = lam_at[float(hi)] * (keep if moved == "lo" else 1.0)
+        step = next_loading(lo, hi, lam_lo, lam_hi, rtol)
+        side = "hi" if unstable(step) else "lo"
+        if side == "hi":
             hi = step
         else:
             lo = step
+        streak = streak + 1 if side == moved else 1
+        moved = side
     said = {value: verdict for value, verdict, _, _ in verdicts}
     proven = [value for value, verdict, _, _ in verdicts if verdict == "stable" and value <= lo]
     return CriticalLoad(0.5 * (lo + hi), lo, hi, parameter, used_regime[-1], evaluations, verdicts,
