@@ -11,6 +11,7 @@ import warnings
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 from ._bounds import Pencil, proven_bound
 from ._linalg import dense
@@ -30,14 +31,16 @@ def top_eigenvalue(A, B, N=None, C=None):
     return float(sla.eigh(A, B, eigvals_only=True, subset_by_index=[n - 1, n - 1])[0])
 
 
-def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None) -> tuple[float, dict]:
-    """The DNN relaxation max ⟨A_s, X⟩ s.t. ⟨B_s, X⟩ = 1, X ⪰ 0, X_CC ≥ 0 (SCS through CVXPY), its
+def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
+              target: float | None = None) -> tuple[float, dict]:
+    """The DNN relaxation max ⟨A_s, X⟩ s.t. ⟨B_s, X⟩ = 1, X ⪰ 0, X_CC ≥ 0 (SCS, posed in X), its
     dual multiplier N ≥ 0 of X_CC ≥ 0 turned into a proven bound. With a solution (λ, x) at hand
     (x in the problem's coordinates), N is first made complementary to it (N_SS = 0 and
     N_ZS·x_S = w_Z on the support S and its complement Z in C): then (A_s + N)x = λB_s x exactly
-    and, when the relaxation is tight, the proven bound is λ itself to round-off (SCS:
-    time_limit)."""
-    import cvxpy as cp
+    and, when the relaxation is tight, the proven bound is λ itself to round-off, whenever the
+    rest of the spectrum of (A_s + N, B_s) lies below λ, which a multiplier of modest accuracy
+    already gives. So SCS runs to the tolerances of TOLERANCES in turn (warm-started), and stops
+    at the first whose bound is within ``target`` of λ (SCS: ``time_limit`` seconds in all)."""
     n, C = P.n, P.comp_idx
     if n > DNN_MAX_N or C.size < 2:
         return math.inf, dict(dnn="skipped")
@@ -48,33 +51,83 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None) -> 
         Nc = complementary(P, multiplier, lam, y)
         bound = proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc, kind="dnn")
         return bound, dict(dnn="SCS", multiplier=multiplier)
-    X = cp.Variable((n, n), PSD=True)
-    cone = X[np.ix_(C, C)] >= 0 if C.size < n else X >= 0
-    prob = cp.Problem(cp.Maximize(cp.trace(A @ X)), [cp.trace(B @ X) == 1, cone])
-    try:
-        with warnings.catch_warnings():     # "may be inaccurate": its output is only a candidate
-            warnings.simplefilter("ignore")
-            limit = {} if time_limit is None else dict(time_limit_secs=max(time_limit, 1e-2))
-            prob.solve(solver="SCS", eps_abs=1e-8, eps_rel=1e-8, max_iters=20000, **limit)
-    except Exception as exc:  # noqa: BLE001  (a solver failure only means no DNN bound)
-        return math.inf, dict(dnn=f"SCS failed: {type(exc).__name__}")
-    dual = cone.dual_value
-    info = dict(dnn_value=float(prob.value) if prob.value is not None else math.nan,
-                dnn_seconds=time.perf_counter() - t)
-    if dual is None:
-        return math.inf, dict(info, dnn=f"SCS: {prob.status}")
-    N = np.maximum((np.asarray(dual) + np.asarray(dual).T) * 0.5, 0.0)
-    np.fill_diagonal(N, 0.0)
-    info["multiplier"] = N
-    if X.value is not None:         # X's top eigenvector: a start near the relaxation's maximiser
-        info["start"] = P.to_problem(sla.eigh(X.value, subset_by_index=[n - 1, n - 1])[1][:, 0])
-    best = math.inf
-    if lam is not None and y is not None:
-        Nc = complementary(P, N, lam, y)
-        best = proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc, kind="dnn")
-    if not best <= (info["dnn_value"] if np.isfinite(info["dnn_value"]) else math.inf):
-        best = min(best, proven_bound(P, top_eigenvalue(A, B, N, C), N, kind="dnn"))
-    return best, dict(info, dnn="SCS")
+    best, info = math.inf, dict(dnn="SCS")
+    for eps, X, N, value in _dnn_iterates(A, B, C, time_limit, t):
+        info.update(dnn_value=value, dnn_seconds=time.perf_counter() - t, dnn_tolerance=eps,
+                    multiplier=N)
+        if X is not None:           # X's top eigenvector: a start near the relaxation's maximiser
+            info["start"] = P.to_problem(sla.eigh(X, subset_by_index=[n - 1, n - 1])[1][:, 0])
+        if lam is not None and y is not None:
+            Nc = complementary(P, N, lam, y)
+            best = min(best, proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc,
+                                          kind="dnn"))
+        if not best <= value:
+            best = min(best, proven_bound(P, top_eigenvalue(A, B, N, C), N, kind="dnn"))
+        if lam is not None and target is not None and best <= lam + target:
+            break
+    info["dnn_seconds"] = time.perf_counter() - t
+    if "multiplier" not in info:
+        info["dnn"] = "SCS: no multiplier"
+    return best, info
+
+
+#: SCS tolerances of the full DNN relaxation, each solve warm-started from the last: the bound
+#: is tried after each (RANDEICP n = 200: the first already certifies)
+TOLERANCES = (1e-5, 1e-7, 1e-9)
+
+
+def _dnn_iterates(A, B, C, time_limit, t0):
+    """(eps, X, N, value) after each SCS solve of TOLERANCES: the relaxation posed in X (svec,
+    lower triangle by columns) with rows ⟨B, X⟩ = 1, X_ij >= 0 on C×C (i > j), X ⪰ 0; its dual
+    gives Z = y₀B − A − N ⪰ 0, N_ij = y_ij/√2."""
+    import scs
+    n = A.shape[0]
+    root2 = math.sqrt(2.0)
+    jj, ii = np.triu_indices(n)        # column-major lower triangle: (i, j), i >= j, by columns
+    ii, jj = np.maximum(ii, jj), np.minimum(ii, jj)
+    order = np.lexsort((ii, jj))
+    ii, jj = ii[order], jj[order]
+    nv = ii.size
+    weight = np.where(ii == jj, 1.0, root2)
+    Cmask = np.zeros(n, dtype=bool)
+    Cmask[C] = True
+    pairs = np.flatnonzero(Cmask[ii] & Cmask[jj] & (ii != jj))
+    rows = [np.zeros(nv, dtype=np.int64), 1 + np.arange(pairs.size), 1 + pairs.size + np.arange(nv)]
+    cols = [np.arange(nv), pairs, np.arange(nv)]
+    vals = [B[ii, jj] * weight, -np.ones(pairs.size), -np.ones(nv)]
+    Amat = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(1 + pairs.size + nv, nv))
+    b = np.zeros(1 + pairs.size + nv)
+    b[0] = 1.0
+    c = -A[ii, jj] * weight
+    solver = None
+    for eps in TOLERANCES:
+        left = None if time_limit is None else time_limit - (time.perf_counter() - t0)
+        if left is not None and left <= 0.05:
+            return
+        limit = {} if left is None else dict(time_limit_secs=left)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                if solver is None:
+                    solver = scs.SCS(dict(A=Amat, b=b, c=c), dict(z=1, l=int(pairs.size), s=[n]),
+                                     eps_abs=eps, eps_rel=eps, max_iters=100_000, verbose=False,
+                                     **limit)
+                else:
+                    solver.update(eps_abs=eps, eps_rel=eps, **limit)
+                sol = solver.solve(warm_start=True)
+        except Exception:  # noqa: BLE001  (a solver failure only means no DNN bound)
+            return
+        x, yv = np.asarray(sol["x"]), np.asarray(sol["y"])
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(yv))):
+            return
+        N = np.zeros((n, n))
+        N[ii[pairs], jj[pairs]] = np.maximum(yv[1:1 + pairs.size], 0.0) / root2
+        N = (N + N.T)[np.ix_(C, C)]
+        X = np.zeros((n, n))
+        X[ii, jj] = x / weight
+        X = X + X.T - np.diag(np.diagonal(X))
+        yield eps, X, N, float(-sol["info"]["pobj"])
 
 
 def schur_dnn_bound(P: Pencil, lam: float, x, target: float, time_limit=None) -> tuple[float, dict]:

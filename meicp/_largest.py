@@ -234,7 +234,11 @@ def exhaustive_fits(problem: MEiCP) -> bool:
 
 def _exhaustive(problem: MEiCP, best: Solution, tol, deadline):
     """(U, best): the bound of every face enclosed (meicp._formulations.enumerate.exhaustive)
-    and the best of its solutions and ``best`` (its pairs are judged by the residual here)."""
+    and the best of its solutions and ``best`` (its pairs are judged by the residual here); an
+    answer of the enumerate method itself carries that bound already."""
+    proven = best.extras.get("upper_bound") if best.method == "enumerate" else None
+    if proven is not None and best.status != "time_limit":
+        return float(proven), best
     pairs, U = guarded(lambda: enumeration.exhaustive(problem, deadline=deadline),
                        ([], math.inf), "exhaustive proof")
     for lam, x in reversed(pairs):
@@ -251,7 +255,9 @@ def _full_dnn(problem, P, best, tol, deadline):
     """The DNN bound over the whole cone; the relaxation's maximiser also serves as a start."""
     lam = best.lam if best.success else -math.inf
     at_hand = (lam, best.x) if best.success else (None, None)
-    Ud, info = dnn_bounds.dnn_bound(P, *at_hand, time_limit=deadline.seconds_left())
+    Ud, info = dnn_bounds.dnn_bound(P, *at_hand, time_limit=deadline.seconds_left(),
+                                    target=certify_gap(problem, lam, tol) if best.success
+                                    else None)
     start = info.get("start")
     if start is not None and problem.is_symmetric and Ud > lam + certify_gap(problem, lam, tol):
         # the relaxation's maximiser as a start (both signs): when it is rank one, its

@@ -63,7 +63,7 @@ COMMON = ("tol", "x0", "maxiter", "time_limit", "seed", "verbose")
 
 #: an optional package → the extra of meicp that installs it (pyproject.toml); a package not
 #: here is a core dependency
-EXTRAS = {"dask.distributed": "sweep", "numba": "fast", "mkl": "fast"}
+EXTRAS = {"dask.distributed": "sweep", "numba": "fast", "mkl": "fast", "pyscipopt": "global"}
 
 
 _FOUND: set[str] = set()     # found once: a package does not vanish while meicp runs

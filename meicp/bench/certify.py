@@ -2,7 +2,7 @@
 and what it certifies on the seed scenes and the public sets.
 
     python -m meicp.bench.certify --count 10000 [--seed 0] [--out rows.csv]
-    python -m meicp.bench.certify --public [--time-limit 120]
+    python -m meicp.bench.certify --public [--quadratic] [--scip] [--time-limit 120]
 
 Random problems (families cycled by seed; n = 3…7): symmetric A with B = SSᵀ/n + I or a positive
 diagonal, no free set or 30 % free; the same with small integer entries (A_ij ∈ {−2, …, 2},
@@ -17,10 +17,14 @@ the DNN bound (column ``bounds``), so that branch and bound carries the certific
 CSV.
 
 ``--public``: meicp.largest on every seed scene (default parameters) and every RANDEICP/NEP
-instance (and RANDQEICP with ``--quadratic``), one table per family (split at n = 100) and one
-per instance; λ and the bound unshifted (the quadratic's own λ on RANDQEICP). The gap is
-(bound − λ)/(‖A‖₁/‖B‖₁ + |λ|) of the instance as distributed, the scale of tol: certified means
-gap ≤ tol = 1e-10. BLAS on one thread (largest's default); ``--time-limit`` per instance.
+instance (and RANDQEICP with ``--quadratic``), one table per family (split at n = 200 unknowns,
+of the 2n linearization for RANDQEICP) and one per instance; ``--scip`` runs SCIP (the extra
+meicp[global], the formulation of meicp.bench._scip) on each instance right after meicp, with
+the same time limit, beside it in both tables; λ and the bound unshifted (the quadratic's own
+λ on RANDQEICP). The gap is (bound − λ)/(‖A‖₁/‖B‖₁ + |λ|) of the instance as distributed, the
+scale of tol: certified means gap ≤ tol = 1e-10 (for SCIP: status optimal, its dual bound within
+δ of its λ or its own tolerances). BLAS on one thread (largest's default); ``--time-limit`` per
+instance.
 """
 from __future__ import annotations
 
@@ -149,9 +153,14 @@ def _true(v) -> bool:
 
 
 # -- the seed scenes and the public sets -----------------------------------------------------------
-def public(time_limit: float = 120.0, quadratic: bool = False, names=None):
-    """meicp.largest on every seed scene and public instance: (per-family rows, per-instance
-    rows)."""
+#: the families are split at this many unknowns (of the linearization, for RANDQEICP)
+SPLIT = 200
+#: the shift of the shifted geometric mean of seconds (the MIP benchmarks' convention)
+SHIFT = 1.0
+
+
+def public_cases(quadratic: bool = False, names=None):
+    """(family, instance, build, shift) of every seed scene and public instance."""
     from .. import peer, scenes
     cases = [("seed scenes", name, lambda name=name: scenes.build(name).problem(), 0.0)
              for name in scenes.names()]
@@ -160,37 +169,75 @@ def public(time_limit: float = 120.0, quadratic: bool = False, names=None):
         if fam == "RANDQEICP" and not quadratic:
             continue
         inst = peer.load(name)
-        size = inst.quadratic.n if inst.quadratic is not None else inst.n
-        fam = f"{fam} n {'≤' if size <= 100 else '>'} 100"
+        size = 2 * inst.quadratic.n if inst.quadratic is not None else inst.n
+        fam = f"{fam} n {'≤' if size <= SPLIT else '>'} {SPLIT}"
         cases.append((fam, name, lambda inst=inst: inst.quadratic or inst.problem,
                       0.0 if inst.quadratic is not None else inst.shift))
     if names:
         cases = [c for c in cases if c[1] in names]
+    return cases
+
+
+def public(time_limit: float = 120.0, quadratic: bool = False, names=None, scip: bool = False):
+    """meicp.largest on every seed scene and public instance (and SCIP beside it, interleaved,
+    with the same time limit): (per-family rows, per-instance rows)."""
+    from . import _scip
     rows = []
-    for fam, name, build, shift in cases:
+    for fam, name, build, shift in public_cases(quadratic, names):
         p = build()
         t = time.perf_counter()
         sol = largest(p, time_limit=time_limit)
         seconds = time.perf_counter() - t
         lin = p.linearized() if isinstance(p, QuadraticMEiCP) else p
-        unit = certify_gap(lin, sol.lam, 1.0) if sol.success else math.nan
+        unit = certify_gap(lin, sol.lam if sol.success else 0.0, 1.0)
         gap = (sol.upper_bound - sol.lam) / unit if sol.success else math.nan
-        rows.append(dict(family=fam, instance=name, n=lin.n, C=lin.comp_idx.size,
-                         lam=f"{sol.lam - shift:.10g}", bound=f"{sol.upper_bound - shift:.10g}",
-                         gap=gap,
-                         certified="yes" if sol.certified else "no", seconds=seconds,
-                         how="; ".join(sol.extras.get("bounds", []))))
-        print(rows[-1], file=sys.stderr, flush=True)
+        row = dict(family=fam, instance=name, n=lin.n, C=lin.comp_idx.size,
+                   lam=f"{sol.lam - shift:.10g}", bound=f"{sol.upper_bound - shift:.10g}",
+                   gap=gap, certified="yes" if sol.certified else "no", seconds=seconds,
+                   how="; ".join(sol.extras.get("bounds", [])))
+        if scip:
+            found = _scip.scip_largest(p, time_limit, certify_gap(lin, sol.lam, 1e-10)
+                                       if sol.success else 0.0)
+            sgap = (found["bound"] - found["lam"]) / unit if np.isfinite(found["lam"]) else math.inf
+            row.update(scip_lam=f"{found['lam'] - shift:.10g}",
+                       scip_bound=f"{found['bound'] - shift:.10g}", scip_gap=sgap,
+                       scip_certified="yes" if found["status"] == "optimal" else "no",
+                       scip_seconds=found["seconds"], scip_status=found["status"])
+        rows.append(row)
+        print(row, file=sys.stderr, flush=True)
+    return families(rows, scip), rows
+
+
+def families(rows, scip: bool = False):
+    """One row per family: certified, median and largest gap, median and largest seconds; with
+    SCIP, its certified count and the shifted geometric means (shift SHIFT s) of both where both
+    certify, and their ratio."""
     fams = []
     for fam in dict.fromkeys(r["family"] for r in rows):
         r = [x for x in rows if x["family"] == fam]
         gaps = np.array([x["gap"] for x in r], dtype=float)
-        fams.append(dict(family=fam, instances=len(r),
-                         certified=f"{sum(x['certified'] == 'yes' for x in r)}/{len(r)}",
-                         median_gap=float(np.nanmedian(gaps)), max_gap=float(np.nanmax(gaps)),
-                         median_s=float(np.median([x["seconds"] for x in r])),
-                         max_s=float(np.max([x["seconds"] for x in r]))))
-    return fams, rows
+        out = dict(family=fam, instances=len(r),
+                   certified=f"{sum(x['certified'] == 'yes' for x in r)}/{len(r)}",
+                   median_gap=float(np.nanmedian(gaps)) if np.any(np.isfinite(gaps)) else math.nan,
+                   max_gap=float(np.nanmax(gaps)) if np.any(np.isfinite(gaps)) else math.nan,
+                   median_s=float(np.median([x["seconds"] for x in r])),
+                   max_s=float(np.max([x["seconds"] for x in r])))
+        if scip:
+            both = [x for x in r if x["certified"] == "yes" and x["scip_certified"] == "yes"]
+            ours = shifted_geomean([x["seconds"] for x in both])
+            theirs = shifted_geomean([x["scip_seconds"] for x in both])
+            out.update(scip_certified=f"{sum(x['scip_certified'] == 'yes' for x in r)}/{len(r)}",
+                       both=len(both), sgm_meicp_s=ours, sgm_scip_s=theirs,
+                       speedup=theirs / ours if both else math.nan)
+        fams.append(out)
+    return fams
+
+
+def shifted_geomean(seconds, shift: float = SHIFT) -> float:
+    """exp(mean(log(t + shift))) − shift (NaN for none)."""
+    if not len(seconds):
+        return math.nan
+    return float(np.exp(np.mean(np.log(np.asarray(seconds, dtype=float) + shift))) - shift)
 
 
 def main(argv=None):
@@ -203,17 +250,26 @@ def main(argv=None):
     ap.add_argument("--summarise", type=Path, nargs="*", help="only summarise these CSVs of rows")
     ap.add_argument("--public", action="store_true", help="the seed scenes and the public sets")
     ap.add_argument("--quadratic", action="store_true", help="with --public: RANDQEICP too")
+    ap.add_argument("--scip", action="store_true",
+                    help="with --public: SCIP beside meicp.largest on every instance, the same "
+                         "time limit (the extra meicp[global]; skipped, saying so, without it)")
     ap.add_argument("--time-limit", type=float, default=120.0)
     ap.add_argument("--names", nargs="*")
     args = ap.parse_args(argv)
     t = time.perf_counter()
     if args.public:
-        fams, rows = public(args.time_limit, args.quadratic, args.names)
+        from . import _scip
+        scip = args.scip and _scip.available()
+        if args.scip and not scip:
+            print("SCIP comparison skipped: pyscipopt is not installed "
+                  '(pip install "meicp[global]")\n')
+        fams, rows = public(args.time_limit, args.quadratic, args.names, scip)
         print(table(fams, list(fams[0])))
         print()
-        print(table(rows,
-                    ["family", "instance", "n", "C", "lam", "bound", "gap", "certified",
-                     "seconds"]))
+        columns = ["family", "instance", "n", "C", "lam", "bound", "gap", "certified", "seconds"]
+        if scip:
+            columns += ["scip_lam", "scip_bound", "scip_gap", "scip_certified", "scip_seconds"]
+        print(table(rows, columns))
         print(f"{len(rows)} problems in {time.perf_counter() - t:.0f} s")
         return
     if args.summarise:

@@ -147,10 +147,11 @@ def largest_growth(scene, regime: str | None = None, *, method: str = "auto", to
 #: seconds of the default start set in a step of critical_shortening once the growth and
 #: buckling modes have given a solution
 DEFAULT_SECONDS = 3.0
-#: the local solves of a step end by this share of its clock at the latest (the verdict has
-#: the rest): on layer-in-matrix without the lid, spg from the last growth mode once crept for
-#: the whole 30 s and left the verdict none
-LOCAL_SHARE = 0.5
+#: the local solves of a step share a clock of this share of its time limit (ending within its
+#: promise, 1.5 times that), the verdict has the rest: on layer-in-matrix without the lid, the
+#: solves from the growth and the buckling modes took 14.5 and 15 s at s = 0.0175 (polish) and
+#: left the verdict none
+LOCAL_SHARE = 1 / 3
 
 
 def _from_starts(problem, starts, *, method: str, tol: float, seed, time_limit):
@@ -179,20 +180,36 @@ STABLE_MARGIN, UNSTABLE_MARGIN = 0.7, 0.2
 NARROW = 0.05
 
 
-def next_loading(lo: float, hi: float, lam_lo: float, lam_hi: float, rtol: float) -> float:
-    """Where critical_shortening evaluates next in the bracket [lo, hi] (λ(lo) < 0 <= λ(hi)).
+def next_loading(lo: float, hi: float, evaluations, rtol: float) -> float:
+    """Where critical_shortening evaluates next in the bracket [lo, hi] (stable at lo, unstable
+    at hi), from ``evaluations``, the (loading, λ) pairs so far.
 
-    Wide brackets are halved. Once narrower than NARROW·hi, the threshold is estimated by
-    linear interpolation of λ, s* = lo + (hi − lo)·λ(lo)/(λ(lo) − λ(hi)), and the next step is
-    placed STABLE_MARGIN·rtol·s* below it (then UNSTABLE_MARGIN·rtol·s* above it): that bracket
-    ends the search, and at that distance from the threshold the stable verdict has a margin of
-    about |dλ/ds|·0.7·rtol·s* to prove, where a midpoint may land arbitrarily close to it."""
+    Wide brackets are halved. Once narrower than NARROW·hi, the threshold is estimated from
+    the two evaluations nearest to it (the smallest |λ|: λ is linear in the loading there, and a
+    secant through the far end of the bracket is not), s* = s₁ − λ₁(s₂ − s₁)/(λ₂ − λ₁), and
+    the next step is placed STABLE_MARGIN·rtol·s* below it (then UNSTABLE_MARGIN·rtol·s*
+    above it): that bracket ends the search, and at that distance from the threshold the stable
+    verdict has a margin of about |dλ/ds|·0.7·rtol·s* to prove, where a midpoint may land
+    arbitrarily close to it."""
     width = hi - lo
     mid = 0.5 * (lo + hi)
-    if not (np.isfinite(lam_lo) and np.isfinite(lam_hi) and lam_lo < 0 <= lam_hi) \
-            or width > NARROW * hi:
+    if width > NARROW * hi:
         return mid
-    est = lo + width * (-lam_lo) / (lam_hi - lam_lo)
+    near = sorted(((abs(lam), s, lam) for s, lam in evaluations
+                   if np.isfinite(lam) and lo - width <= s <= hi + width), key=lambda t: t[0])
+    points = {}
+    for _, s, lam in near:
+        points.setdefault(s, lam)
+        if len(points) == 2:
+            break
+    if len(points) < 2:
+        return mid
+    (s1, l1), (s2, l2) = points.items()
+    if l1 == l2:
+        return mid
+    est = s1 - l1 * (s2 - s1) / (l2 - l1)
+    if not lo < est < hi:
+        return mid
     below, above = STABLE_MARGIN * rtol * est, UNSTABLE_MARGIN * rtol * est
     if est - lo > 1.2 * below:
         target = est - below
@@ -240,7 +257,6 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
     except MEiCPError:
         buckled = []  # no positive definite K_e (a purely viscous body): no buckling EiCP
     grown = []        # the growth mode (displacement part) of the last unstable state
-    lam_at = {}
     seconds = []      # wall seconds of each step
 
     def unstable(value: float) -> bool:
@@ -252,7 +268,7 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         # from them in a few hundred iterations, where from the default start set it crept for
         # 10 s on layer-in-matrix; the default set then gets DEFAULT_SECONDS (it is the start
         # that matters far from the threshold, where it is fast)
-        local_clock = clock.before(LOCAL_SHARE * time_limit) if clock.limited else clock
+        local_clock = Deadline(LOCAL_SHARE * time_limit) if clock.limited else clock
         sol = _from_starts(problem, grown + buckled, method=method, tol=tol, seed=seed,
                            time_limit=local_clock)
         known = sol is not None and sol.success
@@ -272,7 +288,6 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         evaluations.append((float(value), float(verdict.lam)))
         verdicts.append((float(value), verdict.verdict, float(verdict.lam),
                          float(verdict.upper_bound)))
-        lam_at[float(value)] = float(verdict.lam)
         log.info("critical_shortening: %s = %.6g: %s (λ = %.6g; %.1f s, the verdict %.1f s)",
                  parameter, value, verdict.verdict, verdict.lam,
                  time.perf_counter() - clock.start, verdict.time)
@@ -293,21 +308,12 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
     elif not unstable(hi):
         raise InputError(f"the body is still stable at hi = {hi:g}: choose a larger hi or leave it "
                          "out.")
-    moved, streak = None, 0     # the end that the last steps moved, and how many in a row
     while hi - lo > rtol * hi:
-        # Illinois: an end kept while the other moved twice or more weighs half as much each
-        # time, so that the estimate does not creep towards the threshold from one side
-        keep = 0.5 ** max(streak - 1, 0)
-        lam_lo = lam_at[float(lo)] * (keep if moved == "hi" else 1.0)
-        lam_hi = lam_at[float(hi)] * (keep if moved == "lo" else 1.0)
-        step = next_loading(lo, hi, lam_lo, lam_hi, rtol)
-        side = "hi" if unstable(step) else "lo"
-        if side == "hi":
+        step = next_loading(lo, hi, evaluations, rtol)
+        if unstable(step):
             hi = step
         else:
             lo = step
-        streak = streak + 1 if side == moved else 1
-        moved = side
     said = {value: verdict for value, verdict, _, _ in verdicts}
     proven = [value for value, verdict, _, _ in verdicts if verdict == "stable" and value <= lo]
     return CriticalLoad(0.5 * (lo + hi), lo, hi, parameter, used_regime[-1], evaluations, verdicts,
