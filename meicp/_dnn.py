@@ -17,10 +17,14 @@ from ._bounds import Pencil, proven_bound
 from ._linalg import dense
 from ._proofs import DENSE_MAX
 
-#: the DNN relaxation (an n×n PSD cone) is formed up to this size; above it, with a solution at
-#: hand, the copositivity of the Schur complement on C (a |C|×|C| cone) up to DNN_MAX_C
-DNN_MAX_N = 160
-DNN_MAX_C = 160
+#: the DNN relaxation (an n×n PSD cone) is solved to certify up to this size (TOLERANCES); up to
+#: COARSE_MAX_N to a modest tolerance only (COARSE_TOLERANCES; SCS's eigendecomposition of X each
+#: iteration is 0.05 s at n = 400, 1.5 s at 1,200), whose multiplier still proves a bound
+#: between λ and the unconstrained one; with a solution at hand, the copositivity of the Schur
+#: complement on C (a |C|×|C| cone) up to DNN_MAX_C
+DNN_MAX_N = 200
+COARSE_MAX_N = 1200
+DNN_MAX_C = 200
 
 
 def top_eigenvalue(A, B, N=None, C=None):
@@ -42,17 +46,18 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
     already gives. So SCS runs to the tolerances of TOLERANCES in turn (warm-started), and stops
     at the first whose bound is within ``target`` of λ (SCS: ``time_limit`` seconds in all)."""
     n, C = P.n, P.comp_idx
-    if n > DNN_MAX_N or C.size < 2:
+    if n > COARSE_MAX_N or C.size < 2:
         return math.inf, dict(dnn="skipped")
     t = time.perf_counter()
     A, B = dense(P.A), dense(P.B)
     y = None if x is None else P.to_pencil(x)
+    tolerances = TOLERANCES if n <= DNN_MAX_N else COARSE_TOLERANCES
     if multiplier is not None:      # the relaxation solved before: only a new (λ, x) to fit
         Nc = complementary(P, multiplier, lam, y)
         bound = proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc, kind="dnn")
         return bound, dict(dnn="SCS", multiplier=multiplier)
     best, info = math.inf, dict(dnn="SCS")
-    for eps, X, N, value in _dnn_iterates(A, B, C, time_limit, t):
+    for eps, X, N, value in _dnn_iterates(A, B, C, time_limit, t, tolerances):
         info.update(dnn_value=value, dnn_seconds=time.perf_counter() - t, dnn_tolerance=eps,
                     multiplier=N)
         if X is not None:           # X's top eigenvector: a start near the relaxation's maximiser
@@ -71,12 +76,15 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
     return best, info
 
 
-#: SCS tolerances of the full DNN relaxation, each solve warm-started from the last: the bound
-#: is tried after each (RANDEICP n = 200: the first already certifies)
-TOLERANCES = (1e-5, 1e-7, 1e-9)
+#: SCS tolerances of the full DNN relaxation, each solve warm-started from the last, the bound
+#: tried after each: NEP_rdb200 and RANDQEICP n = 100 certify at the first; RANDEICP n = 200
+#: at 1e-8, where the complementary multiplier of 1e-7 still has a spurious eigenvalue 0.03
+#: above λ (its N_SS, zero at the optimum, was 0.5)
+TOLERANCES = (1e-5, 1e-7, 1e-8, 1e-9)
+COARSE_TOLERANCES = (1e-3, 1e-4)
 
 
-def _dnn_iterates(A, B, C, time_limit, t0):
+def _dnn_iterates(A, B, C, time_limit, t0, tolerances=TOLERANCES):
     """(eps, X, N, value) after each SCS solve of TOLERANCES: the relaxation posed in X (svec,
     lower triangle by columns) with rows ⟨B, X⟩ = 1, X_ij >= 0 on C×C (i > j), X ⪰ 0; its dual
     gives Z = y₀B − A − N ⪰ 0, N_ij = y_ij/√2."""
@@ -101,7 +109,7 @@ def _dnn_iterates(A, B, C, time_limit, t0):
     b[0] = 1.0
     c = -A[ii, jj] * weight
     solver = None
-    for eps in TOLERANCES:
+    for eps in tolerances:
         left = None if time_limit is None else time_limit - (time.perf_counter() - t0)
         if left is not None and left <= 0.05:
             return

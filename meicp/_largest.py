@@ -188,7 +188,7 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
     # the smaller SDP first (formulations/largest.md §4 measures both)
     nc, nf = problem.comp_idx.size, problem.free_idx.size
     ways = []
-    if dnn and P.n <= dnn_bounds.DNN_MAX_N and nc >= 2:
+    if dnn and P.n <= dnn_bounds.COARSE_MAX_N and nc >= 2:
         ways.append("full")
     if dnn and best.success and 2 <= nc <= dnn_bounds.DNN_MAX_C:
         ways.insert(0 if nf >= nc else len(ways), "schur")
