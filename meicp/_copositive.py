@@ -28,6 +28,10 @@ exists there, and y is returned (a start for a solver).
 The proof of each part is meicp._bounds.proves_psd of the whole U·B_s − A_s − G (the rounding of
 forming G, |Ĝ − G| ≤ γ_{2d+6}·(N + |W||L|ᵀ + |L||W|ᵀ + |L|D|L|ᵀ), added to its shift), so
 nothing SCS or the Schur step computes is trusted.
+
+Over 400 lines: the partition search, the SDP of one part (posed for SCS in X and its dual read
+back as a certificate), the rounding bound of that certificate and the mirror symmetries that
+spare half the parts are one proof; apart, each would reach into the others' layouts.
 """
 from __future__ import annotations
 
@@ -212,7 +216,7 @@ class _Search:
         return None if minus is None else plus + minus
 
 
-def _symmetries(S: np.ndarray, tol: float = 1e-12) -> list[np.ndarray]:
+def _symmetries(S: np.ndarray, tol: float = 1e-10) -> list[np.ndarray]:
     """Involutive permutations p ≠ id with S[p][:, p] = S to ``tol``·max|S| (the mirror
     symmetries of a symmetric scene): found by matching each index to one with the same diagonal
     entry and row norm, consistently with the indices already matched."""

@@ -11,17 +11,22 @@ solution has λ above it. ``certified`` means success and λ ≥ upper_bound −
 How (formulations/largest.md, measured there):
 1. candidates: solve() with its default start set plus a few random starts;
 2. the unconstrained bound λ_max(A_s, B_s) (symmetric parts; B_s positive definite);
-3. the DNN relaxation (n ≤ meicp._dnn.DNN_MAX_N), its multiplier made complementary to the best
-   candidate: when the relaxation is tight the bound is λ to round-off;
-4. branch and bound over the faces x_Z = 0 (|C| ≤ BNB_MAX_C): a face's top eigenvalue bounds
+3. every face enclosed (|C| <= 16 within enumerate's budget): each face's eigenvalues enclosed
+   rigorously (meicp._enclosure), each real one above the answer excluded by the signs of its
+   enclosed eigenvector, a proof for symmetric and nonsymmetric pencils alike (quadratic
+   problems: their faces through the companion pencil);
+4. the DNN relaxation (n <= meicp._dnn.COARSE_MAX_N; certifying up to DNN_MAX_N), its multiplier
+   made complementary to the best candidate: when the relaxation is tight the bound is λ to
+   round-off;
+5. branch and bound over the faces x_Z = 0 (|C| <= BNB_MAX_C): a face's top eigenvalue bounds
    every solution on it and on its subfaces (interlacing), a face whose top eigenvector lies in
    the cone is closed, the rest branch into their subfaces (the enumerative method of Júdice,
    Sherali, Ribeiro), a face's relative interior dropped only when it is proven to hold no top
    eigenvector (meicp._proofs);
-5. quadratic problems: the bound of bounds.quadratic_bound, and when M_s and −K_s are positive
+6. quadratic problems: the bound of bounds.quadratic_bound, and when M_s and −K_s are positive
    definite the bounds of the 2n reduction (meicp._reduction) for the positive λ.
 Nonsymmetric problems get the bounds of their symmetric parts, branch and bound included (valid:
-λ = xᵀA_s x / xᵀB_s x at every solution); they are certified only when a solution reaches them.
+λ = xᵀA_s x / xᵀB_s x at every solution), and step 3, which certifies them.
 """
 from __future__ import annotations
 
@@ -92,7 +97,8 @@ def largest(problem, *, time_limit: float | Deadline | None = None, tol: float =
     starts, seed : int
         Random starts after the default start set, and their seed.
     dnn, branch : bool
-        Switch the DNN bound and the branch and bound off.
+        Switch the DNN bound, and the searches over faces (branch and bound, every face
+        enclosed), off.
     max_nodes : int
         Faces visited by the branch and bound at most.
     verbose : bool
@@ -176,7 +182,7 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
         return U, best
     # every face, each eigenvalue enclosed: a proof for any pencil, symmetric or not, while
     # 2^|C| dense face eigensolves fit in enumerate's budget (meicp._formulations.enumerate)
-    if exhaustive_fits(problem) and not deadline.expired():
+    if branch and exhaustive_fits(problem) and not deadline.expired():
         Ue, best = _exhaustive(problem, best, tol, deadline)
         lam = best.lam if best.success else -math.inf
         notes.append(f"every face enclosed {Ue:.12g}")
@@ -236,7 +242,7 @@ def _exhaustive(problem: MEiCP, best: Solution, tol, deadline):
     """(U, best): the bound of every face enclosed (meicp._formulations.enumerate.exhaustive)
     and the best of its solutions and ``best`` (its pairs are judged by the residual here); an
     answer of the enumerate method itself carries that bound already."""
-    proven = best.extras.get("upper_bound") if best.method == "enumerate" else None
+    proven = best.extras.get("proven_bound")      # the enumeration that found it proved it
     if proven is not None and best.status != "time_limit":
         return float(proven), best
     pairs, U = guarded(lambda: enumeration.exhaustive(problem, deadline=deadline),
@@ -363,7 +369,7 @@ def _quadratic_bounds(quadratic: QuadraticMEiCP, best: Solution, tol, notes, dnn
     if best.success and best.lam >= U - certify_gap(linear, best.lam, tol):
         return U
     # every face of the quadratic, each enclosed through its companion pencil
-    if exhaustive_fits(linear) and not deadline.expired():
+    if branch and exhaustive_fits(linear) and not deadline.expired():
         Ue = guarded(lambda: enumeration.exhaustive_quadratic(quadratic, deadline=deadline),
                      math.inf, "exhaustive proof")
         notes.append(f"every face enclosed {Ue:.12g}")

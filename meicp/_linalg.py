@@ -55,34 +55,6 @@ def real_eigenvalues(vals, radius=None) -> np.ndarray:
     return np.isfinite(vals) & (np.abs(vals.imag) <= bound)
 
 
-def real_eigenpairs(A, B, vals, vecs, radius=None) -> tuple[np.ndarray, np.ndarray]:
-    """The real eigenpairs of the dense pencil (A, B) to try as solutions: every eigenvalue that
-    :func:`real_eigenvalues` keeps, the exactly real ones with their computed vectors, the others
-    (a real eigenvalue split by rounding into λ ± iε) at λ = Re μ with the right singular vector
-    of A − λB for its smallest singular value (for a Jordan block of size 2 that singular value
-    is about ε², so the pair is exact to round-off); one pair per conjugate pair. Returns
-    (λ, X) with unit columns; each pair is still to be judged by the residual."""
-    vals = np.asarray(vals)
-    keep = real_eigenvalues(vals, radius)
-    exact = keep & (vals.imag == 0)
-    lams = [vals[exact].real]
-    cols = [np.real(vecs[:, exact])]
-    near = np.flatnonzero(keep & (vals.imag > 0) | keep & (vals.imag < 0)
-                          & ~np.isin(np.conj(vals), vals[keep & (vals.imag > 0)]))
-    for k in near:
-        lam = float(vals[k].real)
-        try:
-            _, _, vh = np.linalg.svd(dense(A) - lam * dense(B))
-        except np.linalg.LinAlgError:
-            continue
-        lams.append(np.array([lam]))
-        cols.append(vh[-1][:, None])
-    X = np.hstack(cols) if cols else np.zeros((vals.size, 0))
-    norms = np.linalg.norm(X, axis=0)
-    norms[norms == 0] = 1.0
-    return np.concatenate(lams), X / norms
-
-
 def dense(M) -> np.ndarray:
     return M.toarray() if sp.issparse(M) else np.asarray(M, dtype=np.float64)
 

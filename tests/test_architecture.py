@@ -21,7 +21,7 @@ FLOORS = {
     "meicp._deadline": 0,
     "meicp._linalg": 1, "meicp._inputs": 1, "meicp.factorize": 1,
     "meicp._amg": 1,
-    "meicp._proofs": 1,
+    "meicp._proofs": 1, "meicp._enclosure": 1,
     "meicp._problem": 2, "meicp._clarabel_qp": 2,
     "meicp.registry": 3, "meicp._polish": 3, "meicp.assembly": 3, "meicp.peer": 3,
     "meicp.instances": 3, "meicp._bounds": 3, "meicp._dnn": 3, "meicp._reduction": 3,

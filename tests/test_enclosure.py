@@ -88,7 +88,7 @@ def test_enumerate_answers_carry_a_proven_bound():
         problem = meicp.MEiCP(rng.standard_normal((n, n)), S @ S.T / n + np.eye(n))
         sol = meicp.solve(problem, method="enumerate")
         exact = max(s.lam for s in meicp.spectrum(problem))
-        bound = sol.extras["upper_bound"]
+        bound = sol.extras["proven_bound"]
         assert sol.lam == pytest.approx(exact, rel=1e-12) and exact <= bound
         assert bound - sol.lam <= meicp.certify_gap(problem, sol.lam, 1e-10)
     _, U = enumeration.exhaustive(meicp.MEiCP(-np.eye(3), np.eye(3)))

@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 from .._deadline import Deadline, stored_entries
-from .._enclosure import enclose
+from .._enclosure import enclose, real_eigenpairs
 from .._errors import InputError
-from .._linalg import dense, largest_eigpair, real_eigenpairs
+from .._linalg import dense, largest_eigpair
 from .._problem import MEiCP, residual
 from .._solution import Stats
 from ..registry import AutoRule, Raw, register

@@ -4,7 +4,7 @@ A solution with support S (x_S > 0, x_{C∖S} = 0) is an eigenpair of (A_JJ, B_J
 whose eigenvector is positive on S and whose w = λBx − Ax is nonnegative on C∖S. Visiting all
 2^|C| faces finds every solution with simple eigenvalues on its face. Symmetric pencils with B
 positive definite use LAPACK's eigh; others eig, real eigenvalues only — including those that
-rounding splits into λ ± iε within their own error bound (a Jordan block: meicp._linalg.
+rounding splits into λ ± iε within their own error bound (a Jordan block: meicp._enclosure.
 real_eigenpairs), each judged by the residual. :func:`exhaustive` also encloses every face's
 eigenvalues (meicp._enclosure) and proves that no solution lies above a bound U: the answer is
 then certified. See formulations/enumerate.md.
@@ -17,9 +17,9 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._deadline import Deadline
-from .._enclosure import enclose
+from .._enclosure import enclose, real_eigenpairs
 from .._errors import InputError
-from .._linalg import dense, real_eigenpairs
+from .._linalg import dense
 from .._problem import MEiCP, normalise, residual_formula
 from .._proofs import SUM_SLACK, gamma
 from ..registry import AutoRule, Raw, register
@@ -259,7 +259,7 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
     clock = Deadline.of(time_limit)
     sols, bound = exhaustive(problem, deadline=clock)
     stopped = clock.expired()
-    extras = dict(solutions=len(sols), upper_bound=bound)
+    extras = dict(solutions=len(sols), proven_bound=bound)
     if not sols:
         if stopped:
             return Raw(np.nan, np.zeros(problem.n), 0, "stopped at the time limit before any "

@@ -3,9 +3,11 @@
 Since K(s) = K_e + s·G₁ (G₁ the geometric stiffness of unit shortening), the body is stable
 (no λ ≥ 0 in any regime) exactly while K(s) stays copositive on the contact cone: the critical
 shortening is the same in all three regimes and equals 1/θ, θ the largest eigenvalue of the
-EiCP (A = −G₁, B = K_e). :func:`critical_shortening` finds it by bisection on the stability
-verdict (meicp._verdict: a growth mode proves instability, a proven bound < 0 stability; else
-undecided), and says whether its bracket is proven at both ends or only an upper bound;
+EiCP (A = −G₁, B = K_e). :func:`critical_shortening` brackets it by the stability verdict
+(meicp._verdict: a growth mode proves instability, a proven bound < 0 stability; else
+undecided), halving wide brackets and placing the last steps a margin either side of the
+threshold estimated from λ (:func:`next_loading`), and says whether its bracket is proven at
+both ends or only an upper bound;
 :func:`critical_shortening_eicp` from that EiCP directly, by a local solver (an upper bound).
 Each uses the other's modes as starts.
 
