@@ -41,8 +41,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sp
+import scipy.linalg as sla  # type: ignore[import-untyped]
+import scipy.sparse as sp  # type: ignore[import-untyped]
 
 from ._bounds import Pencil, proves_psd
 from ._deadline import Deadline
@@ -154,8 +154,8 @@ def prove_copositive(P: Pencil, U: float, *, deadline: Deadline | float | None =
     scale = float(np.max(np.abs(np.diagonal(S)))) or 1.0
     search = _Search(P, U, S / scale, scale, lift, clock, max_depth, max_parts, out)
     leaves = search.part(np.zeros((C.size, 0)), _symmetries(search.S))
-    out.proven = leaves is not None
-    if out.proven:
+    if leaves is not None:
+        out.proven = True
         out.reason = ""
         out.parts = len(leaves)
         out.depth = max(L.shape[1] for L, *_ in leaves)
@@ -368,7 +368,7 @@ def multiplier(N: np.ndarray, W: np.ndarray, D: np.ndarray, L: np.ndarray):
 def _certificate(S: np.ndarray, L: np.ndarray, clock: Deadline, out: Copositivity):
     """(N, W, D, t, X) for one part: SCS at the tolerances of TOLERANCES (t = λ_min(S − G),
     measured), or None when SCS fails."""
-    import scs
+    import scs  # type: ignore[import-untyped]
     data, cone, pairs = _sdp_data(S, L)
     solver = None
     best = None

@@ -8,10 +8,11 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
+import scipy.sparse as sp  # type: ignore[import-untyped]
 
 from ._bounds import Pencil, proven_bound
 from ._linalg import dense
@@ -56,7 +57,8 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
         Nc = complementary(P, multiplier, lam, y)
         bound = proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc, kind="dnn")
         return bound, dict(dnn="SCS", multiplier=multiplier)
-    best, info = math.inf, dict(dnn="SCS")
+    best = math.inf
+    info: dict[str, Any] = dict(dnn="SCS")
     for eps, X, N, value in _dnn_iterates(A, B, C, time_limit, t, tolerances):
         info.update(dnn_value=value, dnn_seconds=time.perf_counter() - t, dnn_tolerance=eps,
                     multiplier=N)
@@ -88,7 +90,7 @@ def _dnn_iterates(A, B, C, time_limit, t0, tolerances=TOLERANCES):
     """(eps, X, N, value) after each SCS solve of TOLERANCES: the relaxation posed in X (svec,
     lower triangle by columns) with rows ⟨B, X⟩ = 1, X_ij >= 0 on C×C (i > j), X ⪰ 0; its dual
     gives Z = y₀B − A − N ⪰ 0, N_ij = y_ij/√2."""
-    import scs
+    import scs  # type: ignore[import-untyped]
     n = A.shape[0]
     root2 = math.sqrt(2.0)
     jj, ii = np.triu_indices(n)        # column-major lower triangle: (i, j), i >= j, by columns

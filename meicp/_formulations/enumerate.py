@@ -92,23 +92,24 @@ def _faces(problem: MEiCP, accept: float, prove: bool, deadline=None):
     F, C = problem.free_idx, problem.comp_idx
     symmetric = problem.is_symmetric and problem.B_is_spd
     norm_A, norm_B = problem.norm_A, problem.norm_B
-    out = []
+    out: list[tuple[float, np.ndarray]] = []
     bound = -np.inf
     for size in range(C.size + 1):
-        for S in itertools.combinations(C.tolist(), size):
+        for subset in itertools.combinations(C.tolist(), size):
             if deadline is not None and deadline.expired():
                 return out, np.inf
-            S = np.array(S, dtype=np.int64)
+            S = np.array(subset, dtype=np.int64)
             J = np.union1d(F, S)
             if J.size == 0:
                 continue
             AJ, BJ = A[np.ix_(J, J)], B[np.ix_(J, J)]
             enc = enclose(AJ, BJ, symmetric) if (prove or not symmetric) else None
-            if prove:
+            if prove and enc is not None:
                 bound = max(bound, _face_bound(A, B, J, S, C, enc))
             if symmetric:
                 vals, vecs = sla.eigh(AJ, BJ)
             else:
+                assert enc is not None
                 vals, vecs = real_eigenpairs(AJ, BJ, enc.values, enc.vectors,
                                              enc.radius if enc.ok else None)
             if vals.size == 0:
@@ -198,10 +199,10 @@ def exhaustive_quadratic(quadratic, deadline=None) -> float:
     F, C = quadratic.free_idx, quadratic.comp_idx
     bound = -np.inf
     for size in range(C.size + 1):
-        for S in itertools.combinations(C.tolist(), size):
+        for subset in itertools.combinations(C.tolist(), size):
             if deadline is not None and deadline.expired():
                 return np.inf
-            S = np.array(S, dtype=np.int64)
+            S = np.array(subset, dtype=np.int64)
             J = np.union1d(F, S)
             m = J.size
             if m == 0:

@@ -199,7 +199,7 @@ def next_loading(lo: float, hi: float, evaluations, rtol: float) -> float:
         return mid
     near = sorted(((abs(lam), s, lam) for s, lam in evaluations
                    if np.isfinite(lam) and lo - width <= s <= hi + width), key=lambda t: t[0])
-    points = {}
+    points: dict[float, float] = {}
     for _, s, lam in near:
         points.setdefault(s, lam)
         if len(points) == 2:
@@ -270,7 +270,7 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         # from them in a few hundred iterations, where from the default start set it crept for
         # 10 s on layer-in-matrix; the default set then gets DEFAULT_SECONDS (it is the start
         # that matters far from the threshold, where it is fast)
-        local_clock = Deadline(LOCAL_SHARE * time_limit) if clock.limited else clock
+        local_clock = Deadline(LOCAL_SHARE * time_limit) if time_limit is not None else clock
         sol = _from_starts(problem, grown + buckled, method=method, tol=tol, seed=seed,
                            time_limit=local_clock)
         known = sol is not None and sol.success
