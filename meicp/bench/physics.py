@@ -145,6 +145,7 @@ def verdicts(states=(("seed-quad4", {}), ("seed-16", {}), ("two-layer", {}), ("f
                      ("column", {}), ("lattice", {}), ("layer-in-matrix", {}),
                      ("layer-in-matrix", {"shortening": 0.045}),
                      ("layer-in-matrix", {"shortening": 0.045}, None),
+                     ("layer-in-matrix", {"shortening": 0.04899}),
                      ("layer-in-matrix", {"shortening": 0.06}),
                      ("layer-in-matrix", {"regime": "visco-elastic"})), time_limit=60.0):
     """Scene.stability (meicp._verdict) per state, at most ``time_limit`` seconds each (or the
