@@ -45,10 +45,17 @@ def sparse_path(A, B) -> bool:
     return n > DENSE_MAX or (n > SPARSE_MIN and max(A.nnz, B.nnz) < SPARSE_DENSITY * n * n)
 
 
-def real_eigenvalues(vals) -> np.ndarray:
-    """Mask of the eigenvalues to take as real: finite, with |Im λ| <= 1e-9·max(1, |λ|)."""
+def real_eigenvalues(vals, radius=None) -> np.ndarray:
+    """Mask of the eigenvalues to take as real: finite, with |Im λ| <= 1e-9·max(1, |λ|) or,
+    given ``radius`` (each eigenvalue's own error bound, e.g. meicp._enclosure's disc radius),
+    |Im λ| <= that bound: a defective or nearly multiple real eigenvalue comes out of LAPACK as a
+    pair λ ± iε with ε up to about √u·‖A‖ (3 ± 5e-8i for a 3×3 Jordan block)."""
     vals = np.asarray(vals)
-    return np.isfinite(vals) & (np.abs(vals.imag) <= 1e-9 * np.maximum(1.0, np.abs(vals)))
+    bound = 1e-9 * np.maximum(1.0, np.abs(vals))
+    if radius is not None:
+        bound = np.maximum(bound, np.nan_to_num(np.asarray(radius, dtype=np.float64),
+                                                nan=0.0, posinf=0.0))
+    return np.isfinite(vals) & (np.abs(vals.imag) <= bound)
 
 
 def dense(M) -> np.ndarray:

@@ -102,12 +102,16 @@ def test_an_equilibrated_solve_reports_its_scaling_and_its_accuracy():
 
 def test_a_plain_exception_inside_becomes_a_solver_error_naming_it(monkeypatch):
     """The backstop: a back-end's plain exception leaves solve() as a SolverError, chained."""
+    from meicp import _compiled as compiled
+    from meicp import _lean as lean
     from meicp._formulations import spg
 
     def broken(*args, **kwargs):
         raise ValueError("array must not contain infs or NaNs")
 
     monkeypatch.setattr(spg, "_ascend", broken)
+    monkeypatch.setattr(compiled, "spg_ascent", broken)             # its compiled twin
+    monkeypatch.setattr(lean, "attempt", lambda call, x0: None)     # the path they are on
     p = meicp.instances.random_symmetric(5, np.random.default_rng(0))
     with pytest.raises(meicp.SolverError, match="ValueError: array must not contain") as info:
         meicp.solve(p, method="spg")

@@ -36,8 +36,12 @@ def _print_table(columns, rows):
 
 def critical(cases=({}, {"stiffness_contrast": 30}, {"stiffness_contrast": 300},
                     {"stiffness_contrast": 1000}, {"rows_layer": 3}, {"nx": 96}, {"lid": False})):
+    """The bisection on the verdict (physics.critical_shortening, 30 s a step) per parameter row:
+    its bracket, whether both ends are proven, the steps within 1 % of the threshold and how
+    many of them were decided, the slowest step; beside it the buckling EiCP's 1/θ."""
     columns = ["layer-in-matrix parameters", "bisection s_cr", "bracket", "proven", "evaluations",
-               "s", "buckling EiCP 1/θ", "s", "fastest mode just past it"]
+               "within 1 %: decided", "slowest step s", "s", "buckling EiCP 1/θ", "s",
+               "fastest mode just past it"]
     print(header(columns))
     for kw in cases:
         tb, res = timed(lambda: physics.critical_shortening("layer-in-matrix", rtol=1e-3, **kw), 1,
@@ -48,8 +52,11 @@ def critical(cases=({}, {"stiffness_contrast": 30}, {"stiffness_contrast": 300},
         shape = physics.classify_mode(sc, physics.largest_growth(sc).x)
         label = ", ".join(f"{k}={v}" for k, v in kw.items()) or "defaults"
         proven = "both ends" if res.bracketed else f"stable up to {res.proven_stable:.5f}"
+        near = [v for s, v, _, _ in res.verdicts if abs(s - res.value) <= 0.01 * res.value]
+        decided = sum(v != "undecided" for v in near)
         print(f"| {label} | {res.value:.5f} | [{res.stable:.5f}, {res.unstable:.5f}] | {proven} | "
-              f"{len(res.evaluations)} | {tb:.1f} | {direct:.5f} | {td:.1f} | "
+              f"{len(res.evaluations)} | {decided}/{len(near)} | {max(res.seconds):.1f} | "
+              f"{tb:.1f} | {direct:.5f} | {td:.1f} | "
               f"{shape.kind}, wavelength {shape.wavelength:.3g} |", flush=True)
 
 
@@ -140,6 +147,7 @@ def verdicts(states=(("seed-quad4", {}), ("seed-16", {}), ("two-layer", {}), ("f
                      ("column", {}), ("lattice", {}), ("layer-in-matrix", {}),
                      ("layer-in-matrix", {"shortening": 0.045}),
                      ("layer-in-matrix", {"shortening": 0.045}, None),
+                     ("layer-in-matrix", {"shortening": 0.04899}),
                      ("layer-in-matrix", {"shortening": 0.06}),
                      ("layer-in-matrix", {"regime": "visco-elastic"})), time_limit=60.0):
     """Scene.stability (meicp._verdict) per state, at most ``time_limit`` seconds each (or the

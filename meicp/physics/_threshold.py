@@ -3,9 +3,11 @@
 Since K(s) = K_e + s·G₁ (G₁ the geometric stiffness of unit shortening), the body is stable
 (no λ ≥ 0 in any regime) exactly while K(s) stays copositive on the contact cone: the critical
 shortening is the same in all three regimes and equals 1/θ, θ the largest eigenvalue of the
-EiCP (A = −G₁, B = K_e). :func:`critical_shortening` finds it by bisection on the stability
-verdict (meicp._verdict: a growth mode proves instability, a proven bound < 0 stability; else
-undecided), and says whether its bracket is proven at both ends or only an upper bound;
+EiCP (A = −G₁, B = K_e). :func:`critical_shortening` brackets it by the stability verdict
+(meicp._verdict: a growth mode proves instability, a proven bound < 0 stability; else
+undecided), halving wide brackets and placing the last steps a margin either side of the
+threshold estimated from λ (:func:`next_loading`), and says whether its bracket is proven at
+both ends or only an upper bound;
 :func:`critical_shortening_eicp` from that EiCP directly, by a local solver (an upper bound).
 Each uses the other's modes as starts.
 
@@ -13,10 +15,13 @@ The loads themselves (far-field strains, bond forces) are in meicp.assembly._loa
 """
 from __future__ import annotations
 
+import logging
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._deadline import Deadline
 from .._errors import InputError, MEiCPError, NotSolved
 from .._linalg import largest_eigpair
 from .._problem import MEiCP
@@ -26,7 +31,9 @@ from .._verdict import stability
 from ..registry import get
 from ..scenes import build
 
-#: seconds of proof search (meicp.largest's bounds) per loading in critical_shortening
+log = logging.getLogger("meicp")
+
+#: seconds per loading in critical_shortening: its local solves and its verdict, one clock
 PROOF_SECONDS = 30.0
 
 
@@ -51,6 +58,7 @@ class CriticalLoad:
     stable_proven: bool = False       # the verdict at ``stable`` is "stable" (a bound < 0)
     unstable_proven: bool = False     # the verdict at ``unstable`` is "unstable" (a growth mode)
     proven_stable: float = float("nan")   # the largest loading proven stable
+    seconds: list = field(default_factory=list)   # wall seconds of each step, in that order
 
     @property
     def bracketed(self) -> bool:
@@ -93,12 +101,12 @@ def held_contact_start(problem: MEiCP) -> np.ndarray | None:
 
 
 def _best_solution(problem, *, method: str, tol: float, starts: int, seed, extra_starts=(),
-                   found: Solution | None = None):
+                   found: Solution | None = None, time_limit=None):
     """solve() from its default start(s) (unless ``found`` is that result already) and, when
     the method takes a start, from each of ``extra_starts`` too (None entries skipped); the
-    valid solution with the largest λ."""
+    valid solution with the largest λ. ``time_limit``: seconds or a Deadline, shared."""
     sol = found if found is not None else solve(problem, method=method, tol=tol, starts=starts,
-                                                seed=seed)
+                                                seed=seed, time_limit=time_limit)
     if not get(sol.method).uses_start:
         return sol
     for x0 in extra_starts:
@@ -107,14 +115,15 @@ def _best_solution(problem, *, method: str, tol: float, starts: int, seed, extra
         x0 = np.asarray(x0, dtype=np.float64)
         if x0.size * 2 == problem.n:       # a displacement start for the 2n form: z = (v, 0)
             x0 = np.concatenate([x0, np.zeros(x0.size)])
-        alt = solve(problem, method=sol.method, tol=tol, x0=x0, seed=seed)
+        alt = solve(problem, method=sol.method, tol=tol, x0=x0, seed=seed, time_limit=time_limit)
         if alt.success and (not sol.success or alt.lam > sol.lam):
             sol = alt
     return sol
 
 
 def largest_growth(scene, regime: str | None = None, *, method: str = "auto", tol: float = 1e-10,
-                   starts: int = 1, seed=0, extra_starts=()) -> Solution | None:
+                   starts: int = 1, seed=0, extra_starts=(),
+                   time_limit: float | Deadline | None = None) -> Solution | None:
     """The solution with the largest λ of the scene's problem (in ``regime``), judged.
 
     A local method (one that takes a start) runs from its default start(s), from
@@ -122,10 +131,12 @@ def largest_growth(scene, regime: str | None = None, *, method: str = "auto", to
     "layer-in-matrix" each start alone misses the largest λ at some loadings. Returns None when
     an exact method (enumeration, dense eig) finds no real λ at all (an underdamped
     visco-elastic body: no real growth). Raises NotSolved when no run reaches ``tol`` (the
-    sign of λ would be a guess)."""
+    sign of λ would be a guess). ``time_limit`` (seconds or a Deadline) is shared by the
+    solves."""
     problem = scene.problem(regime)
     sol = _best_solution(problem, method=method, tol=tol, starts=starts, seed=seed,
-                         extra_starts=(held_contact_start(problem), *extra_starts))
+                         extra_starts=(held_contact_start(problem), *extra_starts),
+                         time_limit=time_limit)
     if sol.status == "no_solution":
         return None  # an exact method (enumerate, eig) found no real eigenvalue at all
     if not sol.success:
@@ -133,6 +144,82 @@ def largest_growth(scene, regime: str | None = None, *, method: str = "auto", to
                          "the stability of this state is undecided; try more starts or another "
                          "method.")
     return sol
+
+
+#: seconds of the default start set in a step of critical_shortening once the growth and
+#: buckling modes have given a solution
+DEFAULT_SECONDS = 3.0
+#: the local solves of a step share a clock of this share of its time limit (ending within its
+#: promise, 1.5 times that), the verdict has the rest: on layer-in-matrix without the lid, the
+#: solves from the growth and the buckling modes took 14.5 and 15 s at s = 0.0175 (polish) and
+#: left the verdict none
+LOCAL_SHARE = 1 / 3
+
+
+def _from_starts(problem, starts, *, method: str, tol: float, seed, time_limit):
+    """The valid solution with the largest λ from solve() at each start (a displacement start
+    of the 2n form padded with zero velocities), or None (no starts, or none valid)."""
+    best = None
+    for x0 in starts:
+        x0 = np.asarray(x0, dtype=np.float64)
+        if x0.size * 2 == problem.n:
+            x0 = np.concatenate([x0, np.zeros(x0.size)])
+        sol = solve(problem, method=method, tol=tol, x0=x0, seed=seed, time_limit=time_limit)
+        if sol.success and (best is None or sol.lam > best.lam):
+            best = sol
+        if not get(sol.method).uses_start:
+            break            # an exact method: every start gives the same answer
+    return best
+
+
+#: the final steps of critical_shortening sit these shares of rtol below and above the threshold
+#: estimated from λ (linear in the loading near it): a stable verdict needs room to be proven
+#: (its certificate's margin is about |λ|), an unstable one only a growth mode, which a local
+#: solver finds at any λ >= 0
+STABLE_MARGIN, UNSTABLE_MARGIN = 0.7, 0.2
+#: the bracket is narrow enough for that estimate below this share of its upper end (on
+#: layer-in-matrix λ(s) is linear to 2 % within ±4 % of the threshold); wider, it is halved
+NARROW = 0.05
+
+
+def next_loading(lo: float, hi: float, evaluations, rtol: float) -> float:
+    """Where critical_shortening evaluates next in the bracket [lo, hi] (stable at lo, unstable
+    at hi), from ``evaluations``, the (loading, λ) pairs so far.
+
+    Wide brackets are halved. Once narrower than NARROW·hi, the threshold is estimated from
+    the two evaluations nearest to it (the smallest |λ|: λ is linear in the loading there, and a
+    secant through the far end of the bracket is not), s* = s₁ − λ₁(s₂ − s₁)/(λ₂ − λ₁), and
+    the next step is placed STABLE_MARGIN·rtol·s* below it (then UNSTABLE_MARGIN·rtol·s*
+    above it): that bracket ends the search, and at that distance from the threshold the stable
+    verdict has a margin of about |dλ/ds|·0.7·rtol·s* to prove, where a midpoint may land
+    arbitrarily close to it."""
+    width = hi - lo
+    mid = 0.5 * (lo + hi)
+    if width > NARROW * hi:
+        return mid
+    near = sorted(((abs(lam), s, lam) for s, lam in evaluations
+                   if np.isfinite(lam) and lo - width <= s <= hi + width), key=lambda t: t[0])
+    points: dict[float, float] = {}
+    for _, s, lam in near:
+        points.setdefault(s, lam)
+        if len(points) == 2:
+            break
+    if len(points) < 2:
+        return mid
+    (s1, l1), (s2, l2) = points.items()
+    if l1 == l2:
+        return mid
+    est = s1 - l1 * (s2 - s1) / (l2 - l1)
+    if not lo < est < hi:
+        return mid
+    below, above = STABLE_MARGIN * rtol * est, UNSTABLE_MARGIN * rtol * est
+    if est - lo > 1.2 * below:
+        target = est - below
+    elif hi - est > 1.5 * above:
+        target = est + above
+    else:
+        return mid
+    return float(min(max(target, lo + 0.01 * width), hi - 0.01 * width))
 
 
 def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening", lo: float = 0.0,
@@ -152,9 +239,13 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
     Each loading gets a verdict (meicp._verdict.stability): the local solver runs first from its
     default start, the held-contact start, the buckling mode (:func:`buckling_mode`) and the
     last growth mode found (on "layer-in-matrix" single starts miss the largest λ); a growth
-    mode proves instability; otherwise the bounds of meicp.largest are sought, for at most
-    ``time_limit`` seconds a step (None: no limit). An undecided step counts as stable, so the
-    result is a proven bracket when ``bracketed``, else an upper bound (CriticalLoad says which).
+    mode proves instability; otherwise the bounds (copositivity on the cone, then
+    meicp.largest's) are sought. ``time_limit`` is one clock per loading, the local solves and
+    the verdict together (None: no limit). The bracket is halved while wide; once narrow, the
+    steps are placed a margin below and above the threshold estimated from λ
+    (:func:`next_loading`), where each verdict can be proven. An undecided step counts as
+    stable, so the result is a proven bracket when ``bracketed``, else an upper bound
+    (CriticalLoad says which).
     """
     if not (0 < rtol < 1):
         raise InputError(f"rtol must lie in (0, 1), got {rtol}.")
@@ -168,27 +259,41 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
     except MEiCPError:
         buckled = []  # no positive definite K_e (a purely viscous body): no buckling EiCP
     grown = []        # the growth mode (displacement part) of the last unstable state
+    seconds = []      # wall seconds of each step
 
     def unstable(value: float) -> bool:
+        clock = Deadline(time_limit)
         sc = make(value)
         used_regime.append(regime or sc.regime)
         problem = sc.problem(regime)
+        # the last growth mode and the buckling mode first: near the threshold spg converges
+        # from them in a few hundred iterations, where from the default start set it crept for
+        # 10 s on layer-in-matrix; the default set then gets DEFAULT_SECONDS (it is the start
+        # that matters far from the threshold, where it is fast)
+        local_clock = Deadline(LOCAL_SHARE * time_limit) if time_limit is not None else clock
+        sol = _from_starts(problem, grown + buckled, method=method, tol=tol, seed=seed,
+                           time_limit=local_clock)
+        known = sol is not None and sol.success
         try:
-            sol = largest_growth(sc, regime, method=method, tol=tol, starts=starts, seed=seed)
+            local = largest_growth(sc, regime, method=method, tol=tol, starts=starts, seed=seed,
+                                   time_limit=Deadline(min(DEFAULT_SECONDS, local_clock.left()))
+                                   if known and clock.limited else local_clock)
         except NotSolved:
-            sol = None      # no local solution: the verdict runs its own search
-        if sol is not None and sol.lam < 0:
-            # any λ >= 0 a local solver finds is a real growth mode, but a stable verdict may
-            # have missed one: re-check it from the buckling mode and the last growth mode
-            sol = _best_solution(problem, method=method, tol=tol, starts=starts,
-                                 seed=seed, extra_starts=buckled + grown, found=sol)
+            local = None    # no local solution: the verdict runs its own search
+        if local is not None and (sol is None or not sol.success
+                                  or (local.success and local.lam > sol.lam)):
+            sol = local
         verdict = stability(problem, found=[sol] if sol is not None else [], tol=tol, seed=seed,
-                            time_limit=time_limit)
+                            time_limit=clock)
         if verdict.unstable:
             grown[:] = [sc.expand(verdict.solution.x)[sc.boundary.kept] * sc.boundary.sign]
         evaluations.append((float(value), float(verdict.lam)))
         verdicts.append((float(value), verdict.verdict, float(verdict.lam),
                          float(verdict.upper_bound)))
+        log.info("critical_shortening: %s = %.6g: %s (λ = %.6g; %.1f s, the verdict %.1f s)",
+                 parameter, value, verdict.verdict, verdict.lam,
+                 time.perf_counter() - clock.start, verdict.time)
+        seconds.append(time.perf_counter() - clock.start)
         return verdict.unstable
 
     if unstable(lo):
@@ -206,16 +311,16 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         raise InputError(f"the body is still stable at hi = {hi:g}: choose a larger hi or leave it "
                          "out.")
     while hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        if unstable(mid):
-            hi = mid
+        step = next_loading(lo, hi, evaluations, rtol)
+        if unstable(step):
+            hi = step
         else:
-            lo = mid
+            lo = step
     said = {value: verdict for value, verdict, _, _ in verdicts}
     proven = [value for value, verdict, _, _ in verdicts if verdict == "stable" and value <= lo]
     return CriticalLoad(0.5 * (lo + hi), lo, hi, parameter, used_regime[-1], evaluations, verdicts,
                         stable_proven=said[lo] == "stable", unstable_proven=said[hi] == "unstable",
-                        proven_stable=max(proven, default=float("nan")))
+                        proven_stable=max(proven, default=float("nan")), seconds=seconds)
 
 
 def buckling_mode(scene="layer-in-matrix", *, parameter: str = "shortening", method: str = "auto",
