@@ -36,7 +36,7 @@ import numpy as np
 from . import __version__, scenes, sweep
 from ._errors import InputError, MEiCPError
 from ._solve import methods, show_options, solve
-from ._text import expected, parse_assignments, table
+from ._text import expected, growth_text, parse_assignments, table
 from .bench import runner
 from .registry import all_methods, require
 
@@ -121,7 +121,7 @@ def cmd_solve(args):
     else:
         print(problem)
         print(sol)
-        print(f"growth rate: {rate:.6g}" if np.isfinite(rate) else "growth rate: none (stable)")
+        print(f"growth rate: {growth_text(rate)}")
         if figure is not None:
             print(figure)
     return 0 if sol.success else 1

@@ -213,7 +213,7 @@ def _plan(call: Call, x0: np.ndarray | None) -> StartSet:
     first when the start set asks for it (OutOfTime when its first stage cannot fit)."""
     m = call.method
     if x0 is not None or not (m.uses_start and call.start_set and m.starts is not None):
-        return StartSet(x0)
+        return StartSet(x0, names=["x0"])
     plan = m.starts(call.work, call.quadratic, call.clock)
     if plan.via_reduction:
         plan = _via_reduction(call)
@@ -248,6 +248,7 @@ def _solve(call: Call, x0: np.ndarray | None) -> Solution:
         if extra and start_set.settled(problem, plan, best, tol):
             continue
         start = first[k] if k < len(first) else random_start(problem, rng)
+        name = plan.name(k) if k < len(first) else f"random point of the cone {k - len(first) + 1}"
         cap = (call.maxiter if (not extra or call.maxiter is not None)
                else start_set.iteration_cap(first_nit))
         try:
@@ -258,12 +259,15 @@ def _solve(call: Call, x0: np.ndarray | None) -> Solution:
                     found.append((raw.lam, np.inf))
                     continue
                 start = raw.x
+                name += ", screened at the coarse tolerance"
             run = run_start(call, start, rng, cap)
         except OutOfTime as exc:            # a stage that would not fit: not started
             refused = exc
             break
         nit_total += run.nit
         first_nit = run.nit if k == 0 else first_nit
+        if start is not None:               # the method calls any start it is handed "x0"
+            run.message = run.message.replace(f"start: {GIVEN}", f"start: {name}")
         sol = judge(problem, run.lam, run.x, tol=tol, method=m.name, nit=run.nit,
                     message=run.message, status=run.status, stats=run.stats, extras=run.extras)
         found.append((sol.lam, sol.residual))
@@ -295,12 +299,20 @@ def _final(call: Call, best: Solution, plan: StartSet,
                 message += "; certified: λ is the proven top eigenvalue of (A, B)"
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
-    if n_runs > 1:
+    if len(found) > 1:
         n_ok = sum(r <= tol for _, r in found)
-        message += f"; {n_ok}/{len(found)} starts valid, largest valid λ kept"
+        screened = sum(r == np.inf for _, r in found)
+        dropped = (f", {screened} dropped at the coarse tolerance (no larger λ)" if screened
+                   else "")
+        message += (f"; {len(found)} starts, {n_ok} valid{dropped}, the largest valid λ kept; "
+                    f"{nit_total} iterations in all")
     return replace(best, status=status, message=message, nit=nit_total,
                    time=time.perf_counter() - clock.start, upper_bound=upper_bound,
                    certified=certified, stats=replace(best.stats, starts=found))
+
+
+#: the name a method gives a start it is handed as x0 (MEiCP.start_on_cone); solve() names it
+GIVEN = "x0"
 
 
 def _out_of_time(call: Call, exc: OutOfTime | None) -> Solution:

@@ -31,6 +31,9 @@ from .registry import StartSet
 START_SET_MAX_N = 20_000
 #: the extra starts, in order (formulations/largest.md §5 measures each)
 EXTRAS = ("ones", "abs", "other")
+#: what each start is, as the Solution's message names it
+NAMES = dict(top="projected top eigenvector", ones="x_C = 1", abs="|v|, v the top eigenvector",
+             other="the other projection of ±v")
 #: an extra start's iterations: at most max(CAP_MIN, CAP_FACTOR × the first start's)
 CAP_MIN, CAP_FACTOR = 50, 2
 #: a coarse λ must exceed the best by this much (in units of ‖A‖₁/‖B‖₁ + |λ|) to be polished
@@ -57,12 +60,14 @@ def eigenvector_starts(problem: MEiCP, quadratic: QuadraticMEiCP | None = None,
     ones[problem.comp_idx] = 1.0
     extra = dict(ones=ones, abs=np.abs(v), other=minus)
     out: list[np.ndarray] = []
-    for c in [plus] + [extra[e] for e in EXTRAS]:
+    names: list[str] = []
+    for c, name in zip([plus] + [extra[e] for e in EXTRAS], ("top",) + EXTRAS):
         if np.any(c) and not any(np.array_equal(c, o) for o in out):
             out.append(c)
+            names.append(NAMES[name])
     if not out:
         return StartSet(top=lam, top_vector=v)
-    return StartSet(out[0], out[1:], top=lam, top_vector=v)
+    return StartSet(out[0], out[1:], top=lam, top_vector=v, names=names)
 
 
 def reduction_first(problem: MEiCP, quadratic: QuadraticMEiCP | None = None,

@@ -29,6 +29,21 @@ def cell(value) -> str:
     return str(value).replace("|", "\\|")
 
 
+#: how a growth rate that does not exist (the largest λ < 0: no mode grows) is printed, everywhere
+NO_GROWTH = "no growth"
+
+
+def growth_text(rate: float, digits: int = 6) -> str:
+    """A growth rate as the command line, the sweep and the examples print it: ``digits``
+    significant digits, or NO_GROWTH where it is NaN (``Scene.growth_rate`` of a λ < 0).
+
+    >>> growth_text(0.0650806), growth_text(float("nan"))
+    ('0.0650806', 'no growth')
+    """
+    rate = float(rate)
+    return f"{rate:.{digits}g}" if math.isfinite(rate) else NO_GROWTH
+
+
 def row(cells) -> str:
     """One Markdown table line from already formatted cells."""
     return "| " + " | ".join(cells) + " |"

@@ -1,7 +1,7 @@
 """The method registry: how a method plugs into ``solve``, and the contract between them.
 
 A method is one module of ``meicp/_formulations/`` (found and imported by that package) with a
-function
+function::
 
     run(problem, *, tol, x0, maxiter, time_limit, seed, verbose, <its options>) -> Raw
 
@@ -285,6 +285,9 @@ class StartSet:
         A solution already found (solve() returns it without running the method).
     via_reduction : bool
         A quadratic problem: solve() tries its 2n reduction first.
+    names : list of str
+        What each start is, ``first`` then ``extras`` (the Solution's message names the start
+        its pair came from); empty: "start 1", "start 2", ...
     """
     first: np.ndarray | None = None
     extras: list = field(default_factory=list)
@@ -292,6 +295,11 @@ class StartSet:
     top_vector: np.ndarray | None = None
     solution: Solution | None = None
     via_reduction: bool = False
+    names: list[str] = field(default_factory=list)
+
+    def name(self, k: int) -> str:
+        """What start ``k`` (0: ``first``) is."""
+        return self.names[k] if k < len(self.names) else f"start {k + 1}"
 
 
 #: what a start provider is: (problem, its quadratic form or None, the clock) → the start set

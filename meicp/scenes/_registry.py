@@ -47,13 +47,15 @@ def names() -> list[str]:
     return list(_SCENES)
 
 
-def build(name: str, **params: Any) -> Scene:
+def build(name: str | Scene, **params: Any) -> Scene:
     """Build the named scene.
 
     Parameters
     ----------
-    name : str
-        One of :func:`names`.
+    name : str or Scene
+        One of :func:`names`, or a Scene: one that :func:`build` made is built again with its
+        own parameters, ``params`` replacing some of them; one made by hand is returned as it
+        is (it has no parameters to replace: InputError when ``params`` are given).
     **params
         Override the scene's defaults (:func:`describe`); each is typed from the builder's
         annotation or default (meicp._text.typed: "8" or 8.0 → 8 for an int, 2.5 refused).
@@ -74,7 +76,18 @@ def build(name: str, **params: Any) -> Scene:
     >>> scene = build("layer-in-matrix", shortening=0.06)
     >>> scene.problem().n
     1288
+    >>> build(scene, shortening=0.0).params["shortening"]       # a Scene stands for its name
+    0.0
     """
+    if isinstance(name, Scene):
+        made = getattr(name, BUILT_BY, None)
+        if made is None:
+            if params:
+                raise InputError(f"{name!r} was made by hand, not by meicp.scenes.build: it has "
+                                 f"no parameters to replace ({', '.join(params)}); build it "
+                                 "again yourself, or pass a scene name.")
+            return name
+        name, params = made[0], {**made[1], **params}
     signature = parameters(name)
     accepted = signature.parameters
     unknown = sorted(set(params) - set(accepted))
@@ -82,16 +95,37 @@ def build(name: str, **params: Any) -> Scene:
         raise InputError(f"scene {name!r} has no parameter {', '.join(unknown)}: "
                          f"it accepts {', '.join(accepted)}.")
     values = {k: typed(k, v, signature, what="scene parameter") for k, v in params.items()}
-    return _SCENES[name](**values)
+    scene = _SCENES[name](**values)
+    setattr(scene, BUILT_BY, (name, values))   # build(scene, ...) builds it again from these
+    return scene
 
 
-def parameters(name: str) -> inspect.Signature:
+#: the attribute of a built Scene holding (name, parameters) it was built from
+BUILT_BY = "_built_by"
+
+
+def scene_name(scene: str | Scene) -> str:
+    """The registered name a scene argument stands for: a name as it is, a Scene built by
+    :func:`build` by the name it was built from (InputError for a Scene made by hand)."""
+    if isinstance(scene, Scene):
+        made = getattr(scene, BUILT_BY, None)
+        if made is None:
+            raise InputError(f"{scene!r} was made by hand, not by meicp.scenes.build: it has no "
+                             "registered builder; pass a scene name.")
+        return made[0]
+    if not isinstance(scene, str):
+        raise InputError(f"a scene is a name (meicp.scenes.names()) or a meicp.scenes.Scene, "
+                         f"got {type(scene).__name__} {scene!r}.")
+    return scene
+
+
+def parameters(name: str | Scene) -> inspect.Signature:
     """The named scene's parameters with their defaults (the signature of its builder).
 
     Parameters
     ----------
-    name : str
-        One of :func:`names`.
+    name : str or Scene
+        One of :func:`names`, or a Scene that :func:`build` made (its builder's parameters).
 
     Returns
     -------
@@ -109,18 +143,19 @@ def parameters(name: str) -> inspect.Signature:
     >>> list(parameters("lattice").parameters)
     ['nx', 'ny', 'regime', 'shortening', 'lid', 'stiffness', 'viscosity', 'density']
     """
+    name = scene_name(name)
     if name not in _SCENES:
         raise InputError(f"unknown scene {name!r}: choose one of {', '.join(_SCENES)}.")
     return signature_of(_SCENES[name])
 
 
-def describe(name: str) -> str:
+def describe(name: str | Scene) -> str:
     """The scene's docstring and its parameters with their defaults (``meicp scenes``).
 
     Parameters
     ----------
-    name : str
-        One of :func:`names`.
+    name : str or Scene
+        One of :func:`names`, or a Scene that :func:`build` made.
 
     Returns
     -------
@@ -139,4 +174,6 @@ def describe(name: str) -> str:
     seed-quad4(regime: str = 'elastic', ..., shortening: float = 0.0)
     The seed's 4-node cell (Figures 2B and 3): ...
     """
-    return f"{name}{parameters(name)}\n{inspect.getdoc(_SCENES[name])}"
+    signature = parameters(name)
+    name = scene_name(name)
+    return f"{name}{signature}\n{inspect.getdoc(_SCENES[name])}"

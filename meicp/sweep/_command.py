@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from .._rows import claim_folder, count_rows
-from .._text import parse_assignments, table
+from .._text import growth_text, parse_assignments, table
 from ..scenes import parameters
 from ._grid import grid_points, parse_grid
 from ._plot import phase_diagram, swept_names
@@ -112,7 +112,7 @@ def main(args: argparse.Namespace) -> int:
         return 130
     columns = list(grid) + ["phase", "verdict", "lam", "upper_bound", "growth_rate", "wavelength",
                             "residual", "seconds"]
-    print(table(rows, columns))
+    print(table([dict(r, growth_rate=growth_text(r["growth_rate"])) for r in rows], columns))
     errors = [r for r in rows if r["phase"] == "error"]
     for r in errors:
         print(f"error at {', '.join(f'{k}={r[k]}' for k in grid)}: {r['error']}")

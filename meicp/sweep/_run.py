@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import physics
 from .._errors import BackendUnavailable, InputError, MEiCPError, NotSolved
+from .._progress import progress as progress_of
 from .._rows import RowWriter, replace_csv
 from ..scenes import build
 from ._grid import check_values, grid_points
@@ -197,7 +198,8 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
     n_workers : int, optional
         The LocalCluster's workers (default one per core).
     progress : bool, optional
-        Show a tqdm bar (default True).
+        Show progress (default True): a tqdm bar on a terminal, one log line per point on the
+        "meicp.progress" logger otherwise.
     csv_path : str or Path, optional
         The CSV that receives each row as it finishes, then the table in grid order.
     retries : int, optional
@@ -213,7 +215,7 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
     InputError
         A bad grid or grid value, n_workers or retries; a scheduler that does not answer.
     BackendUnavailable
-        dask.distributed or tqdm is not installed.
+        dask.distributed is not installed.
     """
     points = grid_points(grid, fixed)
     check_values(scene, grid, points[0])
@@ -221,11 +223,6 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
         raise InputError(f"n_workers must be a positive integer, got {n_workers!r}.")
     if int(retries) != retries or retries < 0:
         raise InputError(f"retries must be an integer >= 0, got {retries!r}.")
-    try:
-        from tqdm.auto import tqdm
-    except ImportError as exc:
-        raise BackendUnavailable(
-            f"the sweep's progress bar needs tqdm ({exc}): pip install tqdm.") from None
     client, cluster = _client(scheduler, n_workers)
     writer, futures = None, []
     try:
@@ -237,8 +234,9 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
                                  retries=int(retries)) for p in points]
         index = {f.key: k for k, f in enumerate(futures)}
         rows: list[dict[str, Any]] = [{} for _ in points]     # filled as the tasks finish
-        with tqdm(total=len(points), desc=f"sweep {scene}", unit="point",
-                  disable=not progress) as bar:
+        # a bar on a terminal, a log line per point otherwise (meicp._progress)
+        with progress_of(f"sweep {scene}", total=len(points), unit="point",
+                                show=None if progress else False) as step:
             for fut in as_completed(futures):
                 k = index[fut.key]
                 try:
@@ -248,7 +246,8 @@ def sweep(grid: dict[str, list], *, scene: str = "layer-in-matrix", fixed: dict 
                     log.warning("sweep %s: point %s failed: %s", scene, points[k], rows[k]["error"])
                 if writer is not None:
                     writer.write(rows[k])
-                bar.update()
+                step(", ".join(f"{name}={value}" for name, value in points[k].items()
+                               if name in grid) + f": {rows[k].get('phase', '')}")
     except BaseException:                       # Ctrl-C, or the client itself failing
         with contextlib.suppress(Exception):
             client.cancel(futures)
