@@ -59,14 +59,17 @@ def scene_params(args) -> dict:
 def write_figures(scene, out: Path, solution=None) -> list[Path]:
     from . import plot
     stem = scene.name
-    figures = {"figure1": plot.figure1(scene), "adjacency-spy": plot.spy(scene)}
+    # seed Figure 1 shows the reduction to <= 8 bonds: of a scene where it drops no pair, the two
+    # panels would be the same (figure2 draws that mesh)
+    figures = {"figure1": plot.figure1(scene)} if plot.reduction_drops(scene) else {}
+    figures["adjacency-spy"] = plot.spy(scene)
     if scene.interface_bonds().any():
         figures["figure2"] = plot.figure2(scene)
     if solution is not None:
         figures["mode"] = plot.mode(scene, solution.x,
-                                    title=f"{scene.name}: largest λ = {solution.lam:.6g} "
-                                          f"({solution.method}), "
-                                          f"residual {solution.residual:.1e}")
+                                    title=f"{scene.name}: the mode of the largest λ = "
+                                          f"{solution.lam:.6g} ({solution.method}, residual "
+                                          f"{solution.residual:.1e})")
     return [plot.save_figure(fig, out / f"{stem}-{what}.png") for what, fig in figures.items()]
 
 
@@ -114,8 +117,10 @@ def cmd_solve(args):
     figure = None
     if args.out:
         from . import plot
-        figure = plot.save_figure(plot.mode(scene, sol.x),
-                                  Path(args.out) / f"{scene.name}-mode.png")
+        figure = plot.save_figure(
+            plot.mode(scene, sol.x, title=f"{scene.name}: the mode of λ = {sol.lam:.6g} "
+                                          f"({sol.method}, residual {sol.residual:.1e})"),
+            Path(args.out) / f"{scene.name}-mode.png")
     if args.json:
         print(solution_json(scene, sol, rate, figure, with_x=args.x))
     else:

@@ -21,15 +21,24 @@ from matplotlib.figure import Figure
 from ._errors import InputError
 from .assembly import MATERIAL_A
 
+#: the axis labels of a drawing in the plane: scenes are in their own length unit (the lattice
+#: spacing of the lattice scenes, the box of the seed's random points)
+X_LABEL, Y_LABEL = "x (length unit of the scene)", "y (length unit of the scene)"
+#: the colours of the bonds by the materials at their ends (deformed meshes, figure 2)
+BOND_COLOURS = {"A": "tab:red", "B": "cornflowerblue", "A–B": "tab:purple"}
+#: an artist with this gid is a guide (a zero line, a block outline) that the axis labels or
+#: the title explain, not a kind of data that needs a legend entry
+GUIDE = "guide"
+
 
 def new_axes(ax, nrows: int = 1, ncols: int = 1, *, figsize=(7, 4.5), what: str = "this figure",
              **subplots):
     """(figure, list of nrows·ncols Axes): the caller's ``ax`` (one Axes when one panel is drawn,
-    else a sequence of exactly that many), or a new Figure (tight layout, no pyplot) with
-    ``fig.subplots(nrows, ncols, **subplots)``."""
+    else a sequence of exactly that many), or a new Figure (constrained layout, so that a legend
+    beside the axes keeps its room; no pyplot) with ``fig.subplots(nrows, ncols, **subplots)``."""
     count = nrows * ncols
     if ax is None:
-        fig = Figure(figsize=figsize, layout="tight")
+        fig = Figure(figsize=figsize, layout="constrained")
         return fig, list(fig.subplots(nrows, ncols, squeeze=False, **subplots).ravel())
     is_sequence = isinstance(ax, (Sequence, np.ndarray)) and not isinstance(ax, str)
     axes = [ax] if isinstance(ax, Axes) else list(np.ravel(ax)) if is_sequence else None
@@ -42,55 +51,134 @@ def new_axes(ax, nrows: int = 1, ncols: int = 1, *, figsize=(7, 4.5), what: str 
     return axes[0].figure, axes
 
 
+def plane_figsize(points, width: float = 9.0, extra: float = 1.0,
+                  ncols: int = 1) -> tuple[float, float]:
+    """A figure size for a drawing of ``points`` at equal aspect in ``ncols`` panels side by
+    side: ``width`` wide, as tall as the points' extent needs (within 2.2 … 1.2·width inches)
+    plus ``extra`` for titles and legend."""
+    span = np.ptp(points, axis=0) + 1e-12
+    tall = 0.8 * (width / ncols) * span[1] / span[0]
+    return width, float(np.clip(tall + extra, 2.2, 1.2 * width))
+
+
+def legend_beside(ax, *, below: bool = False, **kwargs):
+    """A legend outside the data: to the right of the Axes, or below them (``below``, for wide
+    drawings: under the figure when the Axes are its only ones); it never covers a point."""
+    kwargs.setdefault("fontsize", 8)
+    handles, labels = ax.get_legend_handles_labels()
+    if below and len(ax.figure.axes) == 1 and ax.figure.get_layout_engine() is not None:
+        return ax.figure.legend(handles, labels, loc="outside lower center",
+                                ncol=min(len(handles), 3) or 1, **kwargs)
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kwargs)
+
+
+def _plane(ax):
+    ax.set_aspect("equal")
+    ax.set_xlabel(X_LABEL)
+    ax.set_ylabel(Y_LABEL)
+
+
 def _segments(points, pairs):
     return np.stack([points[pairs[:, 0]], points[pairs[:, 1]]], axis=1)
+
+
+def _bond_kinds(scene, pairs) -> dict[str, np.ndarray]:
+    """The bonds by the materials at their ends ("A", "B", "A–B"), only the kinds present."""
+    ends = scene.labels[pairs]
+    a = ends == MATERIAL_A
+    kinds = {"A": a.all(axis=1), "B": (~a).all(axis=1), "A–B": a.any(axis=1) & ~a.all(axis=1)}
+    return {k: sel for k, sel in kinds.items() if sel.any()}
+
+
+def _draw_bonds(ax, scene, points, pairs=None, *, width: float = 0.9, what: str = "bonds"):
+    """The bonds at ``points``, coloured by the materials at their ends, each kind labelled."""
+    pairs = scene.bonds if pairs is None else pairs
+    kinds = _bond_kinds(scene, pairs)
+    for kind, sel in kinds.items():
+        label = (f"{what}, material {kind}" if kind != "A–B"
+                 else f"{what} between A and B (interface)")
+        ax.add_collection(LineCollection(_segments(points, pairs[sel]), colors=BOND_COLOURS[kind],
+                                         linewidths=width * (1.6 if kind == "A" else 0.8),
+                                         label=label))
 
 
 def _draw_points(ax, scene, numbers: bool):
     pts, lab = scene.points, scene.labels
     a = lab == MATERIAL_A
-    ax.scatter(pts[a, 0], pts[a, 1], s=30, marker="o", c="tab:red", zorder=3, label="material A")
+    ax.scatter(pts[a, 0], pts[a, 1], s=30, marker="o", c="tab:red", zorder=3,
+               label="point of material A")
     if (~a).any():
         ax.scatter(pts[~a, 0], pts[~a, 1], s=30, marker="s", c="tab:blue", zorder=3,
-                   label="material B")
+                   label="point of material B")
     if numbers and len(pts) <= 60:
         for k, (x, y) in enumerate(pts):
             ax.annotate(str(k + 1), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
-    ax.set_aspect("equal")
+    _plane(ax)
 
 
 def figure1(scene, *, ax=None) -> Figure:
-    """Seed Figure 1: (A) every pair within range, (B) the bonds after the reduction to <= 8
-    (``ax``: two Axes)."""
-    fig, axes = new_axes(ax, 1, 2, figsize=(10, 4.8), what="figure1")
-    deg_range = np.bincount(scene.in_range_pairs.ravel(), minlength=scene.n_points)
-    deg = np.bincount(scene.bonds.ravel(), minlength=scene.n_points)
-    for panel, pairs, title, d in ((axes[0], scene.in_range_pairs, "(A) all pairs within range",
-                                    deg_range),
-                                   (axes[1], scene.bonds,
-                                    f"(B) reduced to <= {scene.max_bonds} bonds", deg)):
-        panel.add_collection(LineCollection(_segments(scene.points, pairs), colors="0.4",
-                                            linewidths=0.8))
-        _draw_points(panel, scene, numbers=True)
-        panel.set_title(f"{title}: {len(pairs)} links, max degree {d.max()}")
+    """Seed Figure 1: (A) every pair within range, the pairs the reduction drops in dashed
+    orange; (B) the bonds kept, at most ``max_bonds`` per point (``ax``: two Axes). Point
+    numbers (1-based) are written beside up to 60 points."""
+    pairs, kept = scene.in_range_pairs, scene.bonds
+    fig, axes = new_axes(ax, 1, 2, figsize=plane_figsize(scene.points, 11.0, 1.8, ncols=2),
+                         what="figure1")
+    deg_range = np.bincount(pairs.ravel(), minlength=scene.n_points)
+    deg = np.bincount(kept.ravel(), minlength=scene.n_points)
+    def keys(p):
+        p = np.sort(p, axis=1).astype(np.int64)
+        return p[:, 0] * scene.n_points + p[:, 1]
+    dropped = ~np.isin(keys(pairs), keys(kept))
+    left, right = axes
+    left.add_collection(LineCollection(_segments(scene.points, pairs[~dropped]), colors="0.45",
+                                       linewidths=0.8, label="pair within range, kept"))
+    if dropped.any():
+        left.add_collection(LineCollection(_segments(scene.points, pairs[dropped]),
+                                           colors="tab:orange", linewidths=1.2,
+                                           linestyles="dashed",
+                                           label="pair within range, dropped"))
+    _draw_points(left, scene, numbers=True)
+    left.set_title(f"(A) {len(pairs)} pairs within range {scene.radius:g}, up to {deg_range.max()}"
+                   f" per point; {dropped.sum()} dropped", fontsize=9)
+    right.add_collection(LineCollection(_segments(scene.points, kept), colors="0.45",
+                                        linewidths=0.8, label="bond kept"))
+    _draw_points(right, scene, numbers=True)
+    right.set_title(f"(B) {len(kept)} bonds after the reduction to <= {scene.max_bonds} per "
+                    f"point (up to {deg.max()})", fontsize=9)
+    handles, labels = [], []
+    for panel in axes:
+        for h, lab in zip(*panel.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
     if ax is None:                                # the caller's figure keeps the caller's title
-        fig.suptitle(f"{scene.name}: {scene.n_points} material points")
+        fig.suptitle(f"{scene.name}: {scene.n_points} material points, every pair within range "
+                     f"(A) and the bonds kept (B)", fontsize=10)
     return fig
 
 
+def reduction_drops(scene) -> int:
+    """How many pairs within range the reduction to ``max_bonds`` per point drops (figure1 has
+    nothing to show when none)."""
+    return int(len(scene.in_range_pairs) - len(scene.bonds))
+
+
 def figure2(scene, *, ax=None) -> Figure:
-    """Seed Figure 2A: two materials in contact; interface bonds (A–B) in black, others dashed."""
-    fig, (ax,) = new_axes(ax, figsize=(9, 4.5), what="figure2")
+    """Seed Figure 2A: two materials in contact; the bonds between them (the interface) in
+    black, the others dashed; fixed and contact dofs marked. The legend is below the mesh."""
+    fig, (ax,) = new_axes(ax, figsize=plane_figsize(scene.points, 9.0, 1.6), what="figure2")
     inter = scene.interface_bonds()
     seg = _segments(scene.points, scene.bonds)
     ax.add_collection(LineCollection(seg[~inter], colors="0.6", linewidths=0.7,
-                                     linestyles="dashed"))
+                                     linestyles="dashed", label="bond within one material"))
     ax.add_collection(LineCollection(seg[inter], colors="k", linewidths=1.4,
-                                     label="A–B interface bonds"))
+                                     label="bond between A and B (interface)"))
     _draw_points(ax, scene, numbers=False)
     _draw_boundary(ax, scene)
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(f"{scene.name}: {inter.sum()} interface bonds of {len(inter)}")
+    legend_beside(ax, below=True)
+    ax.set_title(f"{scene.name}: materials A and B, {inter.sum()} interface bonds of "
+                 f"{len(inter)}", fontsize=10)
     return fig
 
 
@@ -101,54 +189,76 @@ def _draw_boundary(ax, scene):
     pts = scene.points
     if fixed_pts.size:
         ax.scatter(pts[fixed_pts, 0], pts[fixed_pts, 1], s=90, marker="x", c="k", zorder=4,
-                   label="fixed dof")
+                   label="point with a fixed dof")
     if contact_pts.size:
         ax.scatter(pts[contact_pts, 0], pts[contact_pts, 1], s=90, marker="^", facecolors="none",
-                   edgecolors="tab:green", zorder=4, label="contact dof")
+                   edgecolors="tab:green", zorder=4, label="point with a contact dof")
 
 
 def spy(scene, matrix=None, *, ax=None, title=None) -> Figure:
-    """Spy plot of the adjacency matrix (or ``matrix``) with its 2×2 node blocks outlined."""
+    """Spy plot of the adjacency matrix (or ``matrix``): a dot per stored nonzero, the 2×2 node
+    blocks outlined (up to 80 rows)."""
     M = scene.adjacency if matrix is None else matrix
     n = M.shape[0]
-    fig, (ax,) = new_axes(ax, figsize=(5.5, 5.5), what="spy")
+    fig, (ax,) = new_axes(ax, figsize=(5.5, 5.8), what="spy")
     ax.spy(M, markersize=max(0.5, 120 / n), precision=0)
     if n <= 80:
         for k in range(0, n + 1, 2):
-            ax.axhline(k - 0.5, color="0.85", lw=0.4)
-            ax.axvline(k - 0.5, color="0.85", lw=0.4)
-    ax.set_title(title or f"adjacency matrix of {scene.name}: {n}×{n}, nnz {M.nnz}", fontsize=9)
+            ax.axhline(k - 0.5, color="0.85", lw=0.4, gid=GUIDE)
+            ax.axvline(k - 0.5, color="0.85", lw=0.4, gid=GUIDE)
+    ax.set_xlabel("column: dof 2i (x) and 2i+1 (y) of point i (0-based)", fontsize=8)
+    ax.set_ylabel("row: dof, as the columns", fontsize=8)
+    blocks = ", grey lines: the 2×2 block of each pair of points" if n <= 80 else ""
+    ax.set_title(title or f"adjacency matrix of {scene.name}: {n}×{n}, {M.nnz} nonzeros "
+                          f"(dots){blocks}", fontsize=9)
     return fig
 
 
-def mode(scene, x, *, ax=None, title=None, amplitude=None) -> Figure:
-    """An eigenmode over the mesh: arrows at the points and the deformed bonds."""
-    u = scene.expand(x).reshape(-1, 2)
-    pts = scene.points
-    span = max(np.ptp(pts[:, 0]), np.ptp(pts[:, 1]), 1e-12)
+def _magnified(scene, u, share: float, amplitude):
+    """The magnification that draws the largest displacement as ``share`` of the body's smaller
+    extent (a mode of a long layer stays within its height)."""
+    extent = np.ptp(scene.points, axis=0)
+    span = max(extent[extent > 1e-12].min() if (extent > 1e-12).any() else 1.0, 1e-12)
     peak = np.abs(u).max()
-    amp = amplitude if amplitude is not None else (0.08 * span / peak if peak > 0 else 0.0)
-    fig, (ax,) = new_axes(ax, figsize=(9, 4.8), what="mode")
-    ax.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.85", linewidths=0.6))
-    ax.add_collection(LineCollection(_segments(pts + amp * u, scene.bonds), colors="tab:purple",
-                                     linewidths=0.9))
+    return amplitude if amplitude is not None else (share * span / peak if peak > 0 else 0.0)
+
+
+def _draw_mode(ax, scene, u, amp, *, arrow_width: float, arrow_alpha: float = 1.0):
+    """The rest mesh (grey), the deformed mesh coloured by material, the displacement arrows and
+    the boundary, every kind labelled for the legend."""
+    pts = scene.points
+    ax.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.82", linewidths=0.5,
+                                     label="bonds at rest"))
+    _draw_bonds(ax, scene, pts + amp * u, width=0.8, what=f"bonds deformed ×{amp:.3g}")
     ax.quiver(pts[:, 0], pts[:, 1], u[:, 0], u[:, 1], angles="xy", scale_units="xy",
-              scale=1 / amp if amp else 1,
-              width=0.003, color="tab:orange", zorder=3)
+              scale=1 / amp if amp else 1, width=arrow_width, color="tab:orange",
+              alpha=arrow_alpha, zorder=3, label=f"displacement of a point (arrow, ×{amp:.3g})")
     _draw_boundary(ax, scene)
-    ax.set_aspect("equal")
+    _plane(ax)
     ax.autoscale_view()
-    ax.set_title(title or f"{scene.name}: mode (grey: rest, purple: deformed ×{amp:.3g})",
+
+
+def mode(scene, x, *, ax=None, title=None, amplitude=None) -> Figure:
+    """An eigenmode over the mesh: the rest state in grey, the deformed bonds coloured by the
+    materials at their ends (a layer shows as its own colour), an arrow per point, the fixed
+    (✕) and contact (△) points; the legend beside the mesh."""
+    u = scene.expand(x).reshape(-1, 2)
+    amp = _magnified(scene, u, 0.1, amplitude)
+    fig, (ax,) = new_axes(ax, figsize=plane_figsize(scene.points, 10.0, 1.0), what="mode")
+    _draw_mode(ax, scene, u, amp, arrow_width=0.003 if len(u) < 200 else 0.0015)
+    legend_beside(ax, below=np.ptp(scene.points[:, 0]) > 2 * np.ptp(scene.points[:, 1]))
+    ax.set_title(title or f"{scene.name}: a mode, displacements magnified ×{amp:.3g}",
                  fontsize=9)
     return fig
 
 
 def save_figure(fig, path, dpi: int = 130) -> Path:
     """Write a figure to ``path`` (format from its suffix, PNG at 130 dpi by default), making its
-    folder; a figure of pyplot's is closed after, so that a loop of figures does not pile up."""
+    folder, with tight margins (the drawing's bounding box, a legend beside it included); a figure
+    of pyplot's is closed after, so that a loop of figures does not pile up."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.08)
     if getattr(fig.canvas, "manager", None) is not None:      # made by pyplot: release it
         import matplotlib.pyplot as plt
         plt.close(fig)
@@ -156,43 +266,31 @@ def save_figure(fig, path, dpi: int = 130) -> Path:
 
 
 def layer_mode(scene, x, shape, *, ax=None, title=None, amplitude=None) -> Figure:
-    """A mode of a layered scene: the deformed mesh (layer bonds red, matrix bonds purple, arrows)
-    over the rest state, and below it the layer's profiles from meicp.physics.classify_mode
-    (normal displacement w, stretch, thickening) with the mode's kind and wavelength (``ax``:
-    two Axes, mesh and profiles)."""
+    """A mode of a layered scene: the deformed mesh (bonds coloured by material: the layer is
+    material A, an arrow per point) over the rest state, and below it the layer's profiles from
+    meicp.physics.classify_mode (normal displacement w, stretch, thickening) with the mode's kind
+    and wavelength (``ax``: two Axes, mesh and profiles)."""
     u = scene.expand(x).reshape(-1, 2)
-    pts = scene.points
-    span = max(np.ptp(pts[:, 0]), np.ptp(pts[:, 1]), 1e-12)
-    peak = np.abs(u).max()
-    amp = amplitude if amplitude is not None else (0.03 * span / peak if peak > 0 else 0.0)
-    in_layer = scene.labels[scene.bonds].min(axis=1) == MATERIAL_A   # both ends in the layer
-    fig, (top, bottom) = new_axes(ax, 2, 1, figsize=(9, 6.4), height_ratios=[1.4, 1],
+    amp = _magnified(scene, u, 0.1, amplitude)
+    fig, (top, bottom) = new_axes(ax, 2, 1, figsize=(10, 7.0), height_ratios=[1.4, 1],
                                   what="layer_mode")
-    moved = pts + amp * u
-    top.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.88", linewidths=0.5))
-    top.add_collection(LineCollection(_segments(moved, scene.bonds[~in_layer]), colors="tab:purple",
-                                      linewidths=0.5))
-    top.add_collection(LineCollection(_segments(moved, scene.bonds[in_layer]), colors="tab:red",
-                                      linewidths=1.1))
-    top.quiver(pts[:, 0], pts[:, 1], u[:, 0], u[:, 1], angles="xy", scale_units="xy",
-               scale=1 / amp if amp else 1, width=0.0015, color="tab:orange", alpha=0.6, zorder=3)
-    _draw_boundary(top, scene)
-    top.set_aspect("equal")
-    top.autoscale_view()
-    top.set_title(title or f"{scene.name}: mode ×{amp:.3g} (red: layer)", fontsize=9)
+    _draw_mode(top, scene, u, amp, arrow_width=0.0015, arrow_alpha=0.6)
+    legend_beside(top)
+    top.set_title(title or f"{scene.name}: mode ×{amp:.3g} (the layer: material A)", fontsize=9)
     scale = max(np.abs(shape.normal).max(), np.abs(shape.parallel).max(), 1e-300)
-    bottom.axhline(0, color="0.7", lw=0.6)
-    bottom.plot(shape.x, shape.normal / scale, "-o", ms=2.5, label="w (layer-normal)")
-    bottom.plot(shape.x, shape.parallel / scale, "-", label="layer-parallel")
+    bottom.axhline(0, color="0.7", lw=0.6, gid=GUIDE)
+    bottom.plot(shape.x, shape.normal / scale, "-o", ms=2.5, label="w (layer-normal displacement)")
+    bottom.plot(shape.x, shape.parallel / scale, "-", label="layer-parallel displacement")
     s_scale = max(np.abs(shape.stretch).max(), np.abs(shape.thickening).max(), 1e-300)
-    bottom.plot(shape.x, shape.stretch / s_scale, "--", label="stretch (scaled)")
-    bottom.plot(shape.x, shape.thickening / s_scale, ":", label="thickening (scaled)")
-    bottom.set_xlabel("x along the layer")
-    bottom.legend(fontsize=7, ncol=4, loc="upper right")
+    bottom.plot(shape.x, shape.stretch / s_scale, "--", label="stretch (strain, scaled)")
+    bottom.plot(shape.x, shape.thickening / s_scale, ":", label="thickening (strain, scaled)")
+    bottom.set_xlabel(f"x along the layer ({X_LABEL[3:-1]})")
+    bottom.set_ylabel("profile / its largest value")
+    legend_beside(bottom)
     wl = f", wavelength {shape.wavelength:.3g}" if np.isfinite(shape.wavelength) else ""
-    bottom.set_title(f"{shape.kind}{wl}: {shape.sign_changes} sign changes, normal share "
-                     f"{shape.normal_fraction:.2f}, parallel share {shape.parallel_fraction:.2f}",
-                     fontsize=9)
+    bottom.set_title(f"the layer's profiles: {shape.kind}{wl}; {shape.sign_changes} sign changes "
+                     f"of w, normal share {shape.normal_fraction:.2f}, parallel share "
+                     f"{shape.parallel_fraction:.2f}", fontsize=9)
     return fig
 
 
@@ -229,14 +327,18 @@ def plot_growth(curves, *, ax=None, rate=None, eps=None, deviation: bool = True,
         t = np.linspace(0.0, t_max, 200)
         ax.semilogy(t, eps * np.exp(rate * t), ls="--", color="k", lw=1,
                     label=f"predicted ε·e^(λt), λ = {rate:.6g}")
-    ax.set_ylabel("|mode amplitude|")
+    ax.set_ylabel("|mode amplitude| (length unit, log scale)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    legend_beside(ax)
     ax.set_title(title or "growth of a perturbation", fontsize=10)
     if panels == 2:
-        axes[1].set_ylabel("a(t) / (ε·e^(λt)) − 1")
+        axes[1].axhline(0.0, color="0.6", lw=0.6, gid=GUIDE)
+        axes[1].set_ylabel("a(t) / (ε·e^(λt)) − 1 (relative)")
         axes[1].grid(True, alpha=0.3)
-    axes[-1].set_xlabel("t")
+        legend_beside(axes[1])
+        axes[1].set_title("deviation from the predicted growth", fontsize=9)
+    for panel in axes:
+        panel.set_xlabel("t (time unit of the scene)")
     return fig
 
 
@@ -253,18 +355,23 @@ def plot_frames(scene, traj, *, ax=None, frames: int = 6, magnify: float | None 
     shapes = pts + mag * traj.u[idx].reshape(len(idx), -1, 2)
     lo = np.minimum(shapes.min(axis=(0, 1)), pts.min(axis=0)) - 0.05 * span
     hi = np.maximum(shapes.max(axis=(0, 1)), pts.max(axis=0)) + 0.05 * span
-    fig, axes = new_axes(ax, len(idx), 1, figsize=(8, 1.2 + 1.6 * len(idx)), what="plot_frames")
+    panel_height = plane_figsize(np.stack([lo, hi]), 8.0, 0.5)[1]
+    fig, axes = new_axes(ax, len(idx), 1, figsize=(8, 1.0 + panel_height * len(idx)),
+                         what="plot_frames")
     for panel, k, shape in zip(axes, idx, shapes):
-        panel.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.85",
-                                            linewidths=0.5))
-        panel.add_collection(LineCollection(_segments(shape, scene.bonds), colors="tab:purple",
-                                            linewidths=0.8))
+        panel.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.82",
+                                            linewidths=0.5, label="bonds at rest"))
+        _draw_bonds(panel, scene, shape, width=0.8, what=f"bonds deformed ×{mag:.3g}")
         _draw_boundary(panel, scene)
-        panel.set_aspect("equal")
+        _plane(panel)
+        panel.xaxis.label.set_fontsize(7)
+        panel.yaxis.label.set_fontsize(7)
         panel.set_xlim(lo[0], hi[0])              # one frame for all: growth shows as growth
         panel.set_ylim(lo[1], hi[1])
         panel.set_title(f"t = {traj.t[k]:.3g}", fontsize=8)
         panel.tick_params(labelsize=6)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 3), fontsize=8)
     if ax is None:                                # the caller's figure keeps the caller's title
         fig.suptitle(title or f"{scene.name}: deformed mesh (displacements ×{mag:.3g})",
                      fontsize=10)
@@ -287,13 +394,16 @@ def animate(scene, traj, path=None, *, ax=None, frames: int = 40, magnify: float
     pts = scene.points
     mag = _magnification(scene, traj.u[idx], magnify)
     span = max(np.ptp(pts[:, 0]), np.ptp(pts[:, 1]), 1e-12)
-    fig, (ax,) = new_axes(ax, figsize=(8, 3), what="animate")
-    ax.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.85", linewidths=0.5))
-    moving = LineCollection(_segments(pts, scene.bonds), colors="tab:purple", linewidths=0.8)
+    lo, hi = pts.min(axis=0) - 0.2 * span, pts.max(axis=0) + 0.2 * span
+    fig, (ax,) = new_axes(ax, figsize=plane_figsize(np.stack([lo, hi]), 8.0, 1.6), what="animate")
+    ax.add_collection(LineCollection(_segments(pts, scene.bonds), colors="0.85", linewidths=0.5,
+                                     label="bonds at rest"))
+    moving = LineCollection(_segments(pts, scene.bonds), colors="tab:purple", linewidths=0.8,
+                            label=f"bonds at time t (displacements ×{mag:.3g})")
     ax.add_collection(moving)
     _draw_boundary(ax, scene)
-    ax.set_aspect("equal")
-    lo, hi = pts.min(axis=0) - 0.2 * span, pts.max(axis=0) + 0.2 * span
+    _plane(ax)
+    legend_beside(ax, below=True)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     label = ax.set_title("", fontsize=9)

@@ -298,7 +298,18 @@ class StartSet:
     names: list[str] = field(default_factory=list)
 
     def name(self, k: int) -> str:
-        """What start ``k`` (0: ``first``) is."""
+        """What start ``k`` is.
+
+        Parameters
+        ----------
+        k : int
+            0 for ``first``, 1… for ``extras``.
+
+        Returns
+        -------
+        str
+            Its entry of ``names``, or "start k+1".
+        """
         return self.names[k] if k < len(self.names) else f"start {k + 1}"
 
 

@@ -12,8 +12,8 @@ import pytest
 #: the modules whose docstrings hold examples (``>>>``)
 MODULES = ["meicp._problem", "meicp._text", "meicp.scenes._registry", "meicp.scenes._scene",
            "meicp._errors", "meicp.dynamics._contact", "meicp.dynamics._growth",
-           "meicp.dynamics._integrator", "meicp.sweep._command", "meicp.sweep._grid", "meicp.sweep._run", "meicp.instances",
-           "meicp.peer", "meicp.registry"]
+           "meicp.dynamics._integrator", "meicp.sweep._command", "meicp.sweep._grid",
+           "meicp.sweep._run", "meicp.instances", "meicp.peer", "meicp.registry"]
 
 
 @pytest.mark.parametrize("name", MODULES)
