@@ -18,16 +18,18 @@ import argparse
 import time
 from pathlib import Path
 
-import numpy as np
-from matplotlib.figure import Figure
 from tqdm import tqdm
 
 import meicp
 import meicp.scenes
 from meicp import physics, plot
+from meicp._text import growth_text
 
-#: the bar's steps: 1 bisection; 2 modes; 4 loads + 2 buckling EiCPs; 1 + 2×3 solves; 2 curves
-STEPS = 1 + 2 + 6 + 7 + 2
+#: the bar's steps: the bisection's evaluations (about BISECTION_STEPS; one step each, so that
+#: the bar moves while it runs); 2 modes; 4 loads + 2 buckling EiCPs; 1 + 2×3 solves; 2 curves
+BISECTION_STEPS = 16
+AFTER_BISECTION = 2 + 6 + 7 + 2
+STEPS = BISECTION_STEPS + AFTER_BISECTION
 bar = tqdm(disable=True)                        # replaced by the real bar when run as a script
 
 
@@ -42,12 +44,18 @@ def main(out: Path) -> None:
     line(meicp.scenes.describe("layer-in-matrix").splitlines()[0])
     t = time.perf_counter()
 
-    def layer_at(shortening):                   # the bisection's scenes; the bar shows each one
+    def layer_at(shortening):                   # the bisection's scenes: a bar step each
+        if evaluations[0]:
+            bar.update()
+        evaluations[0] += 1
         bar.set_postfix_str(f"bisection at s = {shortening:.5f}")
         return meicp.scenes.build("layer-in-matrix", shortening=shortening)
+    evaluations = [0]
     crit = physics.critical_shortening(layer_at, rtol=1e-3)
     bar.set_postfix_str("")
     bar.update()
+    bar.total = bar.n + AFTER_BISECTION         # the bisection took as many steps as it took
+    bar.refresh()
     line(f"   bisection: {crit}  ({time.perf_counter() - t:.1f} s)")
     for s, lam in crit.evaluations:
         line(f"     s = {s:.5f}  largest λ = {lam:+.5f}  {'unstable' if lam >= 0 else 'stable'}")
@@ -62,7 +70,7 @@ def main(out: Path) -> None:
         rate = scene.growth_rate(sol)
         bar.update()
         line(f"   s = {s:.4f}: largest λ = {sol.lam:+.5f} (residual {sol.residual:.1e}), "
-             f"growth rate {'none' if np.isnan(rate) else f'{rate:.4f}'}; {shape}")
+             f"growth rate {growth_text(rate, 4)}; {shape}")
         fig = plot.layer_mode(scene, sol.x, shape,
                               title=f"layer-in-matrix, shortening {s:.4f}: λ = {sol.lam:+.4f}")
         path = plot.save_figure(fig, out / f"layer-in-matrix-s{s:.3f}.png")
@@ -102,35 +110,47 @@ def main(out: Path) -> None:
             method = "enumerate" if regime == "visco-elastic" else "auto"
             sol = meicp.solve(scene.problem(), method=method)
             bar.update()
-            rates.append(f"{regime} λ = {sol.lam:+.4g} (growth {scene.growth_rate(sol):.4g})")
+            rates.append(f"{regime} λ = {sol.lam:+.4g} (growth rate "
+                         f"{growth_text(scene.growth_rate(sol), 4)})")
         line(f"   s = {s:.4f}: " + "; ".join(rates))
 
     line("\n5. Viscous limit: Biot's growth-rate curve of a viscous layer (2 rows) in a viscous "
          "matrix")
-    fig = Figure(figsize=(7, 4), layout="tight")      # no pyplot: writing a file needs no backend
-    ax = fig.subplots()
-    for c, wl, rows, colour in ((100, range(10, 60, 2), 16, "tab:blue"),
-                                (1000, range(24, 110, 4), 24, "tab:red")):
+    curves = []
+    for c, wl, rows in ((100, range(10, 60, 2), 16), (1000, range(24, 110, 4), 24)):
         curve = physics.fold_growth_curve(wl, viscosity_contrast=c, rows_matrix=rows)
         bar.update()
         h_eff = curve.dominant_wavelength / physics.biot_dominant_wavelength(1.0, c)
         line(f"   c = {c}: lattice L_d = {curve.dominant_wavelength:.1f}, q_max = "
              f"{curve.largest_rate:.2f}·ε̇; Biot's L_d = 2πh(c/6)^(1/3) matches for h = {h_eff:.2f}")
-        ax.plot(curve.wavelengths, curve.rates, "o-", ms=3, color=colour, label=f"lattice, c = {c}")
+        curves.append((c, curve, h_eff))
+    fig = biot_figure(curves)
+    line(f"   figure: {plot.save_figure(fig, out / 'biot-growth-curves.png')}")
+
+
+def biot_figure(curves):
+    """The lattice's growth-rate curves against Biot's thin-plate theory: ``curves`` holds
+    (viscosity contrast, meicp.physics fold growth curve, effective thickness h)."""
+    fig, (ax,) = plot.new_axes(None, figsize=(8, 4.2))   # no pyplot: no backend needed
+    for (c, curve, h_eff), colour in zip(curves, ("tab:blue", "tab:red", "tab:green")):
+        ax.plot(curve.wavelengths, curve.rates, "o-", ms=3, color=colour,
+                label=f"lattice, contrast c = {c}")
         theory = physics.biot_growth_rate(curve.wavelengths, h_eff, c)
         ax.plot(curve.wavelengths, theory, "--", color=colour,
-                label=f"Biot thin plate, c = {c}, h = {h_eff:.2f}")
+                label=f"Biot's thin plate, c = {c}, h = {h_eff:.2f}")
     ax.set_xlabel("fold wavelength (lattice spacings)")
-    ax.set_ylabel("growth rate / shortening rate")
-    ax.legend(fontsize=8)
-    ax.set_title("viscous folding: growth rate against wavelength", fontsize=9)
-    line(f"   figure: {plot.save_figure(fig, out / 'biot-growth-curves.png')}")
+    ax.set_ylabel("growth rate / shortening rate (ratio)")
+    plot.legend_beside(ax)
+    ax.set_title("viscous folding: growth rate against wavelength, lattice and theory",
+                 fontsize=9)
+    return fig
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default="meicp-out/folding", help="folder for the figures")
+    ap.add_argument("--out", default="meicp-out/folding",
+                    help="folder for the figures (default meicp-out/folding)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar (on stderr)")
     args = ap.parse_args()
     bar = tqdm(total=STEPS, unit="step", desc="folding and boudinage", disable=args.no_progress)

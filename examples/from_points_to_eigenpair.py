@@ -1,6 +1,6 @@
 """From a handful of points to a verified eigenpair, one object at a time.
 
-    python examples/from_points_to_eigenpair.py [OUT_DIR]     (default meicp-out)
+    python examples/from_points_to_eigenpair.py [--out DIR]     (default meicp-out)
 
 1. points and materials   2. bonds (KD-tree, <= 8 per node)   3. the seed's adjacency matrix
 4. stiffness K and mass M   5. boundary conditions: fixed, free and contact dofs
@@ -29,8 +29,8 @@ from meicp.scenes import Scene
 
 ap = argparse.ArgumentParser(description=__doc__,
                              formatter_class=argparse.RawDescriptionHelpFormatter)
-ap.add_argument("out", nargs="?", default="meicp-out",
-                help="folder for the figure (default meicp-out)")
+ap.add_argument("--out", default="meicp-out",
+                help="folder for the figures (default meicp-out)")
 out = Path(ap.parse_args().out)
 np.set_printoptions(precision=3, suppress=True, linewidth=110)
 

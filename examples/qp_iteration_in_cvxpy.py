@@ -1,6 +1,6 @@
 """The MEiCP as a sequence of convex QPs, written in CVXPY: a walk-through.
 
-    python examples/qp_iteration_in_cvxpy.py
+    python examples/qp_iteration_in_cvxpy.py [--out DIR]     (default meicp-out)
 
 Problem: find λ and x ≠ 0 with w = λBx − Ax, w_F = 0, 0 ≤ x_C ⟂ w_C ≥ 0 (A symmetric, B SPD).
 Idea (formulations/qp.md): pick σ above every eigenvalue of the pencil (A, B), so that
@@ -13,18 +13,21 @@ The library's methods 'cvxpy' and 'clarabel' run this iteration (plus a shift th
 Rayleigh quotient and a line search); the last part checks that they take the same steps.
 """
 import argparse
+from pathlib import Path
 
 import cvxpy as cp
 import numpy as np
 
 import meicp
-from meicp import scenes
+from meicp import plot, scenes
 from meicp._formulations import qp, qp_cvxpy
 from meicp._linalg import largest_eigpair
 
-argparse.ArgumentParser(description=__doc__,
-                        # --help
-                        formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
+ap = argparse.ArgumentParser(description=__doc__,
+                             formatter_class=argparse.RawDescriptionHelpFormatter)
+ap.add_argument("--out", default="meicp-out",
+                help="folder for the figure of the iteration (default meicp-out)")
+out = Path(ap.parse_args().out)
 
 # 1. A small problem: the seed's 16 points, unilateral vibration modes (A = −K, B = M);
 #    22 free dofs and 7 contact dofs (base and lid).
@@ -53,6 +56,7 @@ print("DPP:", step.is_dpp())
 xk = np.maximum(v_max, 0.0) if v_max[C].sum() >= 0 else np.maximum(-v_max, 0.0)
 xk[problem.free_idx] = (v_max if v_max[C].sum() >= 0 else -v_max)[problem.free_idx]
 xk /= np.linalg.norm(xk)
+history = []                                      # (step, residual) of the iteration written here
 for k in range(1, 61):
     b.value = B @ xk / b_scale
     step.solve(solver=cp.CLARABEL, warm_start=True, presolve_enable=False,
@@ -62,6 +66,7 @@ for k in range(1, 61):
     x_next = x_next / np.linalg.norm(x_next)
     lam = (x_next @ (A @ x_next)) / (x_next @ (B @ x_next))   # Rayleigh quotient
     res = meicp.residual(problem, lam, x_next)
+    history.append((k, res))
     if k % 5 == 0 or res < 1e-9:
         print(f"step {k:2d}: λ = {lam:.10f}   σ − 1/c = {sigma - 1 / c:.10f}   "
               f"residual = {res:.1e}")
@@ -84,3 +89,18 @@ print(f"largest difference between their iterates: {gap:.1e}")
 # 6. meicp.solve judges every result with the one residual and polishes it on its face.
 sol = meicp.solve(problem, method="cvxpy")
 print(sol)
+
+# 7. The residual of each step: the iteration written here and method 'clarabel' (its iterates,
+#    judged by the same residual), before the polish that ends the library's solve.
+fig, (ax,) = plot.new_axes(None, figsize=(9, 4))
+steps, residuals = np.array(history).T
+ax.semilogy(steps, residuals, "o-", ms=3, label="the CVXPY iteration written here")
+library = [meicp.residual(problem, problem.rayleigh(x_k), x_k) for x_k in direct.extras["iterates"]]
+ax.semilogy(np.arange(len(library)), library, "s--", ms=3,
+            label="method 'clarabel' (its iterates, before the polish)")
+ax.axhline(1e-9, color="0.5", lw=0.8, ls=":", label="the tolerance of this walk-through (1e-9)")
+ax.set_xlabel("QP step k (count)")
+ax.set_ylabel("residual of (λ_k, x_k) (scale-free)")
+plot.legend_beside(ax)
+ax.set_title(f"{problem.name}: the QP iteration converges linearly", fontsize=9)
+print("wrote", plot.save_figure(fig, out / "qp-iteration.png"))

@@ -1,6 +1,6 @@
 """Reproduce the seed paper's figures and print the first 8×8 block of its adjacency matrix.
 
-    python examples/seed_figures.py [OUT_DIR]     (default meicp-out)
+    python examples/seed_figures.py [--out DIR]     (default meicp-out)
 
 Figure 1A/1B: 16 random points, every pair within range, then the reduction to <= 8 bonds.
 Figure 2A: two layers of materials A (dots) over B (squares), interface bonds in black.
@@ -17,7 +17,7 @@ from meicp.assembly import degrees
 
 ap = argparse.ArgumentParser(description=__doc__,
                              formatter_class=argparse.RawDescriptionHelpFormatter)
-ap.add_argument("out", nargs="?", default="meicp-out",
+ap.add_argument("--out", default="meicp-out",
                 help="folder for the figures (default meicp-out)")
 out = Path(ap.parse_args().out)
 cell = scenes.build("seed-quad4")

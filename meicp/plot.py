@@ -206,8 +206,8 @@ def spy(scene, matrix=None, *, ax=None, title=None) -> Figure:
         for k in range(0, n + 1, 2):
             ax.axhline(k - 0.5, color="0.85", lw=0.4, gid=GUIDE)
             ax.axvline(k - 0.5, color="0.85", lw=0.4, gid=GUIDE)
-    ax.set_xlabel("column: dof 2i (x) and 2i+1 (y) of point i (0-based)", fontsize=8)
-    ax.set_ylabel("row: dof, as the columns", fontsize=8)
+    ax.set_xlabel("column (dof index: 2i for x, 2i+1 for y of point i, 0-based)", fontsize=8)
+    ax.set_ylabel("row (dof index, as the columns)", fontsize=8)
     blocks = ", grey lines: the 2×2 block of each pair of points" if n <= 80 else ""
     ax.set_title(title or f"adjacency matrix of {scene.name}: {n}×{n}, {M.nnz} nonzeros "
                           f"(dots){blocks}", fontsize=9)
@@ -285,7 +285,7 @@ def layer_mode(scene, x, shape, *, ax=None, title=None, amplitude=None) -> Figur
     bottom.plot(shape.x, shape.stretch / s_scale, "--", label="stretch (strain, scaled)")
     bottom.plot(shape.x, shape.thickening / s_scale, ":", label="thickening (strain, scaled)")
     bottom.set_xlabel(f"x along the layer ({X_LABEL[3:-1]})")
-    bottom.set_ylabel("profile / its largest value")
+    bottom.set_ylabel("profile (scaled to its largest value)")
     legend_beside(bottom)
     wl = f", wavelength {shape.wavelength:.3g}" if np.isfinite(shape.wavelength) else ""
     bottom.set_title(f"the layer's profiles: {shape.kind}{wl}; {shape.sign_changes} sign changes "

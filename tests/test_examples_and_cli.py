@@ -38,6 +38,6 @@ def test_cli_reports_bad_input_without_a_traceback(capsys):
 
 @pytest.mark.parametrize("script", ["seed_figures.py", "from_points_to_eigenpair.py"])
 def test_example_runs(script, tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(sys, "argv", [script, str(tmp_path)])
+    monkeypatch.setattr(sys, "argv", [script, "--out", str(tmp_path)])
     runpy.run_path(str(ROOT / "examples" / script), run_name="__main__")
     assert any(tmp_path.glob("*.png"))

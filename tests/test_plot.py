@@ -30,6 +30,11 @@ def test_importing_the_figure_modules_leaves_the_backend_alone():
 @pytest.fixture(scope="module")
 def drawings():
     """(name, call(ax), panels) for every figure function, on small scenes."""
+    return make_drawings()
+
+
+def make_drawings():
+    """(name, call(ax), panels) for every figure function, on small scenes."""
     seed, layers = scenes.build("seed-16"), scenes.build("two-layer")
     sol = meicp.solve(seed.problem())
     layered = scenes.build("layer-in-matrix", nx=8, rows_below=2, rows_above=2, shortening=0.25)
