@@ -9,6 +9,7 @@ docs/figures are data the pages show. Why Sphinx and what the build costs: docs/
 """
 from __future__ import annotations
 
+import os
 import re
 import sys
 from pathlib import Path
@@ -41,7 +42,8 @@ myst_heading_anchors = 3          # [text](page.md#a-heading) links are checked 
 suppress_warnings: list[str] = []
 
 # -- the tutorials: executed at every build, each within NOTEBOOK_SECONDS ------------------------
-nb_execution_mode = "force"
+# MEICP_DOCS_EXECUTE=off skips them for a quick look at the pages (CI always executes)
+nb_execution_mode = os.environ.get("MEICP_DOCS_EXECUTE", "force")
 nb_execution_timeout = 60         # seconds per cell
 nb_execution_raise_on_error = True
 nb_execution_show_tb = True
@@ -76,6 +78,11 @@ def formulation_pages(app) -> None:
     wanted = {}
     for page in sorted((ROOT / "formulations").glob("*.md")):
         wanted[page.name] = f"```{{include}} ../../formulations/{page.name}\n```\n"
+    pages = "\n".join(sorted(Path(n).stem for n in wanted))
+    wanted["index.md"] = ("# Method pages\n\nOne page per formulation: the mathematics, when it "
+                          "applies, its cost, the measurements behind its defaults (the files "
+                          "of `formulations/`, included as they are).\n\n```{toctree}\n"
+                          f":maxdepth: 1\n\n{pages}\n```\n")
     for name, text in wanted.items():
         path = out / name
         if not path.exists() or path.read_text() != text:
@@ -83,6 +90,14 @@ def formulation_pages(app) -> None:
     for stale in out.glob("*.md"):
         if stale.name not in wanted:
             stale.unlink()
+
+
+def architecture_page(app) -> None:
+    """docs/developing/architecture.md: ARCHITECTURE.md, its links made relative to the page."""
+    text = (ROOT / "ARCHITECTURE.md").read_text().replace("](formulations/", "](../formulations/")
+    path = DOCS / "developing" / "architecture.md"
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
 
 
 def notebook_times(app, env) -> None:
@@ -127,8 +142,8 @@ def plain_docstring(app, what, name, obj, options, lines: list[str]) -> None:
 
 #: links of the repository's own Markdown (right on GitHub) to pages outside docs/, and where
 #: those pages are in the site
-OUTSIDE = {"README.md": "index.md", "ARCHITECTURE.md": "architecture.md"}
-_LINK = re.compile(r"\]\(([^)#\s]+\.md)(#[^)\s]*)?\)")
+OUTSIDE = {"README.md": "index.md", "ARCHITECTURE.md": "developing/architecture.md"}
+_LINK = re.compile(r"\]\(([^)#\s]+(?:\.md|/))(#[^)\s]*)?\)")
 
 
 def site_links(app, docname: str, source: list[str]) -> None:
@@ -143,7 +158,7 @@ def site_links(app, docname: str, source: list[str]) -> None:
         rel = target.relative_to(ROOT) if ROOT in target.parents else None
         page = None
         if rel is not None and rel.parts[0] == "formulations":
-            page = DOCS / rel
+            page = DOCS / rel if rel.suffix == ".md" else DOCS / "formulations" / "index.md"
         elif rel is not None and str(rel) in OUTSIDE:
             page = DOCS / OUTSIDE[str(rel)]
         if page is None:
@@ -157,4 +172,5 @@ def setup(app):
     app.connect("source-read", site_links)
     app.connect("autodoc-process-docstring", plain_docstring)
     app.connect("config-inited", lambda app, config: formulation_pages(app))
+    app.connect("config-inited", lambda app, config: architecture_page(app))
     app.connect("env-updated", notebook_times)
