@@ -1,6 +1,10 @@
 """Folding and boudinage of a competent layer in a soft matrix: a teaching walk-through.
 
-    python examples/folding_and_boudinage.py [--out DIR] [--no-progress]     (about 100 s)
+    python examples/folding_and_boudinage.py [--out DIR] [--no-progress]
+
+It takes minutes: 205 s alone and 576 s beside the test suite (load average 7) on the project's
+shared 2-core machine, most of it the bisection (15 verdicts), on which the bar moves at every
+step; docs/tutorials/folding-and-boudinage.md is a one-minute version on a narrower layer.
 
 1. The "layer-in-matrix" scene (Kelvin–Voigt bonds, a layer 100× stiffer and 1000× more viscous
    than the matrix, between a rigid base and lid) is stable at rest and folds past a critical

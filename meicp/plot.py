@@ -6,7 +6,16 @@ Every function draws into ``ax`` (an Axes, or a sequence of Axes for a figure of
 panels) or, without it, into a new ``matplotlib.figure.Figure``, and returns the figure; writing
 a file is the caller's choice (``save_figure``). New figures are made without pyplot, so they
 need no backend and importing this module selects none: in a notebook or a GUI, pass an Axes of
-your own (``fig, ax = plt.subplots()``) or display the returned figure."""
+your own (``fig, ax = plt.subplots()``) or display the returned figure.
+
+Every figure explains itself (tests/test_figures.py holds them to it): axes labelled with their
+unit, a title that says what is shown, a legend entry for every kind of mark, placed beside or
+below the data (``legend_beside``), tight margins in the file (``save_figure``). A mark that the
+labels explain instead (a zero line, block outlines) carries the gid GUIDE.
+
+Over 400 lines: one room, the figures of the model and its solutions, sharing the drawing of
+meshes, materials, boundaries and legends; each function is short, and most of the length is
+the labels and legends that make a figure readable."""
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -272,7 +281,7 @@ def layer_mode(scene, x, shape, *, ax=None, title=None, amplitude=None) -> Figur
     and wavelength (``ax``: two Axes, mesh and profiles)."""
     u = scene.expand(x).reshape(-1, 2)
     amp = _magnified(scene, u, 0.1, amplitude)
-    fig, (top, bottom) = new_axes(ax, 2, 1, figsize=(10, 7.0), height_ratios=[1.4, 1],
+    fig, (top, bottom) = new_axes(ax, 2, 1, figsize=(10, 6.0), height_ratios=[1.2, 1],
                                   what="layer_mode")
     _draw_mode(top, scene, u, amp, arrow_width=0.0015, arrow_alpha=0.6)
     legend_beside(top)

@@ -166,7 +166,8 @@ def test_phase_diagram_marks_undecided_points(tmp_path, monkeypatch):
     rows[1]["upper_bound"] = rows[3]["upper_bound"] = 0.2
     sweep.phase_diagram(rows, tmp_path / "phase.png")
     ax = figures[0].axes[0]
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert labels == ["stable", "undecided"]
-    undecided = next(c for c in ax.collections if c.get_label() == "undecided")
+    labels = [t.get_text() for t in figures[0].legends[0].get_texts()]   # one legend, below
+    assert labels == [sweep.PHASE_LABELS["stable"], sweep.PHASE_LABELS["undecided"]]
+    undecided = next(c for c in ax.collections
+                     if c.get_label() == sweep.PHASE_LABELS["undecided"])
     assert len(undecided.get_offsets()) == 2 and undecided.get_facecolors().size == 0   # hollow

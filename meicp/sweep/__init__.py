@@ -24,9 +24,10 @@ meicp.sweep.run_point by name: a cluster of your own needs meicp installed, the 
 """
 from ._command import OUTPUTS, add_arguments, main
 from ._grid import check_values, grid_points, parse_grid, parse_values
-from ._plot import PHASE_COLOURS, PHASE_MARKERS, phase_diagram
+from ._plot import PHASE_COLOURS, PHASE_LABELS, PHASE_MARKERS, UNITS, axis_label, phase_diagram
 from ._run import PROOF_SECONDS, RESULT_COLUMNS, RETRIES, error_row, run_point, sweep, write_csv
 
-__all__ = ["OUTPUTS", "PHASE_COLOURS", "PHASE_MARKERS", "PROOF_SECONDS", "RESULT_COLUMNS",
-           "RETRIES", "add_arguments", "check_values", "error_row", "grid_points", "main",
+__all__ = ["OUTPUTS", "PHASE_COLOURS", "PHASE_LABELS", "PHASE_MARKERS", "PROOF_SECONDS",
+           "RESULT_COLUMNS", "RETRIES", "UNITS", "add_arguments", "axis_label", "check_values",
+           "error_row", "grid_points", "main",
            "parse_grid", "parse_values", "phase_diagram", "run_point", "sweep", "write_csv"]

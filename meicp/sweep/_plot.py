@@ -38,8 +38,18 @@ def swept_names(rows: list[dict[str, Any]], names: Iterable[str]) -> list[str]:
     return [k for k in names if len({json.dumps(r[k]) for r in rows}) > 1]
 
 def axis_label(name: str) -> str:
-    """A swept parameter's axis label: its name and, for the parameters the scenes share, its
-    unit (UNITS)."""
+    """A swept parameter's axis label: its name and its unit (UNITS) when the scenes share it.
+
+    Parameters
+    ----------
+    name : str
+        The parameter.
+
+    Returns
+    -------
+    str
+        E.g. "shortening (strain)"; the name alone for a parameter not in UNITS.
+    """
     return f"{name} ({UNITS[name]})" if name in UNITS else name
 
 
