@@ -346,8 +346,7 @@ def plot_growth(curves, *, ax=None, rate=None, eps=None, deviation: bool = True,
         axes[1].grid(True, alpha=0.3)
         legend_beside(axes[1])
         axes[1].set_title("deviation from the predicted growth", fontsize=9)
-    for panel in axes:
-        panel.set_xlabel("t (time unit of the scene)")
+    axes[-1].set_xlabel("t (time unit of the scene)")      # the panels share it
     return fig
 
 

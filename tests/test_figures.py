@@ -1,7 +1,8 @@
-"""Every figure the project draws explains itself (issue 24): each axis labelled, with its unit in
-parentheses; a title that says what is shown; a legend naming every kind of mark where there is
-more than one; tight margins in the file. The figures are those that ``meicp demo``, ``plot``,
-``solve --out`` and ``sweep`` draw and those of the examples, caught as they are saved."""
+"""Every figure the project draws explains itself (issue 24): each axis labelled (panels that
+share an x axis by one label), with its unit in parentheses; a title that says what is shown; a
+legend naming every kind of mark where there is more than one; tight margins in the file. The
+figures are those that ``meicp demo``, ``plot``, ``solve --out`` and ``sweep`` draw and those of
+the examples, caught as they are saved."""
 import math
 import runpy
 import sys
@@ -62,7 +63,9 @@ def problems_of(fig, name: str) -> list[str]:
         shown = data_artists(ax)
         if not shown:
             continue
-        for axis, text in (("x", ax.get_xlabel()), ("y", ax.get_ylabel())):
+        siblings = ax.get_shared_x_axes().get_siblings(ax)
+        x_label = next((a.get_xlabel() for a in siblings if a.get_xlabel().strip()), "")
+        for axis, text in (("x", x_label), ("y", ax.get_ylabel())):
             if not text.strip():
                 problems.append(f"{where}: no {axis} label")
             elif "(" not in text:
