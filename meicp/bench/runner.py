@@ -116,7 +116,8 @@ def main(argv=None):
 
 def add_arguments(ap):
     ap.add_argument("--quick", action="store_true",
-                    help="a few small instances, one repeat (< 1 min)")
+                    help="a few small instances, one repeat (30-36 s at load average 7 on a "
+                         "shared 2-core machine)")
     ap.add_argument("--suite", choices=[*SUITES, "all"], default="all",
                     help="the suite to run (default: all of them)")
     ap.add_argument("--methods", nargs="+", default=None, help="default: every registered method")
