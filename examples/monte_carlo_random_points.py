@@ -24,7 +24,7 @@ from meicp import plot, scenes
 
 ap = argparse.ArgumentParser(description=__doc__,
                              formatter_class=argparse.RawDescriptionHelpFormatter)
-ap.add_argument("out", nargs="?", default="meicp-out", help="folder for the figure")
+ap.add_argument("--out", default="meicp-out", help="folder for the figure (default meicp-out)")
 ap.add_argument("--samples", type=int, default=300, help="random point sets per shortening")
 ap.add_argument("--shortenings", type=float, nargs="+", default=[0.0, 0.05, 0.1, 0.15, 0.2])
 args = ap.parse_args()

@@ -15,10 +15,11 @@ from ._batch import solve_batch, stacked_problems
 from ._bounds import certify_gap
 from ._deadline import Deadline
 from ._errors import BackendUnavailable, InputError, MEiCPError, NotSolved, SolverError
+from ._formulations.enumerate import spectrum
 from ._largest import largest
 from ._problem import MEiCP, QuadraticMEiCP, residual
 from ._solution import STATUSES, Solution, Stats
-from ._solve import methods, show_options, solve, spectrum
+from ._solve import methods, show_options, solve
 from ._verdict import VERDICTS, Stability, stability
 
 __all__ = [

@@ -669,7 +669,9 @@ def spg_run(lapack, A, B, identity, free, comp, norm_a, norm_b, x0, has_x0, tol,
 
 #: what :func:`spg_solve` reports beside the pair, by position in its ``info`` array
 INFO = ("nit", "status", "iterations", "how", "rounds", "support", "spg_residual", "top",
-        "bailed", "planned")
+        "bailed", "planned", "best_start", "kind0", "kind1", "kind2", "kind3")
+# kind0…: the start set's candidates by number: 0 the better projection of ±v, 1 x_C = 1, 2 |v|,
+# 3 the other projection (meicp._lean.KINDS names them)
 
 
 @njit(cache=True, nogil=True)
@@ -708,6 +710,7 @@ def spg_solve(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, 
                 fresh = fresh and not np.array_equal(cand, starts[o])
             if fresh:
                 starts[count] = cand
+                info[11 + count] = c
                 count += 1
         have_first = count > 0
         count = max(count, 1)
@@ -761,7 +764,7 @@ def spg_solve(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, 
         if better:
             best_ok, best_success, best_lam, best_res, best_x = True, success, lam, res, x
             info[1], info[2], info[3], info[4], info[5] = status, it, how, rounds, size
-            info[6] = spg_res
+            info[6], info[10] = spg_res, k
     info[0], info[7], info[9] = nit_total, top, count
     w = np.full(n, np.nan)
     if np.isfinite(best_res):

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -31,6 +32,7 @@ import scipy.sparse as sp  # type: ignore[import-untyped]
 from scipy.linalg import lapack  # type: ignore[import-untyped]
 
 from . import _compiled as compiled
+from ._accuracy import judged_accuracy
 from ._bounds import certify_gap, pencil, proven_bound
 from ._formulations import eig, spg
 from ._inputs import is_symmetric_to
@@ -38,8 +40,8 @@ from ._linalg import DENSE_MAX, SPARSE_MIN, sparse_path
 from ._polish import EXACT, SIGN_TOL
 from ._problem import MEiCP, normalise, residual, scaled_w
 from ._solution import Solution, Stats
-from ._stages import COARSE_FACES, FINAL_FACES, Call
-from ._start_set import CAP_FACTOR, CAP_MIN, LEVEL
+from ._stages import COARSE_FACES, FINAL_FACES, GIVEN, Call
+from ._start_set import CAP_FACTOR, CAP_MIN, LEVEL, NAMES
 
 #: spg's lean path takes dense problems up to this many unknowns (meicp._linalg.DENSE_MAX: the
 #: ordinary path's eigensolves are dense LAPACK up to there), and sparse ones up to SPARSE_MIN
@@ -53,6 +55,9 @@ ROOM = 1e-8
 TARGET = 1e-15
 SPG_STATUS = {1: ("converged", "converged"), 2: ("iteration limit", "max_iter")}
 HOW = ("x0", "projected top eigenvector", "ones")
+#: the kernel's start candidates by number (meicp._kernels.INFO's kind0…), as meicp._start_set
+#: names them
+KINDS = ("top", "ones", "abs", "other")
 #: where :func:`run_spg`'s kernel says it handed the call back (meicp._kernels.INFO)
 BAILED = 8
 #: spg equilibrates when its diagonal scaling spreads over more than this (spg.diagonal_scaling)
@@ -152,11 +157,11 @@ def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
         return None
     if opts["equilibrate"] and dense_form(p)[6]:       # spg would equilibrate: not here
         return None
-    out = run_spg(K, p, call.tol, call.method.coarse_tol or 0.0, call.maxiter, x0,
-                  call.start_set and call.method.starts is not None, opts)
+    start_set = call.start_set and call.method.starts is not None
+    out = run_spg(K, p, call.tol, call.method.coarse_tol or 0.0, call.maxiter, x0, start_set, opts)
     if out is None:
         return None
-    return spg_solution(call, p, *out)
+    return spg_solution(call, p, *out, given=x0 is not None, start_set=start_set)
 
 
 def run_spg(K: Any, p: MEiCP, tol: float, coarse: float, maxiter: int | None,
@@ -179,15 +184,29 @@ def run_spg(K: Any, p: MEiCP, tol: float, coarse: float, maxiter: int | None,
 
 
 def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w: np.ndarray,
-                 found: np.ndarray, info: np.ndarray, top_v: np.ndarray) -> Solution:
-    """The Solution meicp._solve makes of spg's best start (its message, certificate, stats)."""
-    nit, status, iterations, how_k, rounds, support, spg_res, top, _, planned = info.tolist()
+                 found: np.ndarray, info: np.ndarray, top_v: np.ndarray, *, given: bool,
+                 start_set: bool) -> Solution:
+    """The Solution meicp._solve makes of spg's best start (its message, certificate, stats):
+    ``given`` when the call had an x0, ``start_set`` when the kernel made the default set."""
+    (nit, status, iterations, how_k, rounds, support, spg_res, top, _, planned, best,
+     *kinds) = info.tolist()
     tol = call.tol
+    # judged by the one residual: the kernel's is the same formula on the dense copy, which
+    # sums a sparse problem's products in another order
+    res = residual(p, float(lam), x) if p.is_sparse else res
     success = bool(res <= tol)
     spg_status, method_status = SPG_STATUS[int(status)]
     how = HOW[int(how_k)]
+    # named as meicp._solve names it: the start set's name for a start it handed over
+    name = how
+    if given:
+        name = GIVEN
+    elif start_set and how_k == 0:
+        name = NAMES[KINDS[int(kinds[int(best)])]]
+        if best > 0 and call.method.coarse_tol is not None:
+            name += ", screened at the coarse tolerance"
     rounds = int(rounds)
-    message = f"spg {spg_status} after {int(iterations)} iterations (start: {how})"
+    message = f"spg {spg_status} after {int(iterations)} iterations (start: {name})"
     extras: dict[str, Any] = dict(spg_residual=spg_res, start=how, equilibrated=False)
     if rounds >= 0:
         message += f"; polished ({rounds} face solves)"
@@ -206,15 +225,23 @@ def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w:
                 message += "; certified: λ is the proven top eigenvalue of (A, B)"
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
+    acc = judged_accuracy(p, SimpleNamespace(success=success, lam=float(lam)), x, p.name)
+    message += acc.note
     starts = [(a, b) for a, b in found.tolist()]
-    if int(planned) > 1:
+    if len(starts) > 1:
         n_ok = sum(r <= tol for _, r in starts)
-        message += f"; {n_ok}/{len(starts)} starts valid, largest valid λ kept"
+        screened = sum(r == np.inf for _, r in starts)
+        dropped = (f", {screened} dropped at the coarse tolerance (no larger λ)" if screened
+                   else "")
+        message += (f"; {len(starts)} starts, {n_ok} valid{dropped}, the largest valid λ kept; "
+                    f"{int(nit)} iterations in all")
     return Solution(lam=float(lam), x=x, w=w, success=success, residual=float(res),
                     nit=int(nit), time=time.perf_counter() - call.clock.start,
                     method=call.name, message=message,
                     status="solved" if success else method_status,
-                    stats=Stats(face_solves=max(rounds, 0), starts=starts), extras=extras,
+                    stats=Stats(face_solves=max(rounds, 0), starts=starts,
+                                condition=acc.condition, lam_error_bound=acc.bound,
+                                lam_trusted=acc.trusted, equilibration=1.0), extras=extras,
                     upper_bound=upper_bound, certified=certified)
 
 

@@ -28,7 +28,6 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from . import _compiled as compiled
 
@@ -45,10 +44,9 @@ from ._bounds import certify_gap, pencil, proven_bound
 from ._deadline import Deadline, OutOfTime
 from ._equilibrate import equilibrated
 from ._errors import InputError, in_family
-from ._formulations.enumerate import all_solutions
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution, Stats
-from ._stages import Call, run_start
+from ._stages import GIVEN, Call, run_start
 from .registry import StartSet
 
 #: solve() tries the cheap certificate (one Cholesky of λB − A) up to this many unknowns
@@ -223,7 +221,7 @@ def _plan(call: Call, x0: np.ndarray | None) -> StartSet:
     first when the start set asks for it (OutOfTime when its first stage cannot fit)."""
     m = call.method
     if x0 is not None or not (m.uses_start and call.start_set and m.starts is not None):
-        return StartSet(x0)
+        return StartSet(x0, names=["x0"])
     plan = m.starts(call.work, call.quadratic, call.clock)
     if plan.via_reduction:
         plan = _via_reduction(call)
@@ -258,6 +256,7 @@ def _solve(call: Call, x0: np.ndarray | None) -> Solution:
         if extra and start_set.settled(problem, plan, best, tol):
             continue
         start = first[k] if k < len(first) else random_start(problem, rng)
+        name = plan.name(k) if k < len(first) else f"random point of the cone {k - len(first) + 1}"
         cap = (call.maxiter if (not extra or call.maxiter is not None)
                else start_set.iteration_cap(first_nit))
         try:
@@ -268,12 +267,15 @@ def _solve(call: Call, x0: np.ndarray | None) -> Solution:
                     found.append((raw.lam, np.inf))
                     continue
                 start = raw.x
+                name += ", screened at the coarse tolerance"
             run = run_start(call, start, rng, cap)
         except OutOfTime as exc:            # a stage that would not fit: not started
             refused = exc
             break
         nit_total += run.nit
         first_nit = run.nit if k == 0 else first_nit
+        if start is not None:               # the method calls any start it is handed "x0"
+            run.message = run.message.replace(f"start: {GIVEN}", f"start: {name}")
         sol = judge(problem, run.lam, call.user_x(run.x), tol=tol, method=m.name, nit=run.nit,
                     message=run.message, status=run.status, stats=run.stats, extras=run.extras)
         found.append((sol.lam, sol.residual))
@@ -281,11 +283,11 @@ def _solve(call: Call, x0: np.ndarray | None) -> Solution:
             best = sol
     if best is None:
         return _out_of_time(call, refused)
-    return _final(call, best, plan, found, nit_total, n_runs, refused)
+    return _final(call, best, plan, found, nit_total, refused)
 
 
 def _final(call: Call, best: Solution, plan: StartSet,
-           found: list[tuple[float, float]], nit_total: int, n_runs: int,
+           found: list[tuple[float, float]], nit_total: int,
            refused: OutOfTime | None) -> Solution:
     """The Solution of the call, made once from the best start's judged pair: the time limit's
     status, the cheap certificate, the time, the iterations of every start and the notes."""
@@ -309,15 +311,20 @@ def _final(call: Call, best: Solution, plan: StartSet,
         message += f"; {plan.note}"
     acc = judged_accuracy(call.work, best, call.work_x(best.x), call.problem.name)
     message += acc.note
-    if n_runs > 1:
+    if len(found) > 1:
         n_ok = sum(r <= tol for _, r in found)
-        message += f"; {n_ok}/{len(found)} starts valid, largest valid λ kept"
+        screened = sum(r == np.inf for _, r in found)
+        dropped = (f", {screened} dropped at the coarse tolerance (no larger λ)" if screened
+                   else "")
+        message += (f"; {len(found)} starts, {n_ok} valid{dropped}, the largest valid λ kept; "
+                    f"{nit_total} iterations in all")
     return replace(best, status=status, message=message, nit=nit_total,
                    time=time.perf_counter() - clock.start, upper_bound=upper_bound,
                    certified=certified,
                    stats=replace(best.stats, starts=found, condition=acc.condition,
                                  lam_error_bound=acc.bound, lam_trusted=acc.trusted,
                                  equilibration=getattr(call.scaling, "spread", 1.0)))
+
 
 
 def _out_of_time(call: Call, exc: OutOfTime | None) -> Solution:
@@ -375,26 +382,3 @@ def _cheap_bound(call: Call, sol: Solution, lam_top: float, v: np.ndarray | None
     return proven_bound(P, max(lam_top, sol.lam), vector=v,
                         target=certify_gap(problem, sol.lam, tol))
 
-
-def spectrum(problem: MEiCP, tol: float = 1e-9) -> list[Solution]:
-    """Every solution, by exact enumeration of the faces.
-
-    Parameters
-    ----------
-    problem : MEiCP
-        With |C| small enough to visit its 2^|C| faces (the ``enumerate`` method's limits).
-    tol : float
-        The residual each returned solution reaches.
-
-    Returns
-    -------
-    list of Solution
-        Sorted by λ, ascending.
-    """
-    t = time.perf_counter()
-    with threadpool_limits(limits=1, user_api="blas"):  # many small dense eigensolves
-        pairs = all_solutions(problem)
-    elapsed = time.perf_counter() - t
-    sols = [judge(problem, lam, x, tol=tol, method="enumerate", time=elapsed,
-                  message="exact face enumeration") for lam, x in pairs]
-    return sorted(sols, key=lambda s: s.lam)

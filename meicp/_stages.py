@@ -20,6 +20,9 @@ from .registry import Candidate, Method, Raw
 
 #: face-solve budgets of a polish after a coarse stage and after the final one
 COARSE_FACES, FINAL_FACES = 6, 16
+#: the name a method gives a start it is handed as x0 (MEiCP.start_on_cone); solve() replaces
+#: it by the start set's name for that start
+GIVEN = "x0"
 
 
 @dataclass(frozen=True)

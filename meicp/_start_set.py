@@ -31,6 +31,9 @@ from .registry import StartSet
 START_SET_MAX_N = 20_000
 #: the extra starts, in order (formulations/largest.md §5 measures each)
 EXTRAS = ("ones", "abs", "other")
+#: what each start is, as the Solution's message names it
+NAMES = dict(top="projected top eigenvector", ones="x_C = 1", abs="|v|, v the top eigenvector",
+             other="the other projection of ±v")
 #: an extra start's iterations: at most max(CAP_MIN, CAP_FACTOR × the first start's)
 CAP_MIN, CAP_FACTOR = 50, 2
 #: a coarse λ must exceed the best by this much (in units of ‖A‖₁/‖B‖₁ + |λ|) to be polished
@@ -52,18 +55,21 @@ def eigenvector_starts(problem: MEiCP, quadratic: QuadraticMEiCP | None = None,
         lam, v, _ = largest_eigpair(problem.A, problem.B, deadline=clock,
                                     label="start eigensolve (the default start set)")
     except OutOfTime as exc:
-        return StartSet(ones_start(problem), note=f"started from x_C = 1: {exc}")
+        return StartSet(ones_start(problem), names=[NAMES["ones"]],
+                        note=f"started from x_C = 1: {exc}")
     plus, minus = problem.project(v), problem.project(-v)
     if problem.rayleigh(minus) > problem.rayleigh(plus):   # the better one first, as before
         plus, minus = minus, plus
     extra = dict(ones=ones_start(problem), abs=np.abs(v), other=minus)
     out: list[np.ndarray] = []
-    for c in [plus] + [extra[e] for e in EXTRAS]:
+    names: list[str] = []
+    for c, name in zip([plus] + [extra[e] for e in EXTRAS], ("top",) + EXTRAS):
         if np.any(c) and not any(np.array_equal(c, o) for o in out):
             out.append(c)
+            names.append(NAMES[name])
     if not out:
         return StartSet(top=lam, top_vector=v)
-    return StartSet(out[0], out[1:], top=lam, top_vector=v)
+    return StartSet(out[0], out[1:], top=lam, top_vector=v, names=names)
 
 
 def ones_start(problem: MEiCP) -> np.ndarray:

@@ -1,7 +1,7 @@
 """The method registry: how a method plugs into ``solve``, and the contract between them.
 
 A method is one module of ``meicp/_formulations/`` (found and imported by that package) with a
-function
+function::
 
     run(problem, *, tol, x0, maxiter, time_limit, seed, verbose, <its options>) -> Raw
 
@@ -288,6 +288,9 @@ class StartSet:
     note : str
         What the Solution's message should say of the start set (e.g. why a start eigensolve
         was left out under a time limit).
+    names : list of str
+        What each start is, ``first`` then ``extras`` (the Solution's message names the start
+        its pair came from); empty: "start 1", "start 2", ...
     """
     first: np.ndarray | None = None
     extras: list = field(default_factory=list)
@@ -296,6 +299,22 @@ class StartSet:
     solution: Solution | None = None
     via_reduction: bool = False
     note: str = ""
+    names: list[str] = field(default_factory=list)
+
+    def name(self, k: int) -> str:
+        """What start ``k`` is.
+
+        Parameters
+        ----------
+        k : int
+            0 for ``first``, 1… for ``extras``.
+
+        Returns
+        -------
+        str
+            Its entry of ``names``, or "start k+1".
+        """
+        return self.names[k] if k < len(self.names) else f"start {k + 1}"
 
 
 #: what a start provider is: (problem, its quadratic form or None, the clock) → the start set

@@ -12,16 +12,19 @@ then certified. See formulations/enumerate.md.
 from __future__ import annotations
 
 import itertools
+import time
 
 import numpy as np
 import scipy.linalg as sla
+from threadpoolctl import threadpool_limits
 
 from .._deadline import Deadline
 from .._enclosure import enclose, real_eigenpairs
 from .._errors import InputError
 from .._linalg import dense
-from .._problem import MEiCP, normalise, residual_formula
+from .._problem import MEiCP, judge, normalise, residual_formula
 from .._proofs import SUM_SLACK, gamma
+from .._solution import Solution
 from ..registry import AutoRule, Raw, register
 
 MAX_C = 16
@@ -277,3 +280,27 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
     return Raw(lam, x, 2 ** problem.comp_idx.size,
                f"largest of {len(sols)} solutions over 2^{problem.comp_idx.size} faces{proof}",
                extras=extras)
+
+
+def spectrum(problem: MEiCP, tol: float = 1e-9) -> list[Solution]:
+    """Every solution, by exact enumeration of the faces.
+
+    Parameters
+    ----------
+    problem : MEiCP
+        With |C| small enough to visit its 2^|C| faces (the ``enumerate`` method's limits).
+    tol : float
+        The residual each returned solution reaches.
+
+    Returns
+    -------
+    list of Solution
+        Sorted by λ, ascending.
+    """
+    t = time.perf_counter()
+    with threadpool_limits(limits=1, user_api="blas"):  # many small dense eigensolves
+        pairs = all_solutions(problem)
+    elapsed = time.perf_counter() - t
+    sols = [judge(problem, lam, x, tol=tol, method="enumerate", time=elapsed,
+                  message="exact face enumeration") for lam, x in pairs]
+    return sorted(sols, key=lambda s: s.lam)

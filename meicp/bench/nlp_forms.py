@@ -18,8 +18,9 @@ import argparse
 
 import numpy as np
 
+from .._formulations.enumerate import spectrum
 from .._problem import QuadraticMEiCP
-from .._solve import solve, spectrum
+from .._solve import solve
 from .._text import table
 from ..instances import FAMILIES, draw
 from . import timed
