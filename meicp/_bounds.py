@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -43,8 +44,8 @@ FORMING = gamma(5)
 @dataclass
 class Pencil:
     """D·(A_s, B_s)·D in units of 2^e (exact), B_s proven positive definite; x = d·y."""
-    A: object
-    B: object
+    A: Any             # ndarray, or a scipy.sparse matrix when the problem is sparse
+    B: Any
     comp_idx: np.ndarray
     n: int
     d: np.ndarray

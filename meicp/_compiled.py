@@ -35,7 +35,7 @@ from types import ModuleType
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp  # type: ignore[import-untyped]
+import scipy.sparse as sp
 
 from . import registry
 
@@ -193,7 +193,7 @@ def blas_threads(limit: int | None) -> Iterator[None]:
     if limit is None:
         yield
         return
-    from threadpoolctl import ThreadpoolController  # type: ignore[import-untyped]
+    from threadpoolctl import ThreadpoolController
     if _controller.get("modules") != len(sys.modules):
         _controller["it"] = ThreadpoolController()
         _controller["modules"] = len(sys.modules)

@@ -41,8 +41,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla  # type: ignore[import-untyped]
-import scipy.sparse as sp  # type: ignore[import-untyped]
+import scipy.linalg as sla
+import scipy.sparse as sp
 
 from ._bounds import Pencil, proves_psd
 from ._deadline import Deadline
@@ -368,7 +368,7 @@ def multiplier(N: np.ndarray, W: np.ndarray, D: np.ndarray, L: np.ndarray):
 def _certificate(S: np.ndarray, L: np.ndarray, clock: Deadline, out: Copositivity):
     """(N, W, D, t, X) for one part: SCS at the tolerances of TOLERANCES (t = λ_min(S − G),
     measured), or None when SCS fails."""
-    import scs  # type: ignore[import-untyped]
+    import scs
     data, cone, pairs = _sdp_data(S, L)
     solver = None
     best = None

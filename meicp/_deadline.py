@@ -169,9 +169,10 @@ class Deadline:
         need = self.estimate(stage, n, nnz)
         if need <= NEGLIGIBLE:
             return True
+        _, end, hard_at = self.ends()
         if grace:
-            return GRACE_MARGIN * need <= self.hard_at - time.perf_counter()
-        return need <= self.end - time.perf_counter()
+            return GRACE_MARGIN * need <= hard_at - time.perf_counter()
+        return need <= end - time.perf_counter()
 
     def ends(self) -> tuple[float, float, float]:
         """(the part's end, the end of T, the end of the promise) of a limited clock."""

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp  # type: ignore[import-untyped]
+import scipy.sparse as sp
 
 from ._bounds import Pencil, proven_bound
 from ._linalg import dense
@@ -90,7 +90,7 @@ def _dnn_iterates(A, B, C, time_limit, t0, tolerances=TOLERANCES):
     """(eps, X, N, value) after each SCS solve of TOLERANCES: the relaxation posed in X (svec,
     lower triangle by columns) with rows ⟨B, X⟩ = 1, X_ij >= 0 on C×C (i > j), X ⪰ 0; its dual
     gives Z = y₀B − A − N ⪰ 0, N_ij = y_ij/√2."""
-    import scs  # type: ignore[import-untyped]
+    import scs
     n = A.shape[0]
     root2 = math.sqrt(2.0)
     jj, ii = np.triu_indices(n)        # column-major lower triangle: (i, j), i >= j, by columns

@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla  # type: ignore[import-untyped]
+import scipy.linalg as sla
 
 from ._linalg import dense, real_eigenvalues
 from ._proofs import SUM_SLACK, UNDERFLOW, gamma

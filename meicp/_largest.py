@@ -310,7 +310,8 @@ def _branch_and_bound(problem: MEiCP, P, best: Solution, tol, max_nodes, deadlin
     order = C[np.argsort(best.x[C] > 0, kind="stable")] if best.success else C
     lam_best = best.lam if best.success else -math.inf
     settled = -math.inf          # the largest bound of a face pruned, closed or not excluded
-    heap = [(-math.inf, 0, ())]  # (−parent bound, tie, positions in `order` of Z)
+    # (−parent bound, tie, positions in `order` of Z)
+    heap: list[tuple[float, int, tuple[int, ...]]] = [(-math.inf, 0, ())]
     tie = nodes = unproven = 0
     while heap:
         if nodes >= max_nodes or deadline.expired():
@@ -390,7 +391,7 @@ def _quadratic_bounds(quadratic: QuadraticMEiCP, best: Solution, tol, notes, dnn
     else:
         red_best = judge(red, math.nan, np.ones(red.n), tol=tol, method="none")
         red_tol = tol
-    red_notes = []
+    red_notes: list[str] = []
     Ur, _ = _linear_bounds(red, red_best, red_tol, red_notes, dnn, branch, max_nodes, deadline,
                            verbose)
     notes.append(f"reduction {Ur:.12g} ({', '.join(red_notes)})")

@@ -28,8 +28,8 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp  # type: ignore[import-untyped]
-from scipy.linalg import lapack  # type: ignore[import-untyped]
+import scipy.sparse as sp
+from scipy.linalg import lapack
 
 from . import _compiled as compiled
 from ._accuracy import judged_accuracy

@@ -176,7 +176,8 @@ def _largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | No
     scale = float(abs(A).sum(axis=0).max() / max(abs(B).sum(axis=0).max(), 1e-300))
     sigma = 0.0 if sigma_hint is None else float(sigma_hint)
     factorizations = 0
-    theta = delta = None
+    theta: float | None = None
+    delta = 0.0
     for _ in range(12):
         sigma, factor = _shifted_factor(A, B, sigma, scale, deadline, label)
         factorizations += 1

@@ -189,11 +189,12 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
     """
     t_call = time.perf_counter()        # the promise counts every stage from here
     # a QuadraticMEiCP, or the 2n linearization of one (a visco-elastic scene's problem())
+    quadratic: QuadraticMEiCP | None
     if isinstance(problem, QuadraticMEiCP):
-        quadratic = problem
+        quadratic, linear = problem, problem.linearized()
     else:
         quadratic = getattr(problem, "quadratic", None)
-    linear = quadratic.linearized() if quadratic is not None else problem
+        linear = quadratic.linearized() if quadratic is not None else problem
     if quadratic is not None and x0 is not None:
         x0 = quadratic.lift(0.0, x0) if np.asarray(x0).size == quadratic.n else x0
     x0 = _check_args(linear, tol, x0, maxiter, time_limit, starts, seed)

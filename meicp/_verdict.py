@@ -38,7 +38,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+from threadpoolctl import threadpool_limits
 
 from . import _bounds as bounds
 from ._copositive import prove_copositive
@@ -84,7 +84,7 @@ class Stability:
     @property
     def mode(self) -> np.ndarray | None:
         """The growth mode x of an unstable verdict (None otherwise)."""
-        return self.solution.x if self.unstable else None
+        return self.solution.x if self.unstable and self.solution is not None else None
 
     def __repr__(self) -> str:
         return (f"Stability({self.verdict}: λ = {self.lam:.6g}, bound {self.upper_bound:.6g}, "
@@ -155,7 +155,7 @@ def _stability(problem, clock: Deadline, found, options) -> Stability:
             best = _better(best, judge(problem, sol.lam, sol.x, tol=tol, method=sol.method))
     if best is None or not best.success:
         best = _better(best, solve(problem, tol=tol, seed=options["seed"], time_limit=clock))
-    if _grows(best):
+    if best is not None and _grows(best):
         return _verdict("unstable", best, math.inf, t0, _mode_proof(problem, best, tol),
                         "growth mode")
 
@@ -181,7 +181,7 @@ def _stability(problem, clock: Deadline, found, options) -> Stability:
         best = _better(best, sol)
         if sol.upper_bound < U:
             U, how = sol.upper_bound, "meicp.largest: " + ", ".join(sol.extras.get("bounds", []))
-        if _grows(best):
+        if best is not None and _grows(best):
             return _verdict("unstable", best, U, t0, _mode_proof(problem, best, tol), "growth mode")
         if U < 0:
             return _verdict("stable", best, U, t0, f"proven bound {U:.6g} < 0 ({how})", _short(how))

@@ -22,7 +22,7 @@ import math
 import time
 
 import numpy as np
-import scipy.linalg as sla  # type: ignore[import-untyped]
+import scipy.linalg as sla
 
 from .._linalg import dense
 from .._problem import QuadraticMEiCP

@@ -258,7 +258,8 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
         buckled = [buckling_mode(make, method=method, tol=tol, seed=seed)[1]]
     except MEiCPError:
         buckled = []  # no positive definite K_e (a purely viscous body): no buckling EiCP
-    grown = []        # the growth mode (displacement part) of the last unstable state
+    # the growth mode (displacement part) of the last unstable state
+    grown: list[np.ndarray] = []
     seconds = []      # wall seconds of each step
 
     def unstable(value: float) -> bool:
@@ -285,7 +286,7 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
             sol = local
         verdict = stability(problem, found=[sol] if sol is not None else [], tol=tol, seed=seed,
                             time_limit=clock)
-        if verdict.unstable:
+        if verdict.unstable and verdict.solution is not None:
             grown[:] = [sc.expand(verdict.solution.x)[sc.boundary.kept] * sc.boundary.sign]
         evaluations.append((float(value), float(verdict.lam)))
         verdicts.append((float(value), verdict.verdict, float(verdict.lam),

@@ -191,9 +191,11 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
             # so its face pair can be exact where the gap form wandered to another solution
             lifted = lift_viscous(problem, pre.x[:n])
             if lifted is not None:
-                candidates.append(Candidate(*lifted, "kept the lifted viscous-relative mode "
-                                            "(λ = {lam:.6g}), its face pair exact and above the "
-                                            "gap form's"))
+                lam_lifted, z_lifted = lifted
+                candidates.append(Candidate(lam_lifted, z_lifted,
+                                            "kept the lifted viscous-relative mode "
+                                            "(λ = {lam:.6g}), its face pair exact and above "
+                                            "the gap form's"))
     status = "stalled" if stuck else status_of(out.status)
     # setup_seconds: the CasADi build of this call (0 when reused)
     return Raw(out.lam, x, iterations, "; ".join(notes), status=status,

@@ -22,8 +22,7 @@ def lam_from_x(pieces: Pieces, x, hint=None):
     if abs(a[2]) > 1e-14:
         roots = np.roots(a[::-1])
     else:
-        roots = [-a[0] / a[1]] if abs(a[1]) > 1e-14 else []
-    roots = np.atleast_1d(roots)
+        roots = np.array([-a[0] / a[1]] if abs(a[1]) > 1e-14 else [])
     real = [float(r) for r in roots[real_eigenvalues(roots)].real]
     if not real:
         return hint

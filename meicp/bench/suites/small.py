@@ -33,7 +33,7 @@ from functools import partial
 from typing import TypeVar
 
 import numpy as np
-import scipy.linalg as sla  # type: ignore[import-untyped]
+import scipy.linalg as sla
 
 from ... import _compiled as compiled
 from ... import _lean as lean
@@ -114,7 +114,7 @@ def measure(name: str, family: str, problems: list[MEiCP], repeats: int,
             ordinary: bool) -> list[Row]:
     """The rows of one problem set (one public instance, or one family at one size):
     interleaved repeats of eigh, solve, solve_batch (and the ordinary path)."""
-    from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+    from threadpoolctl import threadpool_limits
     p = problems[0]
     times: dict[str, list[tuple[float, float]]] = {m: [] for m in METHODS}
     eigs = [eigensolve(q) for q in problems]
@@ -177,7 +177,7 @@ def rows(methods, quick: bool, progress: bool = True, max_n: int | None = None,
          max_memory_gb: float = 8.0):
     """(row, None) per problem set and method, as each finishes (``methods``: not used; the
     suite measures solve()'s own choice)."""
-    from tqdm import tqdm  # type: ignore[import-untyped]
+    from tqdm import tqdm
     compiled.load()
     repeats = QUICK_REPEATS if quick else REPEATS
     sizes = [n for n in (QUICK_SIZES if quick else SIZES) if max_n is None or n <= max_n]

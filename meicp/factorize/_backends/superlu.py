@@ -132,7 +132,7 @@ class SuperLUFactor(Factor):
                 tiny = np.finfo(float).eps * max(float(np.abs(d).max(initial=0.0)), 1e-300)
                 self._inertia = (int((d > tiny).sum()), int((d < -tiny).sum()),
                                  int((np.abs(d) <= tiny).sum()))
-        return self._inertia if self._inertia is not False else None
+        return None if isinstance(self._inertia, bool) else self._inertia
 
     @property
     def factor_entries(self) -> int:
