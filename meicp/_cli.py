@@ -3,7 +3,8 @@
     meicp demo [--out DIR]            the seed's 16-point scene solved by every method, figures
     meicp plot SCENE [--out DIR]      the seed's figures for a scene
     meicp solve SCENE [--method M]    solve one scene and print the solution
-    meicp bench [--quick] [--suite S]  run time against error, every method, side by side
+    meicp bench [--quick] [--suite S]  run time against error, every method, side by side;
+                                      --suite STUDY [ARGS]: a study (meicp bench --help)
     meicp methods [--options [NAME]]  the methods: what each accepts, its cost, its accuracy;
                                       with --options, the options of NAME (or of every method)
     meicp scenes                      list the scenes and their parameters
@@ -29,15 +30,15 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import NoReturn
 
 import numpy as np
 
 from . import __version__, scenes, sweep
 from ._errors import InputError, MEiCPError
+from ._parser import OneLineParser
 from ._solve import methods, show_options, solve
 from ._text import expected, growth_text, parse_assignments, table
-from .bench import runner
+from .bench import runner, studies
 from .registry import all_methods, require
 
 #: below this no residual can get: an exact pair's residual (conventions §2, scale-free) rounds
@@ -267,19 +268,6 @@ def check_usage(args) -> None:
         check_out(args.out)
 
 
-class OneLineParser(argparse.ArgumentParser):
-    """argparse's own usage errors (an unknown choice, a value of the wrong type, a missing
-    argument) as one line, "meicp: error: ...", exit code 2, like every other usage error."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"meicp: error: {' '.join(message.split())} (meicp {self._subcommand()}"
-                     "--help says more)\n")
-
-    def _subcommand(self) -> str:
-        words = self.prog.split()[1:]
-        return " ".join(words) + " " if words else ""
-
-
 def build_parser() -> argparse.ArgumentParser:
     ap = OneLineParser(prog="meicp", description=__doc__,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -317,8 +305,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--x", action="store_true", help="with --json: include x")
     p.set_defaults(func=cmd_solve)
     p = sub.add_parser("bench",
-                       help="run time against error for every method (see meicp bench --help)",
+                       help="run time against error for every method, or a study (see meicp "
+                            "bench --help)",
                        description=runner.__doc__,
+                       epilog="studies (--suite NAME, then the study's own flags; meicp bench "
+                              "--suite NAME --help lists them):\n" + studies.describe(),
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     runner.add_arguments(p)
     p.set_defaults(func=cmd_bench)
@@ -343,8 +334,26 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def study_call(argv: list[str]) -> tuple[list[str], str, list[str]] | None:
+    """(the words up to ``bench``, the study, its own arguments) when ``argv`` is ``[global
+    flags] bench ... --suite STUDY ...`` and STUDY is a study (meicp.bench.studies), else None:
+    every word after ``bench`` but ``--suite STUDY`` is the study's."""
+    i = next((k for k, a in enumerate(argv) if not a.startswith("-")), None)
+    if i is None or argv[i] != "bench":
+        return None
+    rest = argv[i + 1:]
+    for k, a in enumerate(rest):
+        if a == "--suite" and k + 1 < len(rest) and rest[k + 1] in studies.STUDIES:
+            return argv[:i + 1], rest[k + 1], rest[:k] + rest[k + 2:]
+        if a.startswith("--suite=") and a.split("=", 1)[1] in studies.STUDIES:
+            return argv[:i + 1], a.split("=", 1)[1], rest[:k] + rest[k + 1:]
+    return None
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    study = study_call(argv)
+    args = build_parser().parse_args(study[0] if study else argv)
     level = max(logging.DEBUG, logging.WARNING + 10 * (args.quiet - args.verbose))
     stderr = logging.StreamHandler()           # meicp's messages at -v/-q's level, others' warnings
     stderr.addFilter(lambda r: r.name.split(".")[0] == "meicp"
@@ -355,6 +364,9 @@ def main(argv=None) -> int:
     logging.getLogger("meicp.progress").setLevel(logging.INFO if not args.quiet else level)
     try:
         check_usage(args)
+        if study is not None:      # a study parses its own flags (meicp.bench.studies)
+            studies.run(study[1], study[2])
+            return 0
         return args.func(args)
     except MEiCPError as exc:
         return report(exc)

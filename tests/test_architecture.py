@@ -17,7 +17,8 @@ LIMIT = 400
 
 #: the floors of ARCHITECTURE.md, lowest first: a module (or package prefix) → its floor
 FLOORS = {
-    "meicp._errors": 0, "meicp._text": 0, "meicp._progress": 0, "meicp._solution": 0,
+    "meicp._errors": 0, "meicp._parser": 0, "meicp._text": 0, "meicp._progress": 0,
+    "meicp._solution": 0,
     "meicp._rows": 0, "meicp._deadline": 0, "meicp._stoppable": 0,
     "meicp._linalg": 1, "meicp._operators": 1, "meicp._face_eigensolver": 1, "meicp._inputs": 1,
     "meicp.factorize": 1,

@@ -6,6 +6,7 @@ import dataclasses
 import importlib.metadata
 import json
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -15,6 +16,7 @@ import meicp
 from meicp import _cli as cli
 from meicp import registry, scenes
 from meicp._errors import BackendUnavailable, InputError, MEiCPError, NotSolved, SolverError
+from meicp.bench import studies
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLVE_KEYS = {"lam", "success", "status", "residual", "upper_bound", "certified", "method", "time",
@@ -295,6 +297,8 @@ def test_every_extra_named_is_declared_in_pyproject():
     (["bench", "--suite", "nope"], "argument --suite: invalid choice: 'nope'"),
     (["no-such-command"], "invalid choice: 'no-such-command'"),
     (["sweep"], "the following arguments are required: --grid"),
+    (["bench", "--suite", "certify", "--count", "abc"], "argument --count: invalid int value"),
+    (["-q", "bench", "--suite=physics", "nosuch"], "argument figure: invalid choice: 'nosuch'"),
 ])
 def test_argparse_errors_are_one_line_and_exit_2(argv, says, capsys):
     with pytest.raises(SystemExit) as stop:
@@ -341,3 +345,33 @@ def test_every_option_of_every_command_has_help_text():
             if not action.help:
                 missing.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
     assert missing == []
+
+
+# -- one command: every study runs as meicp bench --suite NAME ----------------------------------
+@pytest.mark.parametrize("name", studies.names())
+def test_every_study_runs_under_meicp_bench_suite(name, capsys):
+    """Its own flags after --suite NAME, its help under the name it was called by."""
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["bench", "--suite", name, "--help"])
+    out = capsys.readouterr().out
+    assert stop.value.code == 0 and out.startswith(f"usage: meicp bench --suite {name} ")
+
+
+def test_bench_help_lists_the_studies_and_a_study_gets_only_its_own_words(capsys):
+    assert cli.study_call(["-v", "bench", "--suite", "largest", "--count", "3"]) == (
+        ["-v", "bench"], "largest", ["--count", "3"])
+    assert cli.study_call(["bench", "--quick", "--suite", "peer"]) is None   # a suite: the runner
+    assert cli.study_call(["solve", "--suite", "largest"]) is None
+    with pytest.raises(SystemExit):
+        cli.main(["bench", "--help"])
+    listed = capsys.readouterr().out.split("studies (--suite NAME", 1)[1]
+    assert all(f"  {name} " in listed for name in studies.names())
+
+
+def test_the_python_m_alias_runs_the_same_study():
+    """python -m meicp.bench.NAME, as the documentation cites it, with the same one-line errors."""
+    done = subprocess.run([sys.executable, "-m", "meicp.bench.congruence", "--count", "x"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert one_error_line(done.stderr).endswith(
+        "(python -m meicp.bench.congruence --help says more)")

@@ -31,7 +31,6 @@ cost, numba's import and cache load included.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
@@ -41,6 +40,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .. import assembly
+from .._parser import study_parser
 from .._text import header, row
 from ..assembly import BondGraph, bonds, jittered_lattice, mass_matrix, pair_constants
 from . import timed
@@ -351,9 +351,10 @@ def first_call():
     return "\n".join(lines)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite assembly [ARGS]``, or its
+    alias ``python -m meicp.bench.assembly [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("--sizes", type=int, nargs="+", default=None,
                     help="point counts (default 10⁴ 10⁵ 10⁶; 10⁵ 10⁶ with --memory)")
     ap.add_argument("--kinds", nargs="+", choices=["random", "lattice"],
@@ -390,4 +391,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.assembly")

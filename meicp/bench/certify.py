@@ -28,7 +28,6 @@ instance.
 """
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import sys
@@ -39,6 +38,7 @@ import numpy as np
 
 from .._formulations.enumerate import spectrum
 from .._largest import certify_gap, largest
+from .._parser import study_parser
 from .._problem import MEiCP, QuadraticMEiCP
 from .._text import table
 from ..instances import random_symmetric
@@ -240,9 +240,10 @@ def shifted_geomean(seconds, shift: float = SHIFT) -> float:
     return float(np.exp(np.mean(np.log(np.asarray(seconds, dtype=float) + shift))) - shift)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite certify [ARGS]``, or its
+    alias ``python -m meicp.bench.certify [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("--count", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, help="append every row to this CSV")
@@ -287,4 +288,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.certify")

@@ -18,7 +18,6 @@ add the set-up of their first, warm-up call, which the timed calls then reuse.
 """
 from __future__ import annotations
 
-import argparse
 import inspect
 import time
 
@@ -28,6 +27,7 @@ from .. import peer, scenes
 from .._errors import InputError, MEiCPError
 from .._inputs import is_symmetric
 from .._linalg import is_spd, largest_eigpair
+from .._parser import study_parser
 from .._problem import QuadraticMEiCP
 from .._solve import solve
 from .._text import parse_assignments, table
@@ -126,9 +126,10 @@ def run(methods, specs, repeats=3, tol=1e-10, starts=1, clock="wall", **options)
     return rows
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite compare [ARGS]``, or its
+    alias ``python -m meicp.bench.compare [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("--methods", nargs="+", default=["spg"])
     ap.add_argument("--instances", nargs="+", required=True)
     ap.add_argument("--repeats", type=int, default=3)
@@ -149,4 +150,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.compare")

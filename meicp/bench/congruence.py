@@ -12,12 +12,11 @@ that is wrong and not flagged.
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from .._formulations.enumerate import spectrum
 from .._largest import largest
+from .._parser import study_parser
 from .._problem import MEiCP
 from .._solve import solve
 from .._text import table
@@ -77,8 +76,10 @@ def run(count: int = 200, seed: int = 0, functions=("solve", "largest")):
     return rows
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite congruence [ARGS]``, or its
+    alias ``python -m meicp.bench.congruence [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("--count", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--functions", nargs="+", default=["solve", "largest"],
@@ -90,4 +91,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.congruence")

@@ -21,7 +21,6 @@ status, and for a stop short of an answer what the refusal said was predicted.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import multiprocessing as mp
 import time
@@ -33,6 +32,7 @@ import scipy.sparse as sp
 
 from .._deadline import Deadline, OutOfTime, promise
 from .._largest import largest
+from .._parser import study_parser
 from .._problem import MEiCP
 from .._solve import solve
 from .._text import table
@@ -190,8 +190,10 @@ def calibrate(patterns=PATTERNS, sizes=SIZES):
     return rows
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite deadline [ARGS]``, or its
+    alias ``python -m meicp.bench.deadline [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("--patterns", nargs="+", default=list(PATTERNS), choices=PATTERNS)
     ap.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     ap.add_argument("--limits", type=float, nargs="+", default=list(LIMITS))
@@ -212,4 +214,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.deadline")

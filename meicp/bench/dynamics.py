@@ -12,11 +12,10 @@ active-set solve) and reports the largest difference between the two trajectorie
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from .. import dynamics, scenes
+from .._parser import study_parser
 from .._text import header, row
 from . import timed
 
@@ -57,9 +56,10 @@ def table(rows) -> str:
              str(r["clarabel"]), f"{r['ms_per_step']:.2f}", r["diff"]]) for r in rows])
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite dynamics [ARGS]``, or its
+    alias ``python -m meicp.bench.dynamics [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("--sizes", nargs="+", default=["40x10", "100x20"], help="lattices NXxNY")
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--clarabel-first", action="store_true", help="also time the check mode")
@@ -69,4 +69,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.dynamics")

@@ -9,11 +9,10 @@ valid results, of λ in the exact spectrum, and of λ equal to the largest.
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from .._formulations.enumerate import spectrum
+from .._parser import study_parser
 from .._problem import MEiCP
 from .._solve import solve
 from .._text import table
@@ -46,9 +45,10 @@ def run(methods=("spg",), starts=(1, 5, 20), count=200, free_fractions=(0.0, 0.3
     return rows
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite largest [ARGS]``, or its
+    alias ``python -m meicp.bench.largest [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("--methods", nargs="+", default=["spg"])
     ap.add_argument("--starts", type=int, nargs="+", default=[1, 5, 20])
     ap.add_argument("--count", type=int, default=200)
@@ -58,4 +58,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.largest")

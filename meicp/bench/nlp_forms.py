@@ -14,11 +14,10 @@ are also the test data of tests/test_nlp.py.
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from .._formulations.enumerate import spectrum
+from .._parser import study_parser
 from .._problem import QuadraticMEiCP
 from .._solve import solve
 from .._text import table
@@ -58,7 +57,7 @@ def study(family: str, options: dict, count: int, seed: int = 0, tol: float = 1e
                 iterations=float(np.median(iterations)))
 
 
-VARIANTS = {
+VARIANTS: dict[str, list[dict[str, object]]] = {
     "symmetric, F = ∅": [dict(form="rayleigh"), dict(form="gap"), dict(form="fb")],
     "symmetric, mixed F": [dict(form="rayleigh"), dict(form="gap"), dict(form="fb")],
     "nonsymmetric A, B SPD": [dict(form="gap"), dict(form="gap", predictor=False),
@@ -70,9 +69,10 @@ VARIANTS = {
 }
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite nlp-forms [ARGS]``, or its
+    alias ``python -m meicp.bench.nlp_forms [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("--count", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
@@ -83,4 +83,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.nlp_forms")

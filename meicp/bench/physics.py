@@ -16,12 +16,11 @@ the report's figures were taken with OPENBLAS_NUM_THREADS=1).
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from .. import physics
 from .._formulations.enumerate import all_solutions
+from .._parser import study_parser
 from .._solve import solve
 from .._text import header, row
 from ..scenes import build
@@ -165,9 +164,10 @@ def verdicts(states=(("seed-quad4", {}), ("seed-16", {}), ("two-layer", {}), ("f
                   "proven bound", "proof", "s"], out)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite physics [ARGS]``, or its
+    alias ``python -m meicp.bench.physics [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("figure", choices=["critical", "euler", "biot", "starts", "exact", "verdicts",
                                        "theory", "shear"])
     ap.add_argument("--out", help="theory, shear: the folder for their tables and figures")
@@ -196,4 +196,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.physics")

@@ -39,7 +39,7 @@ from pathlib import Path
 
 from .._errors import InputError
 from .._solve import methods as registered_methods
-from . import benchmarked_methods, results
+from . import benchmarked_methods, results, studies
 from .measure import FROM_STORED_START, instance_rows, work_precision_rows
 from .suites import SUITES
 from .suites.peer import BOUND_TIME_LIMIT, PeerRows
@@ -118,8 +118,9 @@ def add_arguments(ap):
     ap.add_argument("--quick", action="store_true",
                     help="a few small instances, one repeat (30-36 s at load average 7 on a "
                          "shared 2-core machine)")
-    ap.add_argument("--suite", choices=[*SUITES, "all"], default="all",
-                    help="the suite to run (default: all of them)")
+    ap.add_argument("--suite", choices=[*SUITES, "all", *studies.names()], default="all",
+                    help="the suite to run (default: all of them), or a study (below), which "
+                         "takes its own flags")
     ap.add_argument("--methods", nargs="+", default=None, help="default: every registered method")
     ap.add_argument("--out", default="meicp-bench", help="output folder (default: meicp-bench)")
     ap.add_argument("--repeats", type=int, default=None, help="default: 3 (1 with --quick)")

@@ -12,11 +12,10 @@ Per family, the total time of each variant and their ratio.
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from .. import peer
+from .._parser import study_parser
 from .._solve import solve
 from .._text import table
 from . import timed
@@ -56,9 +55,10 @@ def families(rows):
     return out
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite starts [ARGS]``, or its
+    alias ``python -m meicp.bench.starts [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--names", nargs="*")
     args = ap.parse_args(argv)
@@ -73,4 +73,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.starts")

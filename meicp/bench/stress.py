@@ -16,12 +16,11 @@ it did not: `success` is never claimed above tol (that is checked here as well).
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from .. import scenes
 from .._errors import InputError, MEiCPError
+from .._parser import study_parser
 from .._problem import MEiCP
 from .._solve import solve
 from .._text import table
@@ -156,9 +155,10 @@ def run(methods, cases=None, seeds=(0, 1, 2), tol=1e-10, quick=False):
     return rows
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str] | None = None, prog: str | None = None) -> None:
+    """The study from the command line: ``meicp bench --suite stress-levels [ARGS]``, or its
+    alias ``python -m meicp.bench.stress [ARGS]``."""
+    ap = study_parser(__doc__, prog)
     ap.add_argument("--methods", nargs="+", default=None, help="default: every registered method")
     ap.add_argument("--cases", nargs="+", default=None, choices=list(CASES))
     ap.add_argument("--quick", action="store_true", help="every other level, one seed")
@@ -195,4 +195,4 @@ def wide_table(rows, methods) -> str:
 
 
 if __name__ == "__main__":
-    main()
+    main(prog="python -m meicp.bench.stress")
