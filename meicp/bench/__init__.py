@@ -5,7 +5,8 @@ reported with and the start the peer used), :func:`timed` (the one timing helper
 repeats after a warm-up) and :func:`machine` (the one record of the machine and the library
 versions). ``meicp bench`` is runner.py with one module per suite in suites/ (peer, scenes,
 stress, scaling), measure.py (one timed solve or baseline → one row) and results.py (the files
-and tables); the other modules are stand-alone studies (``python -m meicp.bench.NAME``).
+and tables); the other modules are studies, each with its own flags, run by the same command
+(``meicp bench --suite STUDY``; studies.py lists them) or as ``python -m meicp.bench.NAME``.
 """
 from __future__ import annotations
 
