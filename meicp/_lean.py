@@ -40,7 +40,7 @@ from ._linalg import DENSE_MAX, SPARSE_MIN, sparse_path
 from ._polish import EXACT, SIGN_TOL
 from ._problem import MEiCP, normalise, residual, scaled_w
 from ._solution import Solution, Stats
-from ._stages import COARSE_FACES, FINAL_FACES, GIVEN, Call
+from ._stages import COARSE_FACES, FINAL_FACES, GIVEN, Call, starts_note
 from ._start_set import CAP_FACTOR, CAP_MIN, LEVEL, NAMES
 
 #: spg's lean path takes dense problems up to this many unknowns (meicp._linalg.DENSE_MAX: the
@@ -228,13 +228,7 @@ def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w:
     acc = judged_accuracy(p, SimpleNamespace(success=success, lam=float(lam)), x, p.name)
     message += acc.note
     starts = [(a, b) for a, b in found.tolist()]
-    if len(starts) > 1:
-        n_ok = sum(r <= tol for _, r in starts)
-        screened = sum(r == np.inf for _, r in starts)
-        dropped = (f", {screened} dropped at the coarse tolerance (no larger λ)" if screened
-                   else "")
-        message += (f"; {len(starts)} starts, {n_ok} valid{dropped}, the largest valid λ kept; "
-                    f"{int(nit)} iterations in all")
+    message += starts_note(starts, tol, int(nit))
     return Solution(lam=float(lam), x=x, w=w, success=success, residual=float(res),
                     nit=int(nit), time=time.perf_counter() - call.clock.start,
                     method=call.name, message=message,

@@ -46,7 +46,7 @@ from ._equilibrate import equilibrated
 from ._errors import InputError, in_family
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution, Stats
-from ._stages import GIVEN, Call, run_start
+from ._stages import GIVEN, Call, run_start, starts_note
 from .registry import StartSet
 
 #: solve() tries the cheap certificate (one Cholesky of λB − A) up to this many unknowns
@@ -312,13 +312,7 @@ def _final(call: Call, best: Solution, plan: StartSet,
         message += f"; {plan.note}"
     acc = judged_accuracy(call.work, best, call.work_x(best.x), call.problem.name)
     message += acc.note
-    if len(found) > 1:
-        n_ok = sum(r <= tol for _, r in found)
-        screened = sum(r == np.inf for _, r in found)
-        dropped = (f", {screened} dropped at the coarse tolerance (no larger λ)" if screened
-                   else "")
-        message += (f"; {len(found)} starts, {n_ok} valid{dropped}, the largest valid λ kept; "
-                    f"{nit_total} iterations in all")
+    message += starts_note(found, tol, nit_total)
     return replace(best, status=status, message=message, nit=nit_total,
                    time=time.perf_counter() - clock.start, upper_bound=upper_bound,
                    certified=certified,

@@ -25,6 +25,19 @@ COARSE_FACES, FINAL_FACES = 6, 16
 GIVEN = "x0"
 
 
+
+def starts_note(found: list[tuple[float, float]], tol: float, nit_total: int) -> str:
+    """What a Solution's message says of its starts when there were several: how many, how many
+    reached ``tol``, how many a coarse screening dropped (residual inf), and the iterations of
+    them all ("" for one start)."""
+    if len(found) <= 1:
+        return ""
+    n_ok = sum(r <= tol for _, r in found)
+    screened = sum(r == np.inf for _, r in found)
+    dropped = f", {screened} dropped at the coarse tolerance (no larger λ)" if screened else ""
+    return (f"; {len(found)} starts, {n_ok} valid{dropped}, the largest valid λ kept; "
+            f"{nit_total} iterations in all")
+
 @dataclass(frozen=True)
 class Call:
     """What one solve() call fixed, read by every stage."""
