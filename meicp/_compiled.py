@@ -249,6 +249,8 @@ def spg_ascent(problem, x, *, tol, deadline, verbose, maxiter, memory, gamma, re
     stored = int(getattr(problem.A, "nnz", n * n)) + (0 if identity else
                                                       int(getattr(problem.B, "nnz", n * n)))
     chunk = maxiter if not deadline.limited else max(1, CHUNK_WORK // max(stored, 1))
+    if deadline.expired():          # as the numpy loop: not a step once the time is up
+        return float(state[0]), x, int(state[2]), "time limit", float(state[3])
     while True:
         status = K.ascend(A, B, identity, problem.free_idx, problem.comp_idx, problem.norm_A,
                           problem.norm_B, x, ax, bx, g, state, recent, float(tol), int(maxiter),

@@ -78,9 +78,21 @@ def test_a_missing_backend_is_a_clear_error(method, monkeypatch):
     assert isinstance(err.value, BackendUnavailable) and isinstance(err.value, ImportError)
 
 
+def accepts(method: str, problem: MEiCP) -> bool:
+    try:
+        registry.get(method).require(problem)
+        return True
+    except InputError:
+        return False
+
+
 @pytest.mark.parametrize("method", [m for m in meicp.methods() if registry.get(m).time_limit])
 def test_time_limit_is_honoured_by_every_iterative_method(method):
-    p = scenes.build("lattice", nx=40, ny=20).problem()
+    lattice = scenes.build("lattice", nx=40, ny=20).problem()
+    # the lattice with its contact dofs; all free (the eigensolver's); seed-16 (|C| small)
+    candidates = [lattice, MEiCP(lattice.A, lattice.B, free=np.arange(lattice.n)),
+                  scenes.build("seed-16").problem()]
+    p = next(c for c in candidates if accepts(method, c))
     t = time.perf_counter()
     sol = meicp.solve(p, method=method, time_limit=0.5, tol=1e-15)
     elapsed = time.perf_counter() - t
