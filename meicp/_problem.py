@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from ._errors import InputError
 from ._inputs import (
@@ -118,6 +119,7 @@ class MEiCP:
 
     @property
     def is_sparse(self) -> bool:
+        """Whether A or B is a scipy.sparse matrix (then methods keep to sparse work)."""
         return sp.issparse(self.A) or sp.issparse(self.B)
 
     @cached_property
@@ -133,6 +135,7 @@ class MEiCP:
 
     @cached_property
     def norm_B(self) -> float:
+        """‖B‖₁ (inf only if it exceeds the float range; the residual uses ``scaled_norms``)."""
         return ldexp_safe(self.scaled_norms[1], self.scale_exponent)
 
     @cached_property
@@ -142,11 +145,24 @@ class MEiCP:
 
     @cached_property
     def B_is_spd(self) -> bool:
+        """B symmetric (to 1e-12 relative) and positive definite (a Cholesky factor exists)."""
         return is_symmetric_to(self.B, self.norm_B) and is_spd(self.B)
 
     def require_symmetric_spd(self, method: str) -> None:
-        """Raise InputError unless A, B are symmetric and B is positive definite (what to use
-        instead is added by meicp.registry.Method.require)."""
+        """Raise InputError unless A, B are symmetric and B is positive definite.
+
+        What to use instead is added by :meth:`meicp.registry.Method.require`.
+
+        Parameters
+        ----------
+        method : str
+            The name of the method that needs it, for the message.
+
+        Raises
+        ------
+        InputError
+            A or B is not symmetric, or B is not positive definite.
+        """
         if not self.is_symmetric:
             which = "A" if not is_symmetric_to(self.A, self.norm_A) else "B"
             raise InputError(
@@ -157,8 +173,17 @@ class MEiCP:
                 "the model: enough fixed dofs, positive masses)")
 
     def rescaled(self) -> "MEiCP":
-        """The same problem with A and B divided by 2^scale_exponent when that exponent is
-        extreme (|e| > RESCALE_EXPONENT), else itself: exact, with the same solutions (λ, x)."""
+        """The same problem in units of 2^scale_exponent when that exponent is extreme.
+
+        A and B are divided by 2^e, e = ``scale_exponent``, when |e| > RESCALE_EXPONENT: exact,
+        with the same solutions (λ, x), and safe for methods whose arithmetic would overflow.
+
+        Returns
+        -------
+        MEiCP
+            The rescaled problem (with the same free set and hints), or this problem itself
+            when |e| <= RESCALE_EXPONENT.
+        """
         e = self.scale_exponent
         if abs(e) <= RESCALE_EXPONENT:
             return self
@@ -173,23 +198,76 @@ class MEiCP:
                      quadratic=self.quadratic, near_null_space=self.near_null_space)
 
     def w(self, lam: float, x: np.ndarray) -> np.ndarray:
+        """The complementary vector w = λBx − Ax, formed as it is (no scaling).
+
+        Parameters
+        ----------
+        lam : float
+            The eigenvalue λ.
+        x : ndarray
+            A vector of length n.
+
+        Returns
+        -------
+        ndarray
+            w, length n (it may overflow for extreme scales: :func:`residual` does not).
+        """
         return lam * (self.B @ x) - self.A @ x
 
-    def project(self, x) -> np.ndarray:
-        """x projected on the cone {x_C >= 0} (a copy)."""
+    def project(self, x: ArrayLike) -> np.ndarray:
+        """x projected on the cone {x_C >= 0} (a copy).
+
+        Parameters
+        ----------
+        x : array_like
+            A vector of length n.
+
+        Returns
+        -------
+        ndarray
+            A float64 copy of x with its negative complementarity entries set to zero.
+        """
         y = np.array(x, dtype=np.float64)
         y[self.comp_idx] = np.maximum(y[self.comp_idx], 0.0)
         return y
 
-    def rayleigh(self, x) -> float:
-        """xᵀAx / xᵀBx (−inf when xᵀBx <= 0)."""
+    def rayleigh(self, x: np.ndarray) -> float:
+        """The Rayleigh quotient xᵀAx / xᵀBx of x.
+
+        Parameters
+        ----------
+        x : ndarray
+            A vector of length n.
+
+        Returns
+        -------
+        float
+            xᵀAx / xᵀBx, or −inf when xᵀBx <= 0.
+        """
         q = float(x @ (self.B @ x))
         return float(x @ (self.A @ x)) / q if q > 0 else -np.inf
 
-    def start_on_cone(self, x0, v) -> tuple[np.ndarray | None, str]:
-        """The start of a method on the cone: x0 projected when that is nonzero, else the better
-        (larger Rayleigh quotient) of ±v projected, v typically the top eigenvector of (A, B);
-        (None, "") when all of those vanish."""
+    def start_on_cone(self, x0: ArrayLike | None,
+                      v: np.ndarray | None) -> tuple[np.ndarray | None, str]:
+        """The start of a method on the cone, from a given x0 or else from ±v.
+
+        x0 projected on the cone when that is nonzero; else the better (larger Rayleigh
+        quotient) of ±v projected.
+
+        Parameters
+        ----------
+        x0 : array_like or None
+            The caller's start (length n), or None.
+        v : ndarray or None
+            A fallback direction, typically the top eigenvector of (A, B), or None.
+
+        Returns
+        -------
+        x : ndarray or None
+            The start on the cone; None when x0, v and −v all project to zero (or are None).
+        origin : str
+            Where it came from: "x0", "projected top eigenvector", or "" with x = None.
+        """
         if x0 is not None:
             x = self.project(x0)
             if np.any(x):
@@ -200,8 +278,22 @@ class MEiCP:
             return None, ""
         return max(cands, key=self.rayleigh), "projected top eigenvector"
 
-    def face(self, support: np.ndarray):
-        """(A_JJ, B_JJ, J) on J = F ∪ support, support a subset of C."""
+    def face(self, support: ArrayLike) -> tuple[np.ndarray | sp.spmatrix,
+                                                 np.ndarray | sp.spmatrix, np.ndarray]:
+        """The principal submatrices of A and B on the face J = F ∪ support.
+
+        Parameters
+        ----------
+        support : array_like of int
+            Indices of complementarity dofs (a subset of C) that may be nonzero.
+
+        Returns
+        -------
+        A_JJ, B_JJ : ndarray or sparse matrix
+            The rows and columns J of A and B (sparse where A, B are).
+        J : ndarray of int
+            The sorted indices F ∪ support.
+        """
         J = np.union1d(self.free_idx, np.asarray(support, dtype=np.int64))
         if sp.issparse(self.A):
             AJ = self.A[J][:, J]
@@ -261,6 +353,7 @@ class QuadraticMEiCP:
 
     @cached_property
     def linear(self) -> MEiCP:
+        """The 2n linearization MEiCP(Ã, B̃, F ∪ {n, …, 2n−1}), built once (``linearized()``)."""
         n = self.n
         if any(sp.issparse(M) for M in (self.M, self.C, self.K)):
             eye = sp.identity(n, format="csr")
@@ -275,15 +368,35 @@ class QuadraticMEiCP:
         return MEiCP(A2, B2, free2, name=self.linear_name, quadratic=self)
 
     def linearized(self) -> MEiCP:
-        """The 2n MEiCP(Ã, B̃, F ∪ {n, …, 2n−1}) of formulations/conventions.md §1."""
+        """The 2n MEiCP(Ã, B̃, F ∪ {n, …, 2n−1}) of formulations/conventions.md §1.
+
+        Returns
+        -------
+        MEiCP
+            The linearization in z = (v, λv), complementarity on v_C only; its ``quadratic``
+            hint points back to this problem. Built once and cached.
+        """
         return self.linear
 
-    def symmetric_reduction(self, shift: float = 0.0):
-        """(G, D), CSR: the symmetric 2n reduction in z = (v, v/λ), shifted by μ (λ_G = λ + μ), of a
-        problem with M, −K symmetric positive definite and C symmetric: G = [[μM − C, −K], [−K,
-        −μK]], D = [[M, 0], [0, −K]]. Its first block row is (λ²M + λC + K)v/λ = w/λ, the second
-        −K(v − λ·v/λ) = 0: with the second block free its solutions with λ > 0 are the quadratic's
-        (ipopt's predictor, μ = 0); with M = I, μ > 0, all complementary, the peer's RANDQEICP."""
+    def symmetric_reduction(self, shift: float = 0.0) -> tuple[sp.csr_array, sp.csr_array]:
+        """The symmetric 2n reduction (G, D) in z = (v, v/λ), shifted by μ (λ_G = λ + μ).
+
+        For a problem with M, −K symmetric positive definite and C symmetric:
+        G = [[μM − C, −K], [−K, −μK]], D = [[M, 0], [0, −K]]. Its first block row is
+        (λ²M + λC + K)v/λ = w/λ, the second −K(v − λ·v/λ) = 0: with the second block free its
+        solutions with λ > 0 are the quadratic's (ipopt's predictor, μ = 0); with M = I, μ > 0,
+        all complementary, the peer's RANDQEICP.
+
+        Parameters
+        ----------
+        shift : float, optional
+            The shift μ (default 0).
+
+        Returns
+        -------
+        G, D : scipy.sparse.csr_array
+            The symmetric 2n×2n pencil.
+        """
         M, C, K = (sp.csr_matrix(P) for P in (self.M, self.C, self.K))
         if shift:
             G = sp.block_array([[shift * M - C, -K], [-K, -shift * K]], format="csr")
@@ -291,8 +404,26 @@ class QuadraticMEiCP:
             G = sp.block_array([[-C, -K], [-K, None]], format="csr")
         return G, sp.block_array([[M, None], [None, -K]], format="csr")
 
-    def lift(self, lam: float, v) -> np.ndarray:
-        """z = (v, λv) from a displacement vector v (length n); a length-2n z passes through."""
+    def lift(self, lam: float, v: ArrayLike) -> np.ndarray:
+        """z = (v, λv) from a displacement vector v (length n); a length-2n z passes through.
+
+        Parameters
+        ----------
+        lam : float
+            The eigenvalue λ.
+        v : array_like
+            The displacement vector (length n), or z itself (length 2n).
+
+        Returns
+        -------
+        ndarray
+            z, length 2n (float64).
+
+        Raises
+        ------
+        InputError
+            v is of neither length n nor 2n.
+        """
         v = np.asarray(v, dtype=np.float64).ravel()
         if v.size == 2 * self.n:
             return v
