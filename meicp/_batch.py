@@ -33,19 +33,26 @@ LOG_FROM = 1000
 
 
 def stacked_problems(A: Any, B: Any, free: Any = None) -> list[MEiCP]:
-    """The problems MEiCP(A[k], B[k], free) of stacked arrays: A of shape (m, n, n), B of shape
-    (n, n) (one B for all) or (m, n, n); ``free`` one index set or mask for all.
+    """The problems MEiCP(A[k], B[k], free), k < m, of stacked dense arrays.
 
     Parameters
     ----------
     A : array_like, shape (m, n, n)
+        The m matrices A, stacked.
     B : array_like, shape (n, n) or (m, n, n)
+        One B for all problems, or one per problem.
     free : array_like, optional
         The free set F of every problem (indices or a boolean mask).
 
     Returns
     -------
     list of MEiCP
+        The m problems, in order.
+
+    Raises
+    ------
+    InputError
+        A not of shape (m, n, n), or B of neither shape (n, n) nor that of A.
     """
     A = np.asarray(A, dtype=np.float64)
     B = np.asarray(B, dtype=np.float64)

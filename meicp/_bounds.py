@@ -24,7 +24,7 @@ import scipy.sparse as sp
 
 from ._inputs import exponent, max_abs
 from ._linalg import dense, largest_eigpair
-from ._problem import QuadraticMEiCP
+from ._problem import MEiCP, QuadraticMEiCP
 from ._proofs import (
     DENSE_MAX,
     UNDERFLOW,
@@ -269,8 +269,25 @@ def quadratic_bound(quadratic, iterations: int = 60) -> float:
     return hi
 
 
-def certify_gap(problem, lam: float, tol: float) -> float:
-    """δ = tol·(‖A‖₁/‖B‖₁ + |λ|): the residual's tol in units of λ (scale-free)."""
+def certify_gap(problem: MEiCP | QuadraticMEiCP, lam: float, tol: float) -> float:
+    """δ = tol·(‖A‖₁/‖B‖₁ + |λ|): the residual's tol in units of λ (scale-free).
+
+    A λ found within δ of a proven upper bound is certified the largest.
+
+    Parameters
+    ----------
+    problem : MEiCP or QuadraticMEiCP
+        A QuadraticMEiCP is measured on its linearization.
+    lam : float
+        The λ found.
+    tol : float
+        The residual's tolerance.
+
+    Returns
+    -------
+    float
+        δ >= 0; inf when B = 0.
+    """
     if isinstance(problem, QuadraticMEiCP):
         problem = problem.linearized()
     norm_a, norm_b = problem.scaled_norms

@@ -77,9 +77,9 @@ def guarded(compute, default, what: str):
         return default
 
 
-def largest(problem, *, time_limit: float | Deadline | None = None, tol: float = 1e-10,
-            starts: int = 4, seed: int = 0, dnn: bool = True, branch: bool = True,
-            max_nodes: int = MAX_NODES, verbose: bool = False,
+def largest(problem: MEiCP | QuadraticMEiCP, *, time_limit: float | Deadline | None = None,
+            tol: float = 1e-10, starts: int = 4, seed: int = 0, dnn: bool = True,
+            branch: bool = True, max_nodes: int = MAX_NODES, verbose: bool = False,
             blas_threads: int | None = 1) -> Solution:
     """The largest λ found, with ``upper_bound`` (proven) and ``certified``.
 

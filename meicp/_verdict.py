@@ -35,6 +35,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,12 +60,28 @@ MARGIN_SHARE = 0.1
 
 @dataclass(frozen=True, eq=False)
 class Stability:
-    """The verdict and its proof. ``lam``: the largest λ found (a judged solution; NaN when none
-    was found, −inf when an exact method found no real λ); ``upper_bound``: the smallest proven
-    bound (inf when none was proven or none was computed: an unstable verdict is proven by its
-    mode, and bounds are sought only when no growth mode was found first); ``solution``: the
-    Solution behind ``lam`` (its ``x`` is the mode), or None; ``proof``: one sentence saying
-    what proves the verdict, ``by`` the same in two words; ``time``: seconds."""
+    """A stability verdict and its proof, as :func:`stability` returns it.
+
+    Attributes
+    ----------
+    verdict : str
+        "stable", "unstable" or "undecided" (VERDICTS).
+    lam : float
+        The largest λ found (a judged solution); NaN when none was found, −inf when an exact
+        method found no real λ.
+    upper_bound : float
+        The smallest proven bound; inf when none was proven or none was computed (an unstable
+        verdict is proven by its mode, and bounds are sought only when no growth mode was
+        found first).
+    solution : Solution or None
+        The Solution behind ``lam`` (its ``x`` is the mode), or None.
+    proof : str
+        One sentence saying what proves the verdict.
+    time : float
+        Seconds taken.
+    by : str
+        The proof in two words ("growth mode", "eigen bound", "DNN at λ/2", ...).
+    """
     verdict: str
     lam: float
     upper_bound: float
@@ -75,10 +92,12 @@ class Stability:
 
     @property
     def stable(self) -> bool:
+        """Whether the verdict is "stable" (proven: no solution has λ >= 0)."""
         return self.verdict == "stable"
 
     @property
     def unstable(self) -> bool:
+        """Whether the verdict is "unstable" (proven by a growth mode with λ >= 0)."""
         return self.verdict == "unstable"
 
     @property
@@ -91,8 +110,9 @@ class Stability:
                 f"{self.time:.3g} s; {self.proof})")
 
 
-def stability(problem, *, time_limit: float | Deadline | None = None, tol: float = 1e-10,
-              found=(), starts: int = 4, seed: int = 0, dnn: bool = True, branch: bool = True,
+def stability(problem: MEiCP | QuadraticMEiCP, *, time_limit: float | Deadline | None = None,
+              tol: float = 1e-10, found: Iterable[Solution | None] = (), starts: int = 4,
+              seed: int = 0, dnn: bool = True, branch: bool = True,
               max_nodes: int | None = None, blas_threads: int | None = 1) -> Stability:
     """The verdict on ``problem``: stable, unstable or undecided, each only as far as proven.
 
@@ -105,7 +125,7 @@ def stability(problem, *, time_limit: float | Deadline | None = None, tol: float
         the verdict ends within max(1.5·T, T + 1 s); one undecided for lack of time says so.
     tol : float
         The residual's tolerance (a growth mode must meet it).
-    found : sequence of Solution
+    found : iterable of Solution or None
         The caller's own Solutions of this problem (re-judged here; None entries skipped), e.g.
         from better starts; when one is valid, solve() is not run again.
     starts, seed, dnn, branch, max_nodes, blas_threads
