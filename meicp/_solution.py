@@ -48,34 +48,49 @@ def final_status(success: bool, method_status: str | None) -> str:
 
 @dataclass(frozen=True)
 class Stats:
-    """Figures every method may report, typed; method-specific ones go to ``Solution.extras``."""
-    #: one-time set-up paid in this call (a CasADi build, a QP model); 0.0 when a set-up built
-    #: by an earlier call was reused; nan when the method has none
+    """Figures every method may report, typed; method-specific ones go to ``Solution.extras``.
+
+    Attributes
+    ----------
+    setup_seconds : float
+        One-time set-up paid in this call (a CasADi build, a QP model); 0.0 when a set-up built
+        by an earlier call was reused; nan when the method has none.
+    reused_setup : bool
+        The set-up was built by an earlier call and reused.
+    factorizations : int
+        Sparse factorisations the method reported (eig's shift-invert placement).
+    face_solves : int
+        Face eigensolves of the polish that gave the returned pair (0: not polished).
+    starts : list of (float, float)
+        (λ, residual) of every start, in the order they ran.
+    condition : float
+        The relative condition number of λ on its face (formulations/conventions.md §6; nan:
+        not estimated).
+    lam_error_bound : float
+        A bound on |λ − λ*|, λ* the nearest exact eigenvalue of the returned pair's face (§6;
+        nan: not estimated).
+    lam_trusted : bool or None
+        λ is trusted: lam_error_bound is at most meicp._accuracy.TRUST·|λ| (None: not
+        estimated).
+    equilibration : float
+        max e / min e of the diagonal equilibration solve worked in (§6; 1.0: none was needed).
+    """
     setup_seconds: float = float("nan")
-    #: the set-up was built by an earlier call and reused
     reused_setup: bool = False
-    #: sparse factorisations the method reported (eig's shift-invert placement)
     factorizations: int = 0
-    #: face eigensolves of the polish that gave the returned pair (0: not polished)
     face_solves: int = 0
-    #: (λ, residual) of every start, in the order they ran
     starts: list = field(default_factory=list)
-    #: the relative condition number of λ on its face (formulations/conventions.md §6; nan:
-    #: not estimated)
     condition: float = float("nan")
-    #: a bound on |λ − λ*|, λ* the nearest exact eigenvalue of the returned pair's face (§6;
-    #: nan: not estimated)
     lam_error_bound: float = float("nan")
-    #: λ is trusted: lam_error_bound is at most meicp._accuracy.TRUST·|λ| (None: not estimated)
     lam_trusted: bool | None = None
-    #: max e / min e of the diagonal equilibration solve worked in (§6; 1.0: none was needed)
     equilibration: float = 1.0
 
 
 @dataclass(frozen=True)
 class Solution:
-    """One eigenpair (λ, x) and its judgment by the one residual (meicp.residual): what every
-    method returns through ``meicp.solve``. Made once and frozen.
+    """One eigenpair (λ, x) and its judgment by the one residual (``meicp.residual``).
+
+    What every method returns through ``meicp.solve``; made once and frozen.
 
     Attributes
     ----------
