@@ -16,11 +16,16 @@ Clarabel's first QP and largest()'s eigen bound.
 A stage that does not fit raises :class:`OutOfTime` (with its prediction and what it was
 predicted from): solve() then returns the best judged pair so far or, with none, a "time_limit"
 Solution whose message says what the first stage needed.
+
+Over 400 lines: one concern, the clock every stage of a solve runs on (its parts, what fits
+and the speed it learns), with the size models it is checked against; about half the lines are
+the numpydoc sections of Deadline's methods.
 """
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 
 #: the stages whose cost is estimated before they start: seconds = c · n^p (scaled by nnz/n over
@@ -88,8 +93,33 @@ class OutOfTime(Exception):
 
 
 class Deadline:
-    """The end of a time limit (perf_counter seconds) and the speed measured so far; no limit
-    when ``time_limit`` is None (every check then passes)."""
+    """The end of a time limit (perf_counter seconds) and the speed measured so far.
+
+    Without a limit (``time_limit`` None) every check passes. Parts of one clock
+    (:meth:`before`, :meth:`within`) end earlier but share its T, its promise and its speed.
+
+    Parameters
+    ----------
+    time_limit : float or None, optional
+        T in seconds; None: no limit.
+    start : float, optional
+        The clock's start, ``time.perf_counter()`` seconds (default: now).
+    at : float, optional
+        Where this part ends, perf_counter seconds (default: ``start + time_limit``).
+
+    Attributes
+    ----------
+    start : float
+        The clock's start (perf_counter seconds).
+    time_limit : float or None
+        T in seconds, or None.
+    at : float or None
+        The end of this part (None without a limit).
+    end : float or None
+        The end of T itself (a part made by :meth:`before` ends earlier, at ``at``).
+    hard_at : float or None
+        The end of the promise, max(1.5·T, T + 1 s) after the start.
+    """
 
     def __init__(self, time_limit: float | None = None, start: float | None = None, *,
                  at: float | None = None, _speed: list | None = None):
@@ -105,25 +135,57 @@ class Deadline:
         self._speed = [1.0] if _speed is None else _speed   # shared by every part of one clock
 
     @classmethod
-    def of(cls, time_limit, start: float | None = None) -> "Deadline":
-        """``time_limit`` itself when it is a Deadline, else a new one from ``start`` (now)."""
+    def of(cls, time_limit: float | Deadline | None, start: float | None = None) -> Deadline:
+        """``time_limit`` itself when it is a Deadline, else a new one from ``start`` (now).
+
+        Parameters
+        ----------
+        time_limit : float, Deadline or None
+            Seconds, a clock shared with a caller, or None (no limit).
+        start : float, optional
+            The new clock's start, perf_counter seconds (default: now).
+
+        Returns
+        -------
+        Deadline
+            The clock to run on.
+        """
         return time_limit if isinstance(time_limit, Deadline) else cls(time_limit, start)
 
     @property
     def limited(self) -> bool:
+        """Whether there is a time limit (else every check passes)."""
         return self.at is not None
 
     @property
     def speed(self) -> float:
+        """The measured speed factor: measured / modelled seconds of the stages timed so far
+        (1.0 before any; within SPEED_RANGE); shared by every part of the clock."""
         return self._speed[0]
 
     def left(self) -> float:
-        """Seconds left (inf without a limit; negative once past)."""
+        """Seconds left before this part ends.
+
+        Returns
+        -------
+        float
+            Seconds to ``at``: inf without a limit, negative once past.
+        """
         return math.inf if self.at is None else self.at - time.perf_counter()
 
     def seconds_left(self, floor: float = 1e-3) -> float | None:
-        """What a back-end's own time limit is given: the seconds left, at least ``floor``
-        (None without a limit)."""
+        """What a back-end's own time limit is given: the seconds left, at least ``floor``.
+
+        Parameters
+        ----------
+        floor : float, optional
+            The least seconds given (a back-end may refuse a limit of 0).
+
+        Returns
+        -------
+        float or None
+            max(seconds left, floor), or None without a limit.
+        """
         return None if self.at is None else max(self.left(), floor)
 
     def __float__(self) -> float:
@@ -131,11 +193,31 @@ class Deadline:
         return max(self.left(), 1e-3)
 
     def expired(self) -> bool:
+        """Whether this part has ended: what iterations check between steps.
+
+        Returns
+        -------
+        bool
+            True once ``at`` is past; always False without a limit.
+        """
         return self.at is not None and time.perf_counter() >= self.at
 
-    def before(self, seconds: float) -> "Deadline":
-        """The same clock ending ``seconds`` earlier (room kept for a stage that follows), but
-        never earlier than half of what is left: a stage is not starved for its successor."""
+    def before(self, seconds: float) -> Deadline:
+        """The same clock ending ``seconds`` earlier, room kept for a stage that follows.
+
+        Never earlier than half of what is left: a stage is not starved for its successor.
+
+        Parameters
+        ----------
+        seconds : float
+            The room to keep.
+
+        Returns
+        -------
+        Deadline
+            A part with an earlier ``at`` and the same T, promise and speed (itself without a
+            limit).
+        """
         if self.at is None:
             return self
         now = time.perf_counter()
@@ -144,10 +226,22 @@ class Deadline:
         part.end, part.hard_at = self.end, self.hard_at
         return part
 
-    def within(self, fraction: float) -> "Deadline":
-        """The same clock for a stage that gets only ``fraction`` of what is left: its part
-        ends there and so does its T (``fits`` and ``require_seconds`` hold its stages to it);
-        the promise is unchanged."""
+    def within(self, fraction: float) -> Deadline:
+        """The same clock for a stage that gets only ``fraction`` of what is left.
+
+        Its part ends there and so does its T (``fits`` and ``require_seconds`` hold its stages
+        to it); the promise is unchanged.
+
+        Parameters
+        ----------
+        fraction : float
+            The share of the seconds left, in (0, 1].
+
+        Returns
+        -------
+        Deadline
+            The part (itself without a limit).
+        """
         if self.at is None:
             return self
         now = time.perf_counter()
@@ -157,13 +251,48 @@ class Deadline:
         return part
 
     def estimate(self, stage: str, n: int, nnz: int | None = None) -> float:
+        """The estimated seconds of ``stage`` at the speed measured so far.
+
+        Parameters
+        ----------
+        stage : str
+            A key of MODELS.
+        n : int
+            Unknowns.
+        nnz : int, optional
+            Stored entries (default: about 11 per row).
+
+        Returns
+        -------
+        float
+            Seconds.
+        """
         return estimate(stage, n, nnz, self.speed)
 
     def fits(self, stage: str, n: int, nnz: int | None = None, grace: bool = False) -> bool:
-        """Whether ``stage`` is expected to end within T (not only within this part of it: the
-        room kept by :meth:`before` is for iterations, which stop at ``at``); with ``grace``,
-        GRACE_MARGIN times its estimate before the end of the promise (the final polish of a
-        pair: without it the pair is no answer, and the slack is there for it)."""
+        """Whether ``stage`` is expected to end within T.
+
+        Within T, not only within this part of it: the room kept by :meth:`before` is for
+        iterations, which stop at ``at``.
+
+        Parameters
+        ----------
+        stage : str
+            A key of MODELS.
+        n : int
+            Unknowns.
+        nnz : int, optional
+            Stored entries (default: about 11 per row).
+        grace : bool, optional
+            Ask instead whether GRACE_MARGIN times the estimate fits before the end of the
+            promise (the final polish of a pair: without it the pair is no answer, and the
+            slack is there for it).
+
+        Returns
+        -------
+        bool
+            True without a limit or for a negligible estimate.
+        """
         if self.at is None:
             return True
         need = self.estimate(stage, n, nnz)
@@ -175,14 +304,37 @@ class Deadline:
         return need <= end - time.perf_counter()
 
     def ends(self) -> tuple[float, float, float]:
-        """(the part's end, the end of T, the end of the promise) of a limited clock."""
+        """The three ends of a limited clock, perf_counter seconds.
+
+        Returns
+        -------
+        tuple of float
+            (the part's end, the end of T, the end of the promise).
+
+        Raises
+        ------
+        ValueError
+            The clock has no limit.
+        """
         if self.at is None or self.end is None or self.hard_at is None:
             raise ValueError("internal: a clock without a limit has no ends")
         return self.at, self.end, self.hard_at
 
     def fits_seconds(self, seconds: float, grace: bool = False) -> bool:
-        """Whether a stage predicted to take ``seconds`` ends within T (with ``grace``:
-        GRACE_MARGIN times it before the end of the promise)."""
+        """Whether a stage predicted to take ``seconds`` ends within T.
+
+        Parameters
+        ----------
+        seconds : float
+            The stage's predicted seconds.
+        grace : bool, optional
+            Ask instead whether GRACE_MARGIN times it fits before the end of the promise.
+
+        Returns
+        -------
+        bool
+            True without a limit or for a negligible prediction.
+        """
         if self.at is None or seconds <= NEGLIGIBLE:
             return True
         _, end, hard_at = self.ends()
@@ -192,18 +344,72 @@ class Deadline:
 
     def require_seconds(self, seconds: float, stage: str, n: int, predicted: str = "",
                         grace: bool = False) -> None:
-        """Raise OutOfTime (saying what was predicted) unless ``seconds`` fit."""
+        """Raise OutOfTime (saying what was predicted) unless ``seconds`` fit.
+
+        Parameters
+        ----------
+        seconds : float
+            The stage's predicted seconds.
+        stage : str
+            The stage's name, for the message.
+        n : int
+            Unknowns, for the message.
+        predicted : str, optional
+            What the prediction was made from (a back-end's symbolic analysis, say).
+        grace : bool, optional
+            As in :meth:`fits_seconds`.
+
+        Raises
+        ------
+        OutOfTime
+            The stage would not fit.
+        """
         if not self.fits_seconds(seconds, grace):
             raise OutOfTime(stage, seconds, n, self, predicted)
 
     def require(self, stage: str, n: int, nnz: int | None = None, label: str | None = None) -> None:
-        """Raise OutOfTime unless ``stage`` fits (``label`` names it in the message)."""
+        """Raise OutOfTime unless ``stage`` fits (by :meth:`fits`, without grace).
+
+        Parameters
+        ----------
+        stage : str
+            A key of MODELS.
+        n : int
+            Unknowns.
+        nnz : int, optional
+            Stored entries (default: about 11 per row).
+        label : str, optional
+            The stage's name in the message (default: ``stage``).
+
+        Raises
+        ------
+        OutOfTime
+            The stage would not fit.
+        """
         if not self.fits(stage, n, nnz):
             raise OutOfTime(label or stage, self.estimate(stage, n, nnz), n, self)
 
     @contextmanager
-    def timed(self, stage: str, n: int, nnz: int | None = None):
-        """Run a stage and learn the machine's speed from it (measured / modelled seconds)."""
+    def timed(self, stage: str, n: int, nnz: int | None = None) -> Iterator[None]:
+        """Run a stage and learn the machine's speed from it (measured / modelled seconds).
+
+        Used as ``with clock.timed(stage, n):``; a stage modelled at 0.05 s or less teaches
+        nothing (it says more about overheads than about speed).
+
+        Parameters
+        ----------
+        stage : str
+            A key of MODELS.
+        n : int
+            Unknowns.
+        nnz : int, optional
+            Stored entries (default: about 11 per row).
+
+        Yields
+        ------
+        None
+            While the stage runs.
+        """
         t = time.perf_counter()
         yield
         model = estimate(stage, n, nnz)
