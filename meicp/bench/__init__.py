@@ -12,25 +12,43 @@ from __future__ import annotations
 import os
 import platform
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 import numpy as np
 
 from .. import registry
 from .._problem import MEiCP, QuadraticMEiCP
 
+_Result = TypeVar("_Result")  # what the timed work returns
+
 
 @dataclass
 class Instance:
-    """A benchmark problem: ``name`` and ``family`` label its rows; its λ is reported as
-    λ(problem) − ``shift`` (the peer sets are stored shifted); ``x0`` is the start to give the
-    methods (the peer's own), ``peer`` the peer's published figures."""
+    """A benchmark problem, with the labels of its rows and what its λ is reported against.
+
+    Attributes
+    ----------
+    name : str
+        The instance's name, a label of its rows.
+    family : str
+        The family it belongs to (a test set, a scene), the other label.
+    problem : MEiCP or QuadraticMEiCP
+        The problem itself.
+    shift : float
+        Its λ is reported as λ(problem) − ``shift`` (the peer sets are stored shifted).
+    x0 : ndarray or None
+        The start to give the methods (the peer's own), or None.
+    peer : dict
+        The peer's published figures for it (empty when there are none).
+    """
     name: str
     family: str
     problem: MEiCP | QuadraticMEiCP
     shift: float = 0.0
     x0: np.ndarray | None = None
-    peer: dict = field(default_factory=dict)
+    peer: dict[str, Any] = field(default_factory=dict)
 
     @property
     def linear(self) -> MEiCP:
@@ -39,9 +57,30 @@ class Instance:
         return p.linearized() if isinstance(p, QuadraticMEiCP) else p
 
 
-def timed(fn, repeats: int, warmup: bool = True, clock=time.perf_counter):
-    """(median seconds over ``repeats`` calls after an optional warm-up call, last result); the
-    warm-up takes first-touch page faults, caches and one-time set-up out of the figure."""
+def timed(fn: Callable[[], _Result], repeats: int, warmup: bool = True,
+          clock: Callable[[], float] = time.perf_counter) -> tuple[float, _Result]:
+    """The median seconds of ``repeats`` calls of ``fn``, after an optional warm-up call.
+
+    The warm-up takes first-touch page faults, caches and one-time set-up out of the figure.
+
+    Parameters
+    ----------
+    fn : callable
+        The work, called with no arguments.
+    repeats : int
+        Timed calls (at least one is made).
+    warmup : bool
+        Call ``fn`` once, untimed, first.
+    clock : callable
+        Seconds now (``time.perf_counter``; a process-time clock for CPU seconds).
+
+    Returns
+    -------
+    seconds : float
+        The median of the timed calls.
+    result : object
+        What the last call returned.
+    """
     if warmup:
         result = fn()
     times = []
@@ -52,8 +91,16 @@ def timed(fn, repeats: int, warmup: bool = True, clock=time.perf_counter):
     return float(np.median(times)), result
 
 
-def machine() -> dict:
-    """The machine and the library versions the figures were measured with."""
+def machine() -> dict[str, Any]:
+    """The machine and the library versions the figures were measured with.
+
+    Returns
+    -------
+    dict
+        ``cpus``, ``platform``, ``python``, ``versions`` (package → version, None when not
+        installed), ``blas`` (each BLAS library and its threads), ``blas_threads_during_solves``
+        and ``date``.
+    """
     import importlib.metadata as md
 
     from threadpoolctl import threadpool_info
@@ -71,6 +118,19 @@ def machine() -> dict:
 
 
 def benchmarked_methods(methods: list[str] | None = None) -> list[str]:
-    """The methods a benchmark runs: those given (every registered one by default) that take
-    complementarity dofs (the eigensolver fast path is a baseline here, not a method)."""
+    """The methods a benchmark runs: those given that take complementarity dofs.
+
+    The eigensolver fast path (trait ``complementarity`` False) is a baseline here, not a
+    method.
+
+    Parameters
+    ----------
+    methods : list of str, optional
+        Method names (default: every registered one whose package is installed).
+
+    Returns
+    -------
+    list of str
+        Those of ``methods`` that solve problems with complementarity dofs, in order.
+    """
     return [m for m in (methods or list(registry.all_methods())) if registry.get(m).complementarity]
