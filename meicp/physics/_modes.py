@@ -2,11 +2,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from numpy.typing import ArrayLike
+
 from .._errors import InputError
 from ..assembly import MATERIAL_A, mean_spacing
+
+if TYPE_CHECKING:
+    from ..scenes import Scene
 
 FOLDING, BOUDINAGE, OTHER, STABLE = "folding", "boudinage", "other", "stable"
 
@@ -18,6 +24,30 @@ class ModeShape:
     Per layer column: ``normal`` (w, the mean layer-normal displacement), ``parallel`` (the mean
     layer-parallel displacement), ``stretch`` (its x-derivative, the layer-parallel strain) and
     ``thickening`` (∂u_y/∂y across the layer, negative where the layer thins).
+    Made by :func:`classify_mode`.
+
+    Attributes
+    ----------
+    kind : str
+        "folding", "boudinage" or "other" (FOLDING, BOUDINAGE, OTHER).
+    wavelength : float
+        From the spacing of the profile's lobes, in the scene's length unit (nan for "other").
+    sign_changes : int
+        Sign changes of w (folding) or of the stretch (boudinage): one per half wavelength.
+    normal_fraction : float
+        The share of the layer's displacement energy in w.
+    parallel_fraction : float
+        The share in the mean layer-parallel displacement.
+    thickening_fraction : float
+        The share in the layer-normal displacement odd about the mid-line.
+    thinning_correlation : float
+        corr(stretch, thickening): < 0 when extension thins the layer.
+    layer_fraction : float
+        The largest |u| in the layer over the largest |u| anywhere.
+    x : ndarray
+        The column positions along the layer, (c,).
+    normal, parallel, stretch, thickening : ndarray
+        The profiles per column, (c,) (displacements in the mode's arbitrary scale).
     """
     kind: str                 # "folding", "boudinage" or "other"
     wavelength: float         # from the spacing of the profile's lobes (nan for "other")
@@ -55,7 +85,7 @@ def _lobes(x: np.ndarray, f: np.ndarray, floor: float = 1e-3):
     return int(edges.size), 2.0 * float(np.mean(np.diff(peaks)))
 
 
-def classify_mode(scene, x, *, dominance: float = 0.5) -> ModeShape:
+def classify_mode(scene: Scene, x: ArrayLike, *, dominance: float = 0.5) -> ModeShape:
     """Folding or boudinage, from an eigenvector of the scene's problem (any regime).
 
     Folding: the mean layer-normal displacement w carries more than ``dominance`` of the layer's
@@ -66,7 +96,28 @@ def classify_mode(scene, x, *, dominance: float = 0.5) -> ModeShape:
     thick layer's short necks move its interfaces apart more than they slide it along.
     Anything else is "other". The wavelength is twice the mean spacing of the lobes of w
     (folding) or of the stretch (boudinage).
+
+    Parameters
+    ----------
+    scene : meicp.scenes.Scene
+        A scene with a layer: a band of at least 4 points of material A in material B.
+    x : array_like
+        An eigenvector of the scene's problem on its kept dofs (as ``Solution.x``).
+    dominance : float, optional
+        The share of the layer's displacement energy that makes a mode a fold (or, taken
+        by the parallel and thickening parts together, a boudin); default 0.5.
+
+    Returns
+    -------
+    ModeShape
+        The mode's kind, wavelength and layer profiles.
+
+    Raises
+    ------
+    InputError
+        The scene has no layer, or the mode is zero.
     """
+
     layer = scene.labels == MATERIAL_A
     if layer.sum() < 4 or layer.all():
         raise InputError(f"scene {scene.name!r} has no layer (a band of at least 4 points of "

@@ -12,12 +12,19 @@ both ends or only an upper bound;
 Each uses the other's modes as starts.
 
 The loads themselves (far-field strains, bond forces) are in meicp.assembly._loading.
+
+Over 400 lines: one concern, the threshold of stability: the largest growth, the bisection on
+the verdict and the buckling EiCP share their starts and builders; about 200 lines are the
+numpydoc sections of the public functions and of CriticalLoad.
 """
+
 from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +37,11 @@ from .._solve import solve
 from .._verdict import stability
 from ..registry import get
 from ..scenes import build
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..scenes import Scene
 
 log = logging.getLogger("meicp")
 
@@ -47,7 +59,36 @@ class CriticalLoad:
     (no λ >= 0 found, no bound < 0 proven) and treated as stable, so ``unstable`` is an upper
     bound on the threshold and ``proven_stable`` (the largest loading proven stable, NaN when
     none) a proven lower one: the stable loadings form an interval (K(s) = K_e + s·G₁ is linear
-    in s, and copositivity is a convex condition)."""
+    in s, and copositivity is a convex condition).
+
+    Made by :func:`critical_shortening`.
+
+    Attributes
+    ----------
+    value : float
+        The midpoint of the final bracket (in the unit of ``parameter``: a shortening is a
+        dimensionless strain).
+    stable : float
+        The largest loading found stable (largest λ < 0, or undecided).
+    unstable : float
+        The smallest loading found unstable (a growth mode, λ >= 0).
+    parameter : str
+        The scene parameter that was varied.
+    regime : str
+        The regime whose problems were solved.
+    evaluations : list of (float, float)
+        (loading, largest λ) in the order tried.
+    verdicts : list of (float, str, float, float)
+        (loading, verdict, λ, upper bound) in that order.
+    stable_proven : bool
+        The verdict at ``stable`` is "stable" (a bound < 0).
+    unstable_proven : bool
+        The verdict at ``unstable`` is "unstable" (a growth mode).
+    proven_stable : float
+        The largest loading proven stable (NaN when none).
+    seconds : list of float
+        Wall seconds of each step, in that order.
+    """
     value: float                      # the midpoint of the final bracket
     stable: float                     # largest loading found stable (largest λ < 0)
     unstable: float                   # smallest loading found unstable (largest λ >= 0)
@@ -86,9 +127,22 @@ def _builder(scene, params: dict, parameter: str):
 
 
 def held_contact_start(problem: MEiCP) -> np.ndarray | None:
-    """A start for local solvers: the top eigenvector of the face with every contact dof held
-    (x_C = 0), i.e. the fastest mode of the body pressed against all its obstacles. It lies on
-    the cone; None when there are no free dofs or the pencil is not symmetric definite."""
+    """A start for local solvers: the top eigenvector of the face with every contact dof held.
+
+    The face x_C = 0 is the body pressed against all its obstacles; its top eigenvector is the
+    fastest mode there, and it lies on the cone.
+
+    Parameters
+    ----------
+    problem : MEiCP
+        The problem to start on.
+
+    Returns
+    -------
+    ndarray or None
+        The start, (n,), zero on the contact dofs; None when there are no free or no contact
+        dofs, or the pencil is not symmetric definite.
+    """
     if problem.free_idx.size == 0 or problem.comp_idx.size == 0:
         return None
     if not (problem.is_symmetric and problem.B_is_spd):
@@ -121,8 +175,10 @@ def _best_solution(problem, *, method: str, tol: float, starts: int, seed, extra
     return sol
 
 
-def largest_growth(scene, regime: str | None = None, *, method: str = "auto", tol: float = 1e-10,
-                   starts: int = 1, seed=0, extra_starts=(),
+def largest_growth(scene: Scene, regime: str | None = None, *, method: str = "auto",
+                   tol: float = 1e-10, starts: int = 1,
+                   seed: int | np.random.Generator | None = 0,
+                   extra_starts: Iterable[ArrayLike | None] = (),
                    time_limit: float | Deadline | None = None) -> Solution | None:
     """The solution with the largest λ of the scene's problem (in ``regime``), judged.
 
@@ -132,7 +188,39 @@ def largest_growth(scene, regime: str | None = None, *, method: str = "auto", to
     an exact method (enumeration, dense eig) finds no real λ at all (an underdamped
     visco-elastic body: no real growth). Raises NotSolved when no run reaches ``tol`` (the
     sign of λ would be a guess). ``time_limit`` (seconds or a Deadline) is shared by the
-    solves."""
+    solves.
+
+    Parameters
+    ----------
+    scene : meicp.scenes.Scene
+        The loaded body.
+    regime : str, optional
+        The regime whose problem is solved (default: the scene's own).
+    method : str, optional
+        The method for solve() (default "auto").
+    tol : float, optional
+        The residual a solution must reach.
+    starts : int, optional
+        The size of the default start set.
+    seed : int or Generator or None, optional
+        For the random starts.
+    extra_starts : iterable of array_like or None, optional
+        More starts for a local method (None entries skipped; a displacement start of the 2n
+        form is padded with zero velocities).
+    time_limit : float or Deadline, optional
+        Seconds (or a Deadline) shared by all the solves.
+
+    Returns
+    -------
+    Solution or None
+        The judged solution with the largest λ (its λ is a growth rate: an inverse time in
+        the regime's unit); None when an exact method finds no real λ.
+
+    Raises
+    ------
+    NotSolved
+        No run reached ``tol``.
+    """
     problem = scene.problem(regime)
     sol = _best_solution(problem, method=method, tol=tol, starts=starts, seed=seed,
                          extra_starts=(held_contact_start(problem), *extra_starts),
@@ -222,13 +310,16 @@ def next_loading(lo: float, hi: float, evaluations, rtol: float) -> float:
     return float(min(max(target, lo + 0.01 * width), hi - 0.01 * width))
 
 
-def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening", lo: float = 0.0,
+def critical_shortening(scene: str | Callable[[float], Scene] = "layer-in-matrix", *,
+                        parameter: str = "shortening", lo: float = 0.0,
                         hi: float | None = None, rtol: float = 1e-3, max_load: float = 1.0,
                         regime: str | None = None, method: str = "auto", tol: float = 1e-10,
-                        starts: int = 1, seed=0, time_limit: float | None = PROOF_SECONDS,
-                        **params) -> CriticalLoad:
-    """The critical shortening (or any loading ``parameter`` of the scene) by bisection on the
-    stability verdict: below it every λ < 0 (stable), above it some λ >= 0 (growth).
+                        starts: int = 1, seed: int = 0,
+                        time_limit: float | None = PROOF_SECONDS,
+                        **params: Any) -> CriticalLoad:
+    """The critical shortening (or any loading ``parameter``) by bisection on the verdict.
+
+    Below it every λ < 0 (stable), above it some λ >= 0 (growth).
 
     ``scene`` is a scene name (``params`` are its other parameters) or a callable value → Scene.
     ``lo`` must be stable; without ``hi`` the loading is doubled from max(2·lo, 0.01) until the
@@ -246,6 +337,48 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
     (:func:`next_loading`), where each verdict can be proven. An undecided step counts as
     stable, so the result is a proven bracket when ``bracketed``, else an upper bound
     (CriticalLoad says which).
+
+    Parameters
+    ----------
+    scene : str or callable, optional
+        A scene name, or a callable from the loading's value to a Scene.
+    parameter : str, optional
+        The loading varied (default "shortening", a dimensionless strain).
+    lo : float, optional
+        A stable loading (default 0).
+    hi : float, optional
+        An unstable loading (default: found by doubling).
+    rtol : float, optional
+        The bracket's width at which to stop, relative to its upper end; in (0, 1).
+    max_load : float, optional
+        The largest loading tried while doubling.
+    regime : str, optional
+        The regime whose problems are solved (default: the scene's own).
+    method : str, optional
+        The local method for solve() (default "auto").
+    tol : float, optional
+        The residual a solution must reach.
+    starts : int, optional
+        The size of the default start set.
+    seed : int, optional
+        For the random starts.
+    time_limit : float or None, optional
+        Seconds per loading, the local solves and the verdict together (None: no limit).
+    **params
+        The scene's other parameters (only with a scene name).
+
+    Returns
+    -------
+    CriticalLoad
+        The final bracket, each loading's verdict, and whether the bracket is proven.
+
+    Raises
+    ------
+    InputError
+        rtol outside (0, 1), lo or hi out of order, the body unstable at lo or stable at hi,
+        ``parameter`` also given in ``params``.
+    NotSolved
+        No instability up to ``max_load``.
     """
     if not (0 < rtol < 1):
         raise InputError(f"rtol must lie in (0, 1), got {rtol}.")
@@ -324,12 +457,49 @@ def critical_shortening(scene="layer-in-matrix", *, parameter: str = "shortening
                         proven_stable=max(proven, default=float("nan")), seconds=seconds)
 
 
-def buckling_mode(scene="layer-in-matrix", *, parameter: str = "shortening", method: str = "auto",
-                  tol: float = 1e-10, starts: int = 1, seed=0, **params):
-    """(θ, v): the largest eigenvalue and its eigenvector of the buckling EiCP (A = −G₁, B = K_e)
-    on the scene's free and contact dofs, G₁ the geometric stiffness at unit loading (the
-    scene at ``parameter`` = 1) and K_e the elastic stiffness (positive definite on the kept
-    dofs, else InputError). Solved from the default and the held-contact starts."""
+def buckling_mode(scene: str | Callable[[float], Scene] = "layer-in-matrix", *,
+                  parameter: str = "shortening", method: str = "auto",
+                  tol: float = 1e-10, starts: int = 1,
+                  seed: int | np.random.Generator | None = 0,
+                  **params: Any) -> tuple[float, np.ndarray]:
+    """(θ, v): the largest eigenvalue and its eigenvector of the buckling EiCP (−G₁, K_e).
+
+    The EiCP A = −G₁, B = K_e on the scene's free and contact dofs, G₁ the geometric stiffness
+    at unit loading (the scene at ``parameter`` = 1) and K_e the elastic stiffness (positive
+    definite on the kept dofs, else InputError). Solved from the default and the held-contact
+    starts.
+
+    Parameters
+    ----------
+    scene : str or callable, optional
+        A scene name, or a callable from the loading's value to a Scene.
+    parameter : str, optional
+        The loading (default "shortening").
+    method : str, optional
+        The method for solve() (default "auto").
+    tol : float, optional
+        The residual the solution must reach.
+    starts : int, optional
+        The size of the default start set.
+    seed : int or Generator or None, optional
+        For the random starts.
+    **params
+        The scene's other parameters (only with a scene name).
+
+    Returns
+    -------
+    theta : float
+        The largest eigenvalue found, per unit of loading (1/θ is the critical loading).
+    v : ndarray
+        Its eigenvector on the kept dofs, (n,).
+
+    Raises
+    ------
+    InputError
+        K_e not positive definite on the kept dofs.
+    NotSolved
+        The EiCP was not solved to ``tol``.
+    """
     sc = _builder(scene, params, parameter)(1.0)
     b = sc.boundary
     problem = MEiCP(-b.reduce(sc.geometric_stiffness), b.reduce(sc.elastic_stiffness),
@@ -341,14 +511,49 @@ def buckling_mode(scene="layer-in-matrix", *, parameter: str = "shortening", met
     return sol.lam, sol.x
 
 
-def critical_shortening_eicp(scene="layer-in-matrix", *, parameter: str = "shortening",
-                             method: str = "auto", tol: float = 1e-10, starts: int = 1, seed=0,
-                             **params) -> float:
-    """The critical loading directly: K(s) = K_e + s·G₁, so the body is stable while
-    s·max(−vᵀG₁v / vᵀK_e v) < 1 on the cone, and s_cr = 1/θ with θ from :func:`buckling_mode`
-    (inf when θ <= 0: no loading of this kind destabilises the body). Any θ found certifies
-    instability beyond 1/θ; a larger θ missed by the local solver would lower it, so this is an
-    upper bound, like :func:`critical_shortening`."""
+def critical_shortening_eicp(scene: str | Callable[[float], Scene] = "layer-in-matrix", *,
+                             parameter: str = "shortening", method: str = "auto",
+                             tol: float = 1e-10, starts: int = 1,
+                             seed: int | np.random.Generator | None = 0,
+                             **params: Any) -> float:
+    """The critical loading directly, as 1/θ of the buckling EiCP.
+
+    K(s) = K_e + s·G₁, so the body is stable while s·max(−vᵀG₁v / vᵀK_e v) < 1 on the cone,
+    and s_cr = 1/θ with θ from :func:`buckling_mode` (inf when θ <= 0: no loading of this kind
+    destabilises the body). Any θ found certifies instability beyond 1/θ; a larger θ missed by
+    the local solver would lower it, so this is an upper bound, like
+    :func:`critical_shortening`.
+
+    Parameters
+    ----------
+    scene : str or callable, optional
+        A scene name, or a callable from the loading's value to a Scene.
+    parameter : str, optional
+        The loading (default "shortening").
+    method : str, optional
+        The method for solve() (default "auto").
+    tol : float, optional
+        The residual the solution must reach.
+    starts : int, optional
+        The size of the default start set.
+    seed : int or Generator or None, optional
+        For the random starts.
+    **params
+        The scene's other parameters (only with a scene name).
+
+    Returns
+    -------
+    float
+        An upper bound on the critical loading (inf when no θ > 0 is found).
+
+    Raises
+    ------
+    InputError
+        K_e not positive definite on the kept dofs.
+    NotSolved
+        The buckling EiCP was not solved to ``tol``.
+    """
+
     theta, _ = buckling_mode(scene, parameter=parameter, method=method, tol=tol, starts=starts,
                              seed=seed, **params)
     return 1.0 / theta if theta > 0 else float("inf")
