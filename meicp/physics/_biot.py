@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
-
 from numpy.typing import ArrayLike
 
 from .._errors import InputError

@@ -41,8 +41,23 @@ class LatticeProperties:
 
     ``shear``: σ_xy = 2·shear·D_xy in the lattice axes; ``normal``: the same at 45°, i.e.
     (σ_xx − σ_yy)/2 = 2·normal·(D_xx − D_yy)/2; ``bulk``: (σ_xx + σ_yy)/2 = bulk·div v.
-    ``wavelength`` of the plane waves, in lattice spacings (inf: the homogeneous limit)."""
+    ``wavelength`` of the plane waves, in lattice spacings (inf: the homogeneous limit).
+    Made by :func:`lattice_properties`; in the unit of the bond constants (a viscosity for
+    dashpots, a modulus for springs).
+
+    Attributes
+    ----------
+    shear : float
+        σ_xy = 2·shear·D_xy in the lattice axes.
+    normal : float
+        The shear at 45°: (σ_xx − σ_yy)/2 = 2·normal·(D_xx − D_yy)/2.
+    bulk : float
+        (σ_xx + σ_yy)/2 = bulk·div v.
+    wavelength : float
+        The plane waves' wavelength, in lattice spacings (inf: the homogeneous limit).
+    """
     shear: float
+
     normal: float
     bulk: float
     wavelength: float

@@ -15,11 +15,16 @@ With two interface rows, (C⁻¹D)[J, J] is 2 × 2: the fold and the pinch-and-s
 FOLDER's q follows from the eigenvalue λ = d ln A/dt: q = λ/ε̇ − 1 in shortening, −λ/ε̇ − 1 in
 extension. :func:`converged_depth` adds matrix one wavelength at a time until q stops moving;
 :func:`lattice_dominant_wavelength` finds the lattice's fastest fold or neck.
+
+Over 400 lines: one concern, a layer's growth rates on the lattice: the interface eigenproblem,
+the fold/pinch test and the Bloch strip serve all four public functions; about a third of the
+lines are the numpydoc sections of the public names and their records.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -41,9 +46,22 @@ ROWS_ACROSS_LAYER = 16
 
 @dataclass(frozen=True)
 class LayerMode:
-    """One eigenmode of a viscous layer: λ (its d ln A/dt), the mode x (reduced dofs of the
-    scene's problem, or the strip's rows), whether it moves both interfaces the same way
-    (``fold``) or opposite ways (a pinch), and its residual in the scene's problem."""
+    """One eigenmode of a viscous layer, a fold or a pinch, with its residual.
+
+    Made by :func:`layer_modes`.
+
+    Attributes
+    ----------
+    lam : float
+        Its eigenvalue λ = d ln A/dt, in the unit of the scene's strain rate (an inverse time).
+    x : ndarray
+        The mode on the reduced dofs of the scene's problem, (n,).
+    fold : bool
+        True when it moves both interfaces the same way (a fold), False for opposite ways
+        (a pinch).
+    residual : float
+        Its residual in the scene's problem (meicp.residual).
+    """
     lam: float
     x: np.ndarray
     fold: bool
@@ -79,9 +97,10 @@ def _is_fold(where: np.ndarray, x: np.ndarray, is_y: np.ndarray, centre: float) 
 
 
 def layer_modes(scene: Scene, *, tol: float = 1e-8) -> list[LayerMode]:
-    """The modes of a viscous layer scene with a continuum pre-stress (a "fold-cell" with
-    ``model="continuum"``) other than the passive ones, fastest first, each judged by the
-    residual of ``scene.problem()``.
+    """The modes of a viscous layer with a continuum pre-stress, other than the passive ones.
+
+    The scene is a "fold-cell" with ``model="continuum"``; its modes come fastest first, each
+    judged by the residual of ``scene.problem()``.
 
     Parameters
     ----------
@@ -93,6 +112,12 @@ def layer_modes(scene: Scene, *, tol: float = 1e-8) -> list[LayerMode]:
     Returns
     -------
     list of LayerMode
+        The solved modes, the largest λ first.
+
+    Raises
+    ------
+    InputError
+        The scene has no continuum pre-stress.
     """
     if scene.prestress is None or scene.materials is None:
         raise InputError(f"scene {scene.name!r} has no continuum pre-stress: layer_modes needs "
@@ -124,7 +149,36 @@ class LayerGrowth:
     ε̇_yy/ε̇ = ±1 where a mode was not found); ``q``: FOLDER's dynamic part of the mode the
     loading drives (the fold in shortening, the pinch in extension). ``mode``: the strip's
     eigenvector of that mode, one row (a, b) per lattice row (u_x = −a·sin kx, u_y = b·cos kx;
-    zero on fixed dofs), the rows at ``heights`` (in units of h from the layer's centre)."""
+    zero on fixed dofs), the rows at ``heights`` (in units of h from the layer's centre).
+    Made by :func:`layer_growth_rate`.
+
+    Attributes
+    ----------
+    q : float
+        FOLDER's dynamic growth rate of the driven mode, in units of ε̇.
+    fold, pinch : float
+        The d ln A/dt of the fold and of the pinch, in units of ε̇.
+    loading : str
+        "shortening" or "extension".
+    wavelength_over_thickness : float
+        λ/h.
+    viscosity_contrast : float
+        R = η_layer/η_matrix.
+    layer_exponent, matrix_exponent : float
+        The stress exponents n.
+    rows_across_layer : int
+        Lattice spacings across the layer (h/a).
+    matrix_depth_over_wavelength : float
+        The matrix on each side, in wavelengths (after rounding to whole spacings).
+    boundary : str
+        The far rows: "held" or "free-slip".
+    model : str
+        "continuum" or "bonds".
+    mode : ndarray
+        The driven mode, (rows, 2): (a, b) per lattice row.
+    heights : ndarray
+        The rows' heights from the layer's centre, in units of h, (rows,).
+    """
     q: float
     fold: float
     pinch: float
@@ -168,6 +222,9 @@ def layer_growth_rate(wavelength_over_thickness: float, viscosity_contrast: floa
                       rows_matrix: int | None = None) -> LayerGrowth:
     """The lattice's growth rate of a layer at one wavelength (the Bloch strip of "fold-cell").
 
+    FOLDER's q = λ/ε̇ − 1 in shortening, −λ/ε̇ − 1 in extension, from the strip's eigenvalue
+    λ = d ln A/dt (the module docstring).
+
     Parameters
     ----------
     wavelength_over_thickness : float
@@ -194,6 +251,12 @@ def layer_growth_rate(wavelength_over_thickness: float, viscosity_contrast: floa
     Returns
     -------
     LayerGrowth
+        q, the fold's and the pinch's rates and the driven mode.
+
+    Raises
+    ------
+    InputError
+        An unknown loading, a wavelength or matrix depth that is not positive.
     """
     check_loading(loading)
     w = float(wavelength_over_thickness)
@@ -245,10 +308,35 @@ def layer_growth_rate(wavelength_over_thickness: float, viscosity_contrast: floa
 
 def converged_depth(wavelength_over_thickness: float, viscosity_contrast: float, *,
                     tol: float = 1e-3, start: float = 1.0, step: float = 1.0,
-                    max_depth: float = 8.0, **kw) -> LayerGrowth:
-    """:func:`layer_growth_rate` with the matrix deepened by ``step`` wavelengths from ``start``
-    until one more step changes q by at most ``tol``·|q| (the issue's criterion is 1 %); the
-    deeper of the last two. InputError if ``max_depth`` is reached first."""
+                    max_depth: float = 8.0, **kw: Any) -> LayerGrowth:
+    """:func:`layer_growth_rate` with the matrix deepened until q stops moving.
+
+    The matrix is deepened by ``step`` wavelengths from ``start`` until one more step changes q
+    by at most ``tol``·|q| (the issue's criterion is 1 %); the deeper of the last two.
+
+    Parameters
+    ----------
+    wavelength_over_thickness : float
+        λ/h.
+    viscosity_contrast : float
+        R = η_layer/η_matrix.
+    tol : float, optional
+        The relative change of q that counts as settled (default 1e-3).
+    start, step, max_depth : float, optional
+        The first depth, the step and the deepest matrix tried, in wavelengths per side.
+    **kw
+        The other keyword arguments of :func:`layer_growth_rate`.
+
+    Returns
+    -------
+    LayerGrowth
+        The growth at the deeper of the last two depths.
+
+    Raises
+    ------
+    InputError
+        ``max_depth`` reached before q settles.
+    """
     depth = float(start)
     prev = layer_growth_rate(wavelength_over_thickness, viscosity_contrast, matrix_depth=depth,
                              **kw)
@@ -265,17 +353,57 @@ def converged_depth(wavelength_over_thickness: float, viscosity_contrast: float,
 
 @dataclass(frozen=True)
 class LatticeDominant:
-    """The lattice's fastest wavelength λ_d/h and its LayerGrowth."""
+    """The lattice's fastest wavelength λ_d/h and its LayerGrowth.
+
+    Made by :func:`lattice_dominant_wavelength`.
+
+    Attributes
+    ----------
+    wavelength_over_thickness : float
+        λ_d/h.
+    growth : LayerGrowth
+        The growth at λ_d.
+    """
     wavelength_over_thickness: float
     growth: LayerGrowth
 
 
 def lattice_dominant_wavelength(viscosity_contrast: float, *, loading: str = SHORTENING,
                                 guess: float, matrix_depth: float = 2.0, xtol: float = 1e-4,
-                                **kw) -> LatticeDominant:
-    """The wavelength of the lattice's fastest fold (shortening: the largest q) or neck
-    (extension: the most negative q), by a bounded scalar search in [guess/2, 2·guess], with
-    the matrix ``matrix_depth`` wavelengths deep on each side."""
+                                **kw: Any) -> LatticeDominant:
+    """The wavelength of the lattice's fastest fold (shortening) or neck (extension).
+
+    The fastest fold has the largest q, the fastest neck the most negative q; found by a
+    bounded scalar search in [guess/2, 2·guess], with the matrix ``matrix_depth`` wavelengths
+    deep on each side.
+
+    Parameters
+    ----------
+    viscosity_contrast : float
+        R = η_layer/η_matrix.
+    loading : {"shortening", "extension"}, optional
+        Default "shortening".
+    guess : float
+        A guess of λ_d/h (from the continuum theory, say); the search spans a factor 2 each
+        way.
+    matrix_depth : float, optional
+        The matrix on each side, in wavelengths (default 2).
+    xtol : float, optional
+        The search's tolerance, relative to ``guess``.
+    **kw
+        The other keyword arguments of :func:`layer_growth_rate`.
+
+    Returns
+    -------
+    LatticeDominant
+        λ_d/h and the growth there.
+
+    Raises
+    ------
+    InputError
+        An unknown loading.
+    """
+
     check_loading(loading)
     sign = -1.0 if loading == SHORTENING else 1.0
 

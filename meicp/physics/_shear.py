@@ -24,13 +24,20 @@ of the lattice at its deformed configuration):
   interfaces moves crests along the layer, a change of phase, not of growth, to first order);
 - the finite amplitude of the folds grown before the layer turns into the extension field, and
   the layer's own (contrast-dependent) thinning: its thickness follows the homogeneous stretch.
+
+Over 400 lines: one concern, a layer in simple shear: its base flow, one orientation, the phase
+diagram and the layer followed through γ build on one another; about a third of the lines are
+the numpydoc sections of the public names and their records.
 """
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
 from .._errors import InputError
@@ -42,10 +49,23 @@ from ._theory import EXTENSION, SHORTENING, dominant_wavelength
 
 @dataclass(frozen=True)
 class ShearBase:
-    """The base flow of a layer at ``angle`` (degrees from the shear plane), in units of γ̇:
-    its layer-parallel ``stretching`` ε̇_∥/γ̇ (< 0: shortening), the matrix's and the layer's
-    layer-parallel shear D_xy/γ̇, the effective ``viscosity_contrast`` R(θ) and the ``tilt`` of
-    the layer's principal axes of flow from the layer (degrees)."""
+    """The base flow of a layer at ``angle`` in simple shear, in units of γ̇.
+
+    Made by :func:`shear_base_flow`.
+
+    Attributes
+    ----------
+    angle : float
+        θ, degrees from the shear plane, counterclockwise.
+    stretching : float
+        The layer-parallel stretching ε̇_∥/γ̇ (< 0: shortening).
+    matrix_shear, layer_shear : float
+        The matrix's and the layer's layer-parallel shear D_xy/γ̇.
+    viscosity_contrast : float
+        The effective contrast R(θ) (inf when the layer does not deform).
+    tilt : float
+        The tilt of the layer's principal axes of flow from the layer, degrees.
+    """
     angle: float
     stretching: float
     matrix_shear: float
@@ -55,6 +75,7 @@ class ShearBase:
 
     @property
     def loading(self) -> str:
+        """"shortening" when the layer-parallel stretching is negative, else "extension"."""
         return SHORTENING if self.stretching < 0 else EXTENSION
 
 
@@ -75,6 +96,12 @@ def shear_base_flow(angle: float, viscosity_contrast: float,
     Returns
     -------
     ShearBase
+        The layer's stretching, shears, effective contrast and tilt.
+
+    Raises
+    ------
+    InputError
+        An angle outside (0, 180), a contrast not above 1, an exponent below 1.
     """
     if not 0.0 < float(angle) < 180.0:
         raise InputError(f"angle must lie in (0, 180) degrees from the shear plane, got {angle!r}.")
@@ -99,10 +126,30 @@ def shear_base_flow(angle: float, viscosity_contrast: float,
 
 @dataclass(frozen=True)
 class ShearPoint:
-    """A layer at one orientation: its base flow, the verdict (``stable``, ``folding`` or
-    ``boudinage``: the kind of the fastest mode, meicp.physics.classify_mode, when it grows),
-    that mode's d ln A/dt in units of γ̇ (``rate``), its λ/h, both modes' rates at that λ/h,
-    the lattice's growth and the mode's shape (None when the layer does not stretch)."""
+    """A layer at one orientation in simple shear: its base flow, verdict and fastest mode.
+
+    Made by :func:`shear_point`.
+
+    Attributes
+    ----------
+    base : ShearBase
+        The base flow.
+    stress_exponent : float
+        The layer's n.
+    verdict : str
+        "stable", "folding", "boudinage" (the kind of the fastest mode,
+        meicp.physics.classify_mode, when it grows) or "other".
+    rate : float
+        The driven mode's d ln A/dt, in units of γ̇.
+    wavelength_over_thickness : float
+        Its λ/h (nan when the layer does not stretch).
+    fold_rate, neck_rate : float
+        Both modes' d ln A/dt at that λ/h, in units of γ̇.
+    growth : LayerGrowth or None
+        The lattice's growth there (None when the layer does not stretch).
+    shape : ModeShape or None
+        The driven mode's shape (None when the layer does not stretch).
+    """
     base: ShearBase
     stress_exponent: float
     verdict: str
@@ -116,9 +163,26 @@ class ShearPoint:
 
 def strip_mode_scene(growth: LayerGrowth, *, rows_matrix: int | None = None) -> tuple[Scene,
                                                                                          np.ndarray]:
-    """A fold cell of half the growth's wavelength (rounded to whole spacings) holding its
-    strip mode, u_x = −a·sin kx, u_y = b·cos kx, as the reduced vector of the cell's problem:
-    the lattice mode drawn and classified on a 2D lattice."""
+    """A fold cell of half the growth's wavelength holding its strip mode.
+
+    The width is rounded to whole spacings; the strip mode u_x = −a·sin kx, u_y = b·cos kx
+    becomes the reduced vector of the cell's problem: the lattice mode drawn and classified on
+    a 2D lattice.
+
+    Parameters
+    ----------
+    growth : LayerGrowth
+        A growth from meicp.physics.layer_growth_rate, with its mode.
+    rows_matrix : int, optional
+        The cell's matrix rows per side (default: the layer's rows).
+
+    Returns
+    -------
+    scene : meicp.scenes.Scene
+        The "fold-cell" scene (model "continuum").
+    x : ndarray
+        The mode on the scene's kept dofs, (n,).
+    """
     r = growth.rows_across_layer
     lam = growth.wavelength_over_thickness * r
     width = max(4, 2 * int(round(lam / 2)))
@@ -144,6 +208,29 @@ def shear_point(angle: float, stress_exponent: float, *, viscosity_contrast: flo
     the neck in the extension field) by meicp.physics.lattice_dominant_wavelength at the
     effective contrast R(θ); the verdict is the kind of the faster of the two modes there
     (classify_mode of the lattice mode) when its d ln A/dt > 0, else "stable".
+
+    Parameters
+    ----------
+    angle : float
+        θ from the shear plane, degrees, in (0, 180).
+    stress_exponent : float
+        The layer's n (≥ 1).
+    viscosity_contrast : float, optional
+        R₀ at the matrix's strain-rate invariant (default 100).
+    rows_across_layer : int, optional
+        Lattice spacings across the layer.
+    matrix_depth : float, optional
+        The matrix on each side, in wavelengths.
+
+    Returns
+    -------
+    ShearPoint
+        The verdict, rates, wavelength and mode.
+
+    Raises
+    ------
+    InputError
+        A bad angle, contrast or exponent (:func:`shear_base_flow`).
     """
     base = shear_base_flow(angle, viscosity_contrast, stress_exponent)
     n = float(stress_exponent)
@@ -168,42 +255,122 @@ def shear_point(angle: float, stress_exponent: float, *, viscosity_contrast: flo
                       float(fold), float(neck), g, shape)
 
 
-def shear_phase_diagram(angles, exponents, **kw) -> list[ShearPoint]:
-    """:func:`shear_point` over a grid of angles (degrees) and layer stress exponents."""
+def shear_phase_diagram(angles: Iterable[float], exponents: Iterable[float],
+                        **kw: Any) -> list[ShearPoint]:
+    """:func:`shear_point` over a grid of angles (degrees) and layer stress exponents.
+
+    Parameters
+    ----------
+    angles : iterable of float
+        θ from the shear plane, degrees, each in (0, 180).
+    exponents : iterable of float
+        The layer's stress exponents n.
+    **kw
+        The keyword arguments of :func:`shear_point`.
+
+    Returns
+    -------
+    list of ShearPoint
+        One per (n, θ), the angles varying fastest.
+    """
     return [shear_point(float(a), float(n), **kw) for n in exponents for a in angles]
 
 
 @dataclass(frozen=True)
 class ShearStep:
-    """One increment of a layer followed through simple shear: the shear strain γ, the layer's
-    current orientation (degrees) and thickness (units of the initial one) and its analysis."""
+    """One increment of a layer followed through simple shear, with its analysis.
+
+    Made by :func:`shear_sequence`.
+
+    Attributes
+    ----------
+    shear_strain : float
+        γ.
+    angle : float
+        The layer's current orientation, degrees from the shear plane.
+    thickness : float
+        Its current thickness, in units of the initial one.
+    point : ShearPoint
+        Its analysis at that orientation.
+    """
     shear_strain: float
     angle: float
     thickness: float
     point: ShearPoint
 
 
-def layer_orientation(angle0: float, shear_strain) -> np.ndarray:
-    """The angle (degrees, in (0, 180)) of a material line at ``angle0`` after the simple shear
-    γ: cot θ = cot θ₀ + γ."""
+def layer_orientation(angle0: float, shear_strain: ArrayLike) -> np.ndarray:
+    """The angle of a material line at ``angle0`` after the simple shear γ: cot θ = cot θ₀ + γ.
+
+    Parameters
+    ----------
+    angle0 : float
+        The line's initial angle θ₀ from the shear plane, degrees.
+    shear_strain : float or array_like
+        γ.
+
+    Returns
+    -------
+    ndarray
+        θ in degrees, in (0, 180); the shape of ``shear_strain`` (a numpy scalar for a
+        scalar γ).
+    """
     t0 = math.radians(float(angle0))
     g = np.asarray(shear_strain, dtype=np.float64)
     return np.degrees(np.arctan2(1.0, 1.0 / math.tan(t0) + g)) % 180.0
 
 
-def layer_stretch(angle0: float, shear_strain) -> np.ndarray:
-    """The stretch of a material line at ``angle0`` after the simple shear γ (the layer's
-    thickness is its inverse: area is kept)."""
+def layer_stretch(angle0: float, shear_strain: ArrayLike) -> np.ndarray:
+    """The stretch of a material line at ``angle0`` after the simple shear γ.
+
+    The layer's thickness is its inverse (simple shear keeps area).
+
+    Parameters
+    ----------
+    angle0 : float
+        The line's initial angle θ₀ from the shear plane, degrees.
+    shear_strain : float or array_like
+        γ.
+
+    Returns
+    -------
+    ndarray
+        The stretch (current length over initial), the shape of ``shear_strain`` (a numpy
+        scalar for a scalar γ).
+    """
     t0 = math.radians(float(angle0))
     g = np.asarray(shear_strain, dtype=np.float64)
     return np.hypot(math.cos(t0) + g * math.sin(t0), math.sin(t0))
 
 
-def shear_sequence(angle0: float, shear_strains, stress_exponent: float,
-                   **kw) -> list[ShearStep]:
-    """Follow one layer through simple shear: at each γ its orientation cot θ = cot θ₀ + γ and
-    thickness h₀/stretch, analysed by :func:`shear_point` (the kinematic approximation of the
-    module docstring)."""
+def shear_sequence(angle0: float, shear_strains: ArrayLike, stress_exponent: float,
+                   **kw: Any) -> list[ShearStep]:
+    """Follow one layer through simple shear, analysing it at each γ.
+
+    At each γ its orientation cot θ = cot θ₀ + γ and thickness h₀/stretch, analysed by
+    :func:`shear_point` (the kinematic approximation of the module docstring).
+
+    Parameters
+    ----------
+    angle0 : float
+        The initial angle θ₀, degrees, in the shortening field (90, 180).
+    shear_strains : array_like
+        The γ of the steps, (s,).
+    stress_exponent : float
+        The layer's n.
+    **kw
+        The keyword arguments of :func:`shear_point`.
+
+    Returns
+    -------
+    list of ShearStep
+        One per γ.
+
+    Raises
+    ------
+    InputError
+        ``angle0`` outside (90, 180).
+    """
     if not 90.0 < float(angle0) < 180.0:
         raise InputError(f"angle0 must lie in the shortening field (90°, 180°) for the layer to "
                          f"fold first, got {angle0!r}.")
@@ -217,10 +384,23 @@ def shear_sequence(angle0: float, shear_strains, stress_exponent: float,
 
 @dataclass(frozen=True)
 class Amplitudes:
-    """Two material perturbations of the followed layer, a fold and a neck, carried through the
-    shear: their λ/h at each step (λ stretches with the layer, h thins), their d ln A/dt in units
-    of γ̇ (the lattice's fold mode for the fold, its pinch mode for the neck) and ln(A/A₀)
-    integrated over γ (trapezoids)."""
+    """Two material perturbations of the followed layer, a fold and a neck, through the shear.
+
+    λ stretches with the layer and h thins; the rates are the lattice's fold mode for the fold,
+    its pinch mode for the neck. Made by :func:`track_amplitudes`; every array is (s,), one
+    entry per step.
+
+    Attributes
+    ----------
+    shear_strain : ndarray
+        γ of each step.
+    fold_wavelength, neck_wavelength : ndarray
+        Their current λ/h.
+    fold_rate, neck_rate : ndarray
+        Their d ln A/dt, in units of γ̇ (0 where the layer does not stretch).
+    fold_log_amplitude, neck_log_amplitude : ndarray
+        ln(A/A₀) integrated over γ (trapezoids).
+    """
     shear_strain: np.ndarray
     fold_wavelength: np.ndarray
     neck_wavelength: np.ndarray
@@ -233,10 +413,33 @@ class Amplitudes:
 def track_amplitudes(steps: list[ShearStep], angle0: float, fold_wavelength0: float,
                      neck_wavelength0: float, *, viscosity_contrast: float = 100.0,
                      rows_across_layer: int = 8, matrix_depth: float = 1.5) -> Amplitudes:
-    """The growth of a fold of initial λ₀/h₀ = ``fold_wavelength0`` and of a neck of initial
-    ``neck_wavelength0`` through the steps of :func:`shear_sequence`: at each step both are
-    analysed on the lattice at their current λ/h = (λ₀/h₀)·stretch² and the current contrast and
-    stretching."""
+    """The growth of a fold and of a neck through the steps of :func:`shear_sequence`.
+
+    At each step both are analysed on the lattice at their current λ/h = (λ₀/h₀)·stretch² and
+    the current contrast and stretching.
+
+    Parameters
+    ----------
+    steps : list of ShearStep
+        The steps of :func:`shear_sequence`.
+    angle0 : float
+        The layer's initial angle θ₀, degrees (as given to :func:`shear_sequence`).
+    fold_wavelength0, neck_wavelength0 : float
+        The fold's and the neck's initial λ₀/h₀.
+    viscosity_contrast : float, optional
+        Unused beyond the steps' own contrasts; kept for the call's symmetry with
+        :func:`shear_point`.
+    rows_across_layer : int, optional
+        Lattice spacings across the layer.
+    matrix_depth : float, optional
+        The matrix on each side, in wavelengths.
+
+    Returns
+    -------
+    Amplitudes
+        Wavelengths, rates and log amplitudes per step.
+    """
+
     from ._layer import layer_growth_rate
     g = np.array([s.shear_strain for s in steps])
     stretch = layer_stretch(angle0, g)

@@ -27,13 +27,19 @@ Two independent routes to the same numbers:
 
 :func:`growth_rate` takes the closed form for an unbounded matrix and the exact solution for a
 bounded one; :func:`dominant_wavelength` maximises the folding rate (or the necking growth).
+
+Over 400 lines: one concern, the continuum theory the lattice is held to: the closed forms and
+the exact stream-function solution, two routes to the same numbers, sit side by side; the
+numpydoc sections of the public names are about a third of the length.
 """
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
 from .._errors import InputError
@@ -43,7 +49,23 @@ LOADINGS = (SHORTENING, EXTENSION)
 
 
 def check_loading(loading: str) -> str:
-    """The loading, checked: "shortening" or "extension"."""
+    """The loading, checked: "shortening" or "extension".
+
+    Parameters
+    ----------
+    loading : str
+        The loading's name.
+
+    Returns
+    -------
+    str
+        ``loading`` itself.
+
+    Raises
+    ------
+    InputError
+        Any other loading.
+    """
     if loading not in LOADINGS:
         raise InputError(f"loading must be 'shortening' or 'extension', got {loading!r}.")
     return loading
@@ -71,7 +93,8 @@ def _exponent(name: str, value: float) -> float:
 
 
 # -- closed forms, unbounded matrix -------------------------------------------------------------
-def biot_thin_plate(wavelength_over_thickness, viscosity_contrast: float):
+def biot_thin_plate(wavelength_over_thickness: ArrayLike,
+                    viscosity_contrast: float) -> np.ndarray | float:
     """Biot's (1961) thin-plate folding rate q = 12kR/(Rk³ + 12), k = 2πh/λ (Newtonian).
 
     Parameters
@@ -91,11 +114,34 @@ def biot_thin_plate(wavelength_over_thickness, viscosity_contrast: float):
     return 12.0 * k * R / (R * k ** 3 + 12.0)
 
 
-def power_law_thin_plate(wavelength_over_thickness, viscosity_contrast: float,
-                         layer_exponent: float = 1.0, matrix_exponent: float = 1.0):
-    """Fletcher's (1974) power-law thin-plate folding rate q = n_L / (k²/12 + n_L/(√n_M·R·k)):
-    the layer bends with its normal viscosity η_L/n_L and the matrix resists with √(N_M·M_M)
-    = η_M/√n_M. Biot's :func:`biot_thin_plate` at n_L = n_M = 1."""
+def power_law_thin_plate(wavelength_over_thickness: ArrayLike, viscosity_contrast: float,
+                         layer_exponent: float = 1.0,
+                         matrix_exponent: float = 1.0) -> np.ndarray | float:
+    """Fletcher's (1974) power-law thin-plate folding rate q = n_L / (k²/12 + n_L/(√n_M·R·k)).
+
+    The layer bends with its normal viscosity η_L/n_L and the matrix resists with √(N_M·M_M)
+    = η_M/√n_M; k = 2πh/λ. Biot's :func:`biot_thin_plate` at n_L = n_M = 1.
+
+    Parameters
+    ----------
+    wavelength_over_thickness : float or array_like
+        λ/h.
+    viscosity_contrast : float
+        R = η_layer/η_matrix.
+    layer_exponent, matrix_exponent : float, optional
+        The stress exponents n_L, n_M (≥ 1; 1: Newtonian).
+
+    Returns
+    -------
+    float or ndarray
+        The dynamic part q of d ln A/dt = (1 + q)·ε̇, the shape of
+        ``wavelength_over_thickness``.
+
+    Raises
+    ------
+    InputError
+        A wavelength or contrast that is not positive, an exponent below 1.
+    """
     k = _wavenumber(wavelength_over_thickness)
     R = _positive("viscosity_contrast", viscosity_contrast)
     nl, nm = _exponent("layer_exponent", layer_exponent), _exponent("matrix_exponent",
@@ -103,15 +149,37 @@ def power_law_thin_plate(wavelength_over_thickness, viscosity_contrast: float,
     return nl / (k ** 2 / 12.0 + nl / (math.sqrt(nm) * R * k))
 
 
-def thick_plate(wavelength_over_thickness, viscosity_contrast: float,
-                loading: str = SHORTENING):
-    """Newtonian thick plate in an unbounded matrix: Fletcher's (1977) folding rate and the
-    necking rate of the same layer in extension (Johnson & Fletcher 1994),
+def thick_plate(wavelength_over_thickness: ArrayLike, viscosity_contrast: float,
+                loading: str = SHORTENING) -> np.ndarray | float:
+    """Newtonian thick plate in an unbounded matrix: folding (Fletcher 1977) or necking.
+
+    Fletcher's (1977) folding rate and the necking rate of the same layer in extension
+    (Johnson & Fletcher 1994), k = 2πh/λ,
 
         q = 4kR(R − 1) / ((R + 1)²·e^{k} ∓ ... )
 
     with D = (R + 1)²e^{k} − (R − 1)²e^{−k}: folding q = 4kR(R − 1)/(D − 2k(R² − 1)),
-    necking q = −4kR(R − 1)/(D + 2k(R² − 1)) (q > −1: a Newtonian layer does not neck)."""
+    necking q = −4kR(R − 1)/(D + 2k(R² − 1)) (q > −1: a Newtonian layer does not neck).
+
+    Parameters
+    ----------
+    wavelength_over_thickness : float or array_like
+        λ/h.
+    viscosity_contrast : float
+        R = η_layer/η_matrix.
+    loading : {"shortening", "extension"}, optional
+        Folding in shortening (default), necking in extension.
+
+    Returns
+    -------
+    float or ndarray
+        FOLDER's q, the shape of ``wavelength_over_thickness``.
+
+    Raises
+    ------
+    InputError
+        An unknown loading, a wavelength or contrast that is not positive.
+    """
     check_loading(loading)
     k = _wavenumber(wavelength_over_thickness)
     R = _positive("viscosity_contrast", viscosity_contrast)
@@ -121,17 +189,42 @@ def thick_plate(wavelength_over_thickness, viscosity_contrast: float,
     return -4.0 * k * R * (R - 1.0) / (d + 2.0 * k * (R * R - 1.0))
 
 
-def power_law_thick_plate(wavelength_over_thickness, viscosity_contrast: float,
+def power_law_thick_plate(wavelength_over_thickness: ArrayLike, viscosity_contrast: float,
                           layer_exponent: float, matrix_exponent: float = 1.0,
-                          loading: str = SHORTENING):
-    """Power-law thick plate in an unbounded matrix (Fletcher 1974; Smith 1977): with
-    α = 1/√n_L, β = √(1 − 1/n_L), Q = √(n_L/n_M)/R and
+                          loading: str = SHORTENING) -> np.ndarray | float:
+    """Power-law thick plate in an unbounded matrix (Fletcher 1974; Smith 1977).
+
+    With k = 2πh/λ, α = 1/√n_L, β = √(1 − 1/n_L), Q = √(n_L/n_M)/R and
 
         X = √n_L/(2k·sinc(βk)) · ((1 + Q²)·2 sinh(αk) + 4Q·cosh(αk))     (sinc z = sin z / z),
 
     folding q = 2n_L(1 − 1/R)/(X − (1 − Q²)) and necking q = −2n_L(1 − 1/R)/((1 − Q²) + X).
     At n_L = n_M = 1 these are :func:`thick_plate`; the sinc form has no singularity at n_L = 1.
-    Valid while βk < π (λ/h > 2β)."""
+    Valid while βk < π (λ/h > 2β).
+
+    Parameters
+    ----------
+    wavelength_over_thickness : float or array_like
+        λ/h.
+    viscosity_contrast : float
+        R = η_layer/η_matrix.
+    layer_exponent : float
+        The layer's stress exponent n_L (≥ 1).
+    matrix_exponent : float, optional
+        The matrix's stress exponent n_M (≥ 1; default 1).
+    loading : {"shortening", "extension"}, optional
+        Folding in shortening (default), necking in extension.
+
+    Returns
+    -------
+    float or ndarray
+        FOLDER's q, the shape of ``wavelength_over_thickness``.
+
+    Raises
+    ------
+    InputError
+        An unknown loading, a bad wavelength, contrast or exponent, or βk ≥ π.
+    """
     check_loading(loading)
     k = _wavenumber(wavelength_over_thickness)
     R = _positive("viscosity_contrast", viscosity_contrast)
@@ -184,7 +277,20 @@ class ExactRates:
     ``matrix``: the 2×2 map from the interface amplitudes (top, bottom) to their dynamic
     velocities, in units of ε̇; ``fold`` and ``pinch`` its eigenvalues for the modes that move
     the interfaces together and apart. FOLDER's q is ``fold`` in shortening and ``-pinch`` in
-    extension (:attr:`q`)."""
+    extension (:attr:`q`). Made by :func:`exact_growth_rates`.
+
+    Attributes
+    ----------
+    matrix : ndarray
+        The 2×2 map from the interface amplitudes (top, bottom) to their dynamic velocities,
+        in units of ε̇.
+    fold : float
+        Its eigenvalue for the mode that moves the interfaces together.
+    pinch : float
+        Its eigenvalue for the mode that moves them apart.
+    loading : str
+        "shortening" or "extension".
+    """
     matrix: np.ndarray
     fold: float
     pinch: float
@@ -192,6 +298,8 @@ class ExactRates:
 
     @property
     def q(self) -> float:
+        """FOLDER's q of the mode the loading drives: ``fold`` in shortening, −``pinch`` in
+        extension."""
         return self.fold if self.loading == SHORTENING else -self.pinch
 
 
@@ -219,6 +327,12 @@ def exact_growth_rates(wavelength_over_thickness: float, viscosity_contrast: flo
     Returns
     -------
     ExactRates
+        The 2×2 rate map and its fold and pinch rates.
+
+    Raises
+    ------
+    InputError
+        An unknown loading, a bad wavelength, contrast or exponent, or H ≤ 1/2.
     """
     check_loading(loading)
     k = float(_wavenumber(wavelength_over_thickness))
@@ -271,14 +385,38 @@ def exact_growth_rates(wavelength_over_thickness: float, viscosity_contrast: flo
 
 
 # -- one entry point ---------------------------------------------------------------------------
-def growth_rate(wavelength_over_thickness, viscosity_contrast: float, *,
+def growth_rate(wavelength_over_thickness: ArrayLike, viscosity_contrast: float, *,
                 loading: str = SHORTENING, layer_exponent: float = 1.0,
-                matrix_exponent: float = 1.0, matrix_depth: float | None = None):
+                matrix_exponent: float = 1.0,
+                matrix_depth: float | None = None) -> np.ndarray | float:
     """FOLDER's q for a layer at λ/h: folding in shortening, necking in extension.
 
     The closed forms for an unbounded matrix (:func:`thick_plate`, :func:`power_law_thick_plate`);
     :func:`exact_growth_rates` for free-slip walls at ``matrix_depth`` = H (in units of h from
     the layer's centre). Vectorised over ``wavelength_over_thickness``.
+
+    Parameters
+    ----------
+    wavelength_over_thickness : float or array_like
+        λ/h.
+    viscosity_contrast : float
+        R = η_layer/η_matrix.
+    loading : {"shortening", "extension"}, optional
+        Folding in shortening (default), necking in extension.
+    layer_exponent, matrix_exponent : float, optional
+        The stress exponents n_L, n_M (≥ 1; 1: Newtonian).
+    matrix_depth : float, optional
+        H, free-slip walls at y = ±H·h; None (default) for an unbounded matrix.
+
+    Returns
+    -------
+    float or ndarray
+        FOLDER's q, the shape of ``wavelength_over_thickness``.
+
+    Raises
+    ------
+    InputError
+        An unknown loading, a bad wavelength, contrast, exponent or depth.
 
     Examples
     --------
@@ -301,22 +439,54 @@ def growth_rate(wavelength_over_thickness, viscosity_contrast: float, *,
 
 @dataclass(frozen=True)
 class Dominant:
-    """The fastest wavelength λ_d/h and its q (the largest q in shortening, the most negative
-    in extension: the fastest neck)."""
+    """The fastest wavelength λ_d/h and its q.
+
+    The largest q in shortening, the most negative in extension (the fastest neck). Made by
+    :func:`dominant_wavelength`.
+
+    Attributes
+    ----------
+    wavelength_over_thickness : float
+        λ_d/h.
+    q : float
+        FOLDER's q at λ_d.
+    """
     wavelength_over_thickness: float
     q: float
 
 
 def dominant_wavelength(viscosity_contrast: float, *, loading: str = SHORTENING,
                         layer_exponent: float = 1.0, matrix_exponent: float = 1.0,
-                        matrix_depth: float | None = None, rate=None) -> Dominant:
-    """The dominant wavelength of :func:`growth_rate` (or of ``rate``, a function of λ/h giving
-    q), by a bounded scalar search around Biot's thin-plate estimate 2π(R/6)^{1/3}·h.
+                        matrix_depth: float | None = None,
+                        rate: Callable[[float], float] | None = None) -> Dominant:
+    """The dominant wavelength of :func:`growth_rate`, or of ``rate``.
+
+    A bounded scalar search around Biot's thin-plate estimate 2π(R/6)^{1/3}·h.
+
+    Parameters
+    ----------
+    viscosity_contrast : float
+        R = η_layer/η_matrix.
+    loading : {"shortening", "extension"}, optional
+        The fastest fold in shortening (default), the fastest neck in extension.
+    layer_exponent, matrix_exponent : float, optional
+        The stress exponents n_L, n_M (≥ 1; 1: Newtonian).
+    matrix_depth : float, optional
+        H, free-slip walls at y = ±H·h; None (default) for an unbounded matrix.
+    rate : callable, optional
+        A function of λ/h giving q, in place of :func:`growth_rate`.
 
     Returns
     -------
     Dominant
+        λ_d/h and its q.
+
+    Raises
+    ------
+    InputError
+        An unknown loading, a contrast that is not positive.
     """
+
     check_loading(loading)
     R = _positive("viscosity_contrast", viscosity_contrast)
     if rate is None:

@@ -14,8 +14,8 @@ Each uses the other's modes as starts.
 The loads themselves (far-field strains, bond forces) are in meicp.assembly._loading.
 
 Over 400 lines: one concern, the threshold of stability: the largest growth, the bisection on
-the verdict and the buckling EiCP share their starts and builders; about 200 lines are the
-numpydoc sections of the public functions and of CriticalLoad.
+the verdict and the buckling EiCP share their starts and builders; about a third of the lines
+are the numpydoc sections of the public functions and of CriticalLoad.
 """
 
 from __future__ import annotations
