@@ -16,11 +16,13 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from .._errors import InputError
 
 
-def bloch_strip(matrix, points, column, wavenumber: float, *, real: bool = True):
+def bloch_strip(matrix: sp.spmatrix | sp.sparray | np.ndarray, points: ArrayLike,
+                column: ArrayLike, wavenumber: float, *, real: bool = True) -> sp.csr_matrix:
     """The strip operator of ``matrix`` at the wavenumber k along x.
 
     Parameters
@@ -39,7 +41,14 @@ def bloch_strip(matrix, points, column, wavenumber: float, *, real: bool = True)
     Returns
     -------
     scipy.sparse.csr_matrix
-        2r × 2r (dofs 2j, 2j + 1: u_x, u_y of row j).
+        2r × 2r (dofs 2j, 2j + 1: u_x, u_y of row j); complex Hermitian when ``real`` is
+        False.
+
+    Raises
+    ------
+    InputError
+        A matrix that is not 2n × 2n, a column whose heights repeat, couplings to heights
+        without a strip row, or (``real``) a lattice that is not symmetric under x → −x.
     """
     pts = np.asarray(points, dtype=np.float64)
     col = np.asarray(column, dtype=np.int64)
@@ -81,9 +90,29 @@ def bloch_strip(matrix, points, column, wavenumber: float, *, real: bool = True)
     return sp.csr_matrix(R.real)
 
 
-def bloch_symbol(matrix, points, point: int, wavevector) -> np.ndarray:
-    """The 2 × 2 symbol Σ_q A_{p,q}·e^{ik·(x_q − x_p)} of ``matrix`` at one interior point p of a
-    homogeneous lattice: the operator acting on the plane wave û·e^{ik·x}."""
+def bloch_symbol(matrix: sp.spmatrix | sp.sparray | np.ndarray, points: ArrayLike,
+                 point: int, wavevector: ArrayLike) -> np.ndarray:
+    """The 2 × 2 symbol Σ_q A_{p,q}·e^{ik·(x_q − x_p)} of ``matrix`` at one interior point p.
+
+    On a homogeneous lattice this is the operator acting on the plane wave û·e^{ik·x}.
+
+    Parameters
+    ----------
+    matrix : sparse or ndarray
+        The operator, 2n × 2n.
+    points : array_like
+        The n points, (n, 2).
+    point : int
+        The interior point p (its bonds and cells all inside the lattice).
+    wavevector : array_like
+        k = (k_x, k_y), per unit length.
+
+    Returns
+    -------
+    ndarray of complex
+        The symbol, 2 × 2 (rows and columns u_x, u_y).
+    """
+
     pts = np.asarray(points, dtype=np.float64)
     M = sp.csr_matrix(matrix)
     k = np.asarray(wavevector, dtype=np.float64).reshape(2)

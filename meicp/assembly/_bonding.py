@@ -39,6 +39,7 @@ import functools
 import logging
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from .._errors import InputError
@@ -81,10 +82,29 @@ def _compiled_module():
     return compiled
 
 
-def in_range_pairs(points, radius: float) -> np.ndarray:
-    """All pairs (i, j), i < j, at most ``radius`` apart (seed Figure 1A), in no particular
-    order: by a grid of cells on large models with the compiled loops (the module docstring),
-    else by KD-tree; both decide (x_i − x_j)² + (y_i − y_j)² <= radius², the same pairs."""
+def in_range_pairs(points: ArrayLike, radius: float) -> np.ndarray:
+    """All pairs (i, j), i < j, at most ``radius`` apart (seed Figure 1A), in no particular order.
+
+    By a grid of cells on large models with the compiled loops (the module docstring), else by
+    KD-tree; both decide (x_i − x_j)² + (y_i − y_j)² <= radius², the same pairs.
+
+    Parameters
+    ----------
+    points : array_like
+        The n points, (n, 2).
+    radius : float
+        The largest distance of a pair, in the points' length unit (> 0).
+
+    Returns
+    -------
+    ndarray of int
+        The pairs, (p, 2), i < j per row.
+
+    Raises
+    ------
+    InputError
+        Bad points, or a radius that is not positive and finite.
+    """
     pts = check_points(points)
     if not (np.isfinite(radius) and radius > 0):
         raise InputError(f"radius must be a positive finite number, got {radius}.")
@@ -176,12 +196,32 @@ def greedy_reduction(n: int, first: np.ndarray, second: np.ndarray, max_bonds: i
     return greedy_rounds(first, second, max_bonds)
 
 
-def bonds(points, radius: float, max_bonds: int = 8) -> np.ndarray:
+def bonds(points: ArrayLike, radius: float, max_bonds: int = 8) -> np.ndarray:
     """Bonds of the point model: (m, 2) int array, i < j per row, rows in lexicographic order.
 
     All pairs at most ``radius`` apart (:func:`in_range_pairs`), then the shortest-first greedy
     reduction to at most ``max_bonds`` bonds per node described in this module's docstring
     (seed Figure 1B).
+
+    Parameters
+    ----------
+    points : array_like
+        The n points, (n, 2).
+    radius : float
+        Points at most this far apart are bonded before the reduction (in the points' length
+        unit; about 1.5 mean spacings on a lattice with diagonals).
+    max_bonds : int, optional
+        The most bonds a point keeps (default 8).
+
+    Returns
+    -------
+    ndarray of int
+        The bonds, (m, 2), i < j per row, rows in lexicographic order.
+
+    Raises
+    ------
+    InputError
+        Bad points, radius or max_bonds; a radius that gives no bonds; coinciding points.
     """
     pts = check_points(points)
     if int(max_bonds) != max_bonds or max_bonds < 1:
@@ -225,7 +265,21 @@ def bonds(points, radius: float, max_bonds: int = 8) -> np.ndarray:
     return np.stack([first, key - first * n], axis=1)
 
 
-def degrees(n: int, bond_array) -> np.ndarray:
-    """Number of bonds at each of the n points."""
+def degrees(n: int, bond_array: ArrayLike) -> np.ndarray:
+    """Number of bonds at each of the n points.
+
+    Parameters
+    ----------
+    n : int
+        The number of points.
+    bond_array : array_like of int
+        The bonds, (m, 2).
+
+    Returns
+    -------
+    ndarray of int
+        The degree of each point, (n,).
+    """
+
     b = np.asarray(bond_array, dtype=np.int64).reshape(-1, 2)
     return np.bincount(b.ravel(), minlength=n)

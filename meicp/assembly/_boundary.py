@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from .._errors import InputError
 from .._linalg import is_spd
@@ -24,8 +25,26 @@ from ._regimes import regime as regime_of
 FIXED, FREE, CONTACT = 0, 1, 2
 
 
-def dof(point, axis) -> np.ndarray:
-    """Global dof numbers of points (array-like) along axis 'x' (0) or 'y' (1)."""
+def dof(point: ArrayLike, axis: str | int) -> np.ndarray:
+    """Global dof numbers of points along axis 'x' (0) or 'y' (1).
+
+    Parameters
+    ----------
+    point : int or array_like of int
+        Point numbers.
+    axis : {"x", "y", 0, 1}
+        The displacement component.
+
+    Returns
+    -------
+    ndarray of int
+        2·point + axis, the shape of ``point``.
+
+    Raises
+    ------
+    InputError
+        Any other axis.
+    """
     a = {"x": 0, "y": 1, 0: 0, 1: 1}.get(axis)
     if a is None:
         raise InputError(f"axis must be 'x' or 'y', got {axis!r}.")
@@ -39,9 +58,42 @@ class Boundary:
     sign·u ≥ 0, so a lid above a point is contact dof u_y with sign −1. The reduced unknowns are
     z = D·u_kept with D = diag(sign) (+1 off the contact dofs), which puts every constraint in
     the canonical form z_C ≥ 0: reduced matrices are D·M_kept·D and expand(z) = D·z.
+
+    Parameters
+    ----------
+    n_points : int
+        The number of points n (2n dofs; dof 2i is u_ix, 2i+1 is u_iy).
+    fixed : array_like of int, optional
+        The fixed dofs (eliminated).
+    contact : array_like of int, optional
+        The contact dofs, each with a unilateral constraint sign·u ≥ 0.
+    contact_sign : array_like, optional
+        One ±1 per contact dof (default +1).
+
+    Attributes
+    ----------
+    n_points : int
+        As given.
+    fixed, contact : ndarray of int
+        The fixed and the contact dofs, sorted, without repeats.
+    role : ndarray of int8
+        FIXED, FREE or CONTACT per dof, (2n,).
+    kept : ndarray of int
+        The global dof of each reduced dof, (n_kept,).
+    free_reduced : ndarray of bool
+        The free dofs among the reduced ones, (n_kept,).
+    sign : ndarray
+        D on the reduced dofs, (n_kept,): the contact sign, +1 elsewhere.
+
+    Raises
+    ------
+    InputError
+        Dofs out of range or both fixed and contact, a contact_sign that is not ±1 per contact
+        dof, every dof fixed.
     """
 
-    def __init__(self, n_points: int, fixed=(), contact=(), contact_sign=None):
+    def __init__(self, n_points: int, fixed: ArrayLike = (), contact: ArrayLike = (),
+                 contact_sign: ArrayLike | None = None):
         self.n_points = int(n_points)
         ndof = 2 * self.n_points
         fixed = np.unique(np.asarray(fixed, dtype=np.int64).ravel())
@@ -78,22 +130,51 @@ class Boundary:
 
     @property
     def n_dofs(self) -> int:
+        """The number of dofs of the model, 2n."""
         return 2 * self.n_points
 
     @property
     def n_kept(self) -> int:
+        """The number of reduced (non-fixed) dofs."""
         return self.kept.size
 
-    def reduce(self, M):
-        """D·M·D restricted to the kept (non-fixed) dofs, CSR."""
+    def reduce(self, M: sp.spmatrix | sp.sparray | np.ndarray) -> sp.csr_matrix | sp.csr_array:
+        """D·M·D restricted to the kept (non-fixed) dofs, CSR.
+
+        Parameters
+        ----------
+        M : sparse or ndarray
+            A 2n × 2n matrix of the model.
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix or csr_array
+            n_kept × n_kept (a csr_array when some contact sign is −1).
+        """
         M = sp.csr_matrix(M)[self.kept][:, self.kept].tocsr()
         if self._flipped:
             D = sp.diags_array(self.sign, format="csr")
             M = (D @ M @ D).tocsr()
         return M
 
-    def expand(self, x_reduced) -> np.ndarray:
-        """A reduced vector mapped back to all 2n dofs (zeros at fixed dofs)."""
+    def expand(self, x_reduced: ArrayLike) -> np.ndarray:
+        """A reduced vector mapped back to all 2n dofs (zeros at fixed dofs).
+
+        Parameters
+        ----------
+        x_reduced : array_like
+            A vector on the reduced dofs, (n_kept,) (z = D·u_kept).
+
+        Returns
+        -------
+        ndarray
+            u on all dofs, (2n,): D·z at the kept dofs, 0 at the fixed ones.
+
+        Raises
+        ------
+        InputError
+            ``x_reduced`` not of length n_kept.
+        """
         x = np.asarray(x_reduced, dtype=np.float64).ravel()
         if x.size != self.n_kept:
             raise InputError(f"a reduced vector has {self.n_kept} entries here, got {x.size}.")
@@ -117,7 +198,10 @@ _VISCOSITY_HINT = ("fix enough dofs to remove rigid motions and make sure every 
                    "mechanisms).")
 
 
-def canonical_problem(regime: str | Regime, boundary: Boundary, K, mass=None, viscosity=None,
+def canonical_problem(regime: str | Regime, boundary: Boundary,
+                      K: sp.spmatrix | sp.sparray | np.ndarray,
+                      mass: sp.spmatrix | sp.sparray | np.ndarray | None = None,
+                      viscosity: sp.spmatrix | sp.sparray | np.ndarray | None = None,
                       name: str | None = None, check: bool = True,
                       near_null_space: np.ndarray | None = None) -> MEiCP:
     """The canonical MEiCP of a regime, fixed dofs eliminated (see the module table).
@@ -128,6 +212,35 @@ def canonical_problem(regime: str | Regime, boundary: Boundary, K, mass=None, vi
     alone has rigid-motion null vectors). ``near_null_space``: low-energy vectors of K on the
     kept dofs (the rigid-body modes), a hint for AMG (meicp._amg) on the regimes whose problem
     is K's own size.
+
+    Parameters
+    ----------
+    regime : str or Regime
+        "elastic", "viscous" or "visco-elastic".
+    boundary : Boundary
+        The dofs' roles.
+    K : sparse or ndarray
+        The total stiffness, 2n × 2n.
+    mass, viscosity : sparse or ndarray, optional
+        The mass and viscosity matrices, 2n × 2n, where the regime needs them.
+    name : str, optional
+        The problem's name.
+    check : bool, optional
+        Verify the viscosity matrix positive definite on the kept dofs (default True).
+    near_null_space : ndarray, optional
+        Rigid-body modes of K on the kept dofs, (n_kept, r), for AMG.
+
+    Returns
+    -------
+    MEiCP
+        (A, B, free) on the reduced dofs, as in the module table (the visco-elastic one the
+        2n linearization, remembering its quadratic form).
+
+    Raises
+    ------
+    InputError
+        A matrix the regime needs is missing, or (``check``) the viscosity matrix is not
+        positive definite on the kept dofs.
     """
     r = regime_of(regime)
     if r.inertia and mass is None:
@@ -149,11 +262,41 @@ def canonical_problem(regime: str | Regime, boundary: Boundary, K, mass=None, vi
                  near_null_space=near_null_space)
 
 
-def quadratic_problem(boundary: Boundary, K, mass, viscosity, name: str | None = None,
-                      check: bool = True, linear_name: str | None = None) -> QuadraticMEiCP:
-    """The visco-elastic problem (λ²M + λC + K)v = w in its direct quadratic form, fixed dofs
-    eliminated: QuadraticMEiCP(M_r, C_r, K_r, free); with ``check`` C_r is verified positive
-    definite. Its linearization is canonical_problem("visco-elastic", ...)."""
+def quadratic_problem(boundary: Boundary, K: sp.spmatrix | sp.sparray | np.ndarray,
+                      mass: sp.spmatrix | sp.sparray | np.ndarray | None,
+                      viscosity: sp.spmatrix | sp.sparray | np.ndarray | None,
+                      name: str | None = None, check: bool = True,
+                      linear_name: str | None = None) -> QuadraticMEiCP:
+    """The visco-elastic problem (λ²M + λC + K)v = w in its direct quadratic form.
+
+    Fixed dofs eliminated: QuadraticMEiCP(M_r, C_r, K_r, free); with ``check`` C_r is verified
+    positive definite. Its linearization is canonical_problem("visco-elastic", ...).
+
+    Parameters
+    ----------
+    boundary : Boundary
+        The dofs' roles.
+    K, mass, viscosity : sparse or ndarray
+        The total stiffness, mass and viscosity matrices, 2n × 2n (mass and viscosity
+        required: None raises InputError).
+    name : str, optional
+        The problem's name.
+    check : bool, optional
+        Verify C_r positive definite (default True).
+    linear_name : str, optional
+        The name of its linearization.
+
+    Returns
+    -------
+    QuadraticMEiCP
+        (M_r, C_r, K_r, free) on the reduced dofs.
+
+    Raises
+    ------
+    InputError
+        No mass or viscosity matrix, or (``check``) C_r not positive definite.
+    """
+
     if mass is None:
         raise InputError("the visco-elastic regime needs the mass matrix.")
     if viscosity is None:

@@ -41,6 +41,7 @@ impose them. ``bond_forces`` works on a :class:`BondGraph` (graph order),
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._errors import InputError
 from ._matrices import BondGraph
@@ -62,27 +63,102 @@ def _check_amount(value, name: str, nonnegative: bool = True) -> float:
 
 
 def shortening_strain(s: float, ratio: float = LATTICE_NORMAL_RATIO) -> np.ndarray:
-    """Layer-parallel shortening s >= 0 with free layer-normal strain: [[−s, 0], [0, ratio·s]]."""
+    """Layer-parallel shortening s >= 0 with free layer-normal strain: [[−s, 0], [0, ratio·s]].
+
+    Parameters
+    ----------
+    s : float
+        The shortening, a small strain (dimensionless), >= 0.
+    ratio : float, optional
+        ν, the layer-normal strain per unit shortening (default 1/2: no layer-normal stress on
+        the lattice with diagonals).
+
+    Returns
+    -------
+    ndarray
+        ε, 2×2.
+
+    Raises
+    ------
+    InputError
+        s negative or not finite.
+    """
     s = _check_amount(s, "shortening")
     return np.array([[-s, 0.0], [0.0, ratio * s]])
 
 
 def extension_strain(e: float, ratio: float = LATTICE_NORMAL_RATIO) -> np.ndarray:
-    """Layer-parallel extension e >= 0 with free layer-normal strain: [[e, 0], [0, −ratio·e]]."""
+    """Layer-parallel extension e >= 0 with free layer-normal strain: [[e, 0], [0, −ratio·e]].
+
+    Parameters
+    ----------
+    e : float
+        The extension, a small strain (dimensionless), >= 0.
+    ratio : float, optional
+        ν, the layer-normal shortening per unit extension (default 1/2).
+
+    Returns
+    -------
+    ndarray
+        ε, 2×2.
+
+    Raises
+    ------
+    InputError
+        e negative or not finite.
+    """
     e = _check_amount(e, "extension")
     return np.array([[e, 0.0], [0.0, -ratio * e]])
 
 
 def simple_shear_strain(gamma: float) -> np.ndarray:
-    """Simple shear γ (layer-parallel, u_x = γ·y): the strain [[0, γ/2], [γ/2, 0]]."""
+    """Simple shear γ (layer-parallel, u_x = γ·y): the strain [[0, γ/2], [γ/2, 0]].
+
+    Parameters
+    ----------
+    gamma : float
+        γ, either sign (dimensionless).
+
+    Returns
+    -------
+    ndarray
+        ε, 2×2 (the symmetric part of the displacement gradient).
+
+    Raises
+    ------
+    InputError
+        γ not finite.
+    """
     g = _check_amount(gamma, "shear", nonnegative=False)
     return np.array([[0.0, 0.5 * g], [0.5 * g, 0.0]])
 
 
 def far_field_strain(shortening: float = 0.0, extension: float = 0.0, shear: float = 0.0,
                      ratio: float = LATTICE_NORMAL_RATIO) -> np.ndarray | None:
-    """The far-field strain of a loading (None when there is none). Shortening and extension
-    are the two signs of one layer-parallel strain: give at most one of them."""
+    """The far-field strain of a loading (None when there is none).
+
+    Shortening and extension are the two signs of one layer-parallel strain: give at most one
+    of them.
+
+    Parameters
+    ----------
+    shortening, extension : float, optional
+        The layer-parallel shortening or extension, >= 0 (small strains).
+    shear : float, optional
+        The simple shear γ.
+    ratio : float, optional
+        ν, the layer-normal strain ratio (default 1/2).
+
+    Returns
+    -------
+    ndarray or None
+        ε, 2×2, or None when every part is zero.
+
+    Raises
+    ------
+    InputError
+        Both shortening and extension, or a negative or non-finite amount.
+    """
     s = _check_amount(shortening, "shortening")
     e = _check_amount(extension, "extension")
     if s > 0 and e > 0:
@@ -92,11 +168,37 @@ def far_field_strain(shortening: float = 0.0, extension: float = 0.0, shear: flo
     return eps if np.any(eps) else None
 
 
-def bond_forces(graph, strain=None, stiffness=None, strain_rate=None, viscosity=None) -> np.ndarray:
+def bond_forces(graph: BondGraph, strain: ArrayLike | None = None,
+                stiffness: ArrayLike | float | None = None,
+                strain_rate: ArrayLike | None = None,
+                viscosity: ArrayLike | float | None = None) -> np.ndarray:
     """Axial force per bond (graph order, tension > 0): N = k·L·tᵀεt + μ·L·tᵀε̇t.
 
     The spring part needs ``strain`` and per-bond ``stiffness``; the dashpot part ``strain_rate``
     and per-bond ``viscosity``. Either may be absent; with neither the forces are zero.
+
+    Parameters
+    ----------
+    graph : BondGraph
+        The bonds' geometry.
+    strain : array_like, optional
+        The far-field small strain ε, 2×2.
+    stiffness : float or array_like, optional
+        The spring constant k per bond (m,), or one for all (force per unit length).
+    strain_rate : array_like, optional
+        The far-field strain rate ε̇, 2×2 (per unit time).
+    viscosity : float or array_like, optional
+        The dashpot constant μ per bond (m,), or one for all (force·time per unit length).
+
+    Returns
+    -------
+    ndarray
+        N per bond, (m,), in the graph's order (force units; tension > 0).
+
+    Raises
+    ------
+    InputError
+        A strain without stiffness or a strain rate without viscosity, or negative constants.
     """
     forces = np.zeros(graph.m)
     for rate, const, what in ((strain, stiffness, "stiffness"),
@@ -113,16 +215,53 @@ def bond_forces(graph, strain=None, stiffness=None, strain_rate=None, viscosity=
 
 
 def pure_shear(shortening: float) -> np.ndarray:
-    """Layer-parallel shortening s as a small strain: ε = [[−s, 0], [0, s]] (area preserving)."""
+    """Layer-parallel shortening s as a small strain: ε = [[−s, 0], [0, s]] (area preserving).
+
+    Not used for layers (the module docstring says why: its layer-normal tension cancels the
+    fold's destabilising term on the lattice).
+
+    Parameters
+    ----------
+    shortening : float
+        s, a small strain (dimensionless).
+
+    Returns
+    -------
+    ndarray
+        ε, 2×2.
+    """
     return np.array([[-shortening, 0.0], [0.0, shortening]])
 
 
-def bond_forces_from_strain(points, bond_array, k, strain):
+def bond_forces_from_strain(points: ArrayLike, bond_array: ArrayLike, k: ArrayLike | float,
+                            strain: ArrayLike) -> np.ndarray:
     """Axial force N = k·L·(tᵀ ε t) in each bond (caller's order) under a small strain ε (2×2).
 
     t is the bond's unit vector and tᵀεt its axial strain, so k·L·tᵀεt is the spring force of
     the elongation L·tᵀεt (tension > 0). Layer-parallel shortening s is ε = [[−s, 0], [0, s]].
+
+    Parameters
+    ----------
+    points : array_like
+        The n points, (n, 2).
+    bond_array : array_like of int
+        The bonds, (m, 2).
+    k : float or array_like
+        The spring constant per bond (m,), or one for all (force per unit length), >= 0.
+    strain : array_like
+        ε, 2×2.
+
+    Returns
+    -------
+    ndarray
+        N per bond, (m,), in the order of ``bond_array``.
+
+    Raises
+    ------
+    InputError
+        Bad points or bonds, negative constants.
     """
+
     g = BondGraph(points, bond_array)
     forces = g.per_bond(k, "k (stiffness)", nonnegative=True) * (g.length * g.axial_strain(strain))
     if g.order is not None:

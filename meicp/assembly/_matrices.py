@@ -11,6 +11,10 @@ the diagonal blocks are bincount sums. :class:`BondGraph` computes once where ev
 scalars go in the CSR arrays; a matrix is then a handful of scatters, O(m + n) time and memory.
 Every bond matrix shares that one sparsity pattern (explicit zeros kept), so K, the viscosity
 matrix and the geometric stiffness add without changing it.
+
+Over 400 lines: one concern, the bond matrices and the CSR layout they share: BondGraph lays the
+pattern out once and every matrix function is a few scatters into it; about a third of the lines
+are the numpydoc sections of BondGraph's methods and of the public functions.
 """
 from __future__ import annotations
 
@@ -19,6 +23,7 @@ import weakref
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from .._errors import InputError
 from ._bonding import compiled_loops
@@ -68,9 +73,38 @@ class BondGraph:
     Built once per (points, bonds); each matrix then costs a few scatters of its values.
     Bonds are stored with i < j in lexicographic order; ``order`` maps the caller's bond list to
     that order, and per-bond values given in the caller's order are permuted with it.
+
+    Parameters
+    ----------
+    points : array_like
+        The n points, (n, 2).
+    bond_array : array_like of int
+        The bonds, (m, 2), each pair once, in any order.
+
+    Attributes
+    ----------
+    points : ndarray
+        The points, (n, 2), as float.
+    n, m : int
+        The numbers of points and of bonds.
+    i, j : ndarray of int
+        The bonds' ends, (m,), i < j, in lexicographic order.
+    order : ndarray of int or None
+        The permutation from the caller's bond list to that order (None when it is that
+        order already).
+    length : ndarray
+        Each bond's length L, (m,), in the points' length unit.
+    c, s : ndarray
+        cos θ and sin θ of each bond's angle θ to the x axis, (m,).
+
+    Raises
+    ------
+    InputError
+        Bad points or bonds: indices out of range, a bond from a point to itself, a bond listed
+        twice, coinciding points.
     """
 
-    def __init__(self, points, bond_array):
+    def __init__(self, points: ArrayLike, bond_array: ArrayLike):
         loops = compiled_loops(np.shape(points)[0]) if np.ndim(points) == 2 else None
         if loops is not None and self._compiled_geometry(loops, points, bond_array):
             self._layout()
@@ -193,7 +227,7 @@ class BondGraph:
         return indptr
 
     @classmethod
-    def of(cls, points, bond_array) -> "BondGraph":
+    def of(cls, points: ArrayLike, bond_array: ArrayLike) -> "BondGraph":
         """The BondGraph of (points, bonds), reused while the same two arrays come back unchanged.
 
         adjacency_matrix, stiffness_matrix, viscosity_matrix and geometric_stiffness take their
@@ -201,6 +235,18 @@ class BondGraph:
         the last one built here from two numpy arrays, forgotten as soon as either array is
         garbage-collected. A call reuses it only when its arrays hold the same values (compared
         in full: about 1 % of building the graph); other inputs get a new graph.
+
+        Parameters
+        ----------
+        points : array_like
+            The n points, (n, 2).
+        bond_array : array_like of int
+            The bonds, (m, 2).
+
+        Returns
+        -------
+        BondGraph
+            The graph, the cached one when both arrays are unchanged numpy arrays.
         """
         global _last_graph
         if not (isinstance(points, np.ndarray) and isinstance(bond_array, np.ndarray)):
@@ -217,14 +263,50 @@ class BondGraph:
         _last_graph = _CachedGraph(graph, bonds_copy, points, bond_array)
         return graph
 
-    def per_bond(self, values, name: str, nonnegative: bool) -> np.ndarray:
-        """Per-bond values (scalar, or one per bond in the caller's order) in this graph's order."""
+    def per_bond(self, values: ArrayLike | float, name: str, nonnegative: bool) -> np.ndarray:
+        """Per-bond values (scalar, or one per bond in the caller's order) in this graph's order.
+
+        Parameters
+        ----------
+        values : float or array_like
+            One value for all bonds, or one per bond (m,) in the caller's order.
+        name : str
+            What the values are, for the error message.
+        nonnegative : bool
+            Whether a negative value is an error.
+
+        Returns
+        -------
+        ndarray
+            The values, (m,), in the graph's order.
+
+        Raises
+        ------
+        InputError
+            Not a scalar or (m,), a NaN or Inf, or (``nonnegative``) a negative value.
+        """
         v = _per_bond(values, self.m, name, nonnegative)
         return v if self.order is None else v[self.order]
 
-    def assemble(self, xx, xy, yy, off_sign: float):
-        """Σ over bonds of X = [[xx, xy], [xy, yy]] (one value per bond, graph order) placed as
-        [[X, off_sign·X], [off_sign·X, X]] on the dofs of its two ends: CSR, 2n × 2n."""
+    def assemble(self, xx: np.ndarray, xy: np.ndarray, yy: np.ndarray,
+                 off_sign: float) -> sp.csr_matrix:
+        """Σ over bonds of [[X, off_sign·X], [off_sign·X, X]] on the dofs of each bond's ends.
+
+        X = [[xx, xy], [xy, yy]], one value per bond in the graph's order; every bond matrix
+        of the graph has this one sparsity pattern.
+
+        Parameters
+        ----------
+        xx, xy, yy : ndarray
+            The entries of each bond's 2×2 block X, (m,), graph order.
+        off_sign : float
+            The sign of the off-diagonal blocks (+1 for the adjacency, −1 for a stiffness).
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+            2n × 2n, sorted indices.
+        """
         if self._rows is not None:       # laid out by the compiled loops: written row by row
             data = compiled_loops(self.n).bond_matrix_rows(self.n, xx, xy, yy, float(off_sign),
                                                            *self._rows)
@@ -253,27 +335,90 @@ class BondGraph:
         A.has_sorted_indices = True
         return A
 
-    def adjacency(self):
+    def adjacency(self) -> sp.csr_matrix:
+        """The seed's adjacency matrix A, 2n × 2n (see :func:`adjacency_matrix`).
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+            O_ij in the off-diagonal blocks of each bond, Σ O on the diagonal blocks.
+        """
         c, s = self.c, self.s
         return self.assemble(c * c, c * s, s * s, +1.0)
 
-    def stiffness(self, k):
+    def stiffness(self, k: ArrayLike | float) -> sp.csr_matrix:
+        """The elastic stiffness K = Σ k_ij·[[O, −O], [−O, O]], 2n × 2n.
+
+        Parameters
+        ----------
+        k : float or array_like
+            The spring constant, one for all or one per bond in the caller's order (force per
+            unit length), >= 0.
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+            K.
+        """
         kk = self.per_bond(k, "k (stiffness)", nonnegative=True)
         c, s = self.c, self.s
         return self.assemble(kk * c * c, kk * c * s, kk * s * s, -1.0)
 
-    def viscosity(self, mu):
+    def viscosity(self, mu: ArrayLike | float) -> sp.csr_matrix:
+        """The viscosity (dashpot) matrix Σ μ_ij·[[O, −O], [−O, O]], 2n × 2n.
+
+        Parameters
+        ----------
+        mu : float or array_like
+            The dashpot constant, one for all or one per bond in the caller's order (force·time
+            per unit length), >= 0.
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+            The viscosity matrix.
+        """
         mm = self.per_bond(mu, "mu (viscosity)", nonnegative=True)
         c, s = self.c, self.s
         return self.assemble(mm * c * c, mm * c * s, mm * s * s, -1.0)
 
-    def geometric(self, forces):
+    def geometric(self, forces: ArrayLike | float) -> sp.csr_matrix:
+        """The geometric stiffness of a pre-stress Σ (N_ij/L_ij)·[[P, −P], [−P, P]], P = I − O.
+
+        Parameters
+        ----------
+        forces : float or array_like
+            The axial force N, one for all or one per bond in the caller's order (tension
+            > 0, compression < 0).
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+            2n × 2n.
+        """
         g = self.per_bond(forces, "forces", nonnegative=False) / self.length
         c, s = self.c, self.s
         return self.assemble(g * (1 - c * c), -g * c * s, g * (1 - s * s), -1.0)
 
-    def axial_strain(self, strain) -> np.ndarray:
-        """tᵀ ε t per bond (graph order) for a homogeneous small strain ε (2×2)."""
+    def axial_strain(self, strain: ArrayLike) -> np.ndarray:
+        """tᵀ ε t per bond (graph order) for a homogeneous small strain ε (2×2).
+
+        Parameters
+        ----------
+        strain : array_like
+            ε, 2×2 (only its symmetric part stretches bonds); or a strain rate, for the rate
+            of stretching.
+
+        Returns
+        -------
+        ndarray
+            The axial strain of each bond, (m,), graph order.
+
+        Raises
+        ------
+        InputError
+            ``strain`` not a finite 2×2 tensor.
+        """
         eps = np.asarray(strain, dtype=np.float64)
         if eps.shape != (2, 2) or not np.all(np.isfinite(eps)):
             raise InputError(f"strain must be a finite 2×2 tensor, got {eps!r}.")
@@ -302,36 +447,109 @@ def _forget_graph(dead_ref):
 _last_graph: _CachedGraph | None = None
 
 
-def adjacency_matrix(points, bond_array):
+def adjacency_matrix(points: ArrayLike, bond_array: ArrayLike) -> sp.csr_matrix:
     """The seed's adjacency matrix A (2n × 2n): O_ij off the diagonal, Σ O on the diagonal blocks.
 
     Symmetric; the trace of diagonal block i is the number of bonds of point i; blocks of
     unconnected pairs are zero.
+
+    Parameters
+    ----------
+    points : array_like
+        The n points, (n, 2).
+    bond_array : array_like of int
+        The bonds, (m, 2).
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        A, 2n × 2n.
     """
     return BondGraph.of(points, bond_array).adjacency()
 
 
-def stiffness_matrix(points, bond_array, k):
-    """Elastic stiffness K = Σ k_ij·[[O, −O], [−O, O]] (k: scalar or one value per bond, >= 0)."""
+def stiffness_matrix(points: ArrayLike, bond_array: ArrayLike,
+                     k: ArrayLike | float) -> sp.csr_matrix:
+    """Elastic stiffness K = Σ k_ij·[[O, −O], [−O, O]] (k: scalar or one value per bond, >= 0).
+
+    Parameters
+    ----------
+    points : array_like
+        The n points, (n, 2).
+    bond_array : array_like of int
+        The bonds, (m, 2).
+    k : float or array_like
+        The spring constant, one for all or one per bond (force per unit length), >= 0.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        K, 2n × 2n.
+    """
     return BondGraph.of(points, bond_array).stiffness(k)
 
 
-def viscosity_matrix(points, bond_array, mu):
-    """Viscosity (dashpot) matrix Σ μ_ij·[[O, −O], [−O, O]] (mu: scalar or one value per bond,
-    >= 0)."""
+def viscosity_matrix(points: ArrayLike, bond_array: ArrayLike,
+                     mu: ArrayLike | float) -> sp.csr_matrix:
+    """Viscosity (dashpot) matrix Σ μ_ij·[[O, −O], [−O, O]].
+
+    Parameters
+    ----------
+    points : array_like
+        The n points, (n, 2).
+    bond_array : array_like of int
+        The bonds, (m, 2).
+    mu : float or array_like
+        The dashpot constant, one for all or one per bond (force·time per unit length), >= 0.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        2n × 2n.
+    """
     return BondGraph.of(points, bond_array).viscosity(mu)
 
 
-def geometric_stiffness(points, bond_array, forces):
+def geometric_stiffness(points: ArrayLike, bond_array: ArrayLike,
+                        forces: ArrayLike | float) -> sp.csr_matrix:
     """Geometric stiffness of pre-stress: Σ (N_ij/L_ij)·[[P, −P], [−P, P]], P = I − O.
 
-    forces: axial force N per bond (tension > 0, compression < 0), scalar or one per bond.
+    Parameters
+    ----------
+    points : array_like
+        The n points, (n, 2).
+    bond_array : array_like of int
+        The bonds, (m, 2).
+    forces : float or array_like
+        The axial force N per bond (tension > 0, compression < 0), one for all or one per
+        bond.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        2n × 2n (force per unit length).
     """
     return BondGraph.of(points, bond_array).geometric(forces)
 
 
-def mass_matrix(masses):
-    """Diagonal mass matrix diag(m_i ⊗ I₂) from one (positive) mass per point."""
+def mass_matrix(masses: ArrayLike) -> sp.csr_array:
+    """Diagonal mass matrix diag(m_i ⊗ I₂) from one (positive) mass per point.
+
+    Parameters
+    ----------
+    masses : array_like
+        One mass per point, (n,), each positive and finite.
+
+    Returns
+    -------
+    scipy.sparse.csr_array
+        2n × 2n, diagonal.
+
+    Raises
+    ------
+    InputError
+        No masses, or one that is not positive and finite.
+    """
     m = np.asarray(masses, dtype=np.float64).ravel()
     if m.size == 0:
         raise InputError("masses is empty: one mass per point is needed.")
@@ -340,12 +558,30 @@ def mass_matrix(masses):
     return sp.diags_array(np.repeat(m, 2), format="csr")
 
 
-def pair_constants(labels, bond_array, aa: float, bb: float, ab: float | None = None) -> np.ndarray:
+def pair_constants(labels: ArrayLike, bond_array: ArrayLike, aa: float, bb: float,
+                   ab: float | None = None) -> np.ndarray:
     """Per-bond constant by material pair: A–A → aa, B–B → bb, A–B → ab.
 
     The interface default is the series (harmonic-mean) value 2·aa·bb/(aa + bb): two half-bonds,
     one in each material, in series.
+
+    Parameters
+    ----------
+    labels : array_like of int
+        The material of each point, (n,): 0 for A, 1 for B.
+    bond_array : array_like of int
+        The bonds, (m, 2).
+    aa, bb : float
+        The constants of A–A and B–B bonds.
+    ab : float, optional
+        The constant of A–B bonds (default: their series value).
+
+    Returns
+    -------
+    ndarray
+        The constant of each bond, (m,), in the order of ``bond_array``.
     """
+
     lab = np.asarray(labels)
     b = np.asarray(bond_array, dtype=np.int64).reshape(-1, 2)
     if ab is None:

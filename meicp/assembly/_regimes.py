@@ -17,7 +17,17 @@ from .._errors import InputError
 
 @dataclass(frozen=True)
 class Regime:
-    """A regime: whether inertia (the mass matrix) and viscosity (the dashpots) enter."""
+    """A regime: whether inertia (the mass matrix) and viscosity (the dashpots) enter.
+
+    Attributes
+    ----------
+    name : str
+        "elastic", "viscous" or "visco-elastic".
+    inertia : bool
+        The mass matrix enters (λ²M).
+    viscosity : bool
+        The dashpots enter (λC).
+    """
     name: str
     inertia: bool
     viscosity: bool
@@ -43,11 +53,23 @@ class Regime:
 
     @property
     def eigenvalue(self) -> str:
+        """What the canonical eigenvalue is, for labels: "μ = λ²" or "λ"."""
         return "μ = λ²" if self.squared else "λ"
 
     def growth_rate(self, lam: float) -> float:
-        """The physical growth rate of a canonical eigenvalue: √μ when it is μ = λ², λ
-        otherwise; NaN where there is no growth (a negative eigenvalue)."""
+        """The physical growth rate of a canonical eigenvalue: √μ when it is μ = λ², else λ.
+
+        Parameters
+        ----------
+        lam : float
+            The canonical eigenvalue (λ, or μ = λ² in the elastic regime).
+
+        Returns
+        -------
+        float
+            The growth rate λ (an inverse time); NaN where there is no growth (a negative
+            eigenvalue).
+        """
         lam = float(lam)
         if not lam >= 0:
             return math.nan
@@ -62,7 +84,24 @@ REGIMES = {r.name: r for r in (ELASTIC, VISCOUS, VISCO_ELASTIC)}
 
 
 def regime(value: str | Regime) -> Regime:
-    """The Regime of a name (or the Regime itself); InputError naming the choices otherwise."""
+    """The Regime of a name (or the Regime itself); InputError naming the choices otherwise.
+
+    Parameters
+    ----------
+    value : str or Regime
+        A name in REGIMES, or a Regime.
+
+    Returns
+    -------
+    Regime
+        The regime.
+
+    Raises
+    ------
+    InputError
+        An unknown name.
+    """
+
     if isinstance(value, Regime):
         return value
     if value not in REGIMES:

@@ -31,11 +31,16 @@ interfaces, where σ⁰_xx jumps, as the shear traction [σ⁰_xx]·∂ζ/∂x o
 too (the difference and mean operators commute), so D (C·v = D·u) has nonzero entries only on
 the points of interface rows. D is not symmetric: the pre-stress pushes tangentially in
 proportion to the slope of the normal displacement.
+
+Over 400 lines: one concern, continuum materials on the lattice's cells: the cell gradients
+serve the area-rate term, the pre-stress and (through the cells) the bond viscosities; about a
+third of the lines are the numpydoc sections of the public names.
 """
 from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from .._errors import InputError
 
@@ -45,8 +50,24 @@ AREA_RATE = 1e5
 
 
 def lattice_cells(nx: int, ny: int) -> np.ndarray:
-    """The (nx − 1)(ny − 1) square cells of a lattice numbered row by row (x fastest), as corner
-    indices (lower left, lower right, upper left, upper right), cells numbered row by row."""
+    """The (nx − 1)(ny − 1) square cells of a lattice numbered row by row (x fastest).
+
+    Parameters
+    ----------
+    nx, ny : int
+        The lattice's points per row and rows (meicp.assembly.lattice), each >= 2.
+
+    Returns
+    -------
+    ndarray of int
+        The cells, ((nx − 1)(ny − 1), 4): corner indices (lower left, lower right, upper left,
+        upper right), cells numbered row by row.
+
+    Raises
+    ------
+    InputError
+        nx or ny < 2.
+    """
     if nx < 2 or ny < 2:
         raise InputError(f"a lattice of cells needs nx, ny >= 2, got {nx}, {ny}.")
     i, j = np.meshgrid(np.arange(nx - 1), np.arange(ny - 1))
@@ -73,9 +94,32 @@ def _check_cells(points: np.ndarray, cells) -> tuple[np.ndarray, np.ndarray, np.
     return c.astype(np.int64), dx, dy
 
 
-def cell_gradients(points, cells) -> tuple[sp.csr_matrix, sp.csr_matrix, np.ndarray]:
-    """(G_x, G_y, area): the mean x- and y-derivative over each cell of a field given at the
-    points (m × n, from its four corners) and each cell's area."""
+def cell_gradients(points: ArrayLike,
+                   cells: ArrayLike) -> tuple[sp.csr_matrix, sp.csr_matrix, np.ndarray]:
+    """(G_x, G_y, area): each cell's mean x- and y-derivative of a point field, and its area.
+
+    The mean derivative over a cell comes from its four corners (the one-point rule of a
+    bilinear element).
+
+    Parameters
+    ----------
+    points : array_like
+        The n points, (n, 2).
+    cells : array_like of int
+        The m cells, (m, 4), axis-parallel rectangles (:func:`lattice_cells`).
+
+    Returns
+    -------
+    G_x, G_y : scipy.sparse.csr_matrix
+        m × n: a point field f gives G_x·f, G_y·f per cell (per unit length).
+    area : ndarray
+        Each cell's area, (m,).
+
+    Raises
+    ------
+    InputError
+        Cells that are not (m, 4) corner indices of axis-parallel rectangles.
+    """
     pts = np.asarray(points, dtype=np.float64)
     c, dx, dy = _check_cells(pts, cells)
     m, n = len(c), len(pts)
@@ -95,7 +139,8 @@ def _on_dofs(G: sp.csr_matrix, component: int) -> sp.csr_matrix:
     return (G @ pick.T).tocsr()
 
 
-def area_rate_matrix(points, cells, bulk_viscosity) -> sp.csr_matrix:
+def area_rate_matrix(points: ArrayLike, cells: ArrayLike,
+                     bulk_viscosity: ArrayLike | float) -> sp.csr_matrix:
     """Σ_cells κ·area·(div v)² as a symmetric 2n × 2n matrix (div v: the cell's mean).
 
     Parameters
@@ -109,6 +154,12 @@ def area_rate_matrix(points, cells, bulk_viscosity) -> sp.csr_matrix:
     Returns
     -------
     scipy.sparse.csr_matrix
+        2n × 2n, symmetric positive semidefinite.
+
+    Raises
+    ------
+    InputError
+        Bad cells, or κ negative or not finite.
     """
     Gx, Gy, area = cell_gradients(points, cells)
     kappa = np.broadcast_to(np.asarray(bulk_viscosity, dtype=np.float64), area.shape)
@@ -118,7 +169,7 @@ def area_rate_matrix(points, cells, bulk_viscosity) -> sp.csr_matrix:
     return (div.T @ sp.diags_array(kappa * area) @ div).tocsr()
 
 
-def prestress_matrix(points, cells, stress) -> sp.csr_matrix:
+def prestress_matrix(points: ArrayLike, cells: ArrayLike, stress: ArrayLike) -> sp.csr_matrix:
     """D, the force of the base stress on a perturbed geometry (C·v = D·u): the bilinear form
 
         D(u, w) = Σ_cells area·[σ⁰_ki·∂_k u_j·∂_j w_i − (div u)·σ⁰_ji·∂_j w_i]
@@ -137,6 +188,11 @@ def prestress_matrix(points, cells, stress) -> sp.csr_matrix:
     -------
     scipy.sparse.csr_matrix
         2n × 2n, not symmetric.
+
+    Raises
+    ------
+    InputError
+        Bad cells, or a stress that is not finite and (m, 3).
     """
     Gx, Gy, area = cell_gradients(points, cells)
     s = np.asarray(stress, dtype=np.float64)
@@ -157,7 +213,9 @@ def prestress_matrix(points, cells, stress) -> sp.csr_matrix:
     return D
 
 
-def bond_viscosities(points, bond_array, cells, viscosity, stress_exponent=1.0) -> np.ndarray:
+def bond_viscosities(points: ArrayLike, bond_array: ArrayLike, cells: ArrayLike,
+                     viscosity: ArrayLike | float,
+                     stress_exponent: ArrayLike | float = 1.0) -> np.ndarray:
     """Dashpot constants (one per bond, in the order given) for continuum materials on cells.
 
     A bond along a lattice axis carries twice the normal viscosity, 2η/n, and a diagonal bond
@@ -186,7 +244,8 @@ def bond_viscosities(points, bond_array, cells, viscosity, stress_exponent=1.0) 
     Raises
     ------
     InputError
-        A bond that is neither an edge nor a diagonal of a cell.
+        A bond that is neither an edge nor a diagonal of a cell; a viscosity that is not
+        positive or an exponent below 1.
     """
     pts = np.asarray(points, dtype=np.float64)
     c, _, _ = _check_cells(pts, cells)
@@ -222,9 +281,24 @@ def bond_viscosities(points, bond_array, cells, viscosity, stress_exponent=1.0) 
     return total[where]
 
 
-def axial_bonds(points, bond_array) -> np.ndarray:
-    """Mask of bonds nearer a lattice axis than a diagonal (|cos θ·sin θ| < 1/4, θ the bond's
-    angle to x): the bonds that carry normal stress in the lattice axes."""
+def axial_bonds(points: ArrayLike, bond_array: ArrayLike) -> np.ndarray:
+    """Mask of bonds nearer a lattice axis than a diagonal: |cos θ·sin θ| < 1/4.
+
+    θ is the bond's angle to x; these are the bonds that carry normal stress in the lattice
+    axes.
+
+    Parameters
+    ----------
+    points : array_like
+        The n points, (n, 2).
+    bond_array : array_like of int
+        The bonds, (m, 2).
+
+    Returns
+    -------
+    ndarray of bool
+        (m,), True for an axial bond.
+    """
     pts = np.asarray(points, dtype=np.float64)
     b = np.asarray(bond_array, dtype=np.int64).reshape(-1, 2)
     d = pts[b[:, 1]] - pts[b[:, 0]]
@@ -252,10 +326,27 @@ class CellMaterials:
     kinematic_rate : float
         ε̇_yy of the base flow: a layer-normal amplitude carried passively grows at this rate,
         so that an eigenvalue of the viscous problem is d ln A/dt (FOLDER's (1 + q)·ε̇).
+
+    Attributes
+    ----------
+    cells : ndarray of int
+        (m, 4).
+    viscosity, stress_exponent : ndarray
+        η and n per cell, (m,).
+    area_rate, kinematic_rate : float
+        As given.
+    stress : ndarray or None
+        (m, 3), or None.
+
+    Raises
+    ------
+    InputError
+        A negative or non-finite area_rate.
     """
 
-    def __init__(self, cells, viscosity, stress_exponent=1.0, *, area_rate: float = 0.0,
-                 stress=None, kinematic_rate: float = 0.0):
+    def __init__(self, cells: ArrayLike, viscosity: ArrayLike | float,
+                 stress_exponent: ArrayLike | float = 1.0, *, area_rate: float = 0.0,
+                 stress: ArrayLike | None = None, kinematic_rate: float = 0.0):
         self.cells = np.asarray(cells, dtype=np.int64)
         m = len(self.cells)
         self.viscosity = np.broadcast_to(np.asarray(viscosity, dtype=np.float64), (m,)).copy()
@@ -268,17 +359,58 @@ class CellMaterials:
         self.stress = None if stress is None else np.asarray(stress, dtype=np.float64)
         self.kinematic_rate = float(kinematic_rate)
 
-    def dashpots(self, points, bond_array) -> np.ndarray:
-        """Per-bond dashpot constants (:func:`bond_viscosities`)."""
+    def dashpots(self, points: ArrayLike, bond_array: ArrayLike) -> np.ndarray:
+        """Per-bond dashpot constants (:func:`bond_viscosities`).
+
+        Parameters
+        ----------
+        points : array_like
+            The lattice's n points, (n, 2).
+        bond_array : array_like of int
+            The bonds, (b, 2), each an edge or a diagonal of a cell.
+
+        Returns
+        -------
+        ndarray
+            μ per bond, (b,), in the order given.
+        """
         return bond_viscosities(points, bond_array, self.cells, self.viscosity,
                                 self.stress_exponent)
 
-    def bulk_matrix(self, points) -> sp.csr_matrix:
-        """The area-rate term (:func:`area_rate_matrix`) with κ = area_rate·η per cell."""
+    def bulk_matrix(self, points: ArrayLike) -> sp.csr_matrix:
+        """The area-rate term (:func:`area_rate_matrix`) with κ = area_rate·η per cell.
+
+        Parameters
+        ----------
+        points : array_like
+            The lattice's n points, (n, 2).
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+            2n × 2n, symmetric positive semidefinite.
+        """
         return area_rate_matrix(points, self.cells, self.area_rate * self.viscosity)
 
-    def prestress(self, points) -> sp.csr_matrix:
-        """D of the base stress (:func:`prestress_matrix`)."""
+    def prestress(self, points: ArrayLike) -> sp.csr_matrix:
+        """D of the base stress (:func:`prestress_matrix`).
+
+        Parameters
+        ----------
+        points : array_like
+            The lattice's n points, (n, 2).
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix
+            D, 2n × 2n, not symmetric.
+
+        Raises
+        ------
+        InputError
+            These materials carry no base stress.
+        """
+
         if self.stress is None:
             raise InputError("these materials carry no base stress: give stress=.")
         return prestress_matrix(points, self.cells, self.stress)
