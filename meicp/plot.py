@@ -15,21 +15,32 @@ labels explain instead (a zero line, block outlines) carries the gid GUIDE.
 
 Over 400 lines: one room, the figures of the model and its solutions, sharing the drawing of
 meshes, materials, boundaries and legends; each function is short, and most of the length is
-the labels and legends that make a figure readable."""
+the labels and legends that make a figure readable and the numpydoc sections of the public
+functions (about a third of the lines)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
+from matplotlib.legend import Legend
+from numpy.typing import ArrayLike
 
 from ._errors import InputError
 from .assembly import MATERIAL_A
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
+
+    from .dynamics import Trajectory
+    from .physics import Amplitudes, ModeShape, ShearPoint, ShearStep
+    from .scenes import Scene
 
 #: the axis labels of a drawing in the plane: scenes are in their own length unit (the lattice
 #: spacing of the lattice scenes, the box of the seed's random points)
@@ -41,11 +52,41 @@ BOND_COLOURS = {"A": "tab:red", "B": "cornflowerblue", "A–B": "tab:purple"}
 GUIDE = "guide"
 
 
-def new_axes(ax, nrows: int = 1, ncols: int = 1, *, figsize=(7, 4.5), what: str = "this figure",
-             **subplots):
-    """(figure, list of nrows·ncols Axes): the caller's ``ax`` (one Axes when one panel is drawn,
-    else a sequence of exactly that many), or a new Figure (constrained layout, so that a legend
-    beside the axes keeps its room; no pyplot) with ``fig.subplots(nrows, ncols, **subplots)``."""
+def new_axes(ax: Any, nrows: int = 1, ncols: int = 1, *,
+             figsize: tuple[float, float] = (7, 4.5), what: str = "this figure",
+             **subplots: Any) -> tuple[Any, list[Axes]]:
+    """The figure and the nrows·ncols Axes to draw in: the caller's ``ax``, or a new Figure.
+
+    The caller's ``ax`` is one Axes when one panel is drawn, else a sequence of exactly that
+    many; a new Figure has constrained layout (so that a legend beside the axes keeps its room;
+    no pyplot) and ``fig.subplots(nrows, ncols, **subplots)``.
+
+    Parameters
+    ----------
+    ax : Axes or sequence of Axes or None
+        The caller's Axes, or None for a new figure (anything else: InputError; hence typed
+        Any, as it is checked here).
+    nrows, ncols : int, optional
+        The panels' grid.
+    figsize : tuple of float, optional
+        A new figure's size, inches (width, height).
+    what : str, optional
+        The drawing's name, for the error message.
+    **subplots
+        More keyword arguments of ``Figure.subplots`` (sharex, height_ratios, ...).
+
+    Returns
+    -------
+    fig : Figure
+        ``ax``'s figure (a SubFigure when the caller's Axes lie in one), or the new one.
+    axes : list of Axes
+        nrows·ncols Axes, row by row.
+
+    Raises
+    ------
+    InputError
+        ``ax`` is not one Axes or a sequence of as many Axes as there are panels.
+    """
     count = nrows * ncols
     if ax is None:
         fig = Figure(figsize=figsize, layout="constrained")
@@ -61,19 +102,54 @@ def new_axes(ax, nrows: int = 1, ncols: int = 1, *, figsize=(7, 4.5), what: str 
     return axes[0].figure, axes
 
 
-def plane_figsize(points, width: float = 9.0, extra: float = 1.0,
+def plane_figsize(points: ArrayLike, width: float = 9.0, extra: float = 1.0,
                   ncols: int = 1) -> tuple[float, float]:
-    """A figure size for a drawing of ``points`` at equal aspect in ``ncols`` panels side by
-    side: ``width`` wide, as tall as the points' extent needs (within 2.2 … 1.2·width inches)
-    plus ``extra`` for titles and legend."""
+    """A figure size for a drawing of ``points`` at equal aspect in ``ncols`` panels side by side.
+
+    ``width`` wide, as tall as the points' extent needs (within 2.2 … 1.2·width inches) plus
+    ``extra`` for titles and legend.
+
+    Parameters
+    ----------
+    points : array_like
+        The points drawn, (n, 2).
+    width : float, optional
+        The figure's width, inches.
+    extra : float, optional
+        Inches added to the height for titles and legend.
+    ncols : int, optional
+        The panels side by side.
+
+    Returns
+    -------
+    tuple of float
+        (width, height) in inches.
+    """
     span = np.ptp(points, axis=0) + 1e-12
     tall = 0.8 * (width / ncols) * span[1] / span[0]
     return width, float(np.clip(tall + extra, 2.2, 1.2 * width))
 
 
-def legend_beside(ax, *, below: bool = False, **kwargs):
-    """A legend outside the data: to the right of the Axes, or below them (``below``, for wide
-    drawings: under the figure when the Axes are its only ones); it never covers a point."""
+def legend_beside(ax: Axes, *, below: bool | np.bool_ = False, **kwargs: Any) -> Legend:
+    """A legend outside the data: to the right of the Axes, or below them; it never covers a point.
+
+    Below (``below``, for wide drawings) means under the figure when the Axes are its only ones
+    and the figure has a layout engine.
+
+    Parameters
+    ----------
+    ax : Axes
+        The Axes whose labelled artists the legend lists.
+    below : bool, optional
+        Put it below rather than to the right.
+    **kwargs
+        More keyword arguments of ``legend`` (fontsize 8 by default).
+
+    Returns
+    -------
+    Legend
+        The legend (the figure's when below, else the Axes').
+    """
     kwargs.setdefault("fontsize", 8)
     handles, labels = ax.get_legend_handles_labels()
     if below and len(ax.figure.axes) == 1 and ax.figure.get_layout_engine() is not None:
@@ -126,10 +202,24 @@ def _draw_points(ax, scene, numbers: bool):
     _plane(ax)
 
 
-def figure1(scene, *, ax=None) -> Figure:
-    """Seed Figure 1: (A) every pair within range, the pairs the reduction drops in dashed
-    orange; (B) the bonds kept, at most ``max_bonds`` per point (``ax``: two Axes). Point
-    numbers (1-based) are written beside up to 60 points."""
+def figure1(scene: Scene, *, ax: Axes | Sequence[Axes] | None = None) -> Figure:
+    """Seed Figure 1: (A) every pair within range and the ones dropped, (B) the bonds kept.
+
+    (A) draws the pairs the reduction drops in dashed orange; (B) the bonds kept, at most
+    ``max_bonds`` per point. Point numbers (1-based) are written beside up to 60 points.
+
+    Parameters
+    ----------
+    scene : meicp.scenes.Scene
+        The point model.
+    ax : sequence of two Axes, optional
+        Where to draw (default: a new figure).
+
+    Returns
+    -------
+    Figure
+        The figure drawn in.
+    """
     pairs, kept = scene.in_range_pairs, scene.bonds
     fig, axes = new_axes(ax, 1, 2, figsize=plane_figsize(scene.points, 11.0, 1.8, ncols=2),
                          what="figure1")
@@ -168,15 +258,41 @@ def figure1(scene, *, ax=None) -> Figure:
     return fig
 
 
-def reduction_drops(scene) -> int:
-    """How many pairs within range the reduction to ``max_bonds`` per point drops (figure1 has
-    nothing to show when none)."""
+def reduction_drops(scene: Scene) -> int:
+    """How many pairs within range the reduction to ``max_bonds`` per point drops.
+
+    :func:`figure1` has nothing to show when none.
+
+    Parameters
+    ----------
+    scene : meicp.scenes.Scene
+        The point model.
+
+    Returns
+    -------
+    int
+        The number of pairs within range that are not bonds.
+    """
     return int(len(scene.in_range_pairs) - len(scene.bonds))
 
 
-def figure2(scene, *, ax=None) -> Figure:
-    """Seed Figure 2A: two materials in contact; the bonds between them (the interface) in
-    black, the others dashed; fixed and contact dofs marked. The legend is below the mesh."""
+def figure2(scene: Scene, *, ax: Axes | Sequence[Axes] | None = None) -> Figure:
+    """Seed Figure 2A: two materials in contact, the interface's bonds in black.
+
+    The other bonds are dashed; fixed and contact dofs marked. The legend is below the mesh.
+
+    Parameters
+    ----------
+    scene : meicp.scenes.Scene
+        A scene of two materials.
+    ax : Axes, optional
+        Where to draw (default: a new figure).
+
+    Returns
+    -------
+    Figure
+        The figure drawn in.
+    """
     fig, (ax,) = new_axes(ax, figsize=plane_figsize(scene.points, 9.0, 1.6), what="figure2")
     inter = scene.interface_bonds()
     seg = _segments(scene.points, scene.bonds)
@@ -205,9 +321,28 @@ def _draw_boundary(ax, scene):
                    edgecolors="tab:green", zorder=4, label="point with a contact dof")
 
 
-def spy(scene, matrix=None, *, ax=None, title=None) -> Figure:
-    """Spy plot of the adjacency matrix (or ``matrix``): a dot per stored nonzero, the 2×2 node
-    blocks outlined (up to 80 rows)."""
+def spy(scene: Scene, matrix: sp.spmatrix | sp.sparray | None = None, *,
+        ax: Axes | Sequence[Axes] | None = None, title: str | None = None) -> Figure:
+    """Spy plot of the adjacency matrix (or ``matrix``): a dot per stored nonzero.
+
+    The 2×2 node blocks are outlined up to 80 rows.
+
+    Parameters
+    ----------
+    scene : meicp.scenes.Scene
+        The point model (its adjacency matrix is the default).
+    matrix : scipy sparse matrix or array, optional
+        Another 2n × 2n matrix of the scene (sparse: its stored nonzeros are counted).
+    ax : Axes, optional
+        Where to draw (default: a new figure).
+    title : str, optional
+        The title (default: the matrix's name, size and nonzeros).
+
+    Returns
+    -------
+    Figure
+        The figure drawn in.
+    """
     M = scene.adjacency if matrix is None else matrix
     n = M.shape[0]
     fig, (ax,) = new_axes(ax, figsize=(5.5, 5.8), what="spy")
@@ -248,10 +383,33 @@ def _draw_mode(ax, scene, u, amp, *, arrow_width: float, arrow_alpha: float = 1.
     ax.autoscale_view()
 
 
-def mode(scene, x, *, ax=None, title=None, amplitude=None) -> Figure:
-    """An eigenmode over the mesh: the rest state in grey, the deformed bonds coloured by the
-    materials at their ends (a layer shows as its own colour), an arrow per point, the fixed
-    (✕) and contact (△) points; the legend beside the mesh."""
+def mode(scene: Scene, x: ArrayLike, *, ax: Axes | Sequence[Axes] | None = None,
+         title: str | None = None, amplitude: float | None = None) -> Figure:
+    """An eigenmode over the mesh: the rest state in grey and the deformed bonds.
+
+    The deformed bonds are coloured by the materials at their ends (a layer shows as its own
+    colour), with an arrow per point and the fixed (✕) and contact (△) points; the legend
+    beside the mesh.
+
+    Parameters
+    ----------
+    scene : meicp.scenes.Scene
+        The point model.
+    x : array_like
+        The mode on the scene's kept dofs (as ``Solution.x``).
+    ax : Axes, optional
+        Where to draw (default: a new figure).
+    title : str, optional
+        The title (default: the scene's name and the magnification).
+    amplitude : float, optional
+        The magnification of the displacements (default: the largest drawn as a tenth of the
+        body's smaller extent).
+
+    Returns
+    -------
+    Figure
+        The figure drawn in.
+    """
     u = scene.expand(x).reshape(-1, 2)
     amp = _magnified(scene, u, 0.1, amplitude)
     fig, (ax,) = new_axes(ax, figsize=plane_figsize(scene.points, 10.0, 1.0), what="mode")
@@ -262,10 +420,27 @@ def mode(scene, x, *, ax=None, title=None, amplitude=None) -> Figure:
     return fig
 
 
-def save_figure(fig, path, dpi: int = 130) -> Path:
-    """Write a figure to ``path`` (format from its suffix, PNG at 130 dpi by default), making its
-    folder, with tight margins (the drawing's bounding box, a legend beside it included); a figure
-    of pyplot's is closed after, so that a loop of figures does not pile up."""
+def save_figure(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
+    """Write a figure to ``path`` with tight margins, making its folder.
+
+    The format comes from the suffix (PNG at 130 dpi by default); the margins are the
+    drawing's bounding box, a legend beside it included. A figure of pyplot's is closed after,
+    so that a loop of figures does not pile up.
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure.
+    path : str or Path
+        The file to write.
+    dpi : int, optional
+        Dots per inch of a raster format.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.08)
@@ -275,11 +450,36 @@ def save_figure(fig, path, dpi: int = 130) -> Path:
     return path
 
 
-def layer_mode(scene, x, shape, *, ax=None, title=None, amplitude=None) -> Figure:
-    """A mode of a layered scene: the deformed mesh (bonds coloured by material: the layer is
-    material A, an arrow per point) over the rest state, and below it the layer's profiles from
-    meicp.physics.classify_mode (normal displacement w, stretch, thickening) with the mode's kind
-    and wavelength (``ax``: two Axes, mesh and profiles)."""
+def layer_mode(scene: Scene, x: ArrayLike, shape: ModeShape, *,
+               ax: Axes | Sequence[Axes] | None = None, title: str | None = None,
+               amplitude: float | None = None) -> Figure:
+    """A mode of a layered scene: the deformed mesh over the rest state, and the layer's profiles.
+
+    Above, the bonds coloured by material (the layer is material A), an arrow per point; below,
+    the layer's profiles from meicp.physics.classify_mode (normal displacement w, stretch,
+    thickening) with the mode's kind and wavelength.
+
+    Parameters
+    ----------
+    scene : meicp.scenes.Scene
+        A scene with a layer.
+    x : array_like
+        The mode on the scene's kept dofs.
+    shape : meicp.physics.ModeShape
+        ``classify_mode(scene, x)``.
+    ax : sequence of two Axes, optional
+        Where to draw, mesh and profiles (default: a new figure).
+    title : str, optional
+        The upper panel's title.
+    amplitude : float, optional
+        The magnification of the displacements (default: the largest drawn as a tenth of the
+        body's smaller extent).
+
+    Returns
+    -------
+    Figure
+        The figure drawn in.
+    """
     u = scene.expand(x).reshape(-1, 2)
     amp = _magnified(scene, u, 0.1, amplitude)
     fig, (top, bottom) = new_axes(ax, 2, 1, figsize=(10, 6.0), height_ratios=[1.2, 1],
@@ -312,12 +512,36 @@ def _magnification(scene, U, magnify):
     return magnify if magnify is not None else (0.15 * span / peak if peak > 0 else 1.0)
 
 
-def plot_growth(curves, *, ax=None, rate=None, eps=None, deviation: bool = True,
-                title=None) -> Figure:
-    """|amplitude| against time on a log axis beside the predicted ε·e^{λt} (``rate`` = λ,
-    ``eps`` = ε, default the first curve's a(0)); with ``deviation`` a second panel shows
-    a(t)/(ε·e^{λt}) − 1 for every curve, where the differences between time steps show.
-    ``curves``: dicts with keys t, amplitude and label; ``ax``: one Axes per panel."""
+def plot_growth(curves: Sequence[Mapping[str, Any]], *,
+                ax: Axes | Sequence[Axes] | None = None, rate: float | None = None,
+                eps: float | None = None, deviation: bool = True,
+                title: str | None = None) -> Figure:
+    """|amplitude| against time on a log axis beside the predicted ε·e^{λt}.
+
+    With ``deviation`` a second panel shows a(t)/(ε·e^{λt}) − 1 for every curve, where the
+    differences between time steps show.
+
+    Parameters
+    ----------
+    curves : sequence of mapping
+        Each with keys "t" (times), "amplitude" (the mode's amplitude at those times, length
+        unit) and "label".
+    ax : Axes or sequence of Axes, optional
+        One Axes per panel (default: a new figure).
+    rate : float, optional
+        λ, the predicted growth rate (per time unit); None draws no prediction.
+    eps : float, optional
+        ε, the predicted amplitude at t = 0 (default: the first curve's |a(0)|).
+    deviation : bool, optional
+        Draw the deviation panel (when there is a rate).
+    title : str, optional
+        The upper panel's title.
+
+    Returns
+    -------
+    Figure
+        The figure drawn in.
+    """
     panels = 2 if (deviation and rate is not None) else 1
     what = ("plot_growth with its deviation panel (deviation=False for one)" if panels == 2
             else "plot_growth")
@@ -351,12 +575,33 @@ def plot_growth(curves, *, ax=None, rate=None, eps=None, deviation: bool = True,
     return fig
 
 
-def plot_frames(scene, traj, *, ax=None, frames: int = 6, magnify: float | None = None,
-                title=None) -> Figure:
-    """A frame sequence of the deforming mesh: the bonds at ``frames`` evenly spaced stored times,
-    one magnification for all frames (default: the largest displacement drawn as 15% of the
-    body's size), so that growth shows as growth (``ax``: one Axes per frame; fewer frames when
-    the trajectory stores fewer times)."""
+def plot_frames(scene: Scene, traj: Trajectory, *, ax: Axes | Sequence[Axes] | None = None,
+                frames: int = 6, magnify: float | None = None,
+                title: str | None = None) -> Figure:
+    """A frame sequence of the deforming mesh: the bonds at ``frames`` evenly spaced stored times.
+
+    One magnification for all frames, so that growth shows as growth.
+
+    Parameters
+    ----------
+    scene : meicp.scenes.Scene
+        The point model.
+    traj : meicp.dynamics.Trajectory
+        Its trajectory.
+    ax : sequence of Axes, optional
+        One Axes per frame (default: a new figure).
+    frames : int, optional
+        The number of frames (fewer when the trajectory stores fewer times).
+    magnify : float, optional
+        The magnification (default: the largest displacement drawn as 15% of the body's size).
+    title : str, optional
+        A new figure's title.
+
+    Returns
+    -------
+    Figure
+        The figure drawn in.
+    """
     idx = frame_indices(traj, frames)
     pts = scene.points
     mag = _magnification(scene, traj.u[idx], magnify)
@@ -387,18 +632,54 @@ def plot_frames(scene, traj, *, ax=None, frames: int = 6, magnify: float | None 
     return fig
 
 
-def frame_indices(traj, frames: int) -> np.ndarray:
-    """``frames`` evenly spaced indices into the trajectory's stored times (fewer when it has
-    fewer)."""
+def frame_indices(traj: Trajectory, frames: int) -> np.ndarray:
+    """``frames`` evenly spaced indices into the trajectory's stored times.
+
+    Parameters
+    ----------
+    traj : meicp.dynamics.Trajectory
+        The trajectory.
+    frames : int
+        How many indices (fewer when it stores fewer times).
+
+    Returns
+    -------
+    ndarray of int
+        Distinct indices, increasing, the first and the last stored time among them.
+    """
     return np.unique(np.linspace(0, traj.t.size - 1, max(int(frames), 1)).round().astype(int))
 
 
-def animate(scene, traj, path=None, *, ax=None, frames: int = 40, magnify: float | None = None,
-            fps: int = 10) -> FuncAnimation:
-    """The deforming mesh as an animation, one magnification for all frames. Returns the
-    ``FuncAnimation`` (its figure is ``ax``'s or a new one): ``.save(...)`` it, or show it in a
-    notebook with ``.to_jshtml()``; with ``path`` it is first written there as an animated GIF
-    (matplotlib's Pillow writer, ``fps`` frames a second)."""
+def animate(scene: Scene, traj: Trajectory, path: str | Path | None = None, *,
+            ax: Axes | Sequence[Axes] | None = None, frames: int = 40,
+            magnify: float | None = None, fps: int = 10) -> FuncAnimation:
+    """The deforming mesh as an animation, one magnification for all frames.
+
+    ``.save(...)`` the animation, or show it in a notebook with ``.to_jshtml()``; with ``path``
+    it is first written there as an animated GIF (matplotlib's Pillow writer).
+
+    Parameters
+    ----------
+    scene : meicp.scenes.Scene
+        The point model.
+    traj : meicp.dynamics.Trajectory
+        Its trajectory.
+    path : str or Path, optional
+        A GIF file to write.
+    ax : Axes, optional
+        Where to draw (default: a new figure).
+    frames : int, optional
+        The number of frames (fewer when the trajectory stores fewer times).
+    magnify : float, optional
+        The magnification (default: the largest displacement drawn as 15% of the body's size).
+    fps : int, optional
+        Frames a second of the GIF.
+
+    Returns
+    -------
+    FuncAnimation
+        The animation; its figure is ``ax``'s or a new one.
+    """
     idx = frame_indices(traj, frames)
     pts = scene.points
     mag = _magnification(scene, traj.u[idx], magnify)
@@ -444,12 +725,37 @@ _CONTRAST_COLOURS = {10.0: "tab:blue", 25.0: "tab:green", 100.0: "tab:orange",
                      1000.0: "tab:red"}
 
 
-def theory_growth(rows, *, ax=None, title=None) -> Figure:
-    """Growth rate d ln A/dt (units of ε̇) against λ/h: the lattice's points (rows of
-    ``python -m meicp.bench.physics theory``'s theory.csv, as dicts) on the continuum theory's
-    curves (meicp.physics.growth_rate; dotted: the thin plate), one panel per loading and layer
-    exponent, one colour per contrast R; filled markers and solid curves for a Newtonian matrix,
-    hollow markers and dashed curves for a matrix of the layer's exponent (``ax``: six Axes)."""
+def theory_growth(rows: Iterable[Mapping[str, Any]], *,
+                  ax: Axes | Sequence[Axes] | None = None,
+                  title: str | None = None) -> Figure:
+    """Growth rate d ln A/dt (units of ε̇) against λ/h: the lattice's points on the theory's curves.
+
+    The points are rows of ``python -m meicp.bench.physics theory``'s theory.csv, the curves
+    meicp.physics.growth_rate (dotted: the thin plate); one panel per loading and layer
+    exponent, one colour per contrast R; filled markers and solid curves for a Newtonian
+    matrix, hollow markers and dashed curves for a matrix of the layer's exponent.
+
+    Parameters
+    ----------
+    rows : iterable of mapping
+        The table's rows, with keys loading, layer_exponent, matrix_exponent,
+        viscosity_contrast, wavelength_over_thickness and growth_lattice.
+    ax : sequence of Axes, optional
+        Two rows of Axes, one per layer exponent in each (six for the table's three
+        exponents; default: a new figure).
+    title : str, optional
+        A new figure's title.
+
+    Returns
+    -------
+    Figure
+        The figure drawn in.
+
+    Raises
+    ------
+    InputError
+        No rows.
+    """
     from .physics import EXTENSION, SHORTENING, growth_rate, power_law_thin_plate
     rows = list(rows)
     if not rows:
@@ -531,12 +837,35 @@ def _shade_fields(ax, horizontal: bool = True, x=None, shortening=None) -> None:
                    lw=0)
 
 
-def shear_phase_diagram(points, *, ax=None, title=None) -> Figure:
-    """The (θ, n) phase diagram of a layer under simple shear (meicp.physics.
-    shear_phase_diagram): above, the fastest mode's d ln A/dt (units of γ̇) against the layer's
-    angle to the shear plane, one line per stress exponent; below, every point's verdict
-    (marker: folding, boudinage, stable) and the fastest mode's λ/h (colour). Shading: the
-    shortening field (θ > 90°, blue) and the extension field (red). ``ax``: two Axes."""
+def shear_phase_diagram(points: Iterable[ShearPoint], *,
+                        ax: Axes | Sequence[Axes] | None = None,
+                        title: str | None = None) -> Figure:
+    """The (θ, n) phase diagram of a layer under simple shear (meicp.physics.shear_phase_diagram).
+
+    Above, the fastest mode's d ln A/dt (units of γ̇) against the layer's angle to the shear
+    plane, one line per stress exponent; below, every point's verdict (marker: folding,
+    boudinage, stable) and the fastest mode's λ/h (colour). Shading: the shortening field
+    (θ > 90°, blue) and the extension field (red).
+
+    Parameters
+    ----------
+    points : iterable of meicp.physics.ShearPoint
+        The diagram's points.
+    ax : sequence of two Axes, optional
+        Where to draw (default: a new figure).
+    title : str, optional
+        The upper panel's title.
+
+    Returns
+    -------
+    Figure
+        The figure drawn in.
+
+    Raises
+    ------
+    InputError
+        No points.
+    """
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
     points = list(points)
@@ -623,13 +952,38 @@ def _drawn_perturbations(step, amplitudes, i: int, seed: float, cap: float):
                                                          kn)
 
 
-def shear_sequence(steps, amplitudes, *, ax=None, at=(0.0, 0.8, 1.6, 3.0, 5.0, 8.0),
-                   seed: float = 0.01, cap: float = 0.3, title=None) -> Figure:
-    """One layer followed through simple shear (meicp.physics.shear_sequence and
-    track_amplitudes): the fastest fold's and neck's d ln A/dt against γ (shaded by the field
-    the layer is in), ln(A/A₀) of the two material perturbations, and the layer drawn at the
-    steps nearest the strains ``at`` (initial amplitude ``seed``·h₀, drawn at most ``cap``·h).
-    ``ax``: three Axes."""
+def shear_sequence(steps: Iterable[ShearStep], amplitudes: Amplitudes, *,
+                   ax: Axes | Sequence[Axes] | None = None,
+                   at: Sequence[float] = (0.0, 0.8, 1.6, 3.0, 5.0, 8.0),
+                   seed: float = 0.01, cap: float = 0.3, title: str | None = None) -> Figure:
+    """One layer followed through simple shear: its rates, amplitudes and shape against γ.
+
+    From meicp.physics.shear_sequence and track_amplitudes: the fastest fold's and neck's
+    d ln A/dt against γ (shaded by the field the layer is in), ln(A/A₀) of the two material
+    perturbations, and the layer drawn at the steps nearest the strains ``at``.
+
+    Parameters
+    ----------
+    steps : iterable of meicp.physics.ShearStep
+        The layer's steps.
+    amplitudes : meicp.physics.Amplitudes
+        The fold and the neck tracked through them.
+    ax : sequence of three Axes, optional
+        Where to draw (default: a new figure).
+    at : sequence of float, optional
+        The shear strains γ at which to draw the layer (the nearest steps).
+    seed : float, optional
+        The perturbations' initial amplitude, in units of h₀.
+    cap : float, optional
+        The largest amplitude drawn, in units of the current h.
+    title : str, optional
+        The upper panel's title.
+
+    Returns
+    -------
+    Figure
+        The figure drawn in.
+    """
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
     steps = list(steps)
@@ -702,16 +1056,45 @@ def shear_sequence(steps, amplitudes, *, ax=None, at=(0.0, 0.8, 1.6, 3.0, 5.0, 8
     return fig
 
 
-def animate_shear(steps, amplitudes, path=None, *, ax=None, seed: float = 0.01,
+def animate_shear(steps: Iterable[ShearStep], amplitudes: Amplitudes,
+                  path: str | Path | None = None, *,
+                  ax: Axes | Sequence[Axes] | None = None, seed: float = 0.01,
                   cap: float = 0.3, exaggeration: float = 4.0, fps: int = 8) -> FuncAnimation:
-    """The followed layer as an animation over γ (one frame per step). Above, the layer segment
+    """The followed layer as an animation over γ, one frame per step.
+
+    Above, the layer segment
     in the shear frame at its current angle and length, drawn at the thickness
     ``exaggeration``·h₀ whatever its own (layer-normal distances in units of the current
     thickness h, so that the thinning layer and its necks stay visible), its fold and neck
     drawn from their integrated amplitudes (as in :func:`shear_sequence`), blue in the
     shortening field and red in the extension field; below, the two modes' d ln A/dt against γ
-    with the current strain marked. Written to ``path`` as a GIF (Pillow) when given; ``ax``:
-    two Axes."""
+    with the current strain marked. Written to ``path`` as a GIF (Pillow) when given.
+
+    Parameters
+    ----------
+    steps : iterable of meicp.physics.ShearStep
+        The layer's steps.
+    amplitudes : meicp.physics.Amplitudes
+        The fold and the neck tracked through them.
+    path : str or Path, optional
+        A GIF file to write.
+    ax : sequence of two Axes, optional
+        Where to draw (default: a new figure).
+    seed : float, optional
+        The perturbations' initial amplitude, in units of h₀.
+    cap : float, optional
+        The largest amplitude drawn, in units of the current h.
+    exaggeration : float, optional
+        The drawn thickness, in units of h₀.
+    fps : int, optional
+        Frames a second of the GIF.
+
+    Returns
+    -------
+    FuncAnimation
+        The animation; its figure is ``ax``'s or a new one.
+    """
+
     from matplotlib.patches import Patch
     steps = list(steps)
     fig, (ax, rates) = new_axes(ax, 2, 1, figsize=(7.5, 7.2), height_ratios=[1.6, 1],

@@ -28,7 +28,8 @@ def test_docstring_examples_run(name):
 #: a namespace's __all__, else the functions and classes its module defines without a leading
 #: underscore); add a namespace here once its docstrings are done
 NAMESPACES = ["meicp._errors", "meicp.assembly", "meicp.dynamics", "meicp.instances",
-              "meicp.peer", "meicp.physics", "meicp.registry", "meicp.scenes", "meicp.sweep"]
+              "meicp.peer", "meicp.physics", "meicp.plot", "meicp.registry", "meicp.scenes",
+              "meicp.sweep"]
 
 #: a numpydoc section header: its title, then a line of dashes
 SECTION = re.compile(r"^(\w[\w ]*)\n-{3,}$", flags=re.M)
