@@ -133,8 +133,8 @@ def plane_figsize(points: ArrayLike, width: float = 9.0, extra: float = 1.0,
 def legend_beside(ax: Axes, *, below: bool | np.bool_ = False, **kwargs: Any) -> Legend:
     """A legend outside the data: to the right of the Axes, or below them; it never covers a point.
 
-    Below (``below``, for wide drawings) means under the figure when the Axes are its only ones
-    and the figure has a layout engine.
+    ``below`` (for wide drawings) puts it under the figure when the Axes are the figure's only
+    ones and it has a layout engine; otherwise the legend goes to the right.
 
     Parameters
     ----------
@@ -645,7 +645,8 @@ def frame_indices(traj: Trajectory, frames: int) -> np.ndarray:
     Returns
     -------
     ndarray of int
-        Distinct indices, increasing, the first and the last stored time among them.
+        Distinct indices, increasing (the first and the last stored time among them when
+        ``frames`` >= 2).
     """
     return np.unique(np.linspace(0, traj.t.size - 1, max(int(frames), 1)).round().astype(int))
 

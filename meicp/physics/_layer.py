@@ -222,8 +222,8 @@ def layer_growth_rate(wavelength_over_thickness: float, viscosity_contrast: floa
                       rows_matrix: int | None = None) -> LayerGrowth:
     """The lattice's growth rate of a layer at one wavelength (the Bloch strip of "fold-cell").
 
-    FOLDER's q = λ/ε̇ − 1 in shortening, −λ/ε̇ − 1 in extension, from the strip's eigenvalue
-    λ = d ln A/dt (the module docstring).
+    With ``model="continuum"`` FOLDER's q = λ/ε̇ − 1 in shortening, −λ/ε̇ − 1 in extension,
+    from the strip's eigenvalue λ = d ln A/dt (the module docstring).
 
     Parameters
     ----------

@@ -427,8 +427,7 @@ def track_amplitudes(steps: list[ShearStep], angle0: float, fold_wavelength0: fl
     fold_wavelength0, neck_wavelength0 : float
         The fold's and the neck's initial λ₀/h₀.
     viscosity_contrast : float, optional
-        Unused beyond the steps' own contrasts; kept for the call's symmetry with
-        :func:`shear_point`.
+        Not used: each step's analysis carries its own effective contrast R(θ).
     rows_across_layer : int, optional
         Lattice spacings across the layer.
     matrix_depth : float, optional

@@ -213,8 +213,9 @@ def largest_growth(scene: Scene, regime: str | None = None, *, method: str = "au
     Returns
     -------
     Solution or None
-        The judged solution with the largest λ (its λ is a growth rate: an inverse time in
-        the regime's unit); None when an exact method finds no real λ.
+        The judged solution with the largest λ (the canonical eigenvalue: μ = λ² in the
+        elastic regime, meicp.assembly.Regime.growth_rate gives the growth rate); None when
+        an exact method finds no real λ.
 
     Raises
     ------
