@@ -168,7 +168,19 @@ def site_links(app, docname: str, source: list[str]) -> None:
     source[0] = _LINK.sub(where, source[0])
 
 
+def executed_inside_site(app) -> None:
+    """myst-nb writes the executed notebooks' outputs to ``jupyter_execute/`` beside the output
+    folder: the repository's root for ``-b html docs site``. Keep them inside the output folder
+    (``site/.jupyter_execute``), so that a build writes nothing else."""
+    config = getattr(app.env, "mystnb_config", None)
+    if config is not None:
+        app.env.mystnb_config = config.copy(
+            output_folder=str(Path(app.outdir, ".jupyter_execute").resolve()))
+
+
 def setup(app):
+    # after myst-nb's own builder-inited handler (priority 500), which sets the folder
+    app.connect("builder-inited", executed_inside_site, priority=900)
     app.connect("source-read", site_links)
     app.connect("autodoc-process-docstring", plain_docstring)
     app.connect("config-inited", lambda app, config: formulation_pages(app))
