@@ -77,7 +77,9 @@ def formulation_pages(app) -> None:
     out.mkdir(exist_ok=True)
     wanted = {}
     for page in sorted((ROOT / "formulations").glob("*.md")):
-        wanted[page.name] = f"```{{include}} ../../formulations/{page.name}\n```\n"
+        # :relative-docs: a link "../docs/X.md" of the method page reaches the site's page X
+        wanted[page.name] = (f"```{{include}} ../../formulations/{page.name}\n"
+                             ":relative-docs: ../\n```\n")
     pages = "\n".join(sorted(Path(n).stem for n in wanted))
     wanted["index.md"] = ("# Method pages\n\nOne page per formulation: the mathematics, when it "
                           "applies, its cost, the measurements behind its defaults (the files "
