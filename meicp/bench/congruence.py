@@ -16,10 +16,9 @@ import argparse
 
 import numpy as np
 
-from .._formulations.enumerate import spectrum
 from .._largest import largest
 from .._problem import MEiCP
-from .._solve import solve
+from .._solve import solve, spectrum
 from .._text import table
 from ..instances import nonsymmetric, symmetric
 
