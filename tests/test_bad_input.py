@@ -80,14 +80,7 @@ def test_a_missing_backend_is_a_clear_error(method, monkeypatch):
 
 @pytest.mark.parametrize("method", [m for m in meicp.methods() if registry.get(m).time_limit])
 def test_time_limit_is_honoured_by_every_iterative_method(method):
-    def contact_on(p, count):            # p with only its first ``count`` contact dofs
-        return MEiCP(p.A, p.B, np.setdiff1d(np.arange(p.n), p.comp_idx[:count]))
-    lattice = scenes.build("lattice", nx=40, ny=20).problem()           # n = 1520, |C| = 76
-    small = scenes.build("lattice", nx=16, ny=8).problem()              # n = 224
-    # the first that the method takes: all the contact (the iterative methods), none (eig), or
-    # 2^6 dense faces of n = 224 (enumerate's limits)
-    candidates = [lattice, contact_on(lattice, 0), contact_on(small, 6)]
-    p = next(c for c in candidates if registry.get(method).accepts(c))
+    p = scenes.build("lattice", nx=40, ny=20).problem()
     t = time.perf_counter()
     sol = meicp.solve(p, method=method, time_limit=0.5, tol=1e-15)
     elapsed = time.perf_counter() - t
