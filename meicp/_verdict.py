@@ -80,7 +80,8 @@ class Stability:
     time : float
         Seconds taken.
     by : str
-        The proof in two words ("growth mode", "eigen bound", "DNN at λ/2", ...).
+        The proof in a few words ("growth mode", "eigen bound", "DNN relaxation", "DNN on cone
+        parts", ...).
     """
     verdict: str
     lam: float
@@ -88,7 +89,7 @@ class Stability:
     solution: Solution | None
     proof: str
     time: float
-    by: str = ""          # the proof in two words: growth mode, eigen bound, DNN at λ/2, ...
+    by: str = ""          # the proof in a few words (the Attributes above)
 
     @property
     def stable(self) -> bool:
