@@ -39,7 +39,7 @@ import numpy as np
 
 from .._largest import certify_gap, largest
 from .._problem import MEiCP, QuadraticMEiCP
-from .._solve import spectrum
+from .._formulations.enumerate import spectrum
 from .._text import table
 from ..instances import random_symmetric
 

@@ -18,7 +18,8 @@ import numpy as np
 
 from .._largest import largest
 from .._problem import MEiCP
-from .._solve import solve, spectrum
+from .._formulations.enumerate import spectrum
+from .._solve import solve
 from .._text import table
 from ..instances import nonsymmetric, symmetric
 
