@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from ._deadline import Deadline, OutOfTime
 from ._inputs import exponent, max_abs
 from ._linalg import dense, largest_eigpair
 from ._problem import QuadraticMEiCP
@@ -79,9 +80,10 @@ def symmetric_part(M, e: int):
     return (M + M.T) * 0.5
 
 
-def make_pencil(A, B, comp_idx) -> Pencil | None:
+def make_pencil(A, B, comp_idx, deadline: Deadline | None = None) -> Pencil | None:
     """The Pencil of symmetric (A, B) already in units of 2^e, or None unless B is proven positive
-    definite (then no λ is a Rayleigh quotient, and nothing here is proven)."""
+    definite (then no λ is a Rayleigh quotient, and nothing here is proven). With ``deadline``,
+    the proof's factorisation starts only when it fits (else OutOfTime)."""
     if sp.issparse(A) != sp.issparse(B):
         A, B = sp.csr_matrix(A), sp.csr_matrix(B)
     diag = B.diagonal()
@@ -100,15 +102,17 @@ def make_pencil(A, B, comp_idx) -> Pencil | None:
     if is_diagonal(B):      # positive diagonal (checked above), exact: nothing to factor
         return P
     # B_exact ⪰ n·2^−1000·I > 0: strictly positive definite, the entries' rounding included
-    ok, _ = prove_psd(B, UNIT_ROUNDOFF * row_sums(abs(B)), margin=n * UNDERFLOW)
+    ok, _ = prove_psd(B, UNIT_ROUNDOFF * row_sums(abs(B)), margin=n * UNDERFLOW,
+                      deadline=deadline)
     return P if ok else None
 
 
-def pencil(problem) -> Pencil | None:
+def pencil(problem, deadline: Deadline | None = None) -> Pencil | None:
     """The Pencil of an MEiCP's symmetric parts, or None when B_s is not proven positive
-    definite."""
+    definite (``deadline`` as in :func:`make_pencil`)."""
     e = problem.scale_exponent
-    return make_pencil(symmetric_part(problem.A, e), symmetric_part(problem.B, e), problem.comp_idx)
+    return make_pencil(symmetric_part(problem.A, e), symmetric_part(problem.B, e), problem.comp_idx,
+                       deadline)
 
 
 def is_diagonal(M) -> bool:
@@ -119,12 +123,12 @@ def is_diagonal(M) -> bool:
 
 
 def proves_psd(P: Pencil, U: float, N=None, kind: str = "bound", a_priori: bool = False,
-               N_error=None) -> bool:
+               N_error=None, deadline: Deadline | None = None) -> bool:
     """True only if U·B_s − A_s − N is proven positive semidefinite (N on C×C, dense, or None;
     A_s, B_s the exact symmetric parts). ``N_error``: row sums (on C) of a bound on how far the
     given N is from the exact one it stands for (a certificate formed in floating point, as in
     meicp._copositive), added to the shift. False also when the matrix is too large to factor
-    here."""
+    here; OutOfTime when its factorisation does not fit ``deadline``."""
     if not np.isfinite(U) or (N is not None and not np.all(np.isfinite(N))):
         return False
     if P.sparse:
@@ -147,27 +151,31 @@ def proves_psd(P: Pencil, U: float, N=None, kind: str = "bound", a_priori: bool 
     forming = FORMING * row_sums(T)
     if N_error is not None:
         forming[P.comp_idx] += np.asarray(N_error, dtype=np.float64)
-    ok, hint = prove_psd(M, forming, hint="a priori" if a_priori else P.hints.get(kind))
+    ok, hint = prove_psd(M, forming, hint="a priori" if a_priori else P.hints.get(kind),
+                         deadline=deadline)
     if hint is not None:
         P.hints[kind] = hint
     return ok
 
 
 def proven_bound(P: Pencil, estimate: float, N=None, attempts: int = 20, kind: str = "bound",
-                 vector=None, target: float | None = None) -> float:
+                 vector=None, target: float | None = None,
+                 deadline: Deadline | None = None) -> float:
     """The smallest U ≥ estimate found (estimate, then estimate plus growing pads) for which
     :func:`proves_psd` succeeds; inf if none does. With the top eigenvector (``vector``, problem
     coordinates) the pad the rounding needs is predicted, vᵀ(forming + Cholesky)v / vᵀB_s v,
     and tried first with the a-priori Cholesky bound (one factorisation, no verification); that
     U is returned at once when it is within ``target``/2 of the estimate (the gap that matters to
-    the caller), else it caps the search."""
+    the caller), else it caps the search. With ``deadline`` every factorisation is predicted
+    first: one that does not fit ends the search with the bound proven so far, or raises
+    OutOfTime when there is none (a bound is skipped, never weakened)."""
     if not np.isfinite(estimate):
         return math.inf
     scale = P.norm_A / P.norm_B + abs(estimate)
     found = math.inf
     if vector is not None and N is None:
         U = estimate + predicted_pad(P, estimate, P.to_pencil(vector)) + 8 * UNIT_ROUNDOFF * scale
-        if proves_psd(P, U, None, kind, a_priori=True):
+        if proves_psd(P, U, None, kind, a_priori=True, deadline=deadline):
             if target is not None and U - estimate <= 0.5 * target:
                 return U
             found = U
@@ -178,8 +186,13 @@ def proven_bound(P: Pencil, estimate: float, N=None, attempts: int = 20, kind: s
     for _ in range(attempts):
         if U >= found:
             break
-        if proves_psd(P, U, N, kind):
-            return U
+        try:
+            if proves_psd(P, U, N, kind, deadline=deadline):
+                return U
+        except OutOfTime:
+            if np.isfinite(found):
+                return found        # proven already: the search stops with it
+            raise
         U = estimate + pad
         pad *= 4.0
     return found
@@ -197,10 +210,12 @@ def predicted_pad(P: Pencil, U: float, y) -> float:
 
 
 # -- the bounds ---------------------------------------------------------------------------
-def eigen_bound(P: Pencil, target: float | None = None) -> float:
-    """λ_max(A_s, B_s), proven (the unconstrained bound); ``target`` as in :func:`proven_bound`."""
-    lam, y, _ = largest_eigpair(P.A, P.B)
-    return proven_bound(P, lam, vector=P.to_problem(y), target=target)
+def eigen_bound(P: Pencil, target: float | None = None, deadline: Deadline | None = None) -> float:
+    """λ_max(A_s, B_s), proven (the unconstrained bound); ``target`` as in :func:`proven_bound`.
+    With ``deadline`` the eigensolve and every factorisation of the proof start only when they
+    fit (else OutOfTime: the bound is skipped)."""
+    lam, y, _ = largest_eigpair(P.A, P.B, deadline=deadline, label="eigen bound's eigensolve")
+    return proven_bound(P, lam, vector=P.to_problem(y), target=target, deadline=deadline)
 
 
 def face_pencil(P: Pencil, zero) -> Pencil:
@@ -215,16 +230,18 @@ def face_pencil(P: Pencil, zero) -> Pencil:
 
 
 # -- quadratic problems -----------------------------------------------------------------------
-def quadratic_bound(quadratic, iterations: int = 60) -> float:
+def quadratic_bound(quadratic, iterations: int = 60, deadline: Deadline | None = None) -> float:
     """A proven U with no λ > U for (λ²M + λC + K)v = w, 0 ≤ v_C ⟂ w_C ≥ 0 (inf when none is
     found). Every solution has vᵀw = 0: λ²vᵀM_s v + λvᵀC_s v + vᵀK_s v = 0 with v ≠ 0. For
     λ > U ≥ U₁, Q(λ) − Q(U) = (λ − U)((λ + U)M_s + C_s) ≻ 0 once 2U₁M_s + C_s ⪰ 0 (M_s ≻ 0), so
     Q(U) = U²M_s + UC_s + K_s ⪰ 0 leaves no root above U; U is bisected down to where the
-    Cholesky proof still holds."""
+    Cholesky proof still holds. With ``deadline`` its eigensolve and factorisations start only
+    when they fit: OutOfTime before a first bound is proven, else the bisection stops at the
+    proven one."""
     e = max(exponent(max_abs(X)) for X in (quadratic.M, quadratic.C, quadratic.K))
     M, C, K = (symmetric_part(X, e) for X in (quadratic.M, quadratic.C, quadratic.K))
     # λ in the scaled units: Q(λ) scales as 2^−e throughout, so λ itself is unchanged
-    mono = make_pencil(-C, M, np.arange(0))         # M_s ≻ 0 proven, and D applied to −C, M
+    mono = make_pencil(-C, M, np.arange(0), deadline)   # M_s ≻ 0 proven, D applied to −C, M
     if mono is None or (not mono.sparse and mono.n > DENSE_MAX):
         return math.inf
     d = mono.d
@@ -234,7 +251,8 @@ def quadratic_bound(quadratic, iterations: int = 60) -> float:
     else:
         K = d[:, None] * dense(K) * d
     Md, Cd = mono.B, -mono.A
-    lo = proven_bound(mono, largest_eigpair(mono.A, mono.B)[0]) / 2.0   # 2·lo·M_s + C_s ⪰ 0
+    top = largest_eigpair(mono.A, mono.B, deadline=deadline, label="quadratic bound's eigensolve")
+    lo = proven_bound(mono, top[0], deadline=deadline) / 2.0      # 2·lo·M_s + C_s ⪰ 0
     if not np.isfinite(lo):
         return math.inf
     absM, absC, absK = abs(Md), abs(Cd), abs(K)
@@ -243,7 +261,7 @@ def quadratic_bound(quadratic, iterations: int = 60) -> float:
     def proven(U):
         Q = U * U * Md + U * Cd + K
         forming = gamma(6) * row_sums(U * U * absM + abs(U) * absC + absK)
-        ok, h = prove_psd(Q, forming, hint=hint[0])
+        ok, h = prove_psd(Q, forming, hint=hint[0], deadline=deadline)
         hint[0] = h if h is not None else hint[0]
         return ok
     if proven(lo):
@@ -261,10 +279,13 @@ def quadratic_bound(quadratic, iterations: int = 60) -> float:
         mid = 0.5 * (lo + hi)
         if mid <= lo or mid >= hi:
             break
-        if proven(mid):
-            hi = mid
-        else:
-            lo = mid
+        try:
+            if proven(mid):
+                hi = mid
+            else:
+                lo = mid
+        except OutOfTime:
+            break                      # hi is proven: the bisection stops there
     return hi
 
 

@@ -45,7 +45,7 @@ import scipy.linalg as sla  # type: ignore[import-untyped]
 import scipy.sparse as sp  # type: ignore[import-untyped]
 
 from ._bounds import Pencil, proves_psd
-from ._deadline import Deadline
+from ._deadline import Deadline, OutOfTime, cholesky_seconds, dense_eigh_seconds
 from ._linalg import dense
 from ._proofs import DENSE_MAX, SUM_SLACK, gamma
 
@@ -145,6 +145,12 @@ def prove_copositive(P: Pencil, U: float, *, deadline: Deadline | float | None =
     if C.size == 0 or P.n > DENSE_MAX or not np.isfinite(U):
         out.reason = "no cone dofs" if C.size == 0 else f"n = {P.n} > {DENSE_MAX} (dense proofs)"
         return out
+    if clock.limited:        # the Schur complement's factorisation and the first eigensolve
+        need = (cholesky_seconds(P.n - C.size, P.n - C.size, False)[0]
+                + dense_eigh_seconds(C.size)[0]) * clock.speed
+        if not clock.fits_seconds(need):
+            out.reason = f"not started: needs about {need:.2g} s at n = {P.n} (the time limit)"
+            return out
     A, B = dense(P.A), dense(P.B)
     found = schur_complement(A, B, C, U)
     if found is None:
@@ -153,7 +159,10 @@ def prove_copositive(P: Pencil, U: float, *, deadline: Deadline | float | None =
     S, lift = found
     scale = float(np.max(np.abs(np.diagonal(S)))) or 1.0
     search = _Search(P, U, S / scale, scale, lift, clock, max_depth, max_parts, out)
-    leaves = search.part(np.zeros((C.size, 0)), _symmetries(search.S))
+    try:
+        leaves = search.part(np.zeros((C.size, 0)), _symmetries(search.S))
+    except OutOfTime as exc:       # a part's proof does not fit: nothing proven
+        leaves, out.reason = None, str(exc)
     if leaves is not None:
         out.proven = True
         out.reason = ""
@@ -192,7 +201,7 @@ class _Search:
             return None
         N, W, D, t, X = cert
         leaf = (L, N * self.scale, W * self.scale, D * self.scale)
-        if t > 0 and _proves(self.P, self.U, *leaf[1:], L):
+        if t > 0 and _proves(self.P, self.U, *leaf[1:], L, self.clock):
             out.margins.append(t)
             return [leaf]
         point = _point_above(self.S, L, X)
@@ -209,7 +218,8 @@ class _Search:
             return None
         for p in anti:        # the other side as the mirror image of this one
             mirrored = [(Lp[p], N_[np.ix_(p, p)], W_[p], D_) for Lp, N_, W_, D_ in plus]
-            if all(_proves(self.P, self.U, N_, W_, D_, Lp) for Lp, N_, W_, D_ in mirrored):
+            if all(_proves(self.P, self.U, N_, W_, D_, Lp, self.clock)
+                   for Lp, N_, W_, D_ in mirrored):
                 log.debug("copositivity: %d parts proven as mirror images", len(mirrored))
                 return plus + mirrored
         minus = self.part(np.column_stack([L, -a]), keep)
@@ -405,11 +415,12 @@ def _certificate(S: np.ndarray, L: np.ndarray, clock: Deadline, out: Copositivit
     return best
 
 
-def _proves(P: Pencil, U: float, N, W, D, L: np.ndarray) -> bool:
+def _proves(P: Pencil, U: float, N, W, D, L: np.ndarray, clock: Deadline | None = None) -> bool:
     """The rounding-safe proof of U·B_s − A_s − G ⪰ 0 on the whole space, G = N + W·Lᵀ + L·Wᵀ +
     L·D·Lᵀ on C×C: the computed G with the bound on its rounding added to the shift."""
     G, error = multiplier(N, W, D, L)
-    return proves_psd(P, U, G, kind="copositive", N_error=error.sum(axis=1) * SUM_SLACK)
+    return proves_psd(P, U, G, kind="copositive", N_error=error.sum(axis=1) * SUM_SLACK,
+                      deadline=clock)
 
 
 def _point_above(S: np.ndarray, L: np.ndarray, X: np.ndarray):

@@ -220,3 +220,24 @@ def dnn_setup_seconds(n: int, nc: int) -> tuple[float, str]:
     rows = n * (n + 1) // 2 + nc * nc + 1
     seconds = 0.02 + 8e-6 * rows + 4e-9 * float(n) ** 3
     return seconds, f"the SDP's size: a PSD cone of order {n}, {rows} constraint rows"
+
+
+def dense_eigh_seconds(n: int) -> tuple[float, str]:
+    """Predicted seconds of a dense symmetric-definite eigensolve of order n (LAPACK's reduction
+    to tridiagonal form, one eigenpair), and what it is made from. Measured here at one BLAS
+    thread on a loaded machine (load average 10): 0.22, 1.4, 11.7 s at n = 500, 1000, 2000
+    (1.5·10⁻⁹·n³); the model is 2·10⁻⁹·n³."""
+    return 2e-9 * float(n) ** 3, f"a dense eigensolve of order {n}"
+
+
+def cholesky_seconds(n: int, band: int, banded: bool) -> tuple[float, str]:
+    """Predicted seconds of one dense (LAPACK potrf) or banded (pbtrf, half-bandwidth ``band``)
+    Cholesky factorisation of order n, and what it is made from: 5·10⁻¹⁰ s per flop (n³/3 dense,
+    n·(b + 1)² banded) and 10⁻⁷ s per stored entry of the band. Measured here at one BLAS thread,
+    load average 10: dense 0.98 s at n = 2,000, 2.9 s at 3,000; banded 0.53 s at (n, b) =
+    (2,000, 1,100), 0.36 s at (10⁴, 300), 0.38 s at (10⁵, 30), 9.4 s at (2·10⁴, 1,000)."""
+    if banded:
+        flops = float(n) * (band + 1) ** 2
+        return 5e-10 * flops + 1e-7 * n * (band + 1), \
+            f"a banded Cholesky of order {n}, half-bandwidth {band}"
+    return 5e-10 * float(n) ** 3 / 3.0, f"a dense Cholesky of order {n}"

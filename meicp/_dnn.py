@@ -15,6 +15,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp  # type: ignore[import-untyped]
 
 from ._bounds import Pencil, proven_bound
+from ._deadline import Deadline, OutOfTime, cholesky_seconds, dense_eigh_seconds, dnn_setup_seconds
 from ._linalg import dense
 from ._proofs import DENSE_MAX
 
@@ -28,7 +29,10 @@ COARSE_MAX_N = 1200
 DNN_MAX_C = 200
 
 
-def top_eigenvalue(A, B, N=None, C=None):
+def top_eigenvalue(A, B, N=None, C=None, deadline: Deadline | None = None) -> float:
+    """λ_max(A + N on C×C, B), dense; with ``deadline`` started only when it fits (else
+    OutOfTime)."""
+    require(deadline, *dense_eigh_seconds(A.shape[0]), "DNN bound's eigensolve", A.shape[0])
     if N is not None:
         A = A.copy()
         A[np.ix_(C, C)] += N
@@ -36,8 +40,15 @@ def top_eigenvalue(A, B, N=None, C=None):
     return float(sla.eigh(A, B, eigvals_only=True, subset_by_index=[n - 1, n - 1])[0])
 
 
+def require(deadline: Deadline | None, seconds: float, what: str, stage: str, n: int) -> None:
+    """OutOfTime unless a stage predicted to take ``seconds`` (at speed 1) fits ``deadline``."""
+    if deadline is not None and deadline.limited:
+        deadline.require_seconds(seconds * deadline.speed, stage, n, what)
+
+
 def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
-              target: float | None = None) -> tuple[float, dict]:
+              target: float | None = None,
+              deadline: Deadline | None = None) -> tuple[float, dict]:
     """The DNN relaxation max ⟨A_s, X⟩ s.t. ⟨B_s, X⟩ = 1, X ⪰ 0, X_CC ≥ 0 (SCS, posed in X), its
     dual multiplier N ≥ 0 of X_CC ≥ 0 turned into a proven bound. With a solution (λ, x) at hand
     (x in the problem's coordinates), N is first made complementary to it (N_SS = 0 and
@@ -45,33 +56,47 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
     and, when the relaxation is tight, the proven bound is λ itself to round-off, whenever the
     rest of the spectrum of (A_s + N, B_s) lies below λ, which a multiplier of modest accuracy
     already gives. So SCS runs to the tolerances of TOLERANCES in turn (warm-started), and stops
-    at the first whose bound is within ``target`` of λ (SCS: ``time_limit`` seconds in all)."""
+    at the first whose bound is within ``target`` of λ (SCS: ``time_limit`` seconds in all).
+    With ``deadline`` the set-up (meicp._deadline.dnn_setup_seconds), every dense eigensolve and
+    every factorisation of a proof start only when they fit: OutOfTime when none has proven a
+    bound yet, else the bound proven so far."""
     n, C = P.n, P.comp_idx
     if n > COARSE_MAX_N or C.size < 2:
         return math.inf, dict(dnn="skipped")
+    if deadline is not None and time_limit is None:
+        time_limit = deadline.seconds_left()
     t = time.perf_counter()
     A, B = dense(P.A), dense(P.B)
     y = None if x is None else P.to_pencil(x)
     tolerances = TOLERANCES if n <= DNN_MAX_N else COARSE_TOLERANCES
     if multiplier is not None:      # the relaxation solved before: only a new (λ, x) to fit
         Nc = complementary(P, multiplier, lam, y)
-        bound = proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc, kind="dnn")
+        bound = proven_bound(P, max(top_eigenvalue(A, B, Nc, C, deadline), lam), Nc, kind="dnn",
+                             deadline=deadline)
         return bound, dict(dnn="SCS", multiplier=multiplier)
+    require(deadline, *dnn_setup_seconds(n, C.size), "DNN relaxation's set-up", n)
     best = math.inf
     info: dict[str, Any] = dict(dnn="SCS")
-    for eps, X, N, value in _dnn_iterates(A, B, C, time_limit, t, tolerances):
-        info.update(dnn_value=value, dnn_seconds=time.perf_counter() - t, dnn_tolerance=eps,
-                    multiplier=N)
-        if X is not None:           # X's top eigenvector: a start near the relaxation's maximiser
-            info["start"] = P.to_problem(sla.eigh(X, subset_by_index=[n - 1, n - 1])[1][:, 0])
-        if lam is not None and y is not None:
-            Nc = complementary(P, N, lam, y)
-            best = min(best, proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc,
-                                          kind="dnn"))
-        if not best <= value:
-            best = min(best, proven_bound(P, top_eigenvalue(A, B, N, C), N, kind="dnn"))
-        if lam is not None and target is not None and best <= lam + target:
-            break
+    try:
+        for eps, X, N, value in _dnn_iterates(A, B, C, time_limit, t, tolerances):
+            info.update(dnn_value=value, dnn_seconds=time.perf_counter() - t, dnn_tolerance=eps,
+                        multiplier=N)
+            if X is not None:       # X's top eigenvector: a start near the relaxation's maximiser
+                require(deadline, *dense_eigh_seconds(n), "DNN maximiser's eigenvector", n)
+                info["start"] = P.to_problem(sla.eigh(X, subset_by_index=[n - 1, n - 1])[1][:, 0])
+            if lam is not None and y is not None:
+                Nc = complementary(P, N, lam, y)
+                best = min(best, proven_bound(P, max(top_eigenvalue(A, B, Nc, C, deadline), lam),
+                                              Nc, kind="dnn", deadline=deadline))
+            if not best <= value:
+                best = min(best, proven_bound(P, top_eigenvalue(A, B, N, C, deadline), N,
+                                              kind="dnn", deadline=deadline))
+            if lam is not None and target is not None and best <= lam + target:
+                break
+    except OutOfTime:
+        if not np.isfinite(best):
+            raise
+        info["dnn"] = "SCS, stopped by the time limit"     # best is proven all the same
     info["dnn_seconds"] = time.perf_counter() - t
     if "multiplier" not in info:
         info["dnn"] = "SCS: no multiplier"
@@ -140,7 +165,8 @@ def _dnn_iterates(A, B, C, time_limit, t0, tolerances=TOLERANCES):
         yield eps, X, N, float(-sol["info"]["pobj"])
 
 
-def schur_dnn_bound(P: Pencil, lam: float, x, target: float, time_limit=None) -> tuple[float, dict]:
+def schur_dnn_bound(P: Pencil, lam: float, x, target: float, time_limit=None,
+                    deadline: Deadline | None = None) -> tuple[float, dict]:
     """The DNN bound at a fixed U for many free and few cone dofs (|C| ≤ DNN_MAX_C): with
     H = U·B_s − A_s, H_FF ≻ 0 (U above the face x_C = 0), H − N ⪰ 0 iff its Schur complement
     S = H_CC − H_CF H_FF⁻¹ H_FC satisfies S − N ⪰ 0. The small SDP max t s.t. S − N ⪰ tI, N ≥ 0
@@ -148,36 +174,48 @@ def schur_dnn_bound(P: Pencil, lam: float, x, target: float, time_limit=None) ->
     reached t = +2e-8) is solved at U = λ + target/2 (target: the gap that certifies), where a
     tight relaxation leaves t > 0 for the rounding; the proof is then the usual Cholesky of the
     whole U·B_s − A_s − N, so nothing of the Schur step has to be trusted. Without a margin
-    there, N is made complementary to (λ, x) at U = λ instead."""
+    there, N is made complementary to (λ, x) at U = λ instead. ``deadline`` as in
+    :func:`dnn_bound`."""
     n, C = P.n, P.comp_idx
     if C.size > DNN_MAX_C or C.size < 2 or n > DENSE_MAX:
         return math.inf, dict(dnn="skipped")
+    if deadline is not None and time_limit is None:
+        time_limit = deadline.seconds_left()
     t = time.perf_counter()
     A, B = dense(P.A), dense(P.B)
     best = math.inf
     limit = {} if time_limit is None else dict(time_limit_secs=max(time_limit / 2, 1e-2))
-    for U in (lam + 0.5 * target, lam):     # two SCS solves at most: half the time limit each
-        N = schur_multiplier(A, B, C, U, limit)
-        if N is None:
-            continue
-        if U > lam:
-            best = min(best, proven_bound(P, U, N, kind="dnn"))
-        else:
-            Nc = complementary(P, N, lam, P.to_pencil(x))
-            best = min(best, proven_bound(P, max(top_eigenvalue(A, B, Nc, C), lam), Nc, kind="dnn"))
-        if best <= lam + target:
-            break
+    try:
+        for U in (lam + 0.5 * target, lam):     # two SCS solves at most: half the time limit each
+            N = schur_multiplier(A, B, C, U, limit, deadline)
+            if N is None:
+                continue
+            if U > lam:
+                best = min(best, proven_bound(P, U, N, kind="dnn", deadline=deadline))
+            else:
+                Nc = complementary(P, N, lam, P.to_pencil(x))
+                best = min(best, proven_bound(P, max(top_eigenvalue(A, B, Nc, C, deadline), lam),
+                                              Nc, kind="dnn", deadline=deadline))
+            if best <= lam + target:
+                break
+    except OutOfTime:
+        if not np.isfinite(best):
+            raise
     return best, dict(dnn="Schur, SCS", dnn_seconds=time.perf_counter() - t)
 
 
-def schur_multiplier(A, B, C, U, limit=None):
+def schur_multiplier(A, B, C, U, limit=None, deadline: Deadline | None = None):
     """N ≥ 0 maximising λ_min(S − N), S the Schur complement of U·B − A on C (None if H_FF is
-    not positive definite or SCS fails)."""
+    not positive definite or SCS fails); with ``deadline`` the factorisation of H_FF and the
+    SDP's set-up start only when they fit (else OutOfTime)."""
     import cvxpy as cp
     n = A.shape[0]
     F = np.setdiff1d(np.arange(n), C)
     H = U * B - A
     S = H[np.ix_(C, C)]
+    require(deadline, *cholesky_seconds(F.size, F.size, False), "Schur complement", F.size)
+    require(deadline, *dnn_setup_seconds(C.size, C.size), "DNN on the Schur complement",
+            C.size)
     if F.size:
         try:
             cf = sla.cho_factor(H[np.ix_(F, F)])

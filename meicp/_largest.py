@@ -45,7 +45,7 @@ from . import _dnn as dnn_bounds
 from . import _proofs as proofs
 from . import _reduction as reduction
 from ._bounds import certify_gap
-from ._deadline import Deadline
+from ._deadline import Deadline, OutOfTime
 from ._errors import InputError, MEiCPError, SolverError
 from ._formulations import enumerate as enumeration
 from ._linalg import dense
@@ -74,6 +74,18 @@ def guarded(compute, default, what: str):
         raise
     except NUMERICAL_FAILURES as exc:
         log.info("largest: the %s was skipped: %s: %s", what, type(exc).__name__, exc)
+        return default
+
+
+def in_time(compute, default, what: str, notes: list[str]):
+    """compute(), or ``default`` (with a note saying why) when a stage of it does not fit in
+    the time limit (OutOfTime, raised before that stage starts): the bound is skipped, never
+    weakened."""
+    try:
+        return compute()
+    except OutOfTime as exc:
+        log.info("largest: the %s was skipped: %s", what, exc)
+        notes.append(f"{what} skipped: {exc}")
         return default
 
 
@@ -164,16 +176,18 @@ def _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, ver
 # -- MEiCP(A, B) ---------------------------------------------------------------------------
 def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_nodes, deadline,
                    verbose):
-    P = guarded(lambda: bounds.pencil(problem), None, "pencil")
+    P = in_time(lambda: guarded(lambda: bounds.pencil(problem, deadline), None, "pencil"),
+                False, "the proof that B_s is positive definite", notes)
     if P is None:
         notes.append("B_s not proven positive definite: no Rayleigh bound")
+    if not P:
         return math.inf, best
     lam = best.lam if best.success else -math.inf
-    if not deadline.fits("eigensolve", P.n, getattr(P.A, "nnz", None)):
-        notes.append("eigen bound not started: its eigensolve does not fit in the time limit")
+    U = in_time(lambda: guarded(lambda: bounds.eigen_bound(
+        P, certify_gap(problem, lam, tol) if best.success else None, deadline), math.inf,
+        "eigen bound"), None, "eigen bound", notes)
+    if U is None:
         return math.inf, best
-    U = guarded(lambda: bounds.eigen_bound(P, certify_gap(problem, lam, tol) if best.success
-                                           else None), math.inf, "eigen bound")
     notes.append(f"eigen {U:.12g}")
 
     def done(U):
@@ -202,15 +216,17 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
         if deadline.expired():
             break
         if way == "full":
-            Ud, info, best = guarded(lambda: _full_dnn(problem, P, best, tol, deadline),
-                                     (math.inf, dict(dnn="failed inside"), best), "DNN bound")
+            Ud, info, best = in_time(lambda: guarded(
+                lambda: _full_dnn(problem, P, best, tol, deadline),
+                (math.inf, dict(dnn="failed inside"), best), "DNN bound"),
+                (math.inf, dict(dnn="not started"), best), "DNN bound", notes)
             lam = best.lam if best.success else -math.inf
             notes.append(f"DNN {Ud:.12g} ({info.get('dnn')})")
         else:
-            Ud, info = guarded(lambda: dnn_bounds.schur_dnn_bound(
-                P, lam, best.x, certify_gap(problem, lam, tol),
-                time_limit=deadline.seconds_left()), (math.inf, dict(dnn="failed inside")),
-                "DNN bound on the Schur complement")
+            Ud, info = in_time(lambda: guarded(lambda: dnn_bounds.schur_dnn_bound(
+                P, lam, best.x, certify_gap(problem, lam, tol), deadline=deadline),
+                (math.inf, dict(dnn="failed inside")), "DNN bound on the Schur complement"),
+                (math.inf, dict(dnn="not started")), "DNN bound on the Schur complement", notes)
             notes.append(f"DNN at a fixed U on the Schur complement {Ud:.12g} ({info.get('dnn')})")
         U = min(U, Ud)
         if done(U):
@@ -261,9 +277,8 @@ def _full_dnn(problem, P, best, tol, deadline):
     """The DNN bound over the whole cone; the relaxation's maximiser also serves as a start."""
     lam = best.lam if best.success else -math.inf
     at_hand = (lam, best.x) if best.success else (None, None)
-    Ud, info = dnn_bounds.dnn_bound(P, *at_hand, time_limit=deadline.seconds_left(),
-                                    target=certify_gap(problem, lam, tol) if best.success
-                                    else None)
+    Ud, info = dnn_bounds.dnn_bound(P, *at_hand, target=certify_gap(problem, lam, tol)
+                                    if best.success else None, deadline=deadline)
     start = info.get("start")
     if start is not None and problem.is_symmetric and Ud > lam + certify_gap(problem, lam, tol):
         # the relaxation's maximiser as a start (both signs): when it is rank one, its
@@ -274,7 +289,9 @@ def _full_dnn(problem, P, best, tol, deadline):
                 if sol.success and sol.lam > lam:
                     best, lam = sol, sol.lam
         if best.success:
-            Ud = min(Ud, dnn_bounds.dnn_bound(P, lam, best.x, multiplier=info["multiplier"])[0])
+            Ud = min(Ud, in_time(lambda: dnn_bounds.dnn_bound(
+                P, lam, best.x, multiplier=info["multiplier"], deadline=deadline)[0], math.inf,
+                "DNN bound refitted to a better solution", []))
     return Ud, info, best
 
 
@@ -363,7 +380,8 @@ def _branch_and_bound(problem: MEiCP, P, best: Solution, tol, max_nodes, deadlin
 # -- quadratic problems ---------------------------------------------------------------------
 def _quadratic_bounds(quadratic: QuadraticMEiCP, best: Solution, tol, notes, dnn, branch, max_nodes,
                       deadline, verbose):
-    U = guarded(lambda: bounds.quadratic_bound(quadratic), math.inf, "quadratic bound")
+    U = in_time(lambda: guarded(lambda: bounds.quadratic_bound(quadratic, deadline=deadline),
+                                math.inf, "quadratic bound"), math.inf, "quadratic bound", notes)
     notes.append(f"quadratic {U:.12g}")
     linear = quadratic.linearized()
     if best.success and best.lam >= U - certify_gap(linear, best.lam, tol):

@@ -22,7 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ._amg import lowest_eigpair
-from ._deadline import Deadline, OutOfTime
+from ._deadline import Deadline, OutOfTime, dense_eigh_seconds
 from ._errors import SolverError
 from ._face_eigensolver import FACE_KRYLOV_MIN, FaceEigensolver  # noqa: F401 (used via _linalg)
 from ._operators import general_inverse, guarded, spd_inverse, stoppable
@@ -161,6 +161,9 @@ def _largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | No
     if sparse is None:
         sparse = sparse_path(A, B)
     if not sparse or n < 4:
+        if deadline is not None and deadline.limited:
+            seconds, what = dense_eigh_seconds(n)
+            deadline.require_seconds(seconds * deadline.speed, label, n, what)
         lam, vec = sla.eigh(dense(A), dense(B), subset_by_index=[n - 1, n - 1])
         return float(lam[0]), unit(vec[:, 0]), EigInfo("dense eigh")
     A = sp.csr_matrix(A)

@@ -27,6 +27,8 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from ._deadline import Deadline, cholesky_seconds
+
 UNIT_ROUNDOFF = 2.0 ** -53
 #: dense Cholesky proofs up to this size; banded (after reverse Cuthill–McKee) while the band
 #: holds at most BANDED_MAX_ENTRIES numbers (~400 MB)
@@ -106,6 +108,12 @@ class _Layout:
         H[np.arange(n), np.arange(n)] = diag
         return H
 
+    def check(self, deadline: Deadline | None) -> None:
+        """Raise OutOfTime unless one factorisation of this layout fits ``deadline``."""
+        if deadline is not None and deadline.limited:
+            seconds, what = cholesky_seconds(self.n, self.band, self.banded)
+            deadline.require_seconds(seconds * deadline.speed, "Cholesky proof", self.n, what)
+
     def factor(self, H):
         try:
             if self.banded:
@@ -142,7 +150,8 @@ class _Layout:
         return self.g / (1.0 - gmax) * d * (below + above) * SUM_SLACK
 
 
-def prove_psd(M, forming, *, margin: float = 0.0, hint=None) -> tuple[bool, np.ndarray | None]:
+def prove_psd(M, forming, *, margin: float = 0.0, hint=None,
+              deadline: Deadline | None = None) -> tuple[bool, np.ndarray | None]:
     """Prove M_exact ⪰ margin·I, where M_exact is any symmetric matrix whose difference from the
     computed symmetric M has row sums of |·| at most ``forming`` (a vector, the rounding of
     forming M). Returns (proved, hint): ``hint`` is the measured Cholesky error of this matrix,
@@ -151,10 +160,13 @@ def prove_psd(M, forming, *, margin: float = 0.0, hint=None) -> tuple[bool, np.n
     M − diag(forming + q + margin) is factored (diagonal rounded down), with q the Cholesky error
     bound: the hint or one measured on a first factorisation (then verified on the factor that
     proves), else the a-priori bound (which needs no verification); ``hint="a priori"`` goes to
-    the a-priori bound at once (one factorisation)."""
+    the a-priori bound at once (one factorisation). With ``deadline``, each factorisation starts
+    only when its predicted cost (meicp._deadline.cholesky_seconds) fits: else OutOfTime, and
+    nothing is proven."""
     L = _Layout(M)
     if not L.feasible:
         return False, None
+    L.check(deadline)
     n = L.n
     f = np.asarray(forming, dtype=np.float64)
     if L.perm is not None:
@@ -181,6 +193,7 @@ def prove_psd(M, forming, *, margin: float = 0.0, hint=None) -> tuple[bool, np.n
         verify = q is not None
         if q is None:
             q = L.a_priori()
+        L.check(deadline)
         R = L.factor(L.shifted(base + q))
         if R is None:
             measured = None

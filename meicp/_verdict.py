@@ -44,7 +44,7 @@ from . import _bounds as bounds
 from ._copositive import prove_copositive
 from ._deadline import Deadline
 from ._errors import InputError, MEiCPError, SolverError
-from ._largest import guarded, largest
+from ._largest import guarded, in_time, largest
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution
 from ._solve import solve
@@ -224,16 +224,21 @@ def _mode_proof(problem, sol: Solution, tol: float) -> str:
 def _cheap_bound(problem, quadratic, clock: Deadline) -> tuple[float, str]:
     """The cheap proofs, proven bounds (inf when none): a quadratic problem's own bound, a linear
     one's unconstrained top eigenvalue λ_max(A_s, B_s)."""
+    notes: list[str] = []       # what a time limit skipped (in_time)
     if quadratic is not None:
-        U = guarded(lambda: bounds.quadratic_bound(quadratic), math.inf, "quadratic bound")
-        return U, "the quadratic bound"
-    P = guarded(lambda: bounds.pencil(problem), None, "pencil")
+        U = in_time(lambda: guarded(lambda: bounds.quadratic_bound(quadratic, deadline=clock),
+                                    math.inf, "quadratic bound"),
+                    math.inf, "quadratic bound", notes)
+        return U, notes[0] if notes else "the quadratic bound"
+    P = in_time(lambda: guarded(lambda: bounds.pencil(problem, clock), None, "pencil"), False,
+                "the proof that B_s is positive definite", notes)
     if P is None:
         return math.inf, "B_s not proven positive definite: no bound"
-    if not clock.fits("eigensolve", P.n, getattr(P.A, "nnz", None)):
-        return math.inf, "the eigen bound does not fit in the time limit"
-    U = guarded(lambda: bounds.eigen_bound(P), math.inf, "eigen bound")
-    return U, "the unconstrained top eigenvalue"
+    if not P:
+        return math.inf, notes[0]
+    U = in_time(lambda: guarded(lambda: bounds.eigen_bound(P, deadline=clock), math.inf,
+                                "eigen bound"), math.inf, "eigen bound", notes)
+    return U, notes[0] if notes else "the unconstrained top eigenvalue"
 
 
 def _copositive_bound(problem, best: Solution | None, clock: Deadline, tol: float):
@@ -243,9 +248,12 @@ def _copositive_bound(problem, best: Solution | None, clock: Deadline, tol: floa
     proof tried once more at the new λ."""
     if best is None or not best.success or not best.lam < 0:
         return math.inf, "copositivity not tried: no solution with λ < 0 at hand", "", best
-    P = guarded(lambda: bounds.pencil(problem), None, "pencil")
-    if P is None:
-        return math.inf, "copositivity not tried: B_s not proven positive definite", "", best
+    notes: list[str] = []
+    P = in_time(lambda: guarded(lambda: bounds.pencil(problem, clock), None, "pencil"), False,
+                "copositivity (the proof that B_s is positive definite)", notes)
+    if not P:
+        return math.inf, notes[0] if notes else \
+            "copositivity not tried: B_s not proven positive definite", "", best
     how = ""
     for _ in range(2):
         if clock.expired():

@@ -37,9 +37,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._formulations.enumerate import spectrum
 from .._largest import certify_gap, largest
 from .._problem import MEiCP, QuadraticMEiCP
-from .._formulations.enumerate import spectrum
 from .._text import table
 from ..instances import random_symmetric
 

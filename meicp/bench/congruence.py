@@ -16,9 +16,9 @@ import argparse
 
 import numpy as np
 
+from .._formulations.enumerate import spectrum
 from .._largest import largest
 from .._problem import MEiCP
-from .._formulations.enumerate import spectrum
 from .._solve import solve
 from .._text import table
 from ..instances import nonsymmetric, symmetric

@@ -13,8 +13,8 @@ import argparse
 
 import numpy as np
 
-from .._problem import MEiCP
 from .._formulations.enumerate import spectrum
+from .._problem import MEiCP
 from .._solve import solve
 from .._text import table
 from ..instances import random_symmetric
