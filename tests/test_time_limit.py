@@ -189,6 +189,44 @@ def test_a_stage_that_does_not_fit_raises_out_of_time():
     assert part.end == part.at and 4.9 < part.left() <= 5.0 and not part.fits_seconds(6.0)
 
 
+#: issue 21's cells of largest() and stability() that overran in the proofs: (pattern, n, function);
+#: an unpredicted eigensolve, banded Cholesky or dense eigh inside a bound (docs/time-limits.md)
+PROOF_CELLS = [("random symmetric", 10_000, "stability"), ("random nonsymmetric", 2_000, "stability"),
+               ("lattice", 1_904, "largest")]
+
+
+@pytest.mark.parametrize("pattern, n, function", PROOF_CELLS)
+def test_the_proofs_keep_the_promise(pattern, n, function):
+    """A bound that does not fit is skipped, not started: the call ends within the promise
+    itself (these cells took 24 s and more, killed, and 3.2 s at T = 1 before) and claims no
+    verdict it has not proven."""
+    from meicp.bench import deadline as bench
+    p = bench.problem(pattern, n, seed=1)
+    t = time.perf_counter()
+    out = (meicp.stability if function == "stability" else meicp.largest)(p, time_limit=1.0)
+    elapsed = time.perf_counter() - t
+    assert elapsed <= promise(1.0), f"{function} on {pattern} n = {n}: {elapsed:.2f} s"
+    if function == "stability":
+        assert out.verdict in ("unstable", "undecided") or out.upper_bound < 0
+    else:
+        assert out.upper_bound >= out.lam or math.isnan(out.lam)
+
+
+def test_a_cholesky_proof_that_does_not_fit_is_not_started():
+    """prove_psd predicts each factorisation (meicp._deadline.cholesky_seconds) before it starts;
+    proven_bound keeps a bound already proven when a later factorisation does not fit."""
+    from meicp import _bounds, _proofs
+    n = 3000
+    M = np.eye(n) + 1e-3 * np.ones((n, n))
+    t = time.perf_counter()
+    with pytest.raises(OutOfTime, match="dense Cholesky of order 3000"):
+        _proofs.prove_psd(M, np.zeros(n), deadline=Deadline(0.05))
+    assert time.perf_counter() - t < 0.5             # refused, not factored (about 1-3 s here)
+    assert _proofs.prove_psd(M, np.zeros(n))[0]       # and proven without a limit
+    P = _bounds.make_pencil(np.diag(np.arange(5.0)), np.eye(5), np.arange(5))
+    assert _bounds.proven_bound(P, 4.0, deadline=Deadline(10.0)) >= 4.0
+
+
 def test_largest_keeps_the_time_limit(lattice):
     T = 0.5
     t = time.perf_counter()
