@@ -189,10 +189,10 @@ def test_a_stage_that_does_not_fit_raises_out_of_time():
     assert part.end == part.at and 4.9 < part.left() <= 5.0 and not part.fits_seconds(6.0)
 
 
-#: issue 21's cells of largest() and stability() that overran in the proofs: (pattern, n, function);
+#: issue 21's cells of largest() and stability() that overran in the proofs (pattern, n, function):
 #: an unpredicted eigensolve, banded Cholesky or dense eigh inside a bound (docs/time-limits.md)
-PROOF_CELLS = [("random symmetric", 10_000, "stability"), ("random nonsymmetric", 2_000, "stability"),
-               ("lattice", 1_904, "largest")]
+PROOF_CELLS = [("random symmetric", 10_000, "stability"),
+               ("random nonsymmetric", 2_000, "stability"), ("lattice", 1_904, "largest")]
 
 
 @pytest.mark.parametrize("pattern, n, function", PROOF_CELLS)
