@@ -91,8 +91,7 @@ def make_pencil(A, B, comp_idx, deadline: Deadline | None = None) -> Pencil | No
         return None
     d = two_power_scaling(diag)
     if sp.issparse(A):
-        Dg = sp.diags_array(d)
-        A, B = sp.csr_matrix(Dg @ A @ Dg), sp.csr_matrix(Dg @ B @ Dg)
+        A, B = scaled_both_sides(A, d), scaled_both_sides(B, d)
         norm = lambda M: float(abs(M).sum(axis=0).max())          # noqa: E731
     else:
         A, B = d[:, None] * A * d, d[:, None] * B * d
@@ -105,6 +104,15 @@ def make_pencil(A, B, comp_idx, deadline: Deadline | None = None) -> Pencil | No
     ok, _ = prove_psd(B, UNIT_ROUNDOFF * row_sums(abs(B)), margin=n * UNDERFLOW,
                       deadline=deadline)
     return P if ok else None
+
+
+def scaled_both_sides(M, d: np.ndarray):
+    """D·M·D for a sparse M and D = diag(d) of powers of two (exact): each stored entry times
+    d_i·d_j, without the two sparse products (1.3 s of a 1 s time limit at n = 10⁵ here)."""
+    M = sp.csr_matrix(M, copy=True)
+    rows = np.repeat(np.arange(M.shape[0]), np.diff(M.indptr))
+    M.data *= d[rows] * d[M.indices]
+    return M
 
 
 def pencil(problem, deadline: Deadline | None = None) -> Pencil | None:

@@ -176,8 +176,11 @@ def _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, ver
 # -- MEiCP(A, B) ---------------------------------------------------------------------------
 def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_nodes, deadline,
                    verbose):
+    if deadline.expired():
+        notes.append("no bound: the time limit had passed")
+        return math.inf, best
     P = in_time(lambda: guarded(lambda: bounds.pencil(problem, deadline), None, "pencil"),
-                False, "the proof that B_s is positive definite", notes)
+                False, "proof that B_s is positive definite", notes)
     if P is None:
         notes.append("B_s not proven positive definite: no Rayleigh bound")
     if not P:

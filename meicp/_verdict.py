@@ -230,8 +230,10 @@ def _cheap_bound(problem, quadratic, clock: Deadline) -> tuple[float, str]:
                                     math.inf, "quadratic bound"),
                     math.inf, "quadratic bound", notes)
         return U, notes[0] if notes else "the quadratic bound"
+    if clock.expired():
+        return math.inf, "no bound: the time limit had passed"
     P = in_time(lambda: guarded(lambda: bounds.pencil(problem, clock), None, "pencil"), False,
-                "the proof that B_s is positive definite", notes)
+                "proof that B_s is positive definite", notes)
     if P is None:
         return math.inf, "B_s not proven positive definite: no bound"
     if not P:
@@ -248,9 +250,11 @@ def _copositive_bound(problem, best: Solution | None, clock: Deadline, tol: floa
     proof tried once more at the new λ."""
     if best is None or not best.success or not best.lam < 0:
         return math.inf, "copositivity not tried: no solution with λ < 0 at hand", "", best
+    if clock.expired():
+        return math.inf, "copositivity not tried: the time limit had passed", "", best
     notes: list[str] = []
     P = in_time(lambda: guarded(lambda: bounds.pencil(problem, clock), None, "pencil"), False,
-                "copositivity (the proof that B_s is positive definite)", notes)
+                "copositivity (its proof that B_s is positive definite)", notes)
     if not P:
         return math.inf, notes[0] if notes else \
             "copositivity not tried: B_s not proven positive definite", "", best
