@@ -27,6 +27,13 @@ How (formulations/largest.md, measured there):
    definite the bounds of the 2n reduction (meicp._reduction) for the positive λ.
 Nonsymmetric problems get the bounds of their symmetric parts, branch and bound included (valid:
 λ = xᵀA_s x / xᵀB_s x at every solution), and step 3, which certifies them.
+
+Under a time limit every bound runs on the caller's clock: a stage predicted not to fit (an
+eigensolve, a Cholesky proof, the DNN's set-up) is not started and its bound is skipped, with a
+note saying so (:func:`in_time`); a bound is never weakened to fit.
+
+Over 400 lines: one room, the order of the bounds above and the search over faces that ends it;
+each step is a short function, and the steps share the best solution and the clock.
 """
 from __future__ import annotations
 
