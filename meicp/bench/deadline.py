@@ -15,7 +15,7 @@ diagonal; symmetric, nonsymmetric, and symmetric with half the indices free), B 
 lattice scene (its elastic problem, the size chosen by nx × ny near n); a band of half-width
 8 and an arrow-head (a tridiagonal matrix with a dense first row and column), both symmetric
 indefinite. Every cell runs in a fresh process (so that the first call's lazy loads count, as
-for a user), timed there around the call alone, and killed at 2× the promise + 20 s (then
+for a user), timed there around the call alone, and killed 2× the promise + 20 s after its problem is built (then
 reported as "killed"). The table gives the wall time, the promise, whether it was kept, the
 status, and for a stop short of an answer what the refusal said was predicted.
 """
@@ -45,6 +45,8 @@ LIMITS = (1.0, 3.0, 10.0)
 FUNCTIONS = ("solve", "largest", "stability")
 #: --calibrate leaves out analyses and factorisations (predicted) longer than this
 CALIBRATE_MAX_SECONDS = 60.0
+#: the problem's build (and the imports) in a cell's process at most this long
+BUILD_SECONDS = 600.0
 COLUMNS = ["pattern", "n", "function", "T", "seconds", "promise", "kept", "status", "lam",
            "predicted"]
 
@@ -87,6 +89,7 @@ def problem(pattern: str, n: int, seed: int = 0):
 def _cell(pattern: str, n: int, function: str, T: float, out) -> None:
     """One cell, in its own process: build, then time the call alone."""
     p = problem(pattern, n, seed=1)
+    out.put("built")          # the kill timer starts here: a build under load is not the call's
     t = time.perf_counter()
     if function == "stability":
         v = stability(p, time_limit=T)
@@ -117,9 +120,10 @@ def run_cell(pattern: str, n: int, function: str, T: float) -> dict[str, Any]:
     queue = ctx.Queue()
     proc = ctx.Process(target=_cell, args=(pattern, n, function, T, queue))
     proc.start()
-    limit = 2.0 * promise(T) + 20.0          # problem build and imports come first
+    limit = 2.0 * promise(T) + 20.0          # from the end of the build (imports come first)
     row = dict(pattern=pattern, n=n, function=function, T=T, promise=promise(T))
     try:
+        queue.get(timeout=BUILD_SECONDS)     # "built" (a lattice of 10⁵ took 38 s at load 15)
         got = queue.get(timeout=limit)
     except Exception:                        # the queue's Empty: killed
         proc.kill()
