@@ -15,9 +15,10 @@ diagonal; symmetric, nonsymmetric, and symmetric with half the indices free), B 
 lattice scene (its elastic problem, the size chosen by nx × ny near n); a band of half-width
 8 and an arrow-head (a tridiagonal matrix with a dense first row and column), both symmetric
 indefinite. Every cell runs in a fresh process (so that the first call's lazy loads count, as
-for a user), timed there around the call alone, and killed 2× the promise + 20 s after its problem is built (then
-reported as "killed"). The table gives the wall time, the promise, whether it was kept, the
-status, and for a stop short of an answer what the refusal said was predicted.
+for a user), timed there around the call alone, and killed 2× the promise + 20 s after its
+problem is built (then reported as "killed"). The table gives the wall time, the promise,
+whether it was kept, the status, and for a stop short of an answer what the refusal said was
+predicted.
 """
 from __future__ import annotations
 
