@@ -296,10 +296,15 @@ def _eig(call: Call, x0: np.ndarray | None) -> Solution | None:
                f"{'<=' if success else '>'} tol {call.tol:.0e}")
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
+    # λ's accuracy and the one start, as meicp._solve._final reports them
+    acc = judged_accuracy(p, SimpleNamespace(success=success, lam=lam), x, p.name)
+    message += acc.note
     return Solution(lam=lam, x=x, w=w, success=success, residual=res, nit=1,
                     time=time.perf_counter() - call.clock.start, method=call.name,
                     message=message, status="solved" if success else "stalled",
-                    stats=Stats(), extras=dict(sigma=None))
+                    stats=Stats(starts=[(lam, res)], condition=acc.condition,
+                                lam_error_bound=acc.bound, lam_trusted=acc.trusted),
+                    extras=dict(sigma=None))
 
 
 #: the methods with a lean path: their run → the lean solve

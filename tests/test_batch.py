@@ -59,3 +59,51 @@ def test_a_bad_problem_is_named_by_its_position():
         meicp.solve_batch([random_symmetric(6, rng)], x0=[None, None])
     with pytest.raises(meicp.InputError, match="shape"):
         meicp.stacked_problems(np.zeros((3, 4)), np.eye(4))
+
+
+WITHOUT_NUMBA = """
+import json, sys
+{setup}
+import numpy as np, meicp
+from meicp import instances, peer, registry
+rng = np.random.default_rng(5)
+problems = [instances.random_symmetric(n, rng, f) for n, f in ((12, 0.0), (20, 0.3), (40, 0.6))]
+problems += [instances.symmetric(rng, 12, 12), peer.load("RANDEICP_-1_1_50").problem]
+single = [meicp.solve(p) for p in problems]
+batch = meicp.solve_batch(problems)
+print(json.dumps(dict(installed=registry.installed("numba"),
+                      loaded=sys.modules.get("numba") is not None,
+                      sols=[[s.method, s.status, s.lam, s.residual, s.certified, s.x.tolist()]
+                            for s in single + batch])))
+"""
+
+
+@pytest.mark.parametrize("how", ["MEICP_COMPILED=0", "numba not installed"])
+def test_without_numba_solve_and_solve_batch_give_the_same_answers(how):
+    """The compiled kernels are optional (meicp[fast]): with MEICP_COMPILED=0, or with numba
+    absent (registry.installed("numba") False), solve and solve_batch run the numpy code and
+    return the answers they return with the kernels."""
+    import json
+    import os
+    import subprocess
+    import sys
+    env = {**os.environ, "MEICP_COMPILED": "0" if how == "MEICP_COMPILED=0" else ""}
+    setup = "" if how == "MEICP_COMPILED=0" else "sys.modules['numba'] = None"
+    out = subprocess.run([sys.executable, "-c", WITHOUT_NUMBA.format(setup=setup)], env=env,
+                         capture_output=True, text=True, check=True)
+    got = json.loads(out.stdout)
+    assert got["loaded"] is False
+    if how != "MEICP_COMPILED=0":
+        assert got["installed"] is False
+    rng = np.random.default_rng(5)
+    problems = [random_symmetric(n, rng, f) for n, f in ((12, 0.0), (20, 0.3), (40, 0.6))]
+    problems += [instances.symmetric(rng, 12, 12), peer.load("RANDEICP_-1_1_50").problem]
+    here = meicp.solve_batch(problems)           # with the kernels when numba is installed
+    m = len(problems)
+    for k, (p, s) in enumerate(zip(problems, here)):
+        for method, status, lam, res, certified, x in (got["sols"][k], got["sols"][m + k]):
+            assert (method, status, certified) == (s.method, s.status, s.certified)
+            assert lam == pytest.approx(s.lam, rel=1e-13, abs=1e-13)
+            assert np.abs(np.array(x) - s.x).max() <= 1e-11
+            assert abs(res - s.residual) <= 1e-15 and res <= 1e-10
+            assert meicp.residual(p, lam, np.array(x)) == pytest.approx(res, abs=1e-16)

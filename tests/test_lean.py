@@ -46,10 +46,31 @@ def same(a, b):
     assert a.lam == pytest.approx(b.lam, rel=1e-13, abs=1e-13)
     assert np.abs(a.x - b.x).max() <= 1e-11
     assert abs(a.residual - b.residual) <= 1e-15
-    assert a.nit == b.nit and a.stats.face_solves == b.stats.face_solves
+    assert a.nit == b.nit
+    assert np.abs(a.w - b.w).max() <= 1e-11 * max(1.0, np.abs(b.w).max())
+    same_stats(a.stats, b.stats)
     # the message says the same things (its residual printed from each one's own)
     said = a.message.replace(f"{a.residual:.2e}", "#"), b.message.replace(f"{b.residual:.2e}", "#")
     assert said[0] == said[1]
+
+
+def same_stats(a, b):
+    """Every field of Stats: the counts exactly, the estimates of λ's accuracy to round-off."""
+    for name in ("reused_setup", "factorizations", "face_solves", "lam_trusted",
+                 "equilibration"):
+        assert getattr(a, name) == getattr(b, name), name
+    for name in ("setup_seconds", "condition", "lam_error_bound"):
+        va, vb = getattr(a, name), getattr(b, name)
+        assert (np.isnan(va) and np.isnan(vb)) or va == pytest.approx(vb, rel=1e-6), name
+    assert len(a.starts) == len(b.starts)
+    for (lam_a, res_a), (lam_b, res_b) in zip(a.starts, b.starts):
+        if res_b == np.inf:
+            # a start dropped at the coarse tolerance stops at an unconverged iterate, where
+            # the compiled and the numpy sums' round-off has grown; it is dropped by both
+            assert res_a == np.inf and lam_a == pytest.approx(lam_b, rel=1e-8)
+        else:
+            assert lam_a == pytest.approx(lam_b, rel=1e-13, abs=1e-13)
+            assert abs(res_a - res_b) <= 1e-15
 
 
 def test_the_lean_path_gives_the_ordinary_solution():
