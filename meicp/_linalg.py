@@ -69,6 +69,10 @@ def is_spd(M) -> bool:
     if scale == 0.0:
         return False
     tiny = n * np.finfo(float).eps * scale
+    # a diagonal entry ≤ 0 is eᵢᵀMeᵢ ≤ 0: not positive definite, exactly, and in O(n) (the 2n
+    # linearization of a visco-elastic scene has a zero block: ARPACK took 9 s to say so)
+    if np.any(M.diagonal() <= 0):
+        return False
     if sp.issparse(M):
         M = sp.csr_matrix(M)
         coo = M.tocoo()

@@ -220,3 +220,17 @@ def test_symmetric_reduction_of_a_quadratic_problem_has_its_growing_solutions():
         G2, _ = q.symmetric_reduction(0.5)                   # shifted: G − μD on the first block
         assert np.allclose((G2 - G).toarray()[:q.n, :q.n], 0.5 * q.M)
     assert found >= 3
+
+
+def test_a_diagonal_entry_at_most_zero_says_not_definite_without_factorising(monkeypatch):
+    """eᵢᵀBeᵢ = B_ii ≤ 0 disproves definiteness exactly; a visco-elastic scene's 2n linearization
+    has a zero block, on which the factorisation and ARPACK took 9 s to say the same."""
+    from meicp import _linalg
+    monkeypatch.setattr(_linalg, "factorize", lambda *a, **k: pytest.fail("it factorised"))
+    n = 3 * _linalg.DENSE_MAX
+    coupling = sp.diags_array([np.full(n - 1, 0.1), np.full(n - 1, 0.1)], offsets=[-1, 1])
+    B = sp.csr_matrix(sp.identity(n) + coupling)
+    B[n // 2, n // 2] = 0.0
+    assert not _linalg.is_spd(B)
+    assert not MEiCP(sp.identity(n), B).B_is_spd
+    assert not _linalg.is_spd(np.diag([1.0, 0.0, 2.0]))       # dense: the same rule
