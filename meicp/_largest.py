@@ -84,6 +84,17 @@ def guarded(compute, default, what: str):
         return default
 
 
+def check_call(name: str, problem: object, time_limit: object) -> None:
+    """InputError unless ``problem`` is an MEiCP or QuadraticMEiCP and ``time_limit`` positive
+    seconds, a Deadline or None: what largest() and stability() check before any work."""
+    if not isinstance(problem, MEiCP | QuadraticMEiCP):
+        raise InputError(f"{name} takes an MEiCP or a QuadraticMEiCP, got "
+                         f"{type(problem).__name__}.")
+    if (time_limit is not None and not isinstance(time_limit, Deadline)
+            and not (isinstance(time_limit, int | float) and time_limit > 0)):
+        raise InputError(f"time_limit must be positive seconds, a Deadline or None, got "
+                         f"{time_limit!r}.")
+
 def in_time(compute, default, what: str, notes: list[str]):
     """compute(), or ``default`` (with a note saying why) when a stage of it does not fit in
     the time limit (OutOfTime, raised before that stage starts): the bound is skipped, never
@@ -139,13 +150,7 @@ def largest(problem: MEiCP | QuadraticMEiCP, *, time_limit: float | Deadline | N
         Every failure inside is one: a bound whose back-end fails is skipped, and anything
         else raises SolverError.
     """
-    if not isinstance(problem, MEiCP | QuadraticMEiCP):
-        raise InputError("largest() takes an MEiCP or a QuadraticMEiCP, got "
-                         f"{type(problem).__name__}.")
-    if (time_limit is not None and not isinstance(time_limit, Deadline)
-            and not (isinstance(time_limit, int | float) and time_limit > 0)):
-        raise InputError(f"time_limit must be positive seconds, a Deadline or None, got "
-                         f"{time_limit!r}.")
+    check_call("largest()", problem, time_limit)
     # one BLAS thread, as in solve(): dense eigensolves and Cholesky factorisations of a few
     # hundred unknowns ran 10–100× slower with OpenBLAS threads on this shared machine
     try:

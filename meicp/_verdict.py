@@ -44,8 +44,8 @@ from threadpoolctl import threadpool_limits
 from . import _bounds as bounds
 from ._copositive import prove_copositive
 from ._deadline import Deadline
-from ._errors import InputError, MEiCPError, SolverError
-from ._largest import guarded, in_time, largest
+from ._errors import MEiCPError, SolverError
+from ._largest import check_call, guarded, in_time, largest
 from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution
 from ._solve import solve
@@ -145,13 +145,7 @@ def stability(problem: MEiCP | QuadraticMEiCP, *, time_limit: float | Deadline |
         Every failure inside is one (a numerical failure not absorbed as a skipped bound is a
         SolverError).
     """
-    if not isinstance(problem, MEiCP | QuadraticMEiCP):
-        raise InputError("stability() takes an MEiCP or a QuadraticMEiCP, got "
-                         f"{type(problem).__name__}.")
-    if (time_limit is not None and not isinstance(time_limit, Deadline)
-            and not (isinstance(time_limit, int | float) and time_limit > 0)):
-        raise InputError(f"time_limit must be positive seconds, a Deadline or None, got "
-                         f"{time_limit!r}.")
+    check_call("stability()", problem, time_limit)
     clock = Deadline.of(time_limit)
     options = dict(tol=tol, starts=starts, seed=seed, dnn=dnn, branch=branch,
                    blas_threads=blas_threads)
