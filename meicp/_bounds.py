@@ -321,3 +321,25 @@ def certify_gap(problem: MEiCP | QuadraticMEiCP, lam: float, tol: float) -> floa
         problem = problem.linearized()
     norm_a, norm_b = problem.scaled_norms
     return tol * (norm_a / norm_b + abs(lam)) if norm_b > 0 else math.inf
+
+
+#: solve() tries its cheap certificate (one Cholesky of λB − A) up to this many unknowns
+CERTIFY_MAX_N = 4000
+
+
+def cheap_certificate(problem: MEiCP | QuadraticMEiCP, lam: float, top: float,
+                      vector: np.ndarray | None, tol: float,
+                      work: MEiCP | None = None) -> float | None:
+    """solve()'s cheap certificate: the proven bound when λ is the top eigenvalue of (A, B) to
+    within tol (then one Cholesky proves it), else None; anything more costs more (largest).
+
+    ``work``: the problem solve() worked on when it is an equivalent one (rescaled or
+    equilibrated: the same eigenvalues), whose pencil the proof is made on; default
+    ``problem``. The gap is the user's problem's."""
+    gap = certify_gap(problem, lam, tol)
+    if problem.n > CERTIFY_MAX_N or lam < top - gap:
+        return None
+    P = pencil(problem if work is None else work)
+    if P is None:
+        return None
+    return proven_bound(P, max(top, lam), vector=vector, target=gap)

@@ -33,7 +33,7 @@ from scipy.linalg import lapack
 
 from . import _compiled as compiled
 from ._accuracy import judged_accuracy
-from ._bounds import certify_gap, pencil, proven_bound
+from ._bounds import certify_gap, cheap_certificate
 from ._formulations import eig, spg
 from ._inputs import is_symmetric_to
 from ._linalg import DENSE_MAX, SPARSE_MIN, sparse_path
@@ -47,8 +47,6 @@ from ._start_set import CAP_FACTOR, CAP_MIN, LEVEL, NAMES
 #: ordinary path's eigensolves are dense LAPACK up to there), and sparse ones up to SPARSE_MIN
 #: (beyond, the ordinary path may solve a face by shift-invert)
 SMALL_N = DENSE_MAX
-#: solve() tries the cheap certificate up to this many unknowns (meicp._solve.CERTIFY_MAX_N)
-CERTIFY_MAX_N = 4000
 #: seconds per n³ a time limit must leave for the lean path (:func:`room`)
 ROOM = 1e-8
 #: the polish's target residual (meicp._polish.polish's default)
@@ -217,7 +215,7 @@ def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w:
         message += "; stopped at the time limit"
     upper_bound, certified = np.inf, False
     if np.isfinite(top) and success:
-        bound = cheap_bound(p, float(lam), top, top_v, tol)
+        bound = cheap_certificate(p, float(lam), top, top_v, tol)
         if bound is not None:
             upper_bound = bound
             certified = bool(lam >= bound - certify_gap(p, float(lam), tol))
@@ -237,19 +235,6 @@ def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w:
                                 condition=acc.condition, lam_error_bound=acc.bound,
                                 lam_trusted=acc.trusted, equilibration=1.0), extras=extras,
                     upper_bound=upper_bound, certified=certified)
-
-
-def cheap_bound(p: MEiCP, lam: float, top: float, v: np.ndarray | None,
-                tol: float) -> float | None:
-    """meicp._solve's cheap certificate: the proven bound when λ is the top eigenvalue of
-    (A, B) to within tol (one Cholesky proves it), else None."""
-    gap = certify_gap(p, lam, tol)
-    if p.n > CERTIFY_MAX_N or lam < top - gap:
-        return None
-    P = pencil(p)
-    if P is None:
-        return None
-    return proven_bound(P, max(top, lam), vector=v, target=gap)
 
 
 # -- eig ------------------------------------------------------------------------------------

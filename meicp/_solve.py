@@ -40,7 +40,7 @@ from . import _lean as lean
 from . import _reduction as reduction
 from . import _start_set as start_set
 from ._accuracy import judged_accuracy
-from ._bounds import certify_gap, pencil, proven_bound
+from ._bounds import certify_gap, cheap_certificate
 from ._deadline import Deadline, OutOfTime
 from ._equilibrate import equilibrated
 from ._errors import InputError, in_family
@@ -48,10 +48,6 @@ from ._problem import MEiCP, QuadraticMEiCP, judge
 from ._solution import Solution, Stats
 from ._stages import GIVEN, Call, run_start, starts_note
 from .registry import StartSet
-
-#: solve() tries the cheap certificate (one Cholesky of λB − A) up to this many unknowns
-CERTIFY_MAX_N = 4000
-
 
 
 def methods() -> list[str]:
@@ -300,7 +296,8 @@ def _final(call: Call, best: Solution, plan: StartSet,
         status = "time_limit"
     upper_bound, certified = best.upper_bound, best.certified
     if plan.top is not None and best.success and not clock.expired():
-        bound = _cheap_bound(call, best, plan.top, plan.top_vector, tol)
+        bound = cheap_certificate(call.problem, best.lam, plan.top, plan.top_vector, tol,
+                                  work=call.work)
         if bound is not None:
             upper_bound = bound
             certified = bool(best.lam >= bound - certify_gap(call.problem, best.lam, tol))
@@ -362,18 +359,4 @@ def _via_reduction(call: Call) -> StartSet:
                       certified=bool(sol.lam >= red.upper_bound - gap))
     return StartSet(solution=sol)
 
-
-def _cheap_bound(call: Call, sol: Solution, lam_top: float, v: np.ndarray | None,
-                 tol: float) -> float | None:
-    """The proven bound when λ is the top eigenvalue of (A, B) to within tol: then one Cholesky
-    proves it (meicp._bounds; on the pencil the start set saw, ``call.work``: the same
-    eigenvalues); None otherwise. Anything more costs more: meicp.largest."""
-    problem = call.problem
-    if problem.n > CERTIFY_MAX_N or sol.lam < lam_top - certify_gap(problem, sol.lam, tol):
-        return None
-    P = pencil(call.work)
-    if P is None:
-        return None
-    return proven_bound(P, max(lam_top, sol.lam), vector=v,
-                        target=certify_gap(problem, sol.lam, tol))
 
