@@ -51,17 +51,18 @@ class Accuracy:
     note: str = ""
 
 
-def judged_accuracy(work: MEiCP, sol, x_work: np.ndarray, name: str) -> Accuracy:
-    """The Accuracy of a judged Solution ``sol`` (estimated for a success only) on ``work``
-    (the problem the pair was found on, ``x_work`` its vector there), with the note and the
-    warning on the "meicp" logger when λ is not trusted."""
-    if not sol.success:
+def judged_accuracy(work: MEiCP, lam: float, x_work: np.ndarray, success: bool,
+                    name: str) -> Accuracy:
+    """The Accuracy of a judged pair (λ, x) (estimated for a success only) on ``work`` (the
+    problem the pair was found on, ``x_work`` its vector there), with the note and the warning
+    on the "meicp" logger when λ is not trusted."""
+    if not success:
         return Accuracy()
-    acc = accuracy(work, sol.lam, x_work)
+    acc = accuracy(work, lam, x_work)
     if acc.trusted is not False:
         return acc
     log.warning("%s: λ = %.6g is not trusted: its forward-error bound %.1e exceeds %g·|λ|",
-                name, sol.lam, acc.bound, TRUST)
+                name, lam, acc.bound, TRUST)
     note = (f"; λ not trusted: its forward-error bound {acc.bound:.1e} exceeds {TRUST:g}·|λ| "
             f"(condition {acc.condition:.1e})")
     return replace(acc, note=note)

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -223,7 +222,7 @@ def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w:
                 message += "; certified: λ is the proven top eigenvalue of (A, B)"
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
-    acc = judged_accuracy(p, SimpleNamespace(success=success, lam=float(lam)), x, p.name)
+    acc = judged_accuracy(p, float(lam), x, success, p.name)
     message += acc.note
     starts = [(a, b) for a, b in found.tolist()]
     message += starts_note(starts, tol, int(nit))
@@ -276,7 +275,7 @@ def _eig(call: Call, x0: np.ndarray | None) -> Solution | None:
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
     # λ's accuracy and the one start, as meicp._solve._final reports them
-    acc = judged_accuracy(p, SimpleNamespace(success=success, lam=lam), x, p.name)
+    acc = judged_accuracy(p, lam, x, success, p.name)
     message += acc.note
     return Solution(lam=lam, x=x, w=w, success=success, residual=res, nit=1,
                     time=time.perf_counter() - call.clock.start, method=call.name,

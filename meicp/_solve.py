@@ -307,7 +307,8 @@ def _final(call: Call, best: Solution, plan: StartSet,
         message = f"auto chose {call.name!r}: {call.why}; {message}"
     if plan.note:
         message += f"; {plan.note}"
-    acc = judged_accuracy(call.work, best, call.work_x(best.x), call.problem.name)
+    acc = judged_accuracy(call.work, best.lam, call.work_x(best.x), best.success,
+                          call.problem.name)
     message += acc.note
     message += starts_note(found, tol, nit_total)
     return replace(best, status=status, message=message, nit=nit_total,
