@@ -429,6 +429,18 @@ def dnn_setup_seconds(n: int, nc: int) -> tuple[float, str]:
     return seconds, f"the SDP's size: a PSD cone of order {n}, {rows} constraint rows"
 
 
+def ipopt_build_seconds(form: str, n: int, entries: int) -> tuple[float, str]:
+    """Predicted seconds of building one IPOPT solver (the form's CasADi expressions from the
+    problem's stored entries and ``nlpsol``'s derivative functions: everything before IPOPT's
+    first iteration, which :func:`meicp._formulations.nlp.solver.kkt_prediction` predicts), and
+    what the prediction is made from. The build is linear in the stored entries and unknowns
+    over random, lattice, banded and arrow-head patterns of 2·10³–10⁵ unknowns; the model, 2 µs
+    per entry or unknown, keeps a margin for a loaded machine (measured against it by
+    ``python -m meicp.bench.deadline --calibrate-builds``, docs/time-limits.md)."""
+    seconds = 0.02 + 2e-6 * float(entries + n)
+    return seconds, f"the {form} form's size: {entries} stored entries, {n} unknowns"
+
+
 def dense_eigh_seconds(n: int) -> tuple[float, str]:
     """Predicted seconds of a dense symmetric-definite eigensolve of order n (LAPACK's reduction
     to tridiagonal form, one eigenpair), and what it is made from. Measured here at one BLAS

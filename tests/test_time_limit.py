@@ -189,6 +189,26 @@ def test_a_stage_that_does_not_fit_raises_out_of_time():
     assert part.end == part.at and 4.9 < part.left() <= 5.0 and not part.fits_seconds(6.0)
 
 
+def test_the_ipopt_build_is_predicted_before_it_starts(monkeypatch):
+    """The CasADi build cannot be interrupted (2.0 s at 10⁵ unknowns under load, past T = 1):
+    it is predicted from the problem's size and not started when it does not fit."""
+    from meicp._deadline import ipopt_build_seconds
+    from meicp._formulations.nlp import solver
+    small, large = ipopt_build_seconds("gap", 10, 100), ipopt_build_seconds("gap", 10**5, 10**6)
+    assert small[0] < large[0] and "1000000 stored entries" in large[1]
+    rng = np.random.default_rng(3)
+    problem = meicp.MEiCP(rng.standard_normal((30, 30)), np.eye(30))      # nonsymmetric
+    solver.clear_cache()
+    monkeypatch.setattr(solver, "ipopt_build_seconds", lambda form, n, e: (50.0, "the test"))
+    monkeypatch.setattr(solver, "build", lambda *a: pytest.fail("built past its prediction"))
+    sol = meicp.solve(problem, method="ipopt", time_limit=1.0)
+    assert sol.status == "time_limit" and not sol.success
+    assert "needs about 50 s for the IPOPT set-up" in sol.message
+    assert "CasADi build" in sol.message and "predicted from the test" in sol.message
+    monkeypatch.undo()
+    assert meicp.solve(problem, method="ipopt", time_limit=10.0).success   # it fits: built
+
+
 #: issue 21's cells of largest() and stability() that overran in the proofs (pattern, n, function):
 #: an unpredicted eigensolve, banded Cholesky or dense eigh inside a bound (docs/time-limits.md)
 PROOF_CELLS = [("random symmetric", 10_000, "stability"),

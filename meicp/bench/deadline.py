@@ -4,11 +4,13 @@ time_limit=T against max(1.5·T, T + 1 s), over patterns that fill in and patter
     nice -n 10 python -m meicp.bench.deadline [--patterns ...] [--sizes ...] [--limits 1 3 10]
         [--functions solve largest stability] [--out docs/bench/deadline]
     nice -n 10 python -m meicp.bench.deadline --calibrate [--sizes ...]
+    nice -n 10 python -m meicp.bench.deadline --calibrate-builds [--sizes ...]
 
 ``--calibrate`` measures the predictions themselves: for each pattern and size, one
 factorisation of A (indefinite) by each installed back-end, its symbolic analysis's predicted
 factor entries and seconds against the factor's entries and the seconds it took (one BLAS
-thread, in this process).
+thread, in this process). ``--calibrate-builds`` measures the prediction of IPOPT's set-up
+(meicp._deadline.ipopt_build_seconds) against the build of each form's solver, from scratch.
 
 Patterns (:func:`problem`): the issue's random sparse A (about 6 entries a row plus a random
 diagonal; symmetric, nonsymmetric, and symmetric with half the indices free), B = I; the
@@ -195,6 +197,33 @@ def calibrate(patterns=PATTERNS, sizes=SIZES):
     return rows
 
 
+def calibrate_builds(patterns=PATTERNS, sizes=SIZES):
+    """Predicted against measured IPOPT builds (module docstring, ``--calibrate-builds``)."""
+    import casadi as ca
+
+    from .._deadline import ipopt_build_seconds
+    from .._formulations.nlp import solver
+    from .._formulations.nlp.scaling import scaled
+    rows = []
+    for pattern in patterns:
+        for n in sizes:
+            p = problem(pattern, n, seed=1)
+            pieces = scaled(p)
+            entries = sum(P.nnz for P in pieces.coeffs)
+            for form in ("rayleigh", "gap"):
+                solver.clear_cache()
+                t = time.perf_counter()
+                solver.cached_solver(ca, form, pieces, p.n, 1e-8, 100, False)
+                measured = time.perf_counter() - t
+                seconds, _ = ipopt_build_seconds(form, p.n, entries)
+                rows.append(dict(pattern=pattern, n=p.n, form=form, entries=entries,
+                                 predicted_s=f"{seconds:.3g}", measured_s=f"{measured:.3g}",
+                                 ratio=f"{measured / seconds:.2f}"))
+                print(json.dumps(rows[-1]), flush=True)
+    solver.clear_cache()
+    return rows
+
+
 def main(argv: list[str] | None = None, prog: str | None = None) -> None:
     """The study from the command line: ``meicp bench --suite deadline [ARGS]``, or its
     alias ``python -m meicp.bench.deadline [ARGS]``."""
@@ -206,9 +235,11 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> None:
     ap.add_argument("--out", default=None, help="folder for rows.jsonl and table.md")
     ap.add_argument("--calibrate", action="store_true",
                     help="predicted against measured factorisations instead")
+    ap.add_argument("--calibrate-builds", action="store_true",
+                    help="predicted against measured IPOPT builds instead")
     args = ap.parse_args(argv)
-    if args.calibrate:
-        rows = calibrate(args.patterns, args.sizes)
+    if args.calibrate or args.calibrate_builds:
+        rows = (calibrate if args.calibrate else calibrate_builds)(args.patterns, args.sizes)
         print(table(rows, list(rows[0])))
         return
     rows = run(args.patterns, args.sizes, args.limits, args.functions, args.out)

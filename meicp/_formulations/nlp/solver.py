@@ -32,7 +32,7 @@ import scipy.sparse as sp
 
 from ... import _stoppable
 from ... import factorize as backends
-from ..._deadline import Deadline, OutOfTime
+from ..._deadline import Deadline, OutOfTime, ipopt_build_seconds
 from ..._problem import residual_formula
 from .forms import NORM_BLOCK, Layout, build, chain_start
 from .scaling import Pieces
@@ -147,8 +147,11 @@ def pattern_key(arrays) -> str:
     return h.hexdigest()
 
 
-def cached_solver(ca, form: str, pieces: Pieces, n: int, tol: float, maxiter: int, verbose: bool):
-    """The cached solver for this form, pattern, free set and settings (built on first use)."""
+def cached_solver(ca, form: str, pieces: Pieces, n: int, tol: float, maxiter: int, verbose: bool,
+                  deadline: Deadline | None = None):
+    """The cached solver for this form, pattern, free set and settings (built on first use).
+    The build cannot be interrupted: with a time limit it is predicted first
+    (meicp._deadline.ipopt_build_seconds) and OutOfTime raised when it does not fit."""
     arrays = [a for P in pieces.coeffs for a in (P.indptr, P.indices)]
     if form != "rayleigh":   # the free set is in the constraints' structure, not only in bounds
         arrays.append(pieces.comp_idx)
@@ -156,6 +159,10 @@ def cached_solver(ca, form: str, pieces: Pieces, n: int, tol: float, maxiter: in
     if key in _CACHE:
         _CACHE.move_to_end(key)
         return _CACHE[key], True
+    if deadline is not None and deadline.limited:
+        seconds, what = ipopt_build_seconds(form, n, sum(P.nnz for P in pieces.coeffs))
+        deadline.require_seconds(seconds, f"IPOPT set-up ({form} form): the CasADi build",
+                                 nlp_size(form, n, pieces.comp_idx.size), what)
     t = time.perf_counter()
     nlp, derivatives = build(ca, form, pieces, n)
     layout = Layout(n, pieces.comp_idx.size, -(-n // NORM_BLOCK), form)
@@ -236,7 +243,7 @@ def run_ipopt(ca, form, pieces: Pieces, n, lam_s, x, lam_bounds_s, tol, maxiter,
     returns when Ctrl-C came during the solve."""
     deadline = Deadline.of(deadline)
     require_first_iteration(deadline, form, n, pieces.comp_idx.size)
-    entry, cached = cached_solver(ca, form, pieces, n, tol, maxiter, verbose)
+    entry, cached = cached_solver(ca, form, pieces, n, tol, maxiter, verbose, deadline)
     if deadline.limited:
         kkt_prediction(entry, deadline, form)
     entry.deadline.deadline = deadline.at
