@@ -157,6 +157,18 @@ def test_the_promise_holds_on_patterns_that_fill_in(pattern, n, function, T):
         assert sol.status == "time_limit" and "time limit" in sol.message
 
 
+def test_the_summary_grid_marks_every_cell_past_its_promise():
+    from meicp.bench.deadline import summary
+    rows = [dict(pattern="banded", n=2000, function="solve", T=1.0, seconds=0.5, kept="yes"),
+            dict(pattern="banded", n=2000, function="largest", T=1.0, seconds=2.4, kept="NO"),
+            dict(pattern="lattice", n=1904, function="solve", T=1.0, seconds="> 44 (killed)",
+                 kept="NO")]
+    text = summary(rows)
+    assert "| banded | 2,000 | 0.50 | **2.40** |" in text
+    assert "| lattice | 1,904 | **killed** | – |" in text
+    assert "solve T=1 (≤ 2)" in text and "1 of 3 cells within the promise." in text
+
+
 def test_a_stage_in_a_worker_is_killed_at_its_limit_and_leaves_its_progress():
     from meicp import _stoppable
     if not _stoppable.available():

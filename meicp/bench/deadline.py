@@ -5,6 +5,7 @@ time_limit=T against max(1.5·T, T + 1 s), over patterns that fill in and patter
         [--functions solve largest stability] [--out docs/bench/deadline]
     nice -n 10 python -m meicp.bench.deadline --calibrate [--sizes ...]
     nice -n 10 python -m meicp.bench.deadline --calibrate-builds [--sizes ...]
+    python -m meicp.bench.deadline --summarise ROWS.jsonl [MORE.jsonl ...]
 
 ``--calibrate`` measures the predictions themselves: for each pattern and size, one
 factorisation of A (indefinite) by each installed back-end, its symbolic analysis's predicted
@@ -38,7 +39,7 @@ from .._largest import largest
 from .._parser import study_parser
 from .._problem import MEiCP
 from .._solve import solve
-from .._text import table
+from .._text import header, row, table
 from .._verdict import stability
 
 PATTERNS = ("random symmetric", "random nonsymmetric", "random half free", "lattice", "banded",
@@ -159,6 +160,25 @@ def run(patterns=PATTERNS, sizes=SIZES, limits=LIMITS, functions=FUNCTIONS, out=
     return rows
 
 
+def summary(rows: list[dict[str, Any]]) -> str:
+    """Every cell in one Markdown grid (the README's table): a row per pattern and size, a column
+    per function and T, each entry the wall seconds, in bold when past the promise."""
+    columns = sorted({(r["function"], float(r["T"])) for r in rows},
+                     key=lambda c: (FUNCTIONS.index(c[0]), c[1]))
+    grid: dict[tuple[str, int], dict[tuple[str, float], str]] = {}
+    for r in rows:
+        seconds = r["seconds"]
+        text = f"{seconds:.2f}" if isinstance(seconds, (int, float)) else "killed"
+        grid.setdefault((r["pattern"], int(r["n"])), {})[(r["function"], float(r["T"]))] = \
+            text if r["kept"] == "yes" else f"**{text}**"
+    head = ["pattern", "n"] + [f"{f} T={T:g} (≤ {promise(T):g})" for f, T in columns]
+    lines = [header(head)]
+    for (pattern, n), cells in grid.items():
+        lines.append(row([pattern, f"{n:,}"] + [cells.get(c, "–") for c in columns]))
+    kept = sum(r["kept"] == "yes" for r in rows)
+    return "\n".join(lines) + f"\n\n{kept} of {len(rows)} cells within the promise."
+
+
 def calibrate(patterns=PATTERNS, sizes=SIZES):
     """Predicted against measured factorisations (module docstring, ``--calibrate``)."""
     from threadpoolctl import threadpool_limits
@@ -237,7 +257,19 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> None:
                     help="predicted against measured factorisations instead")
     ap.add_argument("--calibrate-builds", action="store_true",
                     help="predicted against measured IPOPT builds instead")
+    ap.add_argument("--summarise", nargs="+", metavar="ROWS", default=None,
+                    help="the tables of rows.jsonl files instead (a cell measured again in a "
+                         "later file replaces the earlier measurement)")
     args = ap.parse_args(argv)
+    if args.summarise:
+        cells: dict[tuple, dict[str, Any]] = {}
+        for name in args.summarise:
+            for line in Path(name).read_text().splitlines():
+                r = json.loads(line)
+                cells[(r["pattern"], r["n"], r["function"], float(r["T"]))] = r
+        rows = list(cells.values())
+        print(table(rows, COLUMNS) + "\n\n" + summary(rows))
+        return
     if args.calibrate or args.calibrate_builds:
         rows = (calibrate if args.calibrate else calibrate_builds)(args.patterns, args.sizes)
         print(table(rows, list(rows[0])))
@@ -245,8 +277,10 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> None:
     rows = run(args.patterns, args.sizes, args.limits, args.functions, args.out)
     text = table(rows, COLUMNS)
     print(text)
+    print(summary(rows))
     if args.out:
         (Path(args.out) / "table.md").write_text(text + "\n")
+        (Path(args.out) / "summary.md").write_text(summary(rows) + "\n")
 
 
 if __name__ == "__main__":
