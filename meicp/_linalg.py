@@ -30,6 +30,10 @@ from .factorize import SingularMatrix, factorize
 
 #: Pencils up to this size are solved densely (LAPACK); larger sparse ones by shift-invert.
 DENSE_MAX = 800
+#: when a shift-invert face pair's relative residual is above this, from a factorisation with
+#: perturbed pivots, is computed again with smaller perturbations (PARDISO's 1e-8 left face
+#: pairs at 5e-12 where SuperLU's reach 1e-15: formulations/conventions.md, PARDISO)
+PAIR_TOL = 1e-13
 #: At most this many eigenvalues above a shift are computed to pick the largest.
 MAX_ABOVE = 24
 #: Sparse pencils this small still go to shift-invert when this sparse (density nnz/n²)
@@ -43,6 +47,28 @@ def sparse_path(A, B) -> bool:
         return False
     n = A.shape[0]
     return n > DENSE_MAX or (n > SPARSE_MIN and max(A.nnz, B.nnz) < SPARSE_DENSITY * n * n)
+
+
+def pair_residuals(A, B, vals, vecs) -> np.ndarray:
+    """‖A v − λ B v‖₁ / ((‖A‖₁ + |λ|‖B‖₁)·‖v‖₁) of each eigenpair (λ, v) (columns of vecs)."""
+    norm_A = float(abs(A).sum(axis=0).max())
+    norm_B = float(abs(B).sum(axis=0).max())
+    R = A @ vecs - (B @ vecs) * vals
+    scale = (norm_A + np.abs(vals) * norm_B) * np.abs(vecs).sum(axis=0)
+    return np.abs(R).sum(axis=0) / np.maximum(scale, np.finfo(float).tiny)
+
+
+def _may_refactor(factor, deadline: Deadline | None) -> bool:
+    """Whether a second factorisation like ``factor`` fits in the slack of the promise (the same
+    matrix costs what its first prediction said)."""
+    seconds = factor.prediction.seconds if factor.prediction is not None else 0.0
+    return deadline is None or deadline.fits_seconds(seconds, grace=True)
+
+
+def _better_pairs(A, B, first, second):
+    """Of two shift-invert results (vals, vecs), the one whose worst pair has the smaller
+    residual (a factorisation with smaller pivot perturbations is not always the better one)."""
+    return min(first, second, key=lambda r: float(pair_residuals(A, B, *r).max()))
 
 
 def real_eigenvalues(vals, radius=None) -> np.ndarray:
@@ -243,11 +269,17 @@ def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3,
             try:
                 label = "polish face: factorisation of A − σB"
                 if symmetric:  # symmetric LDLᵀ: less fill than eigsh's own (COLAMD) LU
-                    inv = factorize((A - shift * B).tocsr(), "symmetric", deadline=deadline,
-                                    label=label, grace=True).operator()
-                    vals, vecs = spla.eigsh(A, k=kk, M=B, sigma=shift, which="LM",
-                                            OPinv=guarded(inv, deadline, label, grace=True),
+                    factor = factorize((A - shift * B).tocsr(), "symmetric", deadline=deadline,
+                                       label=label, grace=True)
+                    inv = guarded(factor.operator(), deadline, label, grace=True)
+                    vals, vecs = spla.eigsh(A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv,
                                             v0=arpack_start(n))
+                    if (pair_residuals(A, B, vals, vecs).max() > PAIR_TOL
+                            and _may_refactor(factor, deadline)
+                            and factor.refactor_less_perturbed()):
+                        vals, vecs = _better_pairs(A, B, (vals, vecs), spla.eigsh(
+                            A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv,
+                            v0=arpack_start(n)))
                 else:
                     inv = general_inverse((A - shift * B).tocsc(), deadline, label)
                     vals, vecs = spla.eigs(A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv,

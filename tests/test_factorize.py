@@ -210,3 +210,34 @@ def test_face_eigensolver_pins_instead_of_extracting(backend, lumped, monkeypatc
         r = p.A @ x - lam * (p.B @ x)
         assert np.abs(r[keep]).max() <= 1e-14 * (p.norm_A + abs(lam) * p.norm_B)
     assert faces.factorizations == 2
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_nearly_singular_shift_is_refactorised_with_less_perturbation(backend, rng):
+    """A shift next to an eigenvalue: PARDISO perturbs a pivot at its default 1e-8 and may
+    factorise again at 1e-13 (meicp._linalg.eigpairs_near keeps the better eigenpairs);
+    SuperLU perturbs nothing and says so."""
+    S = random_symmetric_sparse(200, rng, shift=0.0)
+    vals, vecs = np.linalg.eigh(S.toarray())
+    M = sp.csr_matrix(S - (vals[100] + 1e-12 * abs(vals).max()) * sp.identity(200))
+    f = fz.factorize(M, "symmetric", backend=backend)
+    if backend == "superlu":
+        assert not f.perturbed and not f.refactor_less_perturbed()
+        return
+    assert f.perturbed and f.inertia is None          # one pivot, at this shift
+    assert f.refactor_less_perturbed() and not f.refactor_less_perturbed()
+    b = rng.standard_normal(200)
+    x = f.solve(b)                                      # backward stable still
+    assert np.linalg.norm(M @ x - b) <= 1e-10 * np.linalg.norm(M.toarray(), 2) * np.linalg.norm(x)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_shift_invert_face_pairs_reach_round_off_on_either_back_end(backend):
+    """RANDQEICP_0.70_400's polish under a time limit (where PARDISO is chosen for its
+    prediction) ended at a residual of 5e-12 from one perturbed pivot; it ends at 1e-15 as
+    with SuperLU once the face is factorised again with less perturbation."""
+    from meicp import peer
+    problem = peer.load("RANDQEICP_0.70_400").problem
+    with fz.forced(backend):
+        sol = meicp.solve(problem, method="spg", time_limit=300.0)
+    assert sol.success and sol.residual <= 1e-14

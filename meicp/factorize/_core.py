@@ -341,6 +341,26 @@ class Factor:
         """The number of entries in the factors."""
         raise NotImplementedError
 
+    @property
+    def perturbed(self) -> bool:
+        """Whether the factorisation perturbed small pivots (its solves are then those of a
+        nearby matrix, refined; a back-end that never perturbs says False)."""
+        return False
+
+    def refactor_less_perturbed(self) -> bool:
+        """Factorise the same matrix again with smaller pivot perturbations, in place.
+
+        A shift near an eigenvalue makes a matrix nearly singular by design; pivots perturbed
+        at the default size then cap the accuracy of shift-invert eigenpairs. Less perturbation
+        is less stable on other matrices, so the caller keeps whichever result is better.
+
+        Returns
+        -------
+        bool
+            Whether it refactorised (False: nothing was perturbed, or the back-end cannot).
+        """
+        return False
+
     def operator(self) -> spla.LinearOperator:
         """M⁻¹ as a LinearOperator (for Krylov and shift-invert eigensolvers).
 

@@ -32,6 +32,8 @@ from ..._errors import BackendUnavailable, InputError, SolverError
 
 #: PARDISO's matrix types used here
 SPD, SYMMETRIC_INDEFINITE = 2, -2
+#: the smallest pivot perturbation asked of PARDISO (1e-13: its own for SPD matrices)
+LEAST_PERTURBATION = 13
 
 _ERRORS = {-1: "input inconsistent", -2: "not enough memory", -3: "reordering problem",
            -4: "zero pivot, numerical factorisation or iterative refinement problem",
@@ -159,7 +161,9 @@ class Handle:
         iparm = np.zeros(64, dtype=np.int32)
         iparm[0] = 1                 # the values below, not the defaults
         iparm[1] = 2                 # METIS nested dissection
-        iparm[9] = 8 if mtype == SYMMETRIC_INDEFINITE else 13   # pivot perturbation 1e-8 / 1e-13
+        # pivot perturbation 10^-iparm[9]: MKL's 1e-8 for indefinite matrices (stable where
+        # half the diagonal is zero), 1e-13 on request (refactor_less_perturbed) and for SPD
+        iparm[9] = 8 if mtype == SYMMETRIC_INDEFINITE else LEAST_PERTURBATION
         if mtype == SYMMETRIC_INDEFINITE:
             # symmetric scaling and weighted matching (both congruences: the inertia stands).
             # Without them a 120×120 matrix with half its diagonal zero was solved with an error
@@ -207,6 +211,20 @@ class Handle:
     @property
     def factor_entries(self) -> int:
         return int(self.iparm[17])
+
+    @property
+    def perturbed_pivots(self) -> int:
+        """How many pivots the last factorisation perturbed (iparm 14)."""
+        return int(self.iparm[13])
+
+    @property
+    def perturbation(self) -> int:
+        """The pivot perturbation's exponent: pivots below 10^-p·‖A‖ are perturbed (iparm 10)."""
+        return int(self.iparm[9])
+
+    @perturbation.setter
+    def perturbation(self, p: int) -> None:
+        self.iparm[9] = p
 
     @property
     def factor_flops(self) -> float:

@@ -107,6 +107,17 @@ class PardisoFactor(Factor):
     def factor_entries(self) -> int:
         return self.handle.factor_entries
 
+    @property
+    def perturbed(self) -> bool:
+        return self.handle.perturbed_pivots > 0
+
+    def refactor_less_perturbed(self) -> bool:
+        if not self.perturbed or self.handle.perturbation >= _mkl.LEAST_PERTURBATION:
+            return False
+        self.handle.perturbation = _mkl.LEAST_PERTURBATION
+        self._factor()
+        return True
+
 
 def _upper_triangle(M: sp.csr_matrix) -> tuple[sp.csr_matrix, np.ndarray]:
     """(U, positions): the upper triangle of M (sorted CSR) as PARDISO takes it, every diagonal
