@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from meicp import residual
+from meicp import InputError, residual
 from meicp._cli import main
 from meicp.bench import measure, suites
 
@@ -103,3 +103,16 @@ def test_a_row_carries_the_status_not_only_the_message():
     assert solved.status == "solved" and solved.success and x is not None
     short, _ = measure.run_method(inst, "spg", 1e-300, 1, polish_on=False, warmup=False)
     assert short.status != "solved" and not short.success
+
+
+def test_names_choose_instances_by_name_or_family_and_refuse_unknown_ones():
+    from types import SimpleNamespace
+
+    from meicp.bench.runner import chosen_instances
+    pool = [SimpleNamespace(name=n, family=n.split("_")[0])
+            for n in ("RANDQEICP_0.50_200", "RANDQEICP_0.05_50", "NEP_tub100")]
+    assert [i.name for i in chosen_instances(pool, ["RANDQEICP"])] == ["RANDQEICP_0.50_200",
+                                                                      "RANDQEICP_0.05_50"]
+    assert [i.name for i in chosen_instances(pool, ["NEP_tub100"])] == ["NEP_tub100"]
+    with pytest.raises(InputError, match="no instance or family NEP_x"):
+        chosen_instances(pool, ["NEP_x"])

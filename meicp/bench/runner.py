@@ -57,7 +57,7 @@ class Interrupted(Exception):
 
 def run(methods=None, suites=tuple(SUITES), quick=False, out="meicp-bench",
         repeats=None, progress=True, max_n=None, max_memory_gb=8.0, overwrite=False,
-        peer_toolbox=None, toolbox_start=False, bound_time_limit=BOUND_TIME_LIMIT):
+        peer_toolbox=None, toolbox_start=False, bound_time_limit=BOUND_TIME_LIMIT, names=None):
     """Run the suites, write the files into ``out`` and return the rows.
 
     The fixed-problem suites' instances are solved first (per instance: the peer's row on the
@@ -66,6 +66,7 @@ def run(methods=None, suites=tuple(SUITES), quick=False, out="meicp-bench",
     (scaling). ``peer_toolbox``: a meicp.bench.peer_toolbox.PeerToolbox (or anything with its
     ``run`` and ``machine``) to run the peer in this run; None: its stored figures.
     ``toolbox_start``: add the variants "M@x0" that start from the instance's stored x0.
+    ``names``: only the fixed-problem instances of these names or families (None: all).
 
     Each row is appended to results.csv as it finishes. On Ctrl-C or an error the JSON, npz,
     tables and plots are written from the finished rows and :class:`Interrupted` is raised."""
@@ -77,6 +78,8 @@ def run(methods=None, suites=tuple(SUITES), quick=False, out="meicp-bench",
     chosen = [SUITES[name] for name in SUITES if name in suites]
     instances = [i for suite in chosen if hasattr(suite,
                                                   "instances") for i in suite.instances(quick)]
+    if names:
+        instances = chosen_instances(instances, names)
     wp_instances = [i for i in instances if i.family in ("RANDEICP", "NEP",
                                                          "scene")][: (1 if quick else 6)]
     tols = [1e-4, 1e-8, 1e-12] if quick else [1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
@@ -105,6 +108,16 @@ def run(methods=None, suites=tuple(SUITES), quick=False, out="meicp-bench",
     except KeyboardInterrupt as exc:   # every row is in results.csv already
         raise Interrupted(len(log.rows), log.path, exc) from exc
     return log.rows
+
+
+def chosen_instances(instances, names):
+    """The instances named in ``names`` (an instance's name or its family); InputError naming
+    any that matches none."""
+    unknown = [n for n in names if not any(n in (i.name, i.family) for i in instances)]
+    if unknown:
+        raise InputError(f"--names: no instance or family {', '.join(unknown)} in the chosen "
+                         f"suites; families: {', '.join(sorted({i.family for i in instances}))}.")
+    return [i for i in instances if i.name in names or i.family in names]
 
 
 def main(argv=None):
@@ -143,6 +156,9 @@ def add_arguments(ap):
                     help="peer suite: seconds of meicp.largest per instance for the certified "
                          "bound "
                          f"(default {BOUND_TIME_LIMIT:g}; 0: no bound)")
+    ap.add_argument("--names", nargs="+", metavar="NAME", default=None,
+                    help="only these instances of the fixed-problem suites (names such as "
+                         "RANDQEICP_0.50_200, or families such as RANDQEICP)")
     ap.add_argument("--max-memory-gb", type=float, default=8.0,
                     help="scaling suite: a run goes on to the next size only while its memory "
                          "projected "
@@ -172,7 +188,8 @@ def run_from_args(args):
     try:
         run(args.methods, suites, args.quick, args.out, args.repeats, max_n=args.max_n,
             max_memory_gb=args.max_memory_gb, overwrite=args.overwrite, peer_toolbox=toolbox,
-            toolbox_start=args.toolbox_start, bound_time_limit=args.bound_time_limit or None)
+            toolbox_start=args.toolbox_start, bound_time_limit=args.bound_time_limit or None,
+            names=args.names)
     except Interrupted as stop:
         print(stop, file=sys.stderr)
         return 130 if isinstance(stop.cause, KeyboardInterrupt) else 1
