@@ -116,3 +116,12 @@ def test_names_choose_instances_by_name_or_family_and_refuse_unknown_ones():
     assert [i.name for i in chosen_instances(pool, ["NEP_tub100"])] == ["NEP_tub100"]
     with pytest.raises(InputError, match="no instance or family NEP_x"):
         chosen_instances(pool, ["NEP_x"])
+
+
+def test_a_run_without_the_small_suite_writes_no_small_table():
+    """The peer run's "eigh" baselines are not the small suite's sets (it wrote an empty
+    small.md, "0 of 0", into the peer folder)."""
+    from meicp.bench.suites import small
+    rows = [measure.Row("RANDQEICP_0.50_200", "RANDQEICP", 400, 1, m, 1e-10, True)
+            for m in ("eigh", "spg", "peer-bdca")]
+    assert small.tables(rows, ["spg"]) == {}

@@ -238,11 +238,13 @@ def first_call() -> Row:
 
 # -- the table and the figure ----------------------------------------------------------------
 def _by_set(rows):
+    """This suite's rows by problem set: a set it measured has a "solve" row (the other suites'
+    baselines are named "eigh" too, and make no set of this table)."""
     sets: dict[str, dict[str, Row]] = {}
     for r in rows:
         if r.method in METHODS and r.family not in ("throughput", "first call"):
             sets.setdefault(r.instance, {})[r.method] = r
-    return sets
+    return {name: members for name, members in sets.items() if "solve" in members}
 
 
 def small_table(rows) -> str:
