@@ -295,7 +295,14 @@ def _final(call: Call, best: Solution, plan: StartSet,
             message += f"; {refused or 'stopped at the time limit'}"
         status = "time_limit"
     upper_bound, certified = best.upper_bound, best.certified
-    if plan.top is not None and best.success and not clock.expired():
+    proven = best.extras.get("proven_bound")   # the method's own proof (every face enclosed)
+    if proven is not None and np.isfinite(proven) and proven < upper_bound:
+        upper_bound = float(proven)
+        certified = best.success and bool(best.lam >= proven
+                                          - certify_gap(call.problem, best.lam, tol))
+        if certified:
+            message += "; certified: no solution above λ"
+    if plan.top is not None and best.success and not certified and not clock.expired():
         bound = cheap_certificate(call.problem, best.lam, plan.top, plan.top_vector, tol,
                                   work=call.work)
         if bound is not None:

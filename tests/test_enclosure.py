@@ -102,3 +102,17 @@ def test_nonsymmetric_and_quadratic_problems_are_certified(family):
     rows = [check(seed) for seed in range(k, len(FAMILIES) * 20, len(FAMILIES))]
     assert not [r for r in rows if r["wrong_bound"] or r["wrong_certificate"]]
     assert np.mean([r["certified"] for r in rows]) >= 0.95, rows
+
+
+@pytest.mark.parametrize("family", ["symmetric", "nonsymmetric"])
+def test_an_enumerate_answer_of_solve_is_certified_with_its_own_proof(family):
+    """solve() reports the bound the enumeration proved (every face enclosed), as largest()
+    does: the same upper bound, certified, where it used to say upper_bound = inf."""
+    rng = np.random.default_rng(4)
+    make = meicp.instances.symmetric if family == "symmetric" else meicp.instances.nonsymmetric
+    problem = make(rng, 6, 1)
+    sol = meicp.solve(problem, method="enumerate")
+    assert sol.success and sol.certified and np.isfinite(sol.upper_bound)
+    assert sol.upper_bound == pytest.approx(meicp.largest(problem).upper_bound, rel=1e-12)
+    assert sol.lam >= sol.upper_bound - meicp.certify_gap(problem, sol.lam, 1e-10)
+    assert "certified: no solution above λ" in sol.message
