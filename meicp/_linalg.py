@@ -235,8 +235,9 @@ def _largest_eigpair(A, B, *, sigma_hint: float | None = None, sparse: bool | No
                                      which="LA", tol=1e-6, v0=arpack_start(n),
                                      return_eigenvectors=False)[0])
             # just above θ: shift-invert converges at (λ₁ − σ)/(λ₂ − σ), and NEP_bfw782b's top
-            # eigenvalues agree to 1e-8 (91 ms at σ = θ + 1e-4, 21 ms at θ + 2e-6); a σ
-            # below λ₁ leaves a few eigenvalues above it, which the branch above takes
+            # eigenvalues agree to 1e-8 (a shift 1e-4 above them took several times the
+            # iterations of one 2e-6 above); a σ below λ₁ leaves a few eigenvalues above it,
+            # which the branch above takes
             delta = 1e-6 * (scale + abs(theta))
         else:
             delta *= 10.0
