@@ -8,8 +8,8 @@ when its predicted cost fits (:func:`general_inverse`). All raise meicp._deadlin
 which the caller turns into a skipped stage.
 
 Some stages' cost cannot be predicted before they run: PARDISO's own analysis (phase 11) took
-10 s on a random pattern of 10⁵ unknowns, whose factor would have had 7.6·10⁸ entries, against
-1.4 s on the lattice of the same size. :func:`stoppable` runs such a stage (a whole start
+seven times as long on a random pattern of 10⁵ unknowns, whose factor would have had 7.6·10⁸
+entries, as on the lattice of the same size (docs/time-limits.md). :func:`stoppable` runs such a stage (a whole start
 eigensolve, a whole polish) in a forked worker killed at its limit; inside, every prediction
 still refuses what cannot fit, and the refusal comes back to the caller as OutOfTime.
 """
@@ -28,7 +28,7 @@ from ._errors import SolverError
 from .factorize import SingularMatrix
 
 #: a stage of this many unknowns or more, under a time limit, runs in a forked worker
-#: (meicp._stoppable): a fork costs 10–50 ms, and below this size the stages are short
+#: (meicp._stoppable): a fork costs as much as a whole stage below this size
 WORKER_MIN = 5_000
 
 
