@@ -2,7 +2,8 @@
 algebraic multigrid (pyamg smoothed aggregation), and the rigid-body modes it is built on.
 
 No factorisation: a multigrid hierarchy of K (its set-up is most of the cost at 10⁶ unknowns of
-the `lattice` scene: docs/guide/scaling.md) and then per LOBPCG iteration one product with K and M and one V-cycle. Smoothed
+the `lattice` scene: docs/guide/scaling.md) and then per LOBPCG iteration one product with K
+and M and one V-cycle. Smoothed
 aggregation needs K's near-null space, the vectors of low energy that the coarse levels must
 represent: for a 2D point model the rigid-body modes (two translations, one rotation) on the
 kept dofs. Measured at 10⁵ unknowns, tolerance 1e-9: 23 LOBPCG iterations with the translations,

@@ -3,7 +3,8 @@ through them.
 
 The first use of numba in a process (its import, the set-up of its compiler context, the load of
 the cached kernels; docs/benchmarks/small.md, the first call) costs as much as some fifty
-thousand iterations of spg's numpy loop, whose Python overhead (~30 µs a step) is what the kernels save. So the kernels are
+thousand iterations of spg's numpy loop, whose Python overhead (~30 µs a step) is what the
+kernels save. So the kernels are
 loaded once they pay: when numba is imported already, when :func:`load` is asked for
 (``solve_batch`` asks, and the benchmarks), or once spg's numpy loop has run
 ``LOAD_AFTER_ITERATIONS`` steps in this process (:func:`count_iterations`: a count, so that

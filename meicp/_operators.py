@@ -9,7 +9,8 @@ which the caller turns into a skipped stage.
 
 Some stages' cost cannot be predicted before they run: PARDISO's own analysis (phase 11) took
 seven times as long on a random pattern of 10⁵ unknowns, whose factor would have had 7.6·10⁸
-entries, as on the lattice of the same size (docs/time-limits.md). :func:`stoppable` runs such a stage (a whole start
+entries, as on the lattice of the same size (docs/time-limits.md). :func:`stoppable` runs
+such a stage (a whole start
 eigensolve, a whole polish) in a forked worker killed at its limit; inside, every prediction
 still refuses what cannot fit, and the refusal comes back to the caller as OutOfTime.
 """
