@@ -1,16 +1,15 @@
 """The lowest eigenpair of a large stiffness-like pencil (K, M) by LOBPCG preconditioned with
 algebraic multigrid (pyamg smoothed aggregation), and the rigid-body modes it is built on.
 
-No factorisation: a multigrid hierarchy of K (its set-up is most of the cost at 10⁶ unknowns of
-the `lattice` scene: docs/guide/scaling.md) and then per LOBPCG iteration one product with K
-and M and one V-cycle. Smoothed
-aggregation needs K's near-null space, the vectors of low energy that the coarse levels must
-represent: for a 2D point model the rigid-body modes (two translations, one rotation) on the
-kept dofs. Measured at 10⁵ unknowns, tolerance 1e-9: 23 LOBPCG iterations with the translations,
-16 with the rotation added, 260 with plain constant vectors (what pyamg assumes when told
-nothing), which is why the modes are passed in (``MEiCP.near_null_space``, set by
-``Scene.problem()``) rather than guessed. The pair is not certified by inertia: a caller that
-needs a proven extreme eigenvalue (the QP shift) uses shift-invert with a factorisation.
+No factorisation: a multigrid hierarchy of K (its set-up is most of the cost at 10⁶ unknowns of the
+`lattice` scene: docs/guide/scaling.md) and then per LOBPCG iteration one product with K and M and
+one V-cycle. Smoothed aggregation needs K's near-null space, the vectors of low energy that the
+coarse levels must represent: for a 2D point model the rigid-body modes (two translations, one
+rotation) on the kept dofs. Measured at 10⁵ unknowns, tolerance 1e-9: 23 LOBPCG iterations with the
+translations, 16 with the rotation added, 260 with plain constant vectors (what pyamg assumes when
+told nothing), which is why the modes are passed in (``MEiCP.near_null_space``, set by
+``Scene.problem()``) rather than guessed. The pair is not certified by inertia: a caller that needs
+a proven extreme eigenvalue (the QP shift) uses shift-invert with a factorisation.
 """
 from __future__ import annotations
 

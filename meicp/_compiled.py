@@ -2,15 +2,14 @@
 through them.
 
 The first use of numba in a process (its import, the set-up of its compiler context, the load of
-the cached kernels; docs/benchmarks/small.md, the first call) costs as much as some fifty
-thousand iterations of spg's numpy loop, whose Python overhead (~30 µs a step) is what the
-kernels save. So the kernels are
-loaded once they pay: when numba is imported already, when :func:`load` is asked for
-(``solve_batch`` asks, and the benchmarks), or once spg's numpy loop has run
-``LOAD_AFTER_ITERATIONS`` steps in this process (:func:`count_iterations`: a count, so that
-when the switch happens does not depend on the clock). The environment variable
-``MEICP_COMPILED`` overrides it: ``1`` loads them at the first use, ``0`` never. Before, and
-without numba, everything runs as numpy code. ``import meicp`` never loads numba.
+the cached kernels; docs/benchmarks/small.md, the first call) costs as much as some fifty thousand
+iterations of spg's numpy loop, whose Python overhead (~30 µs a step) is what the kernels save. So
+the kernels are loaded once they pay: when numba is imported already, when :func:`load` is asked
+for (``solve_batch`` asks, and the benchmarks), or once spg's numpy loop has run
+``LOAD_AFTER_ITERATIONS`` steps in this process (:func:`count_iterations`: a count, so that when
+the switch happens does not depend on the clock). The environment variable ``MEICP_COMPILED``
+overrides it: ``1`` loads them at the first use, ``0`` never. Before, and without numba, everything
+runs as numpy code. ``import meicp`` never loads numba.
 
 Compiling the kernels (once after an install or an upgrade: numba keeps them in its disk cache)
 takes about a minute of CPU. A solve that reaches the threshold does not wait for it: the

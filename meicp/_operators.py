@@ -7,11 +7,10 @@ they stop at the time limit like any iteration; a nonsymmetric shifted pencil is
 when its predicted cost fits (:func:`general_inverse`). All raise meicp._deadline.OutOfTime,
 which the caller turns into a skipped stage.
 
-Some stages' cost cannot be predicted before they run: PARDISO's own analysis (phase 11) took
-seven times as long on a random pattern of 10⁵ unknowns, whose factor would have had 7.6·10⁸
-entries, as on the lattice of the same size (docs/time-limits.md). :func:`stoppable` runs
-such a stage (a whole start
-eigensolve, a whole polish) in a forked worker killed at its limit; inside, every prediction
+Some stages' cost cannot be predicted before they run: PARDISO's own analysis (phase 11) took seven
+times as long on a random pattern of 10⁵ unknowns, whose factor would have had 7.6·10⁸ entries, as
+on the lattice of the same size (docs/time-limits.md). :func:`stoppable` runs such a stage (a whole
+start eigensolve, a whole polish) in a forked worker killed at its limit; inside, every prediction
 still refuses what cannot fit, and the refusal comes back to the caller as OutOfTime.
 """
 from __future__ import annotations
