@@ -58,7 +58,12 @@ def judged_accuracy(work: MEiCP, lam: float, x_work: np.ndarray, success: bool,
     on the "meicp" logger when λ is not trusted."""
     if not success:
         return Accuracy()
-    acc = accuracy(work, lam, x_work)
+    return noted(accuracy(work, lam, x_work), lam, name)
+
+
+def noted(acc: Accuracy, lam: float, name: str) -> Accuracy:
+    """``acc`` of a judged λ with the note and the warning of :func:`judged_accuracy` when λ is
+    not trusted (for an Accuracy computed elsewhere: meicp._kernels.lam_accuracy)."""
     if acc.trusted is not False:
         return acc
     log.warning("%s: λ = %.6g is not trusted: its forward-error bound %.1e exceeds %g·|λ|",

@@ -168,6 +168,8 @@ def warm(K: ModuleType) -> None:
                     p.free_idx.astype(np.int64), p.comp_idx.astype(np.int64), p.scale_exponent,
                     sa, sb, p.norm_A, p.norm_B, 1e-10, 1e-6, -1, np.zeros(3), False, True, 10,
                     1e-4, 50, True, 1e-13, 1e-14, 1e-15, 6, 16, 50, 2, 1e-12)
+        K.lam_accuracy(K.lapack_addresses(), Ad, Bd, identity, p.free.copy(),
+                       p.comp_idx.astype(np.int64), p.norm_A, p.norm_B, 1.0, np.ones(3), 1e-6)
         from ._deadline import Deadline
         for q in (p, MEiCP(sp.csr_matrix(A), sp.csr_matrix(B), [0])):
             _state_kernels, _state["kernels"] = _state["kernels"], K

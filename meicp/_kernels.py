@@ -1,7 +1,7 @@
 """The lean path's loops, compiled by numba (installed with ``pip install "meicp[fast]"``).
 
 Imported only by meicp._compiled when compiled code pays (``import meicp`` never loads numba).
-Two things live here:
+Three things live here:
 
 - :func:`ascend`, the spectral projected gradient ascent of meicp._formulations.spg, step for
   step (the same formulas in the same order, the same BLAS calls for its products), for
@@ -13,6 +13,9 @@ Two things live here:
   meicp._problem, decision for decision. Its eigensolves are the LAPACK calls scipy makes
   (dsygvx, dsygvd through scipy's cython_lapack, the same arguments and workspace), so the
   numbers are those of the numpy code; the sums of its loops are formed in order.
+- :func:`lam_accuracy`, meicp._accuracy.accuracy of the judged pair (λ's condition estimate
+  and forward-error bound) on such a problem, the same steps; its eigensolve and Cholesky
+  factor are LAPACK's too, so its numbers are the numpy code's to round-off.
 
 Compiled code is cached on disk (``cache=True``); a LAPACK routine's address is therefore passed
 in at run time (:func:`lapack_addresses`), never compiled in.
@@ -335,9 +338,9 @@ def call_pointer(typingctx, address, args):
     return types.void(address, args), codegen
 
 
-#: the LAPACK routines :func:`sygvx` and :func:`sygvd_values` call, by position in the address
-#: array (meicp._compiled.lapack_addresses)
-LAPACK = ("dsygvx", "dsygvd")
+#: the LAPACK routines :func:`sygvx`, :func:`sygvd_values` and :func:`cholesky` call, by position
+#: in the address array (:func:`lapack_addresses`)
+LAPACK = ("dsygvx", "dsygvd", "dpotrf")
 
 
 _ADDRESSES: list = []
@@ -406,6 +409,19 @@ def sygvd_values(lapack, A, B):
         w.ctypes.data, work.ctypes.data, ints[2:].ctypes.data, iwork.ctypes.data,
         ints[3:].ctypes.data, ints[4:].ctypes.data))
     return ints[4] == 0, w
+
+
+@njit(cache=True, nogil=True)
+def cholesky(lapack, M):
+    """(ok, L) with M = LLᵀ, L lower (Fortran order; its upper triangle is M's): dpotrf on the
+    lower triangle, as scipy.linalg.cholesky(M, lower=True) calls it."""
+    n = M.shape[0]
+    a = np.asfortranarray(M)
+    ints = np.array([n, 0], np.int32)                            # n info
+    uplo = _chars("L")
+    call_pointer(lapack[2], (uplo.ctypes.data, ints[0:].ctypes.data, a.ctypes.data,
+                             ints[0:].ctypes.data, ints[1:].ctypes.data))
+    return ints[1] == 0, a
 
 
 @njit(cache=True, nogil=True)
@@ -772,6 +788,91 @@ def spg_solve(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, 
         for i in range(n):
             w[i] = math.ldexp(w_scaled[i], k)
     return best_lam, best_x, best_res, w, found[:n_found], info, top_v
+
+
+#: what :func:`lam_accuracy` returns, by position: meicp._accuracy.Accuracy's numbers
+ACCURACY = ("estimated", "condition", "bound", "rigorous", "trusted")
+
+
+@njit(cache=True, nogil=True)
+def lam_accuracy(lapack, A, B, identity, free_mask, comp, norm_a, norm_b, lam, x, trust):
+    """meicp._accuracy.accuracy of (λ, x) on a small dense problem with A symmetric and B
+    positive definite, step for step: the face J of x, the residual r of its unit x_J there and
+    r's rounding, the residual bound (‖L⁻¹r‖ + ‖rounding‖/√λ_min(B_JJ))/‖x_J‖_B from the
+    Cholesky factor L of B_JJ (the first-order bound when that fails) and the condition
+    estimate with y = x_J. Returns an array (ACCURACY); estimated 0 where accuracy returns
+    Accuracy() (nothing estimated)."""
+    out = np.array([0.0, np.nan, np.nan, 0.0, 0.0])
+    if not np.isfinite(lam):
+        return out
+    nonzero = False
+    for v in x:
+        if not np.isfinite(v):
+            return out
+        nonzero = nonzero or v != 0.0
+    if not nonzero:
+        return out
+    x = normalise(x, comp)
+    w = lam * product(B, identity, x) - np.dot(A, x)
+    scale = norm_a + abs(lam) * norm_b
+    keep = free_mask.copy()
+    for i in comp:
+        if x[i] * scale > w[i]:
+            keep[i] = True
+    J = np.flatnonzero(keep)
+    m = J.shape[0]
+    if m == 0:
+        return out
+    AJ, BJ = face(A, B, J)
+    xJ = x[J]
+    nrm = np.sqrt(dot(xJ, xJ))
+    if not nrm > 0:
+        return out
+    xJ = xJ / nrm
+    bx = product(BJ, identity, xJ)
+    r = np.dot(AJ, xJ) - lam * bx
+    ax_abs = np.dot(np.abs(AJ), np.abs(xJ))
+    bx_abs = np.abs(xJ) if identity else np.dot(np.abs(BJ), np.abs(xJ))
+    rounding = (m + 2) * np.finfo(np.float64).eps * (ax_abs + abs(lam) * bx_abs)
+    r_bound = np.abs(r) + rounding
+    na, nb = 0.0, 0.0
+    for c in range(m):
+        sa, sb = 0.0, 0.0
+        for q in range(m):
+            sa += abs(AJ[q, c])
+            sb += abs(BJ[q, c])
+        na, nb = max(na, sa), max(nb, sb)
+    xbx = dot(xJ, bx)
+    rigorous, bound = False, np.nan
+    if xbx > 0:
+        ok, low, z = True, 1.0, r
+        if not identity:
+            ok, L = cholesky(lapack, BJ)
+            if ok:
+                ok, values = sygvd_values(lapack, BJ, np.eye(m))
+                low = values[0]
+                ok = ok and low > 0
+            if ok:                               # z = L⁻¹r
+                z = r.copy()
+                for i in range(m):
+                    s = z[i]
+                    for j in range(i):
+                        s -= L[i, j] * z[j]
+                    z[i] = s / L[i, i]
+        if ok:
+            rigorous = True
+            bound = (np.sqrt(dot(z, z)) + np.sqrt(dot(rounding, rounding)) / np.sqrt(low)) \
+                / np.sqrt(xbx)
+    ybx = abs(xbx)                               # y = x_J: the face is symmetric
+    ny = np.sqrt(dot(xJ, xJ))
+    first_order = np.sqrt(dot(r_bound, r_bound)) * ny / ybx if ybx > 0 else np.inf
+    condition = ((na + abs(lam) * nb) * ny / (abs(lam) * ybx) if ybx > 0 and lam != 0
+                 else np.inf)
+    if not rigorous:
+        bound = first_order
+    out[0], out[1], out[2] = 1.0, condition, bound
+    out[3], out[4] = 1.0 if rigorous else 0.0, 1.0 if bound <= trust * abs(lam) else 0.0
+    return out
 
 
 @njit(cache=True, nogil=True)

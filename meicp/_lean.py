@@ -31,7 +31,7 @@ import scipy.sparse as sp
 from scipy.linalg import lapack
 
 from . import _compiled as compiled
-from ._accuracy import judged_accuracy
+from ._accuracy import TRUST, Accuracy, judged_accuracy, noted
 from ._bounds import certify_gap, cheap_certificate
 from ._formulations import eig, spg
 from ._inputs import is_symmetric_to
@@ -143,6 +143,24 @@ def prime(problem: MEiCP) -> None:
                                                                          problem.norm_A)
 
 
+# -- λ's accuracy ---------------------------------------------------------------------------
+def lam_accuracy(p: MEiCP, lam: float, x: np.ndarray, success: bool) -> Accuracy:
+    """meicp._accuracy.judged_accuracy of a judged pair: computed by the compiled kernel
+    (meicp._kernels.lam_accuracy, the same steps) on a dense symmetric definite problem when the
+    kernels are loaded (in Python it took ~0.5 ms of a 1 ms solve at n = 50), else by Python."""
+    K = compiled.kernels()
+    if not success or K is None or p.is_sparse or not (p.is_symmetric and p.B_is_spd):
+        return judged_accuracy(p, lam, x, success, p.name)
+    A, B, identity, free_mask, _, comp, _ = dense_form(p)
+    got = K.lam_accuracy(K.lapack_addresses(), A, B, identity, free_mask, comp, p.norm_A,
+                         p.norm_B, lam, x, TRUST)
+    if not got[0]:
+        return Accuracy()
+    acc = Accuracy(condition=float(got[1]), bound=float(got[2]), rigorous=bool(got[3]),
+                   trusted=bool(got[4]))
+    return noted(acc, lam, p.name)
+
+
 # -- spg ------------------------------------------------------------------------------------
 def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
     p = call.problem
@@ -222,7 +240,7 @@ def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w:
                 message += "; certified: λ is the proven top eigenvalue of (A, B)"
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
-    acc = judged_accuracy(p, float(lam), x, success, p.name)
+    acc = lam_accuracy(p, float(lam), x, success)
     message += acc.note
     starts = [(a, b) for a, b in found.tolist()]
     message += starts_note(starts, tol, int(nit))
@@ -275,7 +293,7 @@ def _eig(call: Call, x0: np.ndarray | None) -> Solution | None:
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
     # λ's accuracy and the one start, as meicp._solve._final reports them
-    acc = judged_accuracy(p, lam, x, success, p.name)
+    acc = lam_accuracy(p, lam, x, success)
     message += acc.note
     return Solution(lam=lam, x=x, w=w, success=success, residual=res, nit=1,
                     time=time.perf_counter() - call.clock.start, method=call.name,

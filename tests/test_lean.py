@@ -171,3 +171,32 @@ def test_the_batchs_spd_check_is_the_ordinary_one():
         if k % 3 == 2:                     # singular
             M[0], M[:, 0] = 0.0, 0.0
         assert _lean.is_spd_dense(M) == is_spd(M)
+
+
+def test_the_kernels_accuracy_is_pythons():
+    """meicp._kernels.lam_accuracy (λ's condition estimate, forward-error bound, rigour, trust)
+    equals meicp._accuracy.accuracy on dense problems with B = I, diagonal and full, at pairs
+    that are solutions, that are not, and where nothing is estimated."""
+    from meicp._accuracy import TRUST, accuracy
+    K = _compiled.load()
+    rng = np.random.default_rng(12)
+    cases = []
+    for n in (3, 12, 30, 60):
+        for kind in ("identity", "diag", "spd"):
+            p = random_symmetric(n, rng, 0.3, kind)
+            sol = meicp.solve(p, method="spg")
+            cases += [(p, sol.lam, sol.x), (p, sol.lam + 0.1, sol.x + 0.01 * rng.random(n))]
+    p = cases[0][0]
+    cases += [(p, 1.0, np.zeros(p.n)), (p, np.nan, np.ones(p.n)), (p, 0.0, np.ones(p.n))]
+    for p, lam, x in cases:
+        A, B, identity, free_mask, _, comp, _ = _lean.dense_form(p)
+        got = K.lam_accuracy(K.lapack_addresses(), A, B, identity, free_mask, comp, p.norm_A,
+                             p.norm_B, float(lam), x, TRUST)
+        want = accuracy(p, lam, x)
+        if want.trusted is None:
+            assert got[0] == 0.0 and np.isnan(got[1]) and np.isnan(got[2])
+            continue
+        assert got[0] == 1.0 and bool(got[3]) == want.rigorous
+        assert bool(got[4]) == want.trusted
+        for value, expected in ((got[1], want.condition), (got[2], want.bound)):
+            assert value == expected or value == pytest.approx(expected, rel=1e-12)
