@@ -12,17 +12,20 @@ the same λ, x, residual, certificate and status (tests/test_batch.py holds them
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
-from typing import Any
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from . import _compiled as compiled
 from . import _lean as lean
-from ._errors import InputError, MEiCPError
+from ._errors import InputError, MEiCPError, in_family
 from ._problem import MEiCP, QuadraticMEiCP
 from ._solution import Solution
-from ._solve import solve
+from ._solve import prepare, solve
+from ._stages import Call
 
 log = logging.getLogger(__name__)
 
@@ -114,16 +117,122 @@ def solve_batch(problems: Sequence[MEiCP | QuadraticMEiCP], method: str = "auto"
                          f"{len(starts)}.")
     if items:
         compiled.load(wait=len(items) >= compiled.WAIT_FROM)
-    step = max(1, int(LOG_EVERY * len(items)))
-    out: list[Solution] = []
+    out: list[Solution | None] = [None] * len(items)
+    progress = _Progress(len(items))
     with compiled.blas_threads(blas_threads):
+        together: dict[int, list[_Lean]] = {}
         for k, (problem, start) in enumerate(zip(items, starts)):
-            if isinstance(problem, MEiCP):
-                lean.prime(problem)
-            try:
-                out.append(solve(problem, method, tol, x0=start, blas_threads=None, **kwargs))
-            except MEiCPError as exc:
-                raise type(exc)(f"problem {k} of the batch: {exc}") from exc
-            if len(items) >= LOG_FROM and (k + 1) % step == 0:
-                log.info("solve_batch: %d of %d problems solved", k + 1, len(items))
+            with _position(k):
+                taken = _lean_call(problem, method, tol, start, kwargs)
+                if taken is None:
+                    out[k] = solve(problem, method, tol, x0=start, blas_threads=None, **kwargs)
+                    progress.step()
+                else:
+                    together.setdefault(problem.n, []).append(taken._replace(k=k))
+        for group in together.values():
+            for item, sol in zip(group, _solve_together(group)):
+                with _position(item.k):
+                    out[item.k] = sol if sol is not None else solve(
+                        items[item.k], method, tol, x0=starts[item.k], blas_threads=None,
+                        **kwargs)
+                progress.step()
+    return [s for s in out if s is not None]
+
+
+class _Lean(NamedTuple):
+    """A problem's call that spg's lean path takes, to be solved with the others of its size."""
+    k: int
+    call: Call
+    x0: np.ndarray | None
+    opts: dict[str, Any]
+    start_set: bool
+
+
+#: solve()'s own arguments after tol and x0, with their defaults (the rest are method options)
+_NAMED: dict[str, Any] = dict(maxiter=None, time_limit=None, starts=1, seed=None, polish=True,
+                              verbose=False, start_set=True)
+
+
+def _lean_call(problem: Any, method: str, tol: float, x0: Any,
+               kwargs: dict[str, Any]) -> _Lean | None:
+    """The call solve() would make of the problem (meicp._solve.prepare), when spg's lean path
+    takes it and it can be solved together with others (meicp._lean.batchable); else None."""
+    if not isinstance(problem, MEiCP):
+        return None
+    lean.prime(problem)
+    if problem.is_sparse or problem.quadratic is not None:
+        return None
+    named = {name: kwargs.get(name, default) for name, default in _NAMED.items()}
+    options = {name: v for name, v in kwargs.items() if name not in _NAMED}
+    call, start = prepare(problem, method, tol, x0, named["maxiter"], named["time_limit"],
+                          named["starts"], named["seed"], named["polish"], named["verbose"],
+                          named["start_set"], options, time.perf_counter())
+    plan = lean.batchable(call)
+    if plan is None:
+        return None
+    return _Lean(-1, call, start, plan[1], plan[2])
+
+
+def _solve_together(group: list[_Lean]) -> list[Solution | None]:
+    """The Solutions of calls on problems of one size and the same options, by one compiled
+    call over them all (meicp._kernels.spg_batch: each problem's solve as spg_solve makes it,
+    and λ's accuracy); None for a problem the kernel handed back."""
+    K = compiled.kernels()
+    assert K is not None, "the lean path's calls need the kernels"
+    forms = [lean.dense_form(item.call.problem) for item in group]
+    problems = [item.call.problem for item in group]
+    n = problems[0].n
+    first = group[0]
+    opts, call = first.opts, first.call
+    norms = np.array([p.scaled_norms for p in problems]).reshape(len(group), 2)
+    x0 = np.zeros((len(group), n))
+    for row, item in zip(x0, group):
+        if item.x0 is not None:
+            row[:] = item.x0
+    got = K.spg_batch(
+        K.lapack_addresses(), np.stack([f[0] for f in forms]), np.stack([f[1] for f in forms]),
+        np.array([f[2] for f in forms], dtype=np.bool_), np.stack([f[3] for f in forms]),
+        np.array([p.scale_exponent for p in problems], dtype=np.int64),
+        np.ascontiguousarray(norms[:, 0]), np.ascontiguousarray(norms[:, 1]),
+        np.array([p.norm_A for p in problems]), np.array([p.norm_B for p in problems]),
+        float(call.tol), float(call.method.coarse_tol or 0.0),
+        -1 if call.maxiter is None else int(call.maxiter), x0,
+        np.array([item.x0 is not None for item in group], dtype=np.bool_), bool(first.start_set),
+        int(opts["memory"]), float(opts["gamma"]), int(opts["refresh"]),
+        opts["start"] == "eigenvector", lean.EXACT, lean.SIGN_TOL, lean.TARGET,
+        lean.COARSE_FACES, lean.FINAL_FACES, lean.CAP_MIN, lean.CAP_FACTOR, lean.LEVEL,
+        lean.TRUST)
+    lam, X, res, W, found, counts, info, top_v, acc = got
+    out: list[Solution | None] = []
+    for j, item in enumerate(group):
+        if info[j, lean.BAILED]:
+            out.append(None)
+            continue
+        with in_family("solve()"):
+            out.append(lean.spg_solution(
+                item.call, item.call.problem, float(lam[j]), X[j].copy(), float(res[j]),
+                W[j].copy(), found[j, :counts[j]], info[j], top_v[j].copy(),
+                given=item.x0 is not None, start_set=item.start_set, accuracy=acc[j]))
     return out
+
+
+@contextmanager
+def _position(k: int) -> Iterator[None]:
+    """An error of solve() on problem k, with its position in the batch."""
+    try:
+        yield
+    except MEiCPError as exc:
+        raise type(exc)(f"problem {k} of the batch: {exc}") from exc
+
+
+class _Progress:
+    """A log line per LOG_EVERY of a batch of LOG_FROM problems or more."""
+
+    def __init__(self, total: int) -> None:
+        self.total, self.done = total, 0
+        self.every = max(1, int(LOG_EVERY * total))
+
+    def step(self) -> None:
+        self.done += 1
+        if self.total >= LOG_FROM and self.done % self.every == 0:
+            log.info("solve_batch: %d of %d problems solved", self.done, self.total)

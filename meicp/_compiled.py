@@ -170,6 +170,11 @@ def warm(K: ModuleType) -> None:
                     1e-4, 50, True, 1e-13, 1e-14, 1e-15, 6, 16, 50, 2, 1e-12)
         K.lam_accuracy(K.lapack_addresses(), Ad, Bd, identity, p.free.copy(),
                        p.comp_idx.astype(np.int64), p.norm_A, p.norm_B, 1.0, np.ones(3), 1e-6)
+        K.spg_batch(K.lapack_addresses(), Ad[None], Bd[None], np.array([identity]),
+                    p.free.copy()[None], np.array([p.scale_exponent]), np.array([sa]),
+                    np.array([sb]), np.array([p.norm_A]), np.array([p.norm_B]), 1e-10, 1e-6, -1,
+                    np.zeros((1, 3)), np.array([False]), True, 10, 1e-4, 50, True, 1e-13, 1e-14,
+                    1e-15, 6, 16, 50, 2, 1e-12, 1e-6)
         from ._deadline import Deadline
         for q in (p, MEiCP(sp.csr_matrix(A), sp.csr_matrix(B), [0])):
             _state_kernels, _state["kernels"] = _state["kernels"], K

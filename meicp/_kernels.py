@@ -790,6 +790,37 @@ def spg_solve(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, 
     return best_lam, best_x, best_res, w, found[:n_found], info, top_v
 
 
+@njit(cache=True, nogil=True)
+def spg_batch(lapack, A, B, identity, free_mask, e, sa, sb, norm_a, norm_b, tol, coarse, maxiter,
+              x0, has_x0, start_set, memory, gamma, refresh, start_eigen, exact, sign_tol, target,
+              coarse_faces, final_faces, cap_min, cap_factor, level, trust):
+    """:func:`spg_solve` and, for a pair within tol, :func:`lam_accuracy` of m dense problems of
+    one size n in one call (meicp._batch): the problems' matrices stacked (m, n, n), their free
+    masks (m, n), scale exponents, scaled and plain norms, starts and flags (m); the options
+    shared. Returns the stacked results: λ, x, residual, w, the starts' (λ, residual) (m, 4, 2)
+    and their counts, info (m, INFO), the top eigenvectors, and the accuracy (m, ACCURACY)."""
+    m, n = A.shape[0], A.shape[1]
+    lam, res = np.empty(m), np.empty(m)
+    X, W, top_v = np.empty((m, n)), np.empty((m, n)), np.empty((m, n))
+    found, counts = np.full((m, 4, 2), np.nan), np.zeros(m, np.int64)
+    info, acc = np.zeros((m, len(INFO))), np.zeros((m, len(ACCURACY)))
+    for k in range(m):
+        mask = free_mask[k]
+        free, comp = np.flatnonzero(mask), np.flatnonzero(~mask)
+        l, x, r, w, f, inf, v = spg_solve(
+            lapack, A[k], B[k], identity[k], mask, free, comp, e[k], sa[k], sb[k], norm_a[k],
+            norm_b[k], tol, coarse, maxiter, x0[k], has_x0[k], start_set, memory, gamma,
+            refresh, start_eigen, exact, sign_tol, target, coarse_faces, final_faces, cap_min,
+            cap_factor, level)
+        lam[k], res[k], X[k], W[k], top_v[k], info[k] = l, r, x, w, v, inf
+        counts[k] = f.shape[0]
+        found[k, :f.shape[0]] = f
+        if inf[8] == 0.0 and r <= tol:
+            acc[k] = lam_accuracy(lapack, A[k], B[k], identity[k], mask, comp, norm_a[k],
+                                  norm_b[k], l, x, trust)
+    return lam, X, res, W, found, counts, info, top_v, acc
+
+
 #: what :func:`lam_accuracy` returns, by position: meicp._accuracy.Accuracy's numbers
 ACCURACY = ("estimated", "condition", "bound", "rigorous", "trusted")
 

@@ -154,15 +154,21 @@ def lam_accuracy(p: MEiCP, lam: float, x: np.ndarray, success: bool) -> Accuracy
     A, B, identity, free_mask, _, comp, _ = dense_form(p)
     got = K.lam_accuracy(K.lapack_addresses(), A, B, identity, free_mask, comp, p.norm_A,
                          p.norm_B, lam, x, TRUST)
+    return noted(as_accuracy(got), lam, p.name)
+
+
+def as_accuracy(got: np.ndarray) -> Accuracy:
+    """The Accuracy of meicp._kernels.lam_accuracy's array."""
     if not got[0]:
         return Accuracy()
-    acc = Accuracy(condition=float(got[1]), bound=float(got[2]), rigorous=bool(got[3]),
-                   trusted=bool(got[4]))
-    return noted(acc, lam, p.name)
+    return Accuracy(condition=float(got[1]), bound=float(got[2]), rigorous=bool(got[3]),
+                    trusted=bool(got[4]))
 
 
 # -- spg ------------------------------------------------------------------------------------
-def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
+def spg_plan(call: Call) -> tuple[Any, dict[str, Any], bool] | None:
+    """(the kernels, spg's options, whether the kernel makes the default start set) when spg's
+    lean path takes the call (:func:`attempt` said it is plain), else None."""
     p = call.problem
     opts = {**SPG_DEFAULTS, **call.options}
     if p.n > (SPARSE_MIN if p.is_sparse else SMALL_N) or opts["start"] not in spg.STARTS:
@@ -172,7 +178,24 @@ def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
         return None
     if opts["equilibrate"] and dense_form(p)[6]:       # spg would equilibrate: not here
         return None
-    start_set = call.start_set and call.method.starts is not None
+    return K, opts, call.start_set and call.method.starts is not None
+
+
+def batchable(call: Call) -> tuple[Any, dict[str, Any], bool] | None:
+    """:func:`spg_plan` of a call that spg's lean path takes, on a dense problem without a time
+    limit (the calls meicp._batch solves together, by meicp._kernels.spg_batch); else None."""
+    if (LEAN.get(call.method.run) is not _spg or call.problem.is_sparse or call.clock.limited
+            or not _plain(call)):
+        return None
+    return spg_plan(call)
+
+
+def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
+    plan = spg_plan(call)
+    if plan is None:
+        return None
+    K, opts, start_set = plan
+    p = call.problem
     out = run_spg(K, p, call.tol, call.method.coarse_tol or 0.0, call.maxiter, x0, start_set, opts)
     if out is None:
         return None
@@ -200,9 +223,10 @@ def run_spg(K: Any, p: MEiCP, tol: float, coarse: float, maxiter: int | None,
 
 def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w: np.ndarray,
                  found: np.ndarray, info: np.ndarray, top_v: np.ndarray, *, given: bool,
-                 start_set: bool) -> Solution:
+                 start_set: bool, accuracy: np.ndarray | None = None) -> Solution:
     """The Solution meicp._solve makes of spg's best start (its message, certificate, stats):
-    ``given`` when the call had an x0, ``start_set`` when the kernel made the default set."""
+    ``given`` when the call had an x0, ``start_set`` when the kernel made the default set;
+    ``accuracy``: meicp._kernels.lam_accuracy's array when the caller has it already."""
     (nit, status, iterations, how_k, rounds, support, spg_res, top, _, planned, best,
      *kinds) = info.tolist()
     tol = call.tol
@@ -240,7 +264,8 @@ def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w:
                 message += "; certified: λ is the proven top eigenvalue of (A, B)"
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
-    acc = lam_accuracy(p, float(lam), x, success)
+    acc = (lam_accuracy(p, float(lam), x, success) if accuracy is None or not success
+           else noted(as_accuracy(accuracy), float(lam), p.name))
     message += acc.note
     starts = [(a, b) for a, b in found.tolist()]
     message += starts_note(starts, tol, int(nit))

@@ -184,6 +184,21 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
         only the error family and KeyboardInterrupt leave solve()).
     """
     t_call = time.perf_counter()        # the promise counts every stage from here
+    call, x0 = prepare(problem, method, tol, x0, maxiter, time_limit, starts, seed, polish,
+                       verbose, start_set, options, t_call)
+    with in_family("solve()"):     # only the error family leaves (meicp._errors)
+        with compiled.blas_threads(blas_threads):      # a controller made once: 2 ms a call less
+            return lean.attempt(call, x0) or _solve(call, x0)   # small problems: meicp._lean
+
+
+def prepare(problem: MEiCP | QuadraticMEiCP, method: str, tol: float, x0: Any,
+            maxiter: int | None, time_limit: float | Deadline | None, starts: int,
+            seed: int | np.random.Generator | None, polish: bool, verbose: bool,
+            start_set: bool, options: dict[str, Any], t_call: float
+            ) -> tuple[Call, np.ndarray | None]:
+    """The Call solve() makes of its arguments (checked, the method chosen, the problem
+    rescaled and equilibrated as the method will see it) and the start x0 in its units: what
+    :func:`solve` and meicp._batch share. Raises as :func:`solve` does."""
     # a QuadraticMEiCP, or the 2n linearization of one (a visco-elastic scene's problem())
     quadratic: QuadraticMEiCP | None
     if isinstance(problem, QuadraticMEiCP):
@@ -207,10 +222,8 @@ def solve(problem: MEiCP | QuadraticMEiCP, method: str = "auto", tol: float = 1e
         work, x0, scaling = equilibrated(linear.rescaled(), x0)
         given = quadratic if (quadratic is not None and m.quadratic) else work
         m.require(given)
-        call = Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
-                     polish, verbose, start_set, options, scaling)
-        with compiled.blas_threads(blas_threads):      # a controller made once: 2 ms a call less
-            return lean.attempt(call, x0) or _solve(call, x0)   # small problems: meicp._lean
+    return Call(m, why, linear, work, given, quadratic, tol, maxiter, clock, int(starts), seed,
+                polish, verbose, start_set, options, scaling), x0
 
 
 def _plan(call: Call, x0: np.ndarray | None) -> StartSet:

@@ -31,6 +31,40 @@ def test_batch_answers_are_the_single_answers():
         assert s.success and meicp.residual(p, s.lam, s.x) == pytest.approx(s.residual, abs=1e-16)
 
 
+def same_solution(a, b):
+    """Every field of two Solutions equal, but the time (the same computation, so to the bit)."""
+    from dataclasses import fields
+    for f in fields(a):
+        if f.name == "time":
+            continue
+        va, vb = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(va, np.ndarray):
+            assert np.array_equal(va, vb, equal_nan=True), f.name
+        elif f.name == "stats":
+            assert repr(va) == repr(vb)
+        else:
+            assert va == vb or (va != va and vb != vb), f.name
+
+
+def test_batch_solutions_are_solves_in_every_field(monkeypatch):
+    """Problems of several sizes solved together by the batch kernel (meicp._kernels.spg_batch),
+    with x0 for some: each Solution equals solve()'s, message and stats included."""
+    pytest.importorskip("numba", reason="the batch kernel needs numba (meicp[fast])")
+    from meicp import _batch, _compiled
+    assert _compiled.load() is not None
+    together = []
+    original = _batch._solve_together
+    monkeypatch.setattr(_batch, "_solve_together",
+                        lambda group: together.append(len(group)) or original(group))
+    rng = np.random.default_rng(6)
+    problems = [instances.symmetric(rng, n, f) for n in (20, 20, 33, 20, 33) for f in (0, 5)]
+    problems.append(random_symmetric(30, rng, 0.3, "identity"))
+    x0 = [None, np.ones(20)] + [None] * (len(problems) - 2)
+    for p, start, s in zip(problems, x0, meicp.solve_batch(problems, x0=x0)):
+        same_solution(s, meicp.solve(p, x0=start))
+    assert sorted(together) == [1, 4, 6]          # by size: 20 (6), 33 (4), 30 (1)
+
+
 def test_batch_passes_solves_arguments_and_starts():
     rng = np.random.default_rng(2)
     problems = [random_symmetric(20, rng, 0.2) for _ in range(4)]
