@@ -11,6 +11,7 @@ the same λ, x, residual, certificate and status (tests/test_batch.py holds them
 """
 from __future__ import annotations
 
+import gc
 import logging
 import time
 from collections.abc import Iterator, Sequence
@@ -119,7 +120,7 @@ def solve_batch(problems: Sequence[MEiCP | QuadraticMEiCP], method: str = "auto"
         compiled.load(wait=len(items) >= compiled.WAIT_FROM)
     out: list[Solution | None] = [None] * len(items)
     progress = _Progress(len(items))
-    with compiled.blas_threads(blas_threads):
+    with compiled.blas_threads(blas_threads), _no_gc_pauses():
         together: dict[int, list[_Lean]] = {}
         for k, (problem, start) in enumerate(zip(items, starts)):
             with _position(k):
@@ -214,6 +215,20 @@ def _solve_together(group: list[_Lean]) -> list[Solution | None]:
                 W[j].copy(), found[j, :counts[j]], info[j], top_v[j].copy(),
                 given=item.x0 is not None, start_set=item.start_set, accuracy=acc[j]))
     return out
+
+
+@contextmanager
+def _no_gc_pauses() -> Iterator[None]:
+    """The cyclic garbage collector off during the batch (and back on as it was): every
+    Solution is a few new objects, and the collections they set off took 10 % of a batch of 10⁴
+    problems of n = 20; any cycles left are collected once it is back on."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 @contextmanager

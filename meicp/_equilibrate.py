@@ -23,6 +23,9 @@ from ._problem import MEiCP
 
 #: row measures within this factor of each other: no equilibration (the identity)
 SPREAD_MIN = 2.0 ** 12
+#: where a problem may hold the spread of its row measures at e = 1, max m / min m, computed
+#: by the same operations elsewhere (meicp._kernels.dense_properties, for solve_batch)
+ROW_SPREAD = "_row_spread"
 #: Ruiz sweeps at most, and the spread of the row measures at which they stop
 SWEEPS, SPREAD_DONE = 20, 4.0
 
@@ -95,6 +98,9 @@ def equilibration(problem: MEiCP) -> Equilibration | None:
     balanced already (within SPREAD_MIN) or it has a quadratic form (whose methods take M, C, K
     themselves)."""
     if problem.quadratic is not None or problem.n < 2:
+        return None
+    spread = problem.__dict__.get(ROW_SPREAD)
+    if spread is not None and spread <= SPREAD_MIN:
         return None
     e = np.ones(problem.n)
     m = _measure(problem.A, problem.B, e)

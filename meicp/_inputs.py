@@ -137,6 +137,11 @@ def is_symmetric_to(M, norm1: float) -> bool:
         asym = float(abs(D).max()) if D.nnz else 0.0
     else:
         asym = float(np.abs(M - M.T).max())
+    return symmetric_within(asym, norm1)
+
+
+def symmetric_within(asym: float, norm1: float) -> bool:
+    """max|M − Mᵀ| = ``asym`` is within 1e-12 of ‖M‖₁ = ``norm1`` (:func:`is_symmetric_to`)."""
     return asym <= 1e-12 * max(norm1, np.finfo(float).tiny)
 
 

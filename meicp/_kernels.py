@@ -338,9 +338,9 @@ def call_pointer(typingctx, address, args):
     return types.void(address, args), codegen
 
 
-#: the LAPACK routines :func:`sygvx`, :func:`sygvd_values` and :func:`cholesky` call, by position
-#: in the address array (:func:`lapack_addresses`)
-LAPACK = ("dsygvx", "dsygvd", "dpotrf")
+#: the LAPACK routines :func:`sygvx`, :func:`sygvd_values`, :func:`cholesky` and
+#: :func:`lowest_eigenvalue` call, by position in the address array (:func:`lapack_addresses`)
+LAPACK = ("dsygvx", "dsygvd", "dpotrf", "dsyevr")
 
 
 _ADDRESSES: list = []
@@ -422,6 +422,27 @@ def cholesky(lapack, M):
     call_pointer(lapack[2], (uplo.ctypes.data, ints[0:].ctypes.data, a.ctypes.data,
                              ints[0:].ctypes.data, ints[1:].ctypes.data))
     return ints[1] == 0, a
+
+
+@njit(cache=True, nogil=True)
+def lowest_eigenvalue(lapack, M, lwork, liwork):
+    """(ok, the smallest eigenvalue of symmetric M): dsyevr as scipy.linalg.lapack.dsyevr(M,
+    compute_v=0, range="I", lower=1, il=1, iu=1, lwork=lwork, liwork=liwork) calls it."""
+    n = M.shape[0]
+    a = np.asfortranarray(M)
+    ints = np.array([n, 1, 1, 0, 1, lwork, liwork, 0], np.int32)  # n il iu m ldz lwork liwork info
+    reals = np.array([0.0, 1.0, 0.0])                             # vl vu abstol
+    jobz, rng, uplo = _chars("N"), _chars("I"), _chars("L")
+    w, z, isuppz = np.empty(n), np.empty(1), np.empty(2, np.int32)
+    work, iwork = np.empty(max(lwork, 1)), np.empty(max(liwork, 1), np.int32)
+    call_pointer(lapack[3], (
+        jobz.ctypes.data, rng.ctypes.data, uplo.ctypes.data, ints[0:].ctypes.data,
+        a.ctypes.data, ints[0:].ctypes.data, reals[0:].ctypes.data, reals[1:].ctypes.data,
+        ints[1:].ctypes.data, ints[2:].ctypes.data, reals[2:].ctypes.data, ints[3:].ctypes.data,
+        w.ctypes.data, z.ctypes.data, ints[4:].ctypes.data, isuppz.ctypes.data,
+        work.ctypes.data, ints[5:].ctypes.data, iwork.ctypes.data, ints[6:].ctypes.data,
+        ints[7:].ctypes.data))
+    return ints[7] == 0, w[0]
 
 
 @njit(cache=True, nogil=True)
@@ -903,6 +924,71 @@ def lam_accuracy(lapack, A, B, identity, free_mask, comp, norm_a, norm_b, lam, x
         bound = first_order
     out[0], out[1], out[2] = 1.0, condition, bound
     out[3], out[4] = 1.0 if rigorous else 0.0, 1.0 if bound <= trust * abs(lam) else 0.0
+    return out
+
+
+#: what :func:`dense_properties` returns, by position
+PROPERTIES = ("scaled_norm_a", "scaled_norm_b", "asymmetry_a", "asymmetry_b", "b_spd",
+              "row_spread", "b_identity", "spg_equilibrates")
+
+
+@njit(cache=True, nogil=True)
+def scaled_norm1(M, e):
+    """meicp._inputs.scaled_norm1 of a dense square M: the column sums of |M|·2^−e, summed row
+    after row as numpy sums along axis 0, and their largest (0 when M is empty)."""
+    n = M.shape[0]
+    sums = np.zeros(M.shape[1])
+    for i in range(n):
+        for j in range(M.shape[1]):
+            sums[j] += math.ldexp(abs(M[i, j]), -e)
+    top = 0.0
+    for v in sums:
+        top = max(top, v) if not np.isnan(v) else v
+    return top
+
+
+@njit(cache=True, nogil=True)
+def dense_properties(lapack, A, B, e, spread, lwork, liwork):
+    """The checks a small dense problem's solve makes, by the same operations (meicp._batch
+    computes them here for many problems): ‖A‖₁, ‖B‖₁ in units of 2^e (MEiCP.scaled_norms),
+    max|M − Mᵀ| of A and B (meicp._inputs.is_symmetric_to), whether B is positive definite as
+    meicp._lean.is_spd_dense decides it (−1: not asked, B not symmetric; −2: dsyevr failed),
+    the spread of the row measures meicp._equilibrate.equilibration looks at first, and
+    :func:`dense_checks`. Returns an array (PROPERTIES)."""
+    n = A.shape[0]
+    out = np.zeros(len(PROPERTIES))
+    sa, sb = scaled_norm1(A, e), scaled_norm1(B, e)
+    asym_a, asym_b, scale_b = 0.0, 0.0, 0.0
+    for i in range(n):
+        for j in range(n):
+            asym_a = max(asym_a, abs(A[i, j] - A[j, i]))
+            asym_b = max(asym_b, abs(B[i, j] - B[j, i]))
+            scale_b = max(scale_b, abs(B[i, j]))
+    norm_b = math.ldexp(sb, e)
+    spd = -1.0
+    if asym_b <= 1e-12 * max(norm_b, np.finfo(np.float64).tiny):
+        spd = 0.0
+        if scale_b != 0.0:
+            ok, _ = cholesky(lapack, B)
+            if ok:
+                ok, low = lowest_eigenvalue(lapack, B, lwork, liwork)
+                spd = -2.0 if not ok else (1.0 if low > n * np.finfo(np.float64).eps * scale_b
+                                           else 0.0)
+    # meicp._equilibrate._measure at e = 1: each row's largest |entry| over the matrix's
+    ra, rb = np.zeros(n), np.zeros(n)
+    for i in range(n):
+        for j in range(n):
+            ra[i] = max(ra[i], abs(A[i, j]))
+            rb[i] = max(rb[i], abs(B[i, j]))
+    top_a, top_b = ra.max(), rb.max()
+    high, low_m = -np.inf, np.inf
+    for i in range(n):
+        m = max(ra[i] / top_a if top_a > 0 else 0.0, rb[i] / top_b if top_b > 0 else 0.0)
+        m = m if m > 0 else 1.0
+        high, low_m = max(high, m), min(low_m, m)
+    identity, equilibrates = dense_checks(A, B, spread)
+    out[0], out[1], out[2], out[3], out[4] = sa, sb, asym_a, asym_b, spd
+    out[5], out[6], out[7] = high / low_m, 1.0 if identity else 0.0, 1.0 if equilibrates else 0.0
     return out
 
 

@@ -33,8 +33,9 @@ from scipy.linalg import lapack
 from . import _compiled as compiled
 from ._accuracy import TRUST, Accuracy, judged_accuracy, noted
 from ._bounds import certify_gap, cheap_certificate
+from ._equilibrate import ROW_SPREAD
 from ._formulations import eig, spg
-from ._inputs import is_symmetric_to
+from ._inputs import is_symmetric_to, symmetric_within
 from ._linalg import DENSE_MAX, SPARSE_MIN, sparse_path
 from ._polish import EXACT, SIGN_TOL
 from ._problem import MEiCP, normalise, residual, scaled_w
@@ -87,8 +88,9 @@ def room(call: Call) -> bool:
 
 
 # -- the problem's arrays, made once per problem object --------------------------------------
-def dense_form(problem: MEiCP) -> tuple:
-    """(A, B, B is I, free mask, free, comp) as the kernels take them: C-ordered float64."""
+def dense_form(problem: MEiCP, checks: tuple[bool, bool] | None = None) -> tuple:
+    """(A, B, B is I, free mask, free, comp, spg would equilibrate) as the kernels take them:
+    C-ordered float64; ``checks``: the last two's (B is I, equilibrate) when known already."""
     form = problem.__dict__.get("_lean_form")
     if form is None:
         A = problem.A.toarray() if sp.issparse(problem.A) else problem.A
@@ -96,7 +98,9 @@ def dense_form(problem: MEiCP) -> tuple:
         A = np.ascontiguousarray(A, dtype=np.float64)
         B = np.ascontiguousarray(B, dtype=np.float64)
         K = compiled.kernels()
-        if K is not None:
+        if checks is not None:
+            identity, spread = checks
+        elif K is not None:
             identity, spread = K.dense_checks(A, B, EQUILIBRATE_SPREAD)
         else:
             identity, spread = compiled.is_identity(B), None
@@ -119,10 +123,7 @@ def is_spd_dense(M: np.ndarray) -> bool:
         return False
     if lapack.dpotrf(M, lower=1, clean=1)[1] != 0:
         return False
-    key = ("syevr", n)
-    if key not in _LWORK:
-        _LWORK[key] = tuple(int(v) for v in lapack.dsyevr_lwork(n, lower=1)[:2])
-    lwork, liwork = _LWORK[key]
+    lwork, liwork = syevr_lwork(n)
     w, _, _, _, info = lapack.dsyevr(M, compute_v=0, range="I", lower=1, il=1, iu=1,
                                      lwork=lwork, liwork=liwork)
     if info != 0:
@@ -130,17 +131,52 @@ def is_spd_dense(M: np.ndarray) -> bool:
     return bool(w[0] > n * np.finfo(float).eps * scale)
 
 
+def syevr_lwork(n: int) -> tuple[int, int]:
+    """The workspace scipy's dsyevr_lwork gives at n (lower triangle), looked up once."""
+    key = ("syevr", n)
+    if key not in _LWORK:
+        _LWORK[key] = tuple(int(v) for v in lapack.dsyevr_lwork(n, lower=1)[:2])
+    return _LWORK[key]
+
+
 def prime(problem: MEiCP) -> None:
     """Compute a dense problem's cached checks (``is_symmetric``, ``B_is_spd``) the way their
     properties do, with :func:`is_spd_dense`: a batch of small fresh problems spent 40 % of its
-    time in scipy's wrappers there."""
+    time in scipy's wrappers there. With the kernels loaded, these, the norms, the first row
+    measure of meicp._equilibrate and :func:`dense_form`'s checks are one compiled call
+    (meicp._kernels.dense_properties, the same operations: tests/test_lean.py compares)."""
     if problem.is_sparse or problem.n > DENSE_MAX or "B_is_spd" in problem.__dict__:
+        return
+    K = compiled.kernels()
+    if K is not None and _prime_compiled(K, problem):
         return
     symmetric_b = is_symmetric_to(problem.B, problem.norm_B)
     problem.__dict__["B_is_spd"] = symmetric_b and is_spd_dense(problem.B)
     if "is_symmetric" not in problem.__dict__:
         problem.__dict__["is_symmetric"] = symmetric_b and is_symmetric_to(problem.A,
                                                                          problem.norm_A)
+
+
+def _prime_compiled(K: Any, problem: MEiCP) -> bool:
+    """:func:`prime` by meicp._kernels.dense_properties; False when it cannot say (dsyevr
+    failed: the Python checks then raise as the properties do)."""
+    A = np.ascontiguousarray(problem.A, dtype=np.float64)
+    B = np.ascontiguousarray(problem.B, dtype=np.float64)
+    got = K.dense_properties(K.lapack_addresses(), A, B, problem.scale_exponent,
+                             EQUILIBRATE_SPREAD, *syevr_lwork(problem.n))
+    sa, sb, asym_a, asym_b, spd, spread, identity, equilibrates = got.tolist()
+    if spd == -2.0:
+        return False
+    cache = problem.__dict__
+    cache.setdefault("scaled_norms", (sa, sb))
+    symmetric_b = symmetric_within(asym_b, problem.norm_B)
+    if symmetric_b != (spd != -1.0):       # the kernel's symmetry test is this one
+        return False
+    cache["B_is_spd"] = spd == 1.0
+    cache.setdefault("is_symmetric", symmetric_b and symmetric_within(asym_a, problem.norm_A))
+    cache.setdefault(ROW_SPREAD, spread)
+    dense_form(problem, (identity == 1.0, equilibrates == 1.0))
+    return True
 
 
 # -- λ's accuracy ---------------------------------------------------------------------------

@@ -200,3 +200,36 @@ def test_the_kernels_accuracy_is_pythons():
         assert bool(got[4]) == want.trusted
         for value, expected in ((got[1], want.condition), (got[2], want.bound)):
             assert value == expected or value == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_kernels_checks_of_a_batch_are_the_properties():
+    """meicp._lean.prime by the kernel (meicp._kernels.dense_properties) fills a problem's norms,
+    symmetry, B's definiteness, its first row-measure spread and its dense form's checks with
+    exactly what the properties and functions compute themselves."""
+    from meicp._equilibrate import ROW_SPREAD, _measure
+    from meicp._formulations import spg
+    assert _compiled.load() is not None
+    rng = np.random.default_rng(13)
+    for k in range(240):
+        n = int(rng.integers(2, 30))
+        A = rng.standard_normal((n, n)) * 10.0 ** rng.integers(-6, 6)
+        if k % 2:
+            A = (A + A.T) / 2
+        if k % 7 == 3:                     # rows of very different size: equilibrated
+            d = 10.0 ** rng.integers(-4, 4, n)
+            A = d[:, None] * A * d[None, :]
+        S = rng.standard_normal((n, n))
+        B = [np.eye(n), np.diag(rng.uniform(0.5, 2, n)), S @ S.T / n + np.eye(n),
+             S @ S.T - np.linalg.eigvalsh(S @ S.T).min() * rng.uniform(0.5, 1.5) * np.eye(n),
+             S][k % 5]
+        p = meicp.MEiCP(A, B, np.arange(k % 3))
+        fast = meicp.MEiCP(A, B, np.arange(k % 3))
+        _lean.prime(fast)
+        assert ROW_SPREAD in fast.__dict__
+        assert fast.scaled_norms == p.scaled_norms
+        assert fast.is_symmetric == p.is_symmetric and fast.B_is_spd == p.B_is_spd, k
+        m = _measure(p.A, p.B, np.ones(n))
+        assert fast.__dict__[ROW_SPREAD] == m.max() / m.min()
+        assert _lean.dense_form(fast)[2] == _compiled.is_identity(p.B)
+        if k % 5 < 3:                      # spg's own check, on the B it takes
+            assert _lean.dense_form(fast)[6] == (spg.diagonal_scaling(p) is not None)
