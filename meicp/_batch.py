@@ -120,23 +120,29 @@ def solve_batch(problems: Sequence[MEiCP | QuadraticMEiCP], method: str = "auto"
         compiled.load(wait=len(items) >= compiled.WAIT_FROM)
     out: list[Solution | None] = [None] * len(items)
     progress = _Progress(len(items))
+    k = 0
     with compiled.blas_threads(blas_threads), _no_gc_pauses():
-        together: dict[int, list[_Lean]] = {}
-        for k, (problem, start) in enumerate(zip(items, starts)):
-            with _position(k):
+        try:
+            together: dict[int, list[_Lean]] = {}
+            for k, (problem, start) in enumerate(zip(items, starts)):
                 taken = _lean_call(problem, method, tol, start, kwargs)
                 if taken is None:
                     out[k] = solve(problem, method, tol, x0=start, blas_threads=None, **kwargs)
                     progress.step()
                 else:
                     together.setdefault(problem.n, []).append(taken._replace(k=k))
-        for group in together.values():
-            for item, sol in zip(group, _solve_together(group)):
-                with _position(item.k):
-                    out[item.k] = sol if sol is not None else solve(
-                        items[item.k], method, tol, x0=starts[item.k], blas_threads=None,
-                        **kwargs)
-                progress.step()
+            for group in together.values():
+                solved = _solve_together(group)
+                for item, sol in zip(group, solved):
+                    k = item.k
+                    out[k] = sol if sol is not None else solve(
+                        items[k], method, tol, x0=starts[k], blas_threads=None, **kwargs)
+                    progress.step()
+        except _Failed as failed:
+            k, exc = failed.k, failed.error
+            raise type(exc)(f"problem {k} of the batch: {exc}") from exc
+        except MEiCPError as exc:
+            raise type(exc)(f"problem {k} of the batch: {exc}") from exc
     return [s for s in out if s is not None]
 
 
@@ -205,16 +211,28 @@ def _solve_together(group: list[_Lean]) -> list[Solution | None]:
         lean.TRUST)
     lam, X, res, W, found, counts, info, top_v, acc = got
     out: list[Solution | None] = []
-    for j, item in enumerate(group):
-        if info[j, lean.BAILED]:
-            out.append(None)
-            continue
+    item = first
+    try:
         with in_family("solve()"):
-            out.append(lean.spg_solution(
-                item.call, item.call.problem, float(lam[j]), X[j].copy(), float(res[j]),
-                W[j].copy(), found[j, :counts[j]], info[j], top_v[j].copy(),
-                given=item.x0 is not None, start_set=item.start_set, accuracy=acc[j]))
+            for j, item in enumerate(group):
+                if info[j, lean.BAILED]:
+                    out.append(None)
+                    continue
+                out.append(lean.spg_solution(
+                    item.call, item.call.problem, float(lam[j]), X[j].copy(), float(res[j]),
+                    W[j].copy(), found[j, :counts[j]], info[j], top_v[j].copy(),
+                    given=item.x0 is not None, start_set=item.start_set, accuracy=acc[j]))
+    except MEiCPError as exc:
+        raise _Failed(item.k, exc) from exc
     return out
+
+
+class _Failed(Exception):
+    """An error of the batch's problem k (solve_batch names its position)."""
+
+    def __init__(self, k: int, error: MEiCPError) -> None:
+        super().__init__(str(error))
+        self.k, self.error = k, error
 
 
 @contextmanager
@@ -229,15 +247,6 @@ def _no_gc_pauses() -> Iterator[None]:
     finally:
         if enabled:
             gc.enable()
-
-
-@contextmanager
-def _position(k: int) -> Iterator[None]:
-    """An error of solve() on problem k, with its position in the batch."""
-    try:
-        yield
-    except MEiCPError as exc:
-        raise type(exc)(f"problem {k} of the batch: {exc}") from exc
 
 
 class _Progress:

@@ -927,6 +927,29 @@ def lam_accuracy(lapack, A, B, identity, free_mask, comp, norm_a, norm_b, lam, x
     return out
 
 
+#: B's smallest eigenvalue needs no eigensolve in :func:`dense_properties` when its Cholesky
+#: factor L (n ≤ PROOF_MAX) shows λ_min ≥ 1/‖L⁻¹‖_F² ≥ PROOF_MARGIN·max|B_ij|: LLᵀ is B to
+#: ~n²·eps·max|B_ij| (1e-9 of it at n = 200), and dsyevr's λ_min is within ~n·eps·‖B‖ of the
+#: exact one, so it exceeds the test's n·eps·max|B_ij| as well: the same answer
+PROOF_MAX, PROOF_MARGIN = 200, 1e-6
+
+
+@njit(cache=True, nogil=True)
+def inverse_frobenius2(L):
+    """‖L⁻¹‖_F² of a lower triangular L (its lower triangle; L⁻¹'s columns by substitution)."""
+    n = L.shape[0]
+    y = np.empty(n)
+    total = 0.0
+    for c in range(n):
+        for i in range(c, n):
+            s = 1.0 if i == c else 0.0
+            for j in range(c, i):
+                s -= L[i, j] * y[j]
+            y[i] = s / L[i, i]
+            total += y[i] * y[i]
+    return total
+
+
 #: what :func:`dense_properties` returns, by position
 PROPERTIES = ("scaled_norm_a", "scaled_norm_b", "asymmetry_a", "asymmetry_b", "b_spd",
               "row_spread", "b_identity", "spg_equilibrates")
@@ -969,8 +992,10 @@ def dense_properties(lapack, A, B, e, spread, lwork, liwork):
     if asym_b <= 1e-12 * max(norm_b, np.finfo(np.float64).tiny):
         spd = 0.0
         if scale_b != 0.0:
-            ok, _ = cholesky(lapack, B)
-            if ok:
+            ok, L = cholesky(lapack, B)
+            if ok and n <= PROOF_MAX and inverse_frobenius2(L) * PROOF_MARGIN * scale_b <= 1.0:
+                spd = 1.0       # λ_min ≥ 1/‖L⁻¹‖_F² ≥ PROOF_MARGIN·max|B|: dsyevr says so too
+            elif ok:
                 ok, low = lowest_eigenvalue(lapack, B, lwork, liwork)
                 spd = -2.0 if not ok else (1.0 if low > n * np.finfo(np.float64).eps * scale_b
                                            else 0.0)

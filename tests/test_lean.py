@@ -205,12 +205,13 @@ def test_the_kernels_accuracy_is_pythons():
 def test_the_kernels_checks_of_a_batch_are_the_properties():
     """meicp._lean.prime by the kernel (meicp._kernels.dense_properties) fills a problem's norms,
     symmetry, B's definiteness, its first row-measure spread and its dense form's checks with
-    exactly what the properties and functions compute themselves."""
+    exactly what the properties and functions compute themselves (B's definiteness also where
+    the kernel proves it from its Cholesky factor without the eigensolve)."""
     from meicp._equilibrate import ROW_SPREAD, _measure
     from meicp._formulations import spg
     assert _compiled.load() is not None
     rng = np.random.default_rng(13)
-    for k in range(240):
+    for k in range(300):
         n = int(rng.integers(2, 30))
         A = rng.standard_normal((n, n)) * 10.0 ** rng.integers(-6, 6)
         if k % 2:
@@ -219,9 +220,14 @@ def test_the_kernels_checks_of_a_batch_are_the_properties():
             d = 10.0 ** rng.integers(-4, 4, n)
             A = d[:, None] * A * d[None, :]
         S = rng.standard_normal((n, n))
+        G = S @ S.T * 10.0 ** rng.integers(-8, 8)
+        # barely definite: λ_min from 1e-16 to 1e-3 of the largest entry, around the margin of
+        # meicp._kernels.PROOF_MARGIN and the threshold n·eps of meicp._linalg.is_spd
+        barely = G - np.linalg.eigvalsh(G).min() * np.eye(n) + np.abs(G).max() * 10.0 ** (
+            rng.uniform(-16, -3)) * np.eye(n)
         B = [np.eye(n), np.diag(rng.uniform(0.5, 2, n)), S @ S.T / n + np.eye(n),
-             S @ S.T - np.linalg.eigvalsh(S @ S.T).min() * rng.uniform(0.5, 1.5) * np.eye(n),
-             S][k % 5]
+             G - np.linalg.eigvalsh(G).min() * rng.uniform(0.5, 1.5) * np.eye(n),
+             S, (barely + barely.T) / 2][k % 6]
         p = meicp.MEiCP(A, B, np.arange(k % 3))
         fast = meicp.MEiCP(A, B, np.arange(k % 3))
         _lean.prime(fast)
@@ -231,5 +237,5 @@ def test_the_kernels_checks_of_a_batch_are_the_properties():
         m = _measure(p.A, p.B, np.ones(n))
         assert fast.__dict__[ROW_SPREAD] == m.max() / m.min()
         assert _lean.dense_form(fast)[2] == _compiled.is_identity(p.B)
-        if k % 5 < 3:                      # spg's own check, on the B it takes
+        if k % 6 < 3:                      # spg's own check, on the B it takes
             assert _lean.dense_form(fast)[6] == (spg.diagonal_scaling(p) is not None)
