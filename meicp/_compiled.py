@@ -171,6 +171,10 @@ def warm(K: ModuleType) -> None:
         K.lam_accuracy(K.lapack_addresses(), Ad, Bd, identity, p.free.copy(),
                        p.comp_idx.astype(np.int64), p.norm_A, p.norm_B, 1.0, np.ones(3), 1e-6)
         K.dense_properties(K.lapack_addresses(), Ad, Bd, p.scale_exponent, 10.0, 100, 30)
+        K.lam_accuracy_sparse(K.lapack_addresses(), as_kernel_matrix(sp.csr_matrix(A)),
+                              as_kernel_matrix(sp.csr_matrix(B)), Ad, Bd, p.free.copy(),
+                              p.comp_idx.astype(np.int64), p.norm_A, p.norm_B, 1.0, np.ones(3),
+                              1e-6)
         K.spg_batch(K.lapack_addresses(), Ad[None], Bd[None], np.array([identity]),
                     p.free.copy()[None], np.array([p.scale_exponent]), np.array([sa]),
                     np.array([sb]), np.array([p.norm_A]), np.array([p.norm_B]), 1e-10, 1e-6, -1,

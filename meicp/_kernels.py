@@ -812,6 +812,122 @@ def spg_solve(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, 
 
 
 @njit(cache=True, nogil=True)
+def csr_face_product(M, J, keep, pos, xJ, absolute):
+    """(M_JJ·x_J, and |M_JJ|·|x_J| when ``absolute``) for M = (dense, indptr, indices, data) in
+    CSR, J = flatnonzero(keep), pos[J] = 0, 1, …: each row's stored entries with a column in J
+    summed in their stored order, as scipy's product of M[J][:, J] sums them; and the face's
+    number of stored entries and of nonzero diagonal ones (B_JJ.nnz, count_nonzero(diag))."""
+    _, indptr, indices, data = M
+    m = xJ.shape[0]
+    out, out_abs = np.zeros(m), np.zeros(m)
+    stored, diagonal = 0, 0
+    for a in range(m):
+        i = J[a]
+        s, t = 0.0, 0.0
+        for kk in range(indptr[i], indptr[i + 1]):
+            c = indices[kk]
+            if keep[c]:
+                s += data[kk] * xJ[pos[c]]
+                if absolute:
+                    t += abs(data[kk]) * abs(xJ[pos[c]])
+                stored += 1
+                if c == i and data[kk] != 0.0:
+                    diagonal += 1
+        out[a], out_abs[a] = s, t
+    return out, out_abs, stored, diagonal
+
+
+@njit(cache=True, nogil=True)
+def lam_accuracy_sparse(lapack, A, B, Ad, Bd, free_mask, comp, norm_a, norm_b, lam, x, trust):
+    """:func:`lam_accuracy` of a problem held in CSR (A, B as (dense, indptr, indices, data),
+    Ad, Bd dense copies), as meicp._accuracy.accuracy computes it there: w, r and r's rounding
+    by the sparse products in scipy's order, and the residual bound of a diagonal B_JJ
+    (sqrt(Σ(|r| + rounding)²/d)/‖x_J‖_B) when B_JJ stores its diagonal only, else the dense
+    one of :func:`lam_accuracy` on B_JJ densified."""
+    out = np.array([0.0, np.nan, np.nan, 0.0, 0.0])
+    if not np.isfinite(lam):
+        return out
+    nonzero = False
+    for v in x:
+        if not np.isfinite(v):
+            return out
+        nonzero = nonzero or v != 0.0
+    if not nonzero:
+        return out
+    x = normalise(x, comp)
+    n = x.shape[0]
+    bx_full, ax_full = np.empty(n), np.empty(n)
+    matvec(B, x, bx_full)
+    matvec(A, x, ax_full)
+    w = lam * bx_full - ax_full
+    scale = norm_a + abs(lam) * norm_b
+    keep = free_mask.copy()
+    for i in comp:
+        if x[i] * scale > w[i]:
+            keep[i] = True
+    J = np.flatnonzero(keep)
+    m = J.shape[0]
+    if m == 0:
+        return out
+    pos = np.full(n, -1, np.int64)
+    for a in range(m):
+        pos[J[a]] = a
+    xJ = x[J]
+    nrm = np.sqrt(dot(xJ, xJ))
+    if not nrm > 0:
+        return out
+    xJ = xJ / nrm
+    ax, ax_abs, _, _ = csr_face_product(A, J, keep, pos, xJ, True)
+    bx, bx_abs, stored, diagonal = csr_face_product(B, J, keep, pos, xJ, True)
+    r = ax - lam * bx
+    rounding = (m + 2) * np.finfo(np.float64).eps * (ax_abs + abs(lam) * bx_abs)
+    r_bound = np.abs(r) + rounding
+    AJ, BJ = face(Ad, Bd, J)
+    na, nb = 0.0, 0.0
+    for c in range(m):
+        sa, sb = 0.0, 0.0
+        for q in range(m):
+            sa += abs(AJ[q, c])
+            sb += abs(BJ[q, c])
+        na, nb = max(na, sa), max(nb, sb)
+    xbx = dot(xJ, bx)
+    rigorous, bound = False, np.nan
+    if xbx > 0:
+        if stored == diagonal:                   # B_JJ diagonal
+            total = 0.0
+            for a in range(m):
+                total += r_bound[a] ** 2 / BJ[a, a]
+            rigorous, bound = True, np.sqrt(total / xbx)
+        else:
+            ok, L = cholesky(lapack, BJ)
+            low = 1.0
+            if ok:
+                ok, values = sygvd_values(lapack, BJ, np.eye(m))
+                low = values[0]
+                ok = ok and low > 0
+            if ok:
+                z = r.copy()
+                for i in range(m):
+                    t = z[i]
+                    for j in range(i):
+                        t -= L[i, j] * z[j]
+                    z[i] = t / L[i, i]
+                rigorous = True
+                bound = (np.sqrt(dot(z, z)) + np.sqrt(dot(rounding, rounding)) / np.sqrt(low)) \
+                    / np.sqrt(xbx)
+    ybx = abs(xbx)
+    ny = np.sqrt(dot(xJ, xJ))
+    first_order = np.sqrt(dot(r_bound, r_bound)) * ny / ybx if ybx > 0 else np.inf
+    condition = ((na + abs(lam) * nb) * ny / (abs(lam) * ybx) if ybx > 0 and lam != 0
+                 else np.inf)
+    if not rigorous:
+        bound = first_order
+    out[0], out[1], out[2] = 1.0, condition, bound
+    out[3], out[4] = 1.0 if rigorous else 0.0, 1.0 if bound <= trust * abs(lam) else 0.0
+    return out
+
+
+@njit(cache=True, nogil=True)
 def spg_batch(lapack, A, B, identity, free_mask, e, sa, sb, norm_a, norm_b, tol, coarse, maxiter,
               x0, has_x0, start_set, memory, gamma, refresh, start_eigen, exact, sign_tol, target,
               coarse_faces, final_faces, cap_min, cap_factor, level, trust):

@@ -182,15 +182,29 @@ def _prime_compiled(K: Any, problem: MEiCP) -> bool:
 # -- λ's accuracy ---------------------------------------------------------------------------
 def lam_accuracy(p: MEiCP, lam: float, x: np.ndarray, success: bool) -> Accuracy:
     """meicp._accuracy.judged_accuracy of a judged pair: computed by the compiled kernel
-    (meicp._kernels.lam_accuracy, the same steps) on a dense symmetric definite problem when the
-    kernels are loaded (in Python it took ~0.5 ms of a 1 ms solve at n = 50), else by Python."""
+    (meicp._kernels.lam_accuracy, lam_accuracy_sparse: the same steps) on a symmetric definite
+    problem, dense or in canonical CSR, when the kernels are loaded (in Python it took ~0.5 ms
+    of a 1 ms solve at n = 50, 45 % of one at n = 100 in CSR), else by Python."""
     K = compiled.kernels()
-    if not success or K is None or p.is_sparse or not (p.is_symmetric and p.B_is_spd):
+    if not success or K is None or not (p.is_symmetric and p.B_is_spd):
         return judged_accuracy(p, lam, x, success, p.name)
     A, B, identity, free_mask, _, comp, _ = dense_form(p)
-    got = K.lam_accuracy(K.lapack_addresses(), A, B, identity, free_mask, comp, p.norm_A,
-                         p.norm_B, lam, x, TRUST)
+    if not p.is_sparse:
+        got = K.lam_accuracy(K.lapack_addresses(), A, B, identity, free_mask, comp, p.norm_A,
+                             p.norm_B, lam, x, TRUST)
+    elif _canonical_csr(p.A) and _canonical_csr(p.B):
+        # the products in scipy's order (A, B in CSR: the face keeps it, tests/test_lean.py)
+        got = K.lam_accuracy_sparse(K.lapack_addresses(), compiled.as_kernel_matrix(p.A),
+                                    compiled.as_kernel_matrix(p.B), A, B, free_mask, comp,
+                                    p.norm_A, p.norm_B, lam, x, TRUST)
+    else:
+        return judged_accuracy(p, lam, x, success, p.name)
     return noted(as_accuracy(got), lam, p.name)
+
+
+def _canonical_csr(M: Any) -> bool:
+    """M is a scipy.sparse CSR matrix in canonical form (sorted, no duplicates)."""
+    return sp.issparse(M) and M.format == "csr" and bool(M.has_canonical_format)
 
 
 def as_accuracy(got: np.ndarray) -> Accuracy:

@@ -239,3 +239,41 @@ def test_the_kernels_checks_of_a_batch_are_the_properties():
         assert _lean.dense_form(fast)[2] == _compiled.is_identity(p.B)
         if k % 6 < 3:                      # spg's own check, on the B it takes
             assert _lean.dense_form(fast)[6] == (spg.diagonal_scaling(p) is not None)
+
+
+def test_the_kernels_accuracy_of_a_sparse_problem_is_pythons():
+    """meicp._kernels.lam_accuracy_sparse equals meicp._accuracy.accuracy on problems in CSR:
+    B diagonal (its own bound), B not diagonal (the dense one), a stored zero on B's diagonal,
+    public instances, at solutions and at pairs that are not."""
+    import scipy.sparse as sp
+
+    from meicp._accuracy import TRUST, accuracy
+    K = _compiled.load()
+    rng = np.random.default_rng(14)
+    problems = [peer.load(name).problem for name in ("NEP_tub100", "RANDQEICP_0.05_50")]
+    for n in (8, 30, 60):
+        S = sp.random(n, n, 0.2, random_state=n, format="csr")
+        A = sp.csr_matrix((S + S.T) / 2 + sp.eye(n))
+        G = sp.random(n, n, 0.1, random_state=n + 1, format="csr")
+        full = sp.csr_matrix(G @ G.T + sp.eye(n))
+        # diagonal, but with zeros stored at (0, 1) and (1, 0): the bound of a full B_JJ
+        d = rng.uniform(0.5, 2, n)
+        indptr = np.concatenate([[0, 2, 4], np.arange(5, n + 3)])
+        indices = np.concatenate([[0, 1, 0, 1], np.arange(2, n)])
+        data = np.concatenate([[d[0], 0.0, 0.0, d[1]], d[2:]])
+        zero_stored = sp.csr_matrix((data, indices, indptr), shape=(n, n))
+        assert zero_stored.has_canonical_format and zero_stored.nnz == n + 2
+        for B in (sp.csr_matrix(sp.diags(d)), full, zero_stored):
+            problems.append(meicp.MEiCP(A, B, np.arange(n // 4)))
+    for p in problems:
+        sol = meicp.solve(p, method="spg")
+        Ad, Bd, _, free_mask, _, comp, _ = _lean.dense_form(p)
+        for lam, x in ((sol.lam, sol.x), (sol.lam * 1.01, sol.x + 0.01 * rng.random(p.n))):
+            got = K.lam_accuracy_sparse(K.lapack_addresses(), _compiled.as_kernel_matrix(p.A),
+                                        _compiled.as_kernel_matrix(p.B), Ad, Bd, free_mask,
+                                        comp, p.norm_A, p.norm_B, float(lam), x, TRUST)
+            want = accuracy(p, lam, x)
+            assert got[0] == 1.0 and bool(got[3]) == want.rigorous
+            assert bool(got[4]) == want.trusted
+            for value, expected in ((got[1], want.condition), (got[2], want.bound)):
+                assert value == pytest.approx(expected, rel=1e-12)
