@@ -103,3 +103,17 @@ def test_a_row_carries_the_status_not_only_the_message():
     assert solved.status == "solved" and solved.success and x is not None
     short, _ = measure.run_method(inst, "spg", 1e-300, 1, polish_on=False, warmup=False)
     assert short.status != "solved" and not short.success
+
+
+def test_the_small_suite_measures_a_subset_from_the_command_line(tmp_path, monkeypatch):
+    """python -m meicp.bench.suites.small on one family at one size: its rows in the table
+    (solve, solve_batch, eigh, the ordinary path), batch answers equal solve()'s."""
+    from meicp.bench.suites import small
+    monkeypatch.setitem(small.PER_SIZE, 12, 3)
+    small.main(["--families", "mixed", "--sizes", "12", "--repeats", "1", "--out",
+                str(tmp_path)])
+    text = (tmp_path / "small.md").read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| mixed n=12 |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[1] == "12" and cells[-1] == "=" and all(c != "-" for c in cells[3:7])
+    assert "of 1 problem sets within the goal" in text
