@@ -106,11 +106,12 @@ def test_a_row_carries_the_status_not_only_the_message():
 
 
 def test_the_small_suite_measures_a_subset_from_the_command_line(tmp_path, monkeypatch):
-    """python -m meicp.bench.suites.small on one family at one size: its rows in the table
-    (solve, solve_batch, eigh, the ordinary path), batch answers equal solve()'s."""
+    """python -m meicp.bench.small on one family at one size: its rows in the table (solve,
+    solve_batch, eigh, the ordinary path), batch answers equal solve()'s."""
+    from meicp.bench import small as command
     from meicp.bench.suites import small
     monkeypatch.setitem(small.PER_SIZE, 12, 3)
-    small.main(["--families", "mixed", "--sizes", "12", "--repeats", "1", "--out",
+    command.main(["--families", "mixed", "--sizes", "12", "--repeats", "1", "--out",
                 str(tmp_path)])
     text = (tmp_path / "small.md").read_text()
     row = next(line for line in text.splitlines() if line.startswith("| mixed n=12 |"))

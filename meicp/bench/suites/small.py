@@ -17,10 +17,10 @@ interleaved repeat by repeat so that the machine's load falls on all alike:
 - ``solve (ordinary path)``: at n ≤ 100, a loop over solve() with the lean path and the
   compiled kernels off: what solve() cost before them (and still costs until the kernels pay).
 
-A subset (the rows one change touches) is measured by the same functions from the command line,
-its table printed and written to DIR/small.md when --out is given:
+A subset (the rows one change touches) is measured by the same functions from the command line
+(meicp.bench.small), its table printed and written to DIR/small.md when --out is given:
 
-    python -m meicp.bench.suites.small [--families F ...] [--sizes N ...] [--names NAME ...]
+    python -m meicp.bench.small [--families F ...] [--sizes N ...] [--names NAME ...]
         [--throughput COUNT] [--out DIR]
 
 Seconds are medians of the repeats after a warm-up (wall clock; the CPU seconds beside). The
@@ -378,31 +378,3 @@ def subset(families: list[str], sizes: list[int], names: list[str],
         out += measure(name, family, problems, repeats,
                        ordinary=problems[0].n <= ORDINARY_MAX_N and family in FAMILIES)
     return out
-
-
-def main(argv: list[str] | None = None) -> None:
-    """The command line of :func:`subset` (module docstring)."""
-    import argparse
-    from pathlib import Path
-    ap = argparse.ArgumentParser(prog="python -m meicp.bench.suites.small",
-                                 description="Suite 'small' on a subset of its problem sets.")
-    ap.add_argument("--families", nargs="*", default=[], choices=FAMILIES)
-    ap.add_argument("--sizes", nargs="*", type=int, default=[])
-    ap.add_argument("--names", nargs="*", default=[], help="public instances (meicp.peer)")
-    ap.add_argument("--throughput", type=int, default=0,
-                    help="also solve_batch on this many problems of n = 20")
-    ap.add_argument("--repeats", type=int, default=REPEATS)
-    ap.add_argument("--out", type=Path, default=None, help="write small.md here")
-    args = ap.parse_args(argv)
-    measured = subset(args.families, args.sizes, args.names, args.repeats)
-    if args.throughput:
-        measured.append(throughput(args.throughput, THROUGHPUT[1]))
-    text = small_table(measured)
-    print(text)
-    if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "small.md").write_text(text + "\n")
-
-
-if __name__ == "__main__":
-    main()
