@@ -3,11 +3,14 @@
 Teaching, Monte Carlo over random point sets and sweeps solve small problems by the thousand;
 at a few dozen unknowns a solve's arithmetic takes microseconds and the Python around it
 milliseconds. ``solve_batch`` loads the compiled kernels at once (meicp._compiled: a single
-solve() loads them only once they pay) and caps the BLAS threads once for the whole batch, so
-that every problem the lean path takes (meicp._lean: spg and eig on small problems) is one
-compiled call from its start set to its judged pair; the others are solved by ``solve`` as
-they are. Each Solution is the one ``solve(problem, ...)`` returns with the kernels loaded:
-the same λ, x, residual, certificate and status (tests/test_batch.py holds them to the bit).
+solve() loads them only once they pay) and caps the BLAS threads once for the whole batch. Each
+problem's call is made by solve()'s own front (meicp._solve.prepare), after its checks were
+computed in one compiled call (meicp._lean.prime); the calls spg's lean path takes (dense, no
+time limit: meicp._lean.batchable) are then solved together, one compiled call per size for all
+of them (meicp._kernels.spg_batch: each problem's solve as meicp._kernels.spg_solve makes it,
+and λ's accuracy), and judged one by one as the lean path judges them; the others are solved by
+``solve`` as they are. Each Solution is the one ``solve(problem, ...)`` returns with the
+kernels loaded, every field but the time (tests/test_batch.py holds them to the bit).
 """
 from __future__ import annotations
 
