@@ -1,7 +1,7 @@
 """The lean path's loops, compiled by numba (installed with ``pip install "meicp[fast]"``).
 
 Imported only by meicp._compiled when compiled code pays (``import meicp`` never loads numba).
-Two things live here:
+Three things live here:
 
 - :func:`ascend`, the spectral projected gradient ascent of meicp._formulations.spg, step for
   step (the same formulas in the same order, the same BLAS calls for its products), for
@@ -13,6 +13,9 @@ Two things live here:
   meicp._problem, decision for decision. Its eigensolves are the LAPACK calls scipy makes
   (dsygvx, dsygvd through scipy's cython_lapack, the same arguments and workspace), so the
   numbers are those of the numpy code; the sums of its loops are formed in order.
+- :func:`lam_accuracy`, meicp._accuracy.accuracy of the judged pair (λ's condition estimate
+  and forward-error bound) on such a problem, the same steps; its eigensolve and Cholesky
+  factor are LAPACK's too, so its numbers are the numpy code's to round-off.
 
 Compiled code is cached on disk (``cache=True``); a LAPACK routine's address is therefore passed
 in at run time (:func:`lapack_addresses`), never compiled in.
@@ -335,9 +338,9 @@ def call_pointer(typingctx, address, args):
     return types.void(address, args), codegen
 
 
-#: the LAPACK routines :func:`sygvx` and :func:`sygvd_values` call, by position in the address
-#: array (meicp._compiled.lapack_addresses)
-LAPACK = ("dsygvx", "dsygvd")
+#: the LAPACK routines :func:`sygvx`, :func:`sygvd_values`, :func:`cholesky` and
+#: :func:`lowest_eigenvalue` call, by position in the address array (:func:`lapack_addresses`)
+LAPACK = ("dsygvx", "dsygvd", "dpotrf", "dsyevr")
 
 
 _ADDRESSES: list = []
@@ -406,6 +409,40 @@ def sygvd_values(lapack, A, B):
         w.ctypes.data, work.ctypes.data, ints[2:].ctypes.data, iwork.ctypes.data,
         ints[3:].ctypes.data, ints[4:].ctypes.data))
     return ints[4] == 0, w
+
+
+@njit(cache=True, nogil=True)
+def cholesky(lapack, M):
+    """(ok, L) with M = LLᵀ, L lower (Fortran order; its upper triangle is M's): dpotrf on the
+    lower triangle, as scipy.linalg.cholesky(M, lower=True) calls it."""
+    n = M.shape[0]
+    a = np.asfortranarray(M)
+    ints = np.array([n, 0], np.int32)                            # n info
+    uplo = _chars("L")
+    call_pointer(lapack[2], (uplo.ctypes.data, ints[0:].ctypes.data, a.ctypes.data,
+                             ints[0:].ctypes.data, ints[1:].ctypes.data))
+    return ints[1] == 0, a
+
+
+@njit(cache=True, nogil=True)
+def lowest_eigenvalue(lapack, M, lwork, liwork):
+    """(ok, the smallest eigenvalue of symmetric M): dsyevr as scipy.linalg.lapack.dsyevr(M,
+    compute_v=0, range="I", lower=1, il=1, iu=1, lwork=lwork, liwork=liwork) calls it."""
+    n = M.shape[0]
+    a = np.asfortranarray(M)
+    ints = np.array([n, 1, 1, 0, 1, lwork, liwork, 0], np.int32)  # n il iu m ldz lwork liwork info
+    reals = np.array([0.0, 1.0, 0.0])                             # vl vu abstol
+    jobz, rng, uplo = _chars("N"), _chars("I"), _chars("L")
+    w, z, isuppz = np.empty(n), np.empty(1), np.empty(2, np.int32)
+    work, iwork = np.empty(max(lwork, 1)), np.empty(max(liwork, 1), np.int32)
+    call_pointer(lapack[3], (
+        jobz.ctypes.data, rng.ctypes.data, uplo.ctypes.data, ints[0:].ctypes.data,
+        a.ctypes.data, ints[0:].ctypes.data, reals[0:].ctypes.data, reals[1:].ctypes.data,
+        ints[1:].ctypes.data, ints[2:].ctypes.data, reals[2:].ctypes.data, ints[3:].ctypes.data,
+        w.ctypes.data, z.ctypes.data, ints[4:].ctypes.data, isuppz.ctypes.data,
+        work.ctypes.data, ints[5:].ctypes.data, iwork.ctypes.data, ints[6:].ctypes.data,
+        ints[7:].ctypes.data))
+    return ints[7] == 0, w[0]
 
 
 @njit(cache=True, nogil=True)
@@ -772,6 +809,328 @@ def spg_solve(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, 
         for i in range(n):
             w[i] = math.ldexp(w_scaled[i], k)
     return best_lam, best_x, best_res, w, found[:n_found], info, top_v
+
+
+@njit(cache=True, nogil=True)
+def csr_face_product(M, J, keep, pos, xJ, absolute):
+    """(M_JJ·x_J, and |M_JJ|·|x_J| when ``absolute``) for M = (dense, indptr, indices, data) in
+    CSR, J = flatnonzero(keep), pos[J] = 0, 1, …: each row's stored entries with a column in J
+    summed in their stored order, as scipy's product of M[J][:, J] sums them; and the face's
+    number of stored entries and of nonzero diagonal ones (B_JJ.nnz, count_nonzero(diag))."""
+    _, indptr, indices, data = M
+    m = xJ.shape[0]
+    out, out_abs = np.zeros(m), np.zeros(m)
+    stored, diagonal = 0, 0
+    for a in range(m):
+        i = J[a]
+        s, t = 0.0, 0.0
+        for kk in range(indptr[i], indptr[i + 1]):
+            c = indices[kk]
+            if keep[c]:
+                s += data[kk] * xJ[pos[c]]
+                if absolute:
+                    t += abs(data[kk]) * abs(xJ[pos[c]])
+                stored += 1
+                if c == i and data[kk] != 0.0:
+                    diagonal += 1
+        out[a], out_abs[a] = s, t
+    return out, out_abs, stored, diagonal
+
+
+@njit(cache=True, nogil=True)
+def lam_accuracy_sparse(lapack, A, B, Ad, Bd, free_mask, comp, norm_a, norm_b, lam, x, trust):
+    """:func:`lam_accuracy` of a problem held in CSR (A, B as (dense, indptr, indices, data),
+    Ad, Bd dense copies), as meicp._accuracy.accuracy computes it there: w, r and r's rounding
+    by the sparse products in scipy's order, and the residual bound of a diagonal B_JJ
+    (sqrt(Σ(|r| + rounding)²/d)/‖x_J‖_B) when B_JJ stores its diagonal only, else the dense
+    one of :func:`lam_accuracy` on B_JJ densified."""
+    out = np.array([0.0, np.nan, np.nan, 0.0, 0.0])
+    if not np.isfinite(lam):
+        return out
+    nonzero = False
+    for v in x:
+        if not np.isfinite(v):
+            return out
+        nonzero = nonzero or v != 0.0
+    if not nonzero:
+        return out
+    x = normalise(x, comp)
+    n = x.shape[0]
+    bx_full, ax_full = np.empty(n), np.empty(n)
+    matvec(B, x, bx_full)
+    matvec(A, x, ax_full)
+    w = lam * bx_full - ax_full
+    scale = norm_a + abs(lam) * norm_b
+    keep = free_mask.copy()
+    for i in comp:
+        if x[i] * scale > w[i]:
+            keep[i] = True
+    J = np.flatnonzero(keep)
+    m = J.shape[0]
+    if m == 0:
+        return out
+    pos = np.full(n, -1, np.int64)
+    for a in range(m):
+        pos[J[a]] = a
+    xJ = x[J]
+    nrm = np.sqrt(dot(xJ, xJ))
+    if not nrm > 0:
+        return out
+    xJ = xJ / nrm
+    ax, ax_abs, _, _ = csr_face_product(A, J, keep, pos, xJ, True)
+    bx, bx_abs, stored, diagonal = csr_face_product(B, J, keep, pos, xJ, True)
+    r = ax - lam * bx
+    rounding = (m + 2) * np.finfo(np.float64).eps * (ax_abs + abs(lam) * bx_abs)
+    r_bound = np.abs(r) + rounding
+    AJ, BJ = face(Ad, Bd, J)
+    na, nb = 0.0, 0.0
+    for c in range(m):
+        sa, sb = 0.0, 0.0
+        for q in range(m):
+            sa += abs(AJ[q, c])
+            sb += abs(BJ[q, c])
+        na, nb = max(na, sa), max(nb, sb)
+    xbx = dot(xJ, bx)
+    rigorous, bound = False, np.nan
+    if xbx > 0:
+        if stored == diagonal:                   # B_JJ diagonal
+            total = 0.0
+            for a in range(m):
+                total += r_bound[a] ** 2 / BJ[a, a]
+            rigorous, bound = True, np.sqrt(total / xbx)
+        else:
+            ok, L = cholesky(lapack, BJ)
+            low = 1.0
+            if ok:
+                ok, values = sygvd_values(lapack, BJ, np.eye(m))
+                low = values[0]
+                ok = ok and low > 0
+            if ok:
+                z = r.copy()
+                for i in range(m):
+                    t = z[i]
+                    for j in range(i):
+                        t -= L[i, j] * z[j]
+                    z[i] = t / L[i, i]
+                rigorous = True
+                bound = (np.sqrt(dot(z, z)) + np.sqrt(dot(rounding, rounding)) / np.sqrt(low)) \
+                    / np.sqrt(xbx)
+    ybx = abs(xbx)
+    ny = np.sqrt(dot(xJ, xJ))
+    first_order = np.sqrt(dot(r_bound, r_bound)) * ny / ybx if ybx > 0 else np.inf
+    condition = ((na + abs(lam) * nb) * ny / (abs(lam) * ybx) if ybx > 0 and lam != 0
+                 else np.inf)
+    if not rigorous:
+        bound = first_order
+    out[0], out[1], out[2] = 1.0, condition, bound
+    out[3], out[4] = 1.0 if rigorous else 0.0, 1.0 if bound <= trust * abs(lam) else 0.0
+    return out
+
+
+@njit(cache=True, nogil=True)
+def spg_batch(lapack, A, B, identity, free_mask, e, sa, sb, norm_a, norm_b, tol, coarse, maxiter,
+              x0, has_x0, start_set, memory, gamma, refresh, start_eigen, exact, sign_tol, target,
+              coarse_faces, final_faces, cap_min, cap_factor, level, trust):
+    """:func:`spg_solve` and, for a pair within tol, :func:`lam_accuracy` of m dense problems of
+    one size n in one call (meicp._batch): the problems' matrices stacked (m, n, n), their free
+    masks (m, n), scale exponents, scaled and plain norms, starts and flags (m); the options
+    shared. Returns the stacked results: λ, x, residual, w, the starts' (λ, residual) (m, 4, 2)
+    and their counts, info (m, INFO), the top eigenvectors, and the accuracy (m, ACCURACY)."""
+    m, n = A.shape[0], A.shape[1]
+    lam, res = np.empty(m), np.empty(m)
+    X, W, top_v = np.empty((m, n)), np.empty((m, n)), np.empty((m, n))
+    found, counts = np.full((m, 4, 2), np.nan), np.zeros(m, np.int64)
+    info, acc = np.zeros((m, len(INFO))), np.zeros((m, len(ACCURACY)))
+    for k in range(m):
+        mask = free_mask[k]
+        free, comp = np.flatnonzero(mask), np.flatnonzero(~mask)
+        l, x, r, w, f, inf, v = spg_solve(
+            lapack, A[k], B[k], identity[k], mask, free, comp, e[k], sa[k], sb[k], norm_a[k],
+            norm_b[k], tol, coarse, maxiter, x0[k], has_x0[k], start_set, memory, gamma,
+            refresh, start_eigen, exact, sign_tol, target, coarse_faces, final_faces, cap_min,
+            cap_factor, level)
+        lam[k], res[k], X[k], W[k], top_v[k], info[k] = l, r, x, w, v, inf
+        counts[k] = f.shape[0]
+        found[k, :f.shape[0]] = f
+        if inf[8] == 0.0 and r <= tol:
+            acc[k] = lam_accuracy(lapack, A[k], B[k], identity[k], mask, comp, norm_a[k],
+                                  norm_b[k], l, x, trust)
+    return lam, X, res, W, found, counts, info, top_v, acc
+
+
+#: what :func:`lam_accuracy` returns, by position: meicp._accuracy.Accuracy's numbers
+ACCURACY = ("estimated", "condition", "bound", "rigorous", "trusted")
+
+
+@njit(cache=True, nogil=True)
+def lam_accuracy(lapack, A, B, identity, free_mask, comp, norm_a, norm_b, lam, x, trust):
+    """meicp._accuracy.accuracy of (λ, x) on a small dense problem with A symmetric and B
+    positive definite, step for step: the face J of x, the residual r of its unit x_J there and
+    r's rounding, the residual bound (‖L⁻¹r‖ + ‖rounding‖/√λ_min(B_JJ))/‖x_J‖_B from the
+    Cholesky factor L of B_JJ (the first-order bound when that fails) and the condition
+    estimate with y = x_J. Returns an array (ACCURACY); estimated 0 where accuracy returns
+    Accuracy() (nothing estimated)."""
+    out = np.array([0.0, np.nan, np.nan, 0.0, 0.0])
+    if not np.isfinite(lam):
+        return out
+    nonzero = False
+    for v in x:
+        if not np.isfinite(v):
+            return out
+        nonzero = nonzero or v != 0.0
+    if not nonzero:
+        return out
+    x = normalise(x, comp)
+    w = lam * product(B, identity, x) - np.dot(A, x)
+    scale = norm_a + abs(lam) * norm_b
+    keep = free_mask.copy()
+    for i in comp:
+        if x[i] * scale > w[i]:
+            keep[i] = True
+    J = np.flatnonzero(keep)
+    m = J.shape[0]
+    if m == 0:
+        return out
+    AJ, BJ = face(A, B, J)
+    xJ = x[J]
+    nrm = np.sqrt(dot(xJ, xJ))
+    if not nrm > 0:
+        return out
+    xJ = xJ / nrm
+    bx = product(BJ, identity, xJ)
+    r = np.dot(AJ, xJ) - lam * bx
+    ax_abs = np.dot(np.abs(AJ), np.abs(xJ))
+    bx_abs = np.abs(xJ) if identity else np.dot(np.abs(BJ), np.abs(xJ))
+    rounding = (m + 2) * np.finfo(np.float64).eps * (ax_abs + abs(lam) * bx_abs)
+    r_bound = np.abs(r) + rounding
+    na, nb = 0.0, 0.0
+    for c in range(m):
+        sa, sb = 0.0, 0.0
+        for q in range(m):
+            sa += abs(AJ[q, c])
+            sb += abs(BJ[q, c])
+        na, nb = max(na, sa), max(nb, sb)
+    xbx = dot(xJ, bx)
+    rigorous, bound = False, np.nan
+    if xbx > 0:
+        ok, low, z = True, 1.0, r
+        if not identity:
+            ok, L = cholesky(lapack, BJ)
+            if ok:
+                ok, values = sygvd_values(lapack, BJ, np.eye(m))
+                low = values[0]
+                ok = ok and low > 0
+            if ok:                               # z = L⁻¹r
+                z = r.copy()
+                for i in range(m):
+                    s = z[i]
+                    for j in range(i):
+                        s -= L[i, j] * z[j]
+                    z[i] = s / L[i, i]
+        if ok:
+            rigorous = True
+            bound = (np.sqrt(dot(z, z)) + np.sqrt(dot(rounding, rounding)) / np.sqrt(low)) \
+                / np.sqrt(xbx)
+    ybx = abs(xbx)                               # y = x_J: the face is symmetric
+    ny = np.sqrt(dot(xJ, xJ))
+    first_order = np.sqrt(dot(r_bound, r_bound)) * ny / ybx if ybx > 0 else np.inf
+    condition = ((na + abs(lam) * nb) * ny / (abs(lam) * ybx) if ybx > 0 and lam != 0
+                 else np.inf)
+    if not rigorous:
+        bound = first_order
+    out[0], out[1], out[2] = 1.0, condition, bound
+    out[3], out[4] = 1.0 if rigorous else 0.0, 1.0 if bound <= trust * abs(lam) else 0.0
+    return out
+
+
+#: B's smallest eigenvalue needs no eigensolve in :func:`dense_properties` when its Cholesky
+#: factor L (n ≤ PROOF_MAX) shows λ_min ≥ 1/‖L⁻¹‖_F² ≥ PROOF_MARGIN·max|B_ij|: LLᵀ is B to
+#: ~n²·eps·max|B_ij| (1e-9 of it at n = 200), and dsyevr's λ_min is within ~n·eps·‖B‖ of the
+#: exact one, so it exceeds the test's n·eps·max|B_ij| as well: the same answer
+PROOF_MAX, PROOF_MARGIN = 200, 1e-6
+
+
+@njit(cache=True, nogil=True)
+def inverse_frobenius2(L):
+    """‖L⁻¹‖_F² of a lower triangular L (its lower triangle; L⁻¹'s columns by substitution)."""
+    n = L.shape[0]
+    y = np.empty(n)
+    total = 0.0
+    for c in range(n):
+        for i in range(c, n):
+            s = 1.0 if i == c else 0.0
+            for j in range(c, i):
+                s -= L[i, j] * y[j]
+            y[i] = s / L[i, i]
+            total += y[i] * y[i]
+    return total
+
+
+#: what :func:`dense_properties` returns, by position
+PROPERTIES = ("scaled_norm_a", "scaled_norm_b", "asymmetry_a", "asymmetry_b", "b_spd",
+              "row_spread", "b_identity", "spg_equilibrates")
+
+
+@njit(cache=True, nogil=True)
+def scaled_norm1(M, e):
+    """meicp._inputs.scaled_norm1 of a dense square M: the column sums of |M|·2^−e, summed row
+    after row as numpy sums along axis 0, and their largest (0 when M is empty)."""
+    n = M.shape[0]
+    sums = np.zeros(M.shape[1])
+    for i in range(n):
+        for j in range(M.shape[1]):
+            sums[j] += math.ldexp(abs(M[i, j]), -e)
+    top = 0.0
+    for v in sums:
+        top = max(top, v) if not np.isnan(v) else v
+    return top
+
+
+@njit(cache=True, nogil=True)
+def dense_properties(lapack, A, B, e, spread, lwork, liwork):
+    """The checks a small dense problem's solve makes, by the same operations (meicp._batch
+    computes them here for many problems): ‖A‖₁, ‖B‖₁ in units of 2^e (MEiCP.scaled_norms),
+    max|M − Mᵀ| of A and B (meicp._inputs.is_symmetric_to), whether B is positive definite as
+    meicp._lean.is_spd_dense decides it (−1: not asked, B not symmetric; −2: dsyevr failed),
+    the spread of the row measures meicp._equilibrate.equilibration looks at first, and
+    :func:`dense_checks`. Returns an array (PROPERTIES)."""
+    n = A.shape[0]
+    out = np.zeros(len(PROPERTIES))
+    sa, sb = scaled_norm1(A, e), scaled_norm1(B, e)
+    asym_a, asym_b, scale_b = 0.0, 0.0, 0.0
+    for i in range(n):
+        for j in range(n):
+            asym_a = max(asym_a, abs(A[i, j] - A[j, i]))
+            asym_b = max(asym_b, abs(B[i, j] - B[j, i]))
+            scale_b = max(scale_b, abs(B[i, j]))
+    norm_b = math.ldexp(sb, e)
+    spd = -1.0
+    if asym_b <= 1e-12 * max(norm_b, np.finfo(np.float64).tiny):
+        spd = 0.0
+        if scale_b != 0.0:
+            ok, L = cholesky(lapack, B)
+            if ok and n <= PROOF_MAX and inverse_frobenius2(L) * PROOF_MARGIN * scale_b <= 1.0:
+                spd = 1.0       # λ_min ≥ 1/‖L⁻¹‖_F² ≥ PROOF_MARGIN·max|B|: dsyevr says so too
+            elif ok:
+                ok, low = lowest_eigenvalue(lapack, B, lwork, liwork)
+                spd = -2.0 if not ok else (1.0 if low > n * np.finfo(np.float64).eps * scale_b
+                                           else 0.0)
+    # meicp._equilibrate._measure at e = 1: each row's largest |entry| over the matrix's
+    ra, rb = np.zeros(n), np.zeros(n)
+    for i in range(n):
+        for j in range(n):
+            ra[i] = max(ra[i], abs(A[i, j]))
+            rb[i] = max(rb[i], abs(B[i, j]))
+    top_a, top_b = ra.max(), rb.max()
+    high, low_m = -np.inf, np.inf
+    for i in range(n):
+        m = max(ra[i] / top_a if top_a > 0 else 0.0, rb[i] / top_b if top_b > 0 else 0.0)
+        m = m if m > 0 else 1.0
+        high, low_m = max(high, m), min(low_m, m)
+    identity, equilibrates = dense_checks(A, B, spread)
+    out[0], out[1], out[2], out[3], out[4] = sa, sb, asym_a, asym_b, spd
+    out[5], out[6], out[7] = high / low_m, 1.0 if identity else 0.0, 1.0 if equilibrates else 0.0
+    return out
 
 
 @njit(cache=True, nogil=True)

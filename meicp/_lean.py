@@ -31,10 +31,11 @@ import scipy.sparse as sp
 from scipy.linalg import lapack
 
 from . import _compiled as compiled
-from ._accuracy import judged_accuracy
+from ._accuracy import TRUST, Accuracy, judged_accuracy, noted
 from ._bounds import certify_gap, cheap_certificate
+from ._equilibrate import ROW_SPREAD
 from ._formulations import eig, spg
-from ._inputs import is_symmetric_to
+from ._inputs import is_symmetric_to, symmetric_within
 from ._linalg import DENSE_MAX, SPARSE_MIN, sparse_path
 from ._polish import EXACT, SIGN_TOL
 from ._problem import MEiCP, normalise, residual, scaled_w
@@ -87,8 +88,9 @@ def room(call: Call) -> bool:
 
 
 # -- the problem's arrays, made once per problem object --------------------------------------
-def dense_form(problem: MEiCP) -> tuple:
-    """(A, B, B is I, free mask, free, comp) as the kernels take them: C-ordered float64."""
+def dense_form(problem: MEiCP, checks: tuple[bool, bool] | None = None) -> tuple:
+    """(A, B, B is I, free mask, free, comp, spg would equilibrate) as the kernels take them:
+    C-ordered float64; ``checks``: the last two's (B is I, equilibrate) when known already."""
     form = problem.__dict__.get("_lean_form")
     if form is None:
         A = problem.A.toarray() if sp.issparse(problem.A) else problem.A
@@ -96,7 +98,9 @@ def dense_form(problem: MEiCP) -> tuple:
         A = np.ascontiguousarray(A, dtype=np.float64)
         B = np.ascontiguousarray(B, dtype=np.float64)
         K = compiled.kernels()
-        if K is not None:
+        if checks is not None:
+            identity, spread = checks
+        elif K is not None:
             identity, spread = K.dense_checks(A, B, EQUILIBRATE_SPREAD)
         else:
             identity, spread = compiled.is_identity(B), None
@@ -119,10 +123,7 @@ def is_spd_dense(M: np.ndarray) -> bool:
         return False
     if lapack.dpotrf(M, lower=1, clean=1)[1] != 0:
         return False
-    key = ("syevr", n)
-    if key not in _LWORK:
-        _LWORK[key] = tuple(int(v) for v in lapack.dsyevr_lwork(n, lower=1)[:2])
-    lwork, liwork = _LWORK[key]
+    lwork, liwork = syevr_lwork(n)
     w, _, _, _, info = lapack.dsyevr(M, compute_v=0, range="I", lower=1, il=1, iu=1,
                                      lwork=lwork, liwork=liwork)
     if info != 0:
@@ -130,11 +131,24 @@ def is_spd_dense(M: np.ndarray) -> bool:
     return bool(w[0] > n * np.finfo(float).eps * scale)
 
 
+def syevr_lwork(n: int) -> tuple[int, int]:
+    """The workspace scipy's dsyevr_lwork gives at n (lower triangle), looked up once."""
+    key = ("syevr", n)
+    if key not in _LWORK:
+        _LWORK[key] = tuple(int(v) for v in lapack.dsyevr_lwork(n, lower=1)[:2])
+    return _LWORK[key]
+
+
 def prime(problem: MEiCP) -> None:
     """Compute a dense problem's cached checks (``is_symmetric``, ``B_is_spd``) the way their
     properties do, with :func:`is_spd_dense`: a batch of small fresh problems spent 40 % of its
-    time in scipy's wrappers there."""
+    time in scipy's wrappers there. With the kernels loaded, these, the norms, the first row
+    measure of meicp._equilibrate and :func:`dense_form`'s checks are one compiled call
+    (meicp._kernels.dense_properties, the same operations: tests/test_lean.py compares)."""
     if problem.is_sparse or problem.n > DENSE_MAX or "B_is_spd" in problem.__dict__:
+        return
+    K = compiled.kernels()
+    if K is not None and _prime_compiled(K, problem):
         return
     symmetric_b = is_symmetric_to(problem.B, problem.norm_B)
     problem.__dict__["B_is_spd"] = symmetric_b and is_spd_dense(problem.B)
@@ -143,8 +157,68 @@ def prime(problem: MEiCP) -> None:
                                                                          problem.norm_A)
 
 
+def _prime_compiled(K: Any, problem: MEiCP) -> bool:
+    """:func:`prime` by meicp._kernels.dense_properties; False when it cannot say (dsyevr
+    failed: the Python checks then raise as the properties do)."""
+    A = np.ascontiguousarray(problem.A, dtype=np.float64)
+    B = np.ascontiguousarray(problem.B, dtype=np.float64)
+    got = K.dense_properties(K.lapack_addresses(), A, B, problem.scale_exponent,
+                             EQUILIBRATE_SPREAD, *syevr_lwork(problem.n))
+    sa, sb, asym_a, asym_b, spd, spread, identity, equilibrates = got.tolist()
+    if spd == -2.0:
+        return False
+    cache = problem.__dict__
+    cache.setdefault("scaled_norms", (sa, sb))
+    symmetric_b = symmetric_within(asym_b, problem.norm_B)
+    if symmetric_b != (spd != -1.0):       # the kernel's symmetry test is this one
+        return False
+    cache["B_is_spd"] = spd == 1.0
+    cache.setdefault("is_symmetric", symmetric_b and symmetric_within(asym_a, problem.norm_A))
+    cache.setdefault(ROW_SPREAD, spread)
+    dense_form(problem, (identity == 1.0, equilibrates == 1.0))
+    return True
+
+
+# -- λ's accuracy ---------------------------------------------------------------------------
+def lam_accuracy(p: MEiCP, lam: float, x: np.ndarray, success: bool) -> Accuracy:
+    """meicp._accuracy.judged_accuracy of a judged pair: computed by the compiled kernel
+    (meicp._kernels.lam_accuracy, lam_accuracy_sparse: the same steps) on a symmetric definite
+    problem, dense or in canonical CSR, when the kernels are loaded (in Python it took ~0.5 ms
+    of a 1 ms solve at n = 50, 45 % of one at n = 100 in CSR), else by Python."""
+    K = compiled.kernels()
+    if not success or K is None or not (p.is_symmetric and p.B_is_spd):
+        return judged_accuracy(p, lam, x, success, p.name)
+    A, B, identity, free_mask, _, comp, _ = dense_form(p)
+    if not p.is_sparse:
+        got = K.lam_accuracy(K.lapack_addresses(), A, B, identity, free_mask, comp, p.norm_A,
+                             p.norm_B, lam, x, TRUST)
+    elif _canonical_csr(p.A) and _canonical_csr(p.B):
+        # the products in scipy's order (A, B in CSR: the face keeps it, tests/test_lean.py)
+        got = K.lam_accuracy_sparse(K.lapack_addresses(), compiled.as_kernel_matrix(p.A),
+                                    compiled.as_kernel_matrix(p.B), A, B, free_mask, comp,
+                                    p.norm_A, p.norm_B, lam, x, TRUST)
+    else:
+        return judged_accuracy(p, lam, x, success, p.name)
+    return noted(as_accuracy(got), lam, p.name)
+
+
+def _canonical_csr(M: Any) -> bool:
+    """M is a scipy.sparse CSR matrix in canonical form (sorted, no duplicates)."""
+    return sp.issparse(M) and M.format == "csr" and bool(M.has_canonical_format)
+
+
+def as_accuracy(got: np.ndarray) -> Accuracy:
+    """The Accuracy of meicp._kernels.lam_accuracy's array."""
+    if not got[0]:
+        return Accuracy()
+    return Accuracy(condition=float(got[1]), bound=float(got[2]), rigorous=bool(got[3]),
+                    trusted=bool(got[4]))
+
+
 # -- spg ------------------------------------------------------------------------------------
-def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
+def spg_plan(call: Call) -> tuple[Any, dict[str, Any], bool] | None:
+    """(the kernels, spg's options, whether the kernel makes the default start set) when spg's
+    lean path takes the call (:func:`attempt` said it is plain), else None."""
     p = call.problem
     opts = {**SPG_DEFAULTS, **call.options}
     if p.n > (SPARSE_MIN if p.is_sparse else SMALL_N) or opts["start"] not in spg.STARTS:
@@ -154,7 +228,24 @@ def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
         return None
     if opts["equilibrate"] and dense_form(p)[6]:       # spg would equilibrate: not here
         return None
-    start_set = call.start_set and call.method.starts is not None
+    return K, opts, call.start_set and call.method.starts is not None
+
+
+def batchable(call: Call) -> tuple[Any, dict[str, Any], bool] | None:
+    """:func:`spg_plan` of a call that spg's lean path takes, on a dense problem without a time
+    limit (the calls meicp._batch solves together, by meicp._kernels.spg_batch); else None."""
+    if (LEAN.get(call.method.run) is not _spg or call.problem.is_sparse or call.clock.limited
+            or not _plain(call)):
+        return None
+    return spg_plan(call)
+
+
+def _spg(call: Call, x0: np.ndarray | None) -> Solution | None:
+    plan = spg_plan(call)
+    if plan is None:
+        return None
+    K, opts, start_set = plan
+    p = call.problem
     out = run_spg(K, p, call.tol, call.method.coarse_tol or 0.0, call.maxiter, x0, start_set, opts)
     if out is None:
         return None
@@ -182,9 +273,10 @@ def run_spg(K: Any, p: MEiCP, tol: float, coarse: float, maxiter: int | None,
 
 def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w: np.ndarray,
                  found: np.ndarray, info: np.ndarray, top_v: np.ndarray, *, given: bool,
-                 start_set: bool) -> Solution:
+                 start_set: bool, accuracy: np.ndarray | None = None) -> Solution:
     """The Solution meicp._solve makes of spg's best start (its message, certificate, stats):
-    ``given`` when the call had an x0, ``start_set`` when the kernel made the default set."""
+    ``given`` when the call had an x0, ``start_set`` when the kernel made the default set;
+    ``accuracy``: meicp._kernels.lam_accuracy's array when the caller has it already."""
     (nit, status, iterations, how_k, rounds, support, spg_res, top, _, planned, best,
      *kinds) = info.tolist()
     tol = call.tol
@@ -222,7 +314,8 @@ def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w:
                 message += "; certified: λ is the proven top eigenvalue of (A, B)"
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
-    acc = judged_accuracy(p, float(lam), x, success, p.name)
+    acc = (lam_accuracy(p, float(lam), x, success) if accuracy is None or not success
+           else noted(as_accuracy(accuracy), float(lam), p.name))
     message += acc.note
     starts = [(a, b) for a, b in found.tolist()]
     message += starts_note(starts, tol, int(nit))
@@ -275,7 +368,7 @@ def _eig(call: Call, x0: np.ndarray | None) -> Solution | None:
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
     # λ's accuracy and the one start, as meicp._solve._final reports them
-    acc = judged_accuracy(p, lam, x, success, p.name)
+    acc = lam_accuracy(p, lam, x, success)
     message += acc.note
     return Solution(lam=lam, x=x, w=w, success=success, residual=res, nit=1,
                     time=time.perf_counter() - call.clock.start, method=call.name,

@@ -125,3 +125,18 @@ def test_a_run_without_the_small_suite_writes_no_small_table():
     rows = [measure.Row("RANDQEICP_0.50_200", "RANDQEICP", 400, 1, m, 1e-10, True)
             for m in ("eigh", "spg", "peer-bdca")]
     assert small.tables(rows, ["spg"]) == {}
+
+
+def test_the_small_suite_measures_a_subset_from_the_command_line(tmp_path, monkeypatch):
+    """python -m meicp.bench.small on one family at one size: its rows in the table (solve,
+    solve_batch, eigh, the ordinary path), batch answers equal solve()'s."""
+    from meicp.bench import small as command
+    from meicp.bench.suites import small
+    monkeypatch.setitem(small.PER_SIZE, 12, 3)
+    command.main(["--families", "mixed", "--sizes", "12", "--repeats", "1", "--out",
+                str(tmp_path)])
+    text = (tmp_path / "small.md").read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| mixed n=12 |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[1] == "12" and cells[-1] == "=" and all(c != "-" for c in cells[3:7])
+    assert "of 1 problem sets within the goal" in text

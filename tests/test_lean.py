@@ -171,3 +171,109 @@ def test_the_batchs_spd_check_is_the_ordinary_one():
         if k % 3 == 2:                     # singular
             M[0], M[:, 0] = 0.0, 0.0
         assert _lean.is_spd_dense(M) == is_spd(M)
+
+
+def test_the_kernels_accuracy_is_pythons():
+    """meicp._kernels.lam_accuracy (λ's condition estimate, forward-error bound, rigour, trust)
+    equals meicp._accuracy.accuracy on dense problems with B = I, diagonal and full, at pairs
+    that are solutions, that are not, and where nothing is estimated."""
+    from meicp._accuracy import TRUST, accuracy
+    K = _compiled.load()
+    rng = np.random.default_rng(12)
+    cases = []
+    for n in (3, 12, 30, 60):
+        for kind in ("identity", "diag", "spd"):
+            p = random_symmetric(n, rng, 0.3, kind)
+            sol = meicp.solve(p, method="spg")
+            cases += [(p, sol.lam, sol.x), (p, sol.lam + 0.1, sol.x + 0.01 * rng.random(n))]
+    p = cases[0][0]
+    cases += [(p, 1.0, np.zeros(p.n)), (p, np.nan, np.ones(p.n)), (p, 0.0, np.ones(p.n))]
+    for p, lam, x in cases:
+        A, B, identity, free_mask, _, comp, _ = _lean.dense_form(p)
+        got = K.lam_accuracy(K.lapack_addresses(), A, B, identity, free_mask, comp, p.norm_A,
+                             p.norm_B, float(lam), x, TRUST)
+        want = accuracy(p, lam, x)
+        if want.trusted is None:
+            assert got[0] == 0.0 and np.isnan(got[1]) and np.isnan(got[2])
+            continue
+        assert got[0] == 1.0 and bool(got[3]) == want.rigorous
+        assert bool(got[4]) == want.trusted
+        for value, expected in ((got[1], want.condition), (got[2], want.bound)):
+            assert value == expected or value == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_kernels_checks_of_a_batch_are_the_properties():
+    """meicp._lean.prime by the kernel (meicp._kernels.dense_properties) fills a problem's norms,
+    symmetry, B's definiteness, its first row-measure spread and its dense form's checks with
+    exactly what the properties and functions compute themselves (B's definiteness also where
+    the kernel proves it from its Cholesky factor without the eigensolve)."""
+    from meicp._equilibrate import ROW_SPREAD, _measure
+    from meicp._formulations import spg
+    assert _compiled.load() is not None
+    rng = np.random.default_rng(13)
+    for k in range(300):
+        n = int(rng.integers(2, 30))
+        A = rng.standard_normal((n, n)) * 10.0 ** rng.integers(-6, 6)
+        if k % 2:
+            A = (A + A.T) / 2
+        if k % 7 == 3:                     # rows of very different size: equilibrated
+            d = 10.0 ** rng.integers(-4, 4, n)
+            A = d[:, None] * A * d[None, :]
+        S = rng.standard_normal((n, n))
+        G = S @ S.T * 10.0 ** rng.integers(-8, 8)
+        # barely definite: λ_min from 1e-16 to 1e-3 of the largest entry, around the margin of
+        # meicp._kernels.PROOF_MARGIN and the threshold n·eps of meicp._linalg.is_spd
+        barely = G - np.linalg.eigvalsh(G).min() * np.eye(n) + np.abs(G).max() * 10.0 ** (
+            rng.uniform(-16, -3)) * np.eye(n)
+        B = [np.eye(n), np.diag(rng.uniform(0.5, 2, n)), S @ S.T / n + np.eye(n),
+             G - np.linalg.eigvalsh(G).min() * rng.uniform(0.5, 1.5) * np.eye(n),
+             S, (barely + barely.T) / 2][k % 6]
+        p = meicp.MEiCP(A, B, np.arange(k % 3))
+        fast = meicp.MEiCP(A, B, np.arange(k % 3))
+        _lean.prime(fast)
+        assert ROW_SPREAD in fast.__dict__
+        assert fast.scaled_norms == p.scaled_norms
+        assert fast.is_symmetric == p.is_symmetric and fast.B_is_spd == p.B_is_spd, k
+        m = _measure(p.A, p.B, np.ones(n))
+        assert fast.__dict__[ROW_SPREAD] == m.max() / m.min()
+        assert _lean.dense_form(fast)[2] == _compiled.is_identity(p.B)
+        if k % 6 < 3:                      # spg's own check, on the B it takes
+            assert _lean.dense_form(fast)[6] == (spg.diagonal_scaling(p) is not None)
+
+
+def test_the_kernels_accuracy_of_a_sparse_problem_is_pythons():
+    """meicp._kernels.lam_accuracy_sparse equals meicp._accuracy.accuracy on problems in CSR:
+    B diagonal (its own bound), B not diagonal (the dense one), a stored zero on B's diagonal,
+    public instances, at solutions and at pairs that are not."""
+    import scipy.sparse as sp
+
+    from meicp._accuracy import TRUST, accuracy
+    K = _compiled.load()
+    rng = np.random.default_rng(14)
+    problems = [peer.load(name).problem for name in ("NEP_tub100", "RANDQEICP_0.05_50")]
+    for n in (8, 30, 60):
+        S = sp.random(n, n, 0.2, random_state=n, format="csr")
+        A = sp.csr_matrix((S + S.T) / 2 + sp.eye(n))
+        G = sp.random(n, n, 0.1, random_state=n + 1, format="csr")
+        full = sp.csr_matrix(G @ G.T + sp.eye(n))
+        # diagonal, but with zeros stored at (0, 1) and (1, 0): the bound of a full B_JJ
+        d = rng.uniform(0.5, 2, n)
+        indptr = np.concatenate([[0, 2, 4], np.arange(5, n + 3)])
+        indices = np.concatenate([[0, 1, 0, 1], np.arange(2, n)])
+        data = np.concatenate([[d[0], 0.0, 0.0, d[1]], d[2:]])
+        zero_stored = sp.csr_matrix((data, indices, indptr), shape=(n, n))
+        assert zero_stored.has_canonical_format and zero_stored.nnz == n + 2
+        for B in (sp.csr_matrix(sp.diags(d)), full, zero_stored):
+            problems.append(meicp.MEiCP(A, B, np.arange(n // 4)))
+    for p in problems:
+        sol = meicp.solve(p, method="spg")
+        Ad, Bd, _, free_mask, _, comp, _ = _lean.dense_form(p)
+        for lam, x in ((sol.lam, sol.x), (sol.lam * 1.01, sol.x + 0.01 * rng.random(p.n))):
+            got = K.lam_accuracy_sparse(K.lapack_addresses(), _compiled.as_kernel_matrix(p.A),
+                                        _compiled.as_kernel_matrix(p.B), Ad, Bd, free_mask,
+                                        comp, p.norm_A, p.norm_B, float(lam), x, TRUST)
+            want = accuracy(p, lam, x)
+            assert got[0] == 1.0 and bool(got[3]) == want.rigorous
+            assert bool(got[4]) == want.trusted
+            for value, expected in ((got[1], want.condition), (got[2], want.bound)):
+                assert value == pytest.approx(expected, rel=1e-12)
