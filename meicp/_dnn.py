@@ -1,7 +1,11 @@
 """The doubly nonnegative (DNN) relaxation as a source of proven bounds (formulations/largest.md
 §3–§4): SCS solves the relaxation (through CVXPY), its multiplier N ≥ 0 is made complementary to
 the best solution at hand, and meicp._bounds proves U·B_s − A_s − N ⪰ 0 despite rounding. SCS
-only proposes; nothing of its output is trusted.
+only proposes; nothing of its output is trusted. A multiplier that does not prove the bound at
+once is repaired (:func:`repaired`, alternating projections between the multipliers
+complementary to the solution and the positive semidefinite matrices), first from N = 0 before
+any SDP, then from each SCS iterate: when the relaxation is tight, a multiplier of modest
+accuracy is repaired into one that proves λ itself.
 """
 from __future__ import annotations
 
@@ -74,9 +78,17 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
         bound = proven_bound(P, max(top_eigenvalue(A, B, Nc, C, deadline), lam), Nc, kind="dnn",
                              deadline=deadline)
         return bound, dict(dnn="SCS", multiplier=multiplier)
-    require(deadline, *dnn_setup_seconds(n, C.size), "DNN relaxation's set-up", n)
     best = math.inf
     info: dict[str, Any] = dict(dnn="SCS")
+    if lam is not None and y is not None and n <= REPAIR_MAX_N:
+        # the complementary multiplier grown from N = 0, no SDP: NEP_rdb200 and tub100 are
+        # proven here, where SCS took seconds (formulations/largest.md §4)
+        best = repaired_bound(P, A, B, np.zeros((C.size, C.size)), lam, y, deadline)
+        if target is not None and best <= lam + target:
+            info.update(dnn="complementary multiplier from N = 0, no SDP",
+                        dnn_seconds=time.perf_counter() - t)
+            return best, info
+    require(deadline, *dnn_setup_seconds(n, C.size), "DNN relaxation's set-up", n)
     try:
         for eps, X, N, value in _dnn_iterates(A, B, C, time_limit, t, tolerances):
             info.update(dnn_value=value, dnn_seconds=time.perf_counter() - t, dnn_tolerance=eps,
@@ -88,6 +100,10 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
                 Nc = complementary(P, N, lam, y)
                 best = min(best, proven_bound(P, max(top_eigenvalue(A, B, Nc, C, deadline), lam),
                                               Nc, kind="dnn", deadline=deadline))
+                if (target is not None and best > lam + target and n <= REPAIR_MAX_N):
+                    best = min(best, repaired_bound(P, A, B, N, lam, y, deadline))
+                    if best <= lam + target:
+                        info["dnn"] = f"SCS to {eps:g}, its multiplier repaired"
             if not best <= value:
                 best = min(best, proven_bound(P, top_eigenvalue(A, B, N, C, deadline), N,
                                               kind="dnn", deadline=deadline))
@@ -261,3 +277,95 @@ def complementary(P: Pencil, N, lam: float, y) -> np.ndarray:
     N[np.ix_(Z, S)] = R
     N[np.ix_(S, Z)] = R.T
     return N
+
+
+#: the repair (:func:`repaired`) runs up to this order (one dense eigendecomposition per step:
+#: 13 ms at n = 200 here), for at most REPAIR_STEPS steps; it stops when the negative part of
+#: the spectrum has not fallen below REPAIR_STALL of itself in REPAIR_WINDOW steps (measured:
+#: halved every ~25 steps where it succeeds, RANDEICP_-1_1_200; 0.85–0.99 per 25 steps where the
+#: relaxation is not tight, RANDEICP_-10_10_200, or the multiplier not unique, NEP_olm100)
+REPAIR_MAX_N = 200
+REPAIR_STEPS = 600
+REPAIR_WINDOW = 25
+REPAIR_STALL = 0.7
+#: the margin asked of the repaired matrix on the complement of the solution, relative to
+#: max|λB_s − A_s|: far above the rounding a proof needs (~n·u), far below what SCS resolves
+REPAIR_MARGIN = 1e-6
+
+
+def repaired_bound(P: Pencil, A, B, N0, lam: float, y, deadline: Deadline | None = None) -> float:
+    """The bound proven with :func:`repaired` from N0 (dense A, B of P; y the solution in pencil
+    coordinates): inf when the repair does not reach its margin."""
+    N = repaired(A, B, P.comp_idx, N0, lam, y, deadline)
+    if N is None:
+        return math.inf
+    return proven_bound(P, max(top_eigenvalue(A, B, N, P.comp_idx, deadline), lam), N,
+                        kind="dnn", deadline=deadline)
+
+
+def repaired(A, B, C, N0, lam: float, y, deadline: Deadline | None = None):
+    """A multiplier N ≥ 0 on C×C complementary to the solution (λ, y) (zero on S×S and
+    N_ZS·y_S = w_Z, as in :func:`complementary`) with H − N ⪰ margin on the complement of y,
+    H = λB − A, found from N0 by alternating projections: the eigenvalues of H − N clipped (all
+    but y's, which is zero) to at least the margin, then N projected back on the complementary
+    multipliers (entries ≥ 0, each row of N_ZS on {n ≥ 0, n·y_S = w_r}). When the relaxation is
+    tight such an N exists and the spectrum of (A + N, B) other than λ lies below it: the proof
+    (meicp._bounds.proven_bound at λ) then follows. None when the negative part stalls, the steps
+    run out, or a step does not fit ``deadline``. Only a candidate: nothing here is trusted."""
+    n = A.shape[0]
+    y = np.asarray(y, dtype=np.float64)
+    w = lam * (B @ y) - A @ y
+    yc = y[C]
+    S = yc > 1e-12 * np.abs(y).max()
+    Z = ~S
+    ys, wz = yc[S], np.maximum(w[C][Z], 0.0)
+    H = lam * B - A
+    H = (H + H.T) * 0.5
+    margin = REPAIR_MARGIN * float(np.abs(H).max())
+    unit = y / np.linalg.norm(y)
+    step_seconds = 2.0 * dense_eigh_seconds(n)[0]       # a full eigendecomposition, vectors too
+
+    def onto_complementary(N):
+        N = np.maximum((N + N.T) * 0.5, 0.0)
+        np.fill_diagonal(N, 0.0)
+        N[np.ix_(S, S)] = 0.0
+        R = _onto_rows(N[np.ix_(Z, S)], ys, wz)
+        N[np.ix_(Z, S)] = R
+        N[np.ix_(S, Z)] = R.T
+        return N
+
+    N = onto_complementary(np.array(N0, dtype=np.float64))
+    negative = []
+    for step in range(REPAIR_STEPS):
+        if deadline is not None and deadline.limited:
+            if not deadline.fits_seconds(step_seconds * deadline.speed):
+                return None
+        M = H.copy()
+        M[np.ix_(C, C)] -= N
+        values, vectors = np.linalg.eigh(M)
+        own = int(np.argmax(np.abs(vectors.T @ unit)))        # y's eigenvalue, about zero
+        rest = np.delete(values, own)
+        if rest.min() >= 0.5 * margin:
+            return N
+        negative.append(max(-float(rest.min()), 0.0))
+        if step >= REPAIR_WINDOW and negative[-1] > REPAIR_STALL * negative[-1 - REPAIR_WINDOW]:
+            return None
+        clipped = np.maximum(values, margin)
+        clipped[own] = max(values[own], 0.0)
+        N = onto_complementary((H - (vectors * clipped) @ vectors.T)[np.ix_(C, C)])
+    return None
+
+
+def _onto_rows(V, a, b, steps: int = 60):
+    """Each row v of V projected (Euclidean) on {x ≥ 0, x·a = b_r}, a > 0, b ≥ 0: x = max(v − τa,
+    0) with τ found by bisection (x·a falls with τ)."""
+    if V.size == 0:
+        return V
+    ratio = V / a
+    lo = ratio.min(axis=1) - (b / float(a @ a)) - 1.0      # x = v − τa ≥ 0, x·a > b
+    hi = np.maximum(ratio.max(axis=1), lo)                  # x = 0, x·a = 0 ≤ b
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        above = np.maximum(V - mid[:, None] * a, 0.0) @ a > b
+        lo, hi = np.where(above, mid, lo), np.where(above, hi, mid)
+    return np.maximum(V - (0.5 * (lo + hi))[:, None] * a, 0.0)
