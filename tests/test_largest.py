@@ -8,9 +8,10 @@ from threadpoolctl import threadpool_limits
 
 import meicp
 from meicp import _bounds as bounds
+from meicp import _dnn as dnn
 from meicp import _proofs as proofs
 from meicp import certify_gap, peer, scenes
-from meicp._linalg import largest_eigpair
+from meicp._linalg import dense, largest_eigpair
 from meicp.bench.certify import FAMILIES, check
 
 
@@ -101,6 +102,54 @@ def test_certifies_a_public_instance_by_the_dnn_bound():
     sol = meicp.largest(inst.problem)
     assert sol.certified                        # the unconstrained bound alone is 20 % above
     assert sol.lam - inst.shift > inst.peer["lam"] + 1.0   # 33.32: larger than the peer's 32.00
+
+
+def _repair_inputs(problem):
+    sol = meicp.solve(problem, tol=1e-10)
+    P = bounds.pencil(problem)
+    return sol, P, dense(P.A), dense(P.B), P.to_pencil(sol.x)
+
+
+def test_repaired_multiplier_proves_a_public_instance_without_an_sdp():
+    # NEP_rdb200: the complementary multiplier grown from N = 0 proves λ, no SCS at all
+    p = peer.load("NEP_rdb200").problem
+    sol, P, A, B, y = _repair_inputs(p)
+    C = P.comp_idx
+    N = dnn.repaired(A, B, C, np.zeros((C.size, C.size)), sol.lam, y)
+    assert N is not None and N.min() >= 0.0
+    support = y[C] > 1e-12 * np.abs(y).max()
+    assert not N[np.ix_(support, support)].any()          # complementary to the solution
+    w = sol.lam * (B @ y) - A @ y
+    assert np.allclose(N[np.ix_(~support, support)] @ y[C][support], np.maximum(w[C][~support], 0),
+                       rtol=1e-9, atol=1e-12 * np.abs(w).max())
+    U = dnn.repaired_bound(P, A, B, np.zeros_like(N), sol.lam, y)
+    assert sol.lam <= U <= sol.lam + certify_gap(p, sol.lam, 1e-10)
+    full = meicp.largest(p)
+    assert full.certified and "no SDP" in full.extras["bounds"][-1]
+
+
+def test_failed_repair_leaves_the_search_to_go_on():
+    # 2I − Horn: Horn's matrix is copositive but not PSD + nonnegative, so no multiplier proves
+    # λ* = 2 (the maximum: Horn's form is >= 0 on the cone and 0 at x = e1 + e2) and the repair
+    # gives up; the DNN goes on to SCS and its bound, 2.236 = √5, is a bound
+    horn = np.array([[1, -1, 1, 1, -1], [-1, 1, -1, 1, 1], [1, -1, 1, -1, 1],
+                     [1, 1, -1, 1, -1], [-1, 1, 1, -1, 1]], dtype=float)
+    p = meicp.MEiCP(2.0 * np.eye(5) - horn, np.eye(5))
+    sol, P, A, B, y = _repair_inputs(p)
+    assert abs(sol.lam - 2.0) <= 1e-12
+    assert dnn.repaired(A, B, P.comp_idx, np.zeros((5, 5)), sol.lam, y) is None
+    U, info = dnn.dnn_bound(P, sol.lam, sol.x, target=certify_gap(p, sol.lam, 1e-10))
+    assert info["dnn"].startswith("SCS") and U >= 2.0
+    assert meicp.largest(p).upper_bound >= 2.0
+    # a random problem where the repair from N = 0 stalls and SCS's multiplier then certifies
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        M = rng.uniform(-1, 1, (20, 20))
+    q = meicp.MEiCP((M + M.T) / 2, np.eye(20))
+    sol, P, A, B, y = _repair_inputs(q)
+    assert dnn.repaired(A, B, P.comp_idx, np.zeros((20, 20)), sol.lam, y) is None
+    found = meicp.largest(q)
+    assert found.certified and "SCS" in found.extras["bounds"][-1]
 
 
 def test_solve_default_starts_reach_the_peer_without_its_start():
