@@ -80,16 +80,16 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
         return bound, dict(dnn="SCS", multiplier=multiplier)
     best = math.inf
     info: dict[str, Any] = dict(dnn="SCS")
-    if lam is not None and y is not None and n <= REPAIR_MAX_N:
-        # the complementary multiplier grown from N = 0, no SDP: NEP_rdb200 and tub100 are
-        # proven here, where SCS took seconds (formulations/largest.md §4)
-        best = repaired_bound(P, A, B, np.zeros((C.size, C.size)), lam, y, deadline)
-        if target is not None and best <= lam + target:
-            info.update(dnn="complementary multiplier from N = 0, no SDP",
-                        dnn_seconds=time.perf_counter() - t)
-            return best, info
-    require(deadline, *dnn_setup_seconds(n, C.size), "DNN relaxation's set-up", n)
     try:
+        if lam is not None and y is not None and n <= REPAIR_MAX_N:
+            # the complementary multiplier grown from N = 0, no SDP: NEP_rdb200 and tub100 are
+            # proven here, where SCS took seconds (formulations/largest.md §4)
+            best = repaired_bound(P, A, B, np.zeros((C.size, C.size)), lam, y, deadline)
+            if target is not None and best <= lam + target:
+                info.update(dnn="complementary multiplier from N = 0, no SDP",
+                            dnn_seconds=time.perf_counter() - t)
+                return best, info
+        require(deadline, *dnn_setup_seconds(n, C.size), "DNN relaxation's set-up", n)
         for eps, X, N, value in _dnn_iterates(A, B, C, time_limit, t, tolerances):
             info.update(dnn_value=value, dnn_seconds=time.perf_counter() - t, dnn_tolerance=eps,
                         multiplier=N)
@@ -115,14 +115,16 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
         info["dnn"] = "SCS, stopped by the time limit"     # best is proven all the same
     info["dnn_seconds"] = time.perf_counter() - t
     if "multiplier" not in info:
-        info["dnn"] = "SCS: no multiplier"
+        info["dnn"] = ("SCS: no multiplier" if not np.isfinite(best)
+                       else "complementary multiplier from N = 0, SCS: no multiplier")
     return best, info
 
 
 #: SCS tolerances of the full DNN relaxation, each solve warm-started from the last, the bound
-#: tried after each: NEP_rdb200 and RANDQEICP n = 100 certify at the first; RANDEICP n = 200
-#: at 1e-8, where the complementary multiplier of 1e-7 still has a spurious eigenvalue 0.03
-#: above λ (its N_SS, zero at the optimum, was 0.5)
+#: tried after each: RANDEICP_-1_1_200 certifies at the first with its multiplier repaired
+#: (without the repair it needed 1e-8: the complementary multiplier of 1e-7 still had a
+#: spurious eigenvalue 0.03 above λ, its N_SS, zero at the optimum, 0.5); NEP_rdb200 and
+#: RANDQEICP n = 100 need no SDP now (the repair from N = 0)
 TOLERANCES = (1e-5, 1e-7, 1e-8, 1e-9)
 COARSE_TOLERANCES = (1e-3, 1e-4)
 
