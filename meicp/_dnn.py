@@ -286,7 +286,7 @@ def complementary(P: Pencil, N, lam: float, y) -> np.ndarray:
 #: the spectrum has not fallen below REPAIR_STALL of itself in REPAIR_WINDOW steps (measured:
 #: halved every ~25 steps where it succeeds, RANDEICP_-1_1_200; 0.85–0.99 per 25 steps where the
 #: relaxation is not tight, RANDEICP_-10_10_200, or the multiplier not unique, NEP_olm100)
-REPAIR_MAX_N = 200
+REPAIR_MAX_N = 600
 REPAIR_STEPS = 600
 REPAIR_WINDOW = 25
 REPAIR_STALL = 0.7

@@ -167,7 +167,10 @@ def test_solve_default_starts_reach_the_peer_without_its_start():
 def test_solve_certifies_when_the_top_eigenvector_is_in_the_cone():
     sol = meicp.solve(scenes.build("two-layer").problem())
     assert sol.certified and np.isfinite(sol.upper_bound)
-    assert not meicp.solve(scenes.build("seed-16").problem()).certified  # enumerate: no start set
+    # enumerate has no start set, but its own proof: every face enclosed
+    small = meicp.solve(scenes.build("seed-16").problem())
+    assert small.method == "enumerate" and small.certified
+    assert "every face enclosed" in small.message
 
 
 def test_largest_refuses_bad_input():
