@@ -281,8 +281,10 @@ def complementary(P: Pencil, N, lam: float, y) -> np.ndarray:
     return N
 
 
-#: the repair (:func:`repaired`) runs up to this order (one dense eigendecomposition per step:
-#: 13 ms at n = 200 here), for at most REPAIR_STEPS steps; it stops when the negative part of
+#: the repair (:func:`repaired`) runs up to this order (one dense eigendecomposition per step,
+#: each predicted against the deadline; at n ≤ 600 it certified NEP_mhd416a and ck400 and four
+#: RANDQEICP_*_200 with no SDP or after the coarse one: docs/guide/largest.md), for at most
+#: REPAIR_STEPS steps; it stops when the negative part of
 #: the spectrum has not fallen below REPAIR_STALL of itself in REPAIR_WINDOW steps (measured:
 #: halved every ~25 steps where it succeeds, RANDEICP_-1_1_200; 0.85–0.99 per 25 steps where the
 #: relaxation is not tight, RANDEICP_-10_10_200, or the multiplier not unique, NEP_olm100)
