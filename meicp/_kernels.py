@@ -838,6 +838,71 @@ def csr_face_product(M, J, keep, pos, xJ, absolute):
 
 
 @njit(cache=True, nogil=True)
+def _estimable(lam, x):
+    """Whether λ's accuracy is estimated at (λ, x): both finite, x nonzero."""
+    if not np.isfinite(lam):
+        return False
+    nonzero = False
+    for v in x:
+        if not np.isfinite(v):
+            return False
+        nonzero = nonzero or v != 0.0
+    return nonzero
+
+
+@njit(cache=True, nogil=True)
+def _face_of(x, w, free_mask, comp, scale):
+    """The face of (x, w) as meicp._accuracy reads it: F and the i ∈ C with x_i·scale > w_i."""
+    keep = free_mask.copy()
+    for i in comp:
+        if x[i] * scale > w[i]:
+            keep[i] = True
+    return keep
+
+
+@njit(cache=True, nogil=True)
+def _norms1(AJ, BJ):
+    """‖A_JJ‖₁ and ‖B_JJ‖₁ (largest column sums)."""
+    m = AJ.shape[0]
+    na, nb = 0.0, 0.0
+    for c in range(m):
+        sa, sb = 0.0, 0.0
+        for q in range(m):
+            sa += abs(AJ[q, c])
+            sb += abs(BJ[q, c])
+        na, nb = max(na, sa), max(nb, sb)
+    return na, nb
+
+
+@njit(cache=True, nogil=True)
+def _lower_solve(L, r):
+    """L⁻¹r by forward substitution (L lower triangular)."""
+    z = r.copy()
+    for i in range(z.shape[0]):
+        t = z[i]
+        for j in range(i):
+            t -= L[i, j] * z[j]
+        z[i] = t / L[i, i]
+    return z
+
+
+@njit(cache=True, nogil=True)
+def _accuracy_out(out, r_bound, xJ, xbx, na, nb, lam, rigorous, bound, trust):
+    """Fill ``out`` (ACCURACY) from the face's numbers: the condition estimate with y = x_J (the
+    face is symmetric) and, without a rigorous bound, the first-order one."""
+    ybx = abs(xbx)
+    ny = np.sqrt(dot(xJ, xJ))
+    first_order = np.sqrt(dot(r_bound, r_bound)) * ny / ybx if ybx > 0 else np.inf
+    condition = ((na + abs(lam) * nb) * ny / (abs(lam) * ybx) if ybx > 0 and lam != 0
+                 else np.inf)
+    if not rigorous:
+        bound = first_order
+    out[0], out[1], out[2] = 1.0, condition, bound
+    out[3], out[4] = 1.0 if rigorous else 0.0, 1.0 if bound <= trust * abs(lam) else 0.0
+    return out
+
+
+@njit(cache=True, nogil=True)
 def lam_accuracy_sparse(lapack, A, B, Ad, Bd, free_mask, comp, norm_a, norm_b, lam, x, trust):
     """:func:`lam_accuracy` of a problem held in CSR (A, B as (dense, indptr, indices, data),
     Ad, Bd dense copies), as meicp._accuracy.accuracy computes it there: w, r and r's rounding
@@ -845,14 +910,7 @@ def lam_accuracy_sparse(lapack, A, B, Ad, Bd, free_mask, comp, norm_a, norm_b, l
     (sqrt(Σ(|r| + rounding)²/d)/‖x_J‖_B) when B_JJ stores its diagonal only, else the dense
     one of :func:`lam_accuracy` on B_JJ densified."""
     out = np.array([0.0, np.nan, np.nan, 0.0, 0.0])
-    if not np.isfinite(lam):
-        return out
-    nonzero = False
-    for v in x:
-        if not np.isfinite(v):
-            return out
-        nonzero = nonzero or v != 0.0
-    if not nonzero:
+    if not _estimable(lam, x):
         return out
     x = normalise(x, comp)
     n = x.shape[0]
@@ -860,11 +918,7 @@ def lam_accuracy_sparse(lapack, A, B, Ad, Bd, free_mask, comp, norm_a, norm_b, l
     matvec(B, x, bx_full)
     matvec(A, x, ax_full)
     w = lam * bx_full - ax_full
-    scale = norm_a + abs(lam) * norm_b
-    keep = free_mask.copy()
-    for i in comp:
-        if x[i] * scale > w[i]:
-            keep[i] = True
+    keep = _face_of(x, w, free_mask, comp, norm_a + abs(lam) * norm_b)
     J = np.flatnonzero(keep)
     m = J.shape[0]
     if m == 0:
@@ -883,13 +937,7 @@ def lam_accuracy_sparse(lapack, A, B, Ad, Bd, free_mask, comp, norm_a, norm_b, l
     rounding = (m + 2) * np.finfo(np.float64).eps * (ax_abs + abs(lam) * bx_abs)
     r_bound = np.abs(r) + rounding
     AJ, BJ = face(Ad, Bd, J)
-    na, nb = 0.0, 0.0
-    for c in range(m):
-        sa, sb = 0.0, 0.0
-        for q in range(m):
-            sa += abs(AJ[q, c])
-            sb += abs(BJ[q, c])
-        na, nb = max(na, sa), max(nb, sb)
+    na, nb = _norms1(AJ, BJ)
     xbx = dot(xJ, bx)
     rigorous, bound = False, np.nan
     if xbx > 0:
@@ -906,25 +954,11 @@ def lam_accuracy_sparse(lapack, A, B, Ad, Bd, free_mask, comp, norm_a, norm_b, l
                 low = values[0]
                 ok = ok and low > 0
             if ok:
-                z = r.copy()
-                for i in range(m):
-                    t = z[i]
-                    for j in range(i):
-                        t -= L[i, j] * z[j]
-                    z[i] = t / L[i, i]
+                z = _lower_solve(L, r)
                 rigorous = True
                 bound = (np.sqrt(dot(z, z)) + np.sqrt(dot(rounding, rounding)) / np.sqrt(low)) \
                     / np.sqrt(xbx)
-    ybx = abs(xbx)
-    ny = np.sqrt(dot(xJ, xJ))
-    first_order = np.sqrt(dot(r_bound, r_bound)) * ny / ybx if ybx > 0 else np.inf
-    condition = ((na + abs(lam) * nb) * ny / (abs(lam) * ybx) if ybx > 0 and lam != 0
-                 else np.inf)
-    if not rigorous:
-        bound = first_order
-    out[0], out[1], out[2] = 1.0, condition, bound
-    out[3], out[4] = 1.0 if rigorous else 0.0, 1.0 if bound <= trust * abs(lam) else 0.0
-    return out
+    return _accuracy_out(out, r_bound, xJ, xbx, na, nb, lam, rigorous, bound, trust)
 
 
 @njit(cache=True, nogil=True)
@@ -971,22 +1005,11 @@ def lam_accuracy(lapack, A, B, identity, free_mask, comp, norm_a, norm_b, lam, x
     estimate with y = x_J. Returns an array (ACCURACY); estimated 0 where accuracy returns
     Accuracy() (nothing estimated)."""
     out = np.array([0.0, np.nan, np.nan, 0.0, 0.0])
-    if not np.isfinite(lam):
-        return out
-    nonzero = False
-    for v in x:
-        if not np.isfinite(v):
-            return out
-        nonzero = nonzero or v != 0.0
-    if not nonzero:
+    if not _estimable(lam, x):
         return out
     x = normalise(x, comp)
     w = lam * product(B, identity, x) - np.dot(A, x)
-    scale = norm_a + abs(lam) * norm_b
-    keep = free_mask.copy()
-    for i in comp:
-        if x[i] * scale > w[i]:
-            keep[i] = True
+    keep = _face_of(x, w, free_mask, comp, norm_a + abs(lam) * norm_b)
     J = np.flatnonzero(keep)
     m = J.shape[0]
     if m == 0:
@@ -1003,13 +1026,7 @@ def lam_accuracy(lapack, A, B, identity, free_mask, comp, norm_a, norm_b, lam, x
     bx_abs = np.abs(xJ) if identity else np.dot(np.abs(BJ), np.abs(xJ))
     rounding = (m + 2) * np.finfo(np.float64).eps * (ax_abs + abs(lam) * bx_abs)
     r_bound = np.abs(r) + rounding
-    na, nb = 0.0, 0.0
-    for c in range(m):
-        sa, sb = 0.0, 0.0
-        for q in range(m):
-            sa += abs(AJ[q, c])
-            sb += abs(BJ[q, c])
-        na, nb = max(na, sa), max(nb, sb)
+    na, nb = _norms1(AJ, BJ)
     xbx = dot(xJ, bx)
     rigorous, bound = False, np.nan
     if xbx > 0:
@@ -1021,26 +1038,12 @@ def lam_accuracy(lapack, A, B, identity, free_mask, comp, norm_a, norm_b, lam, x
                 low = values[0]
                 ok = ok and low > 0
             if ok:                               # z = L⁻¹r
-                z = r.copy()
-                for i in range(m):
-                    s = z[i]
-                    for j in range(i):
-                        s -= L[i, j] * z[j]
-                    z[i] = s / L[i, i]
+                z = _lower_solve(L, r)
         if ok:
             rigorous = True
             bound = (np.sqrt(dot(z, z)) + np.sqrt(dot(rounding, rounding)) / np.sqrt(low)) \
                 / np.sqrt(xbx)
-    ybx = abs(xbx)                               # y = x_J: the face is symmetric
-    ny = np.sqrt(dot(xJ, xJ))
-    first_order = np.sqrt(dot(r_bound, r_bound)) * ny / ybx if ybx > 0 else np.inf
-    condition = ((na + abs(lam) * nb) * ny / (abs(lam) * ybx) if ybx > 0 and lam != 0
-                 else np.inf)
-    if not rigorous:
-        bound = first_order
-    out[0], out[1], out[2] = 1.0, condition, bound
-    out[3], out[4] = 1.0 if rigorous else 0.0, 1.0 if bound <= trust * abs(lam) else 0.0
-    return out
+    return _accuracy_out(out, r_bound, xJ, xbx, na, nb, lam, rigorous, bound, trust)
 
 
 #: B's smallest eigenvalue needs no eigensolve in :func:`dense_properties` when its Cholesky
