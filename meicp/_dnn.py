@@ -121,11 +121,13 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
 
 
 #: SCS tolerances of the full DNN relaxation, each solve warm-started from the last, the bound
-#: tried after each: RANDEICP_-1_1_200 certifies at the first with its multiplier repaired
+#: tried after each: RANDEICP_-1_1_200 certifies at 1e-5 with its multiplier repaired
 #: (without the repair it needed 1e-8: the complementary multiplier of 1e-7 still had a
 #: spurious eigenvalue 0.03 above λ, its N_SS, zero at the optimum, 0.5); NEP_rdb200 and
-#: RANDQEICP n = 100 need no SDP now (the repair from N = 0)
-TOLERANCES = (1e-5, 1e-7, 1e-8, 1e-9)
+#: RANDQEICP n = 100 need no SDP now (the repair from N = 0); a rough 1e-3 first is often
+#: enough for the repair (RANDQEICP_0.10_50 certified in a sixth of its time at 1e-5;
+#: docs/guide/largest.md)
+TOLERANCES = (1e-3, 1e-5, 1e-7, 1e-8, 1e-9)
 COARSE_TOLERANCES = (1e-3, 1e-4)
 
 
