@@ -15,6 +15,7 @@ kernels loaded, every field but the time (tests/test_batch.py holds them to the 
 from __future__ import annotations
 
 import gc
+import inspect
 import logging
 import time
 from collections.abc import Iterator, Sequence
@@ -158,9 +159,12 @@ class _Lean(NamedTuple):
     start_set: bool
 
 
-#: solve()'s own arguments after tol and x0, with their defaults (the rest are method options)
-_NAMED: dict[str, Any] = dict(maxiter=None, time_limit=None, starts=1, seed=None, polish=True,
-                              verbose=False, start_set=True)
+#: solve()'s own arguments after its first four (problem, method, tol, x0), with their
+#: defaults, read from its signature (the rest of a call's keywords are method options;
+#: blas_threads is solve_batch's own)
+_NAMED: dict[str, Any] = {
+    p.name: p.default for p in list(inspect.signature(solve).parameters.values())[4:]
+    if p.kind is not p.VAR_KEYWORD and p.name != "blas_threads"}
 
 
 def _lean_call(problem: Any, method: str, tol: float, x0: Any,

@@ -95,6 +95,7 @@ def check_call(name: str, problem: object, time_limit: object) -> None:
         raise InputError(f"time_limit must be positive seconds, a Deadline or None, got "
                          f"{time_limit!r}.")
 
+
 def in_time(compute, default, what: str, notes: list[str]):
     """compute(), or ``default`` (with a note saying why) when a stage of it does not fit in
     the time limit (OutOfTime, raised before that stage starts): the bound is skipped, never

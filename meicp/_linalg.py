@@ -25,6 +25,7 @@ from ._amg import lowest_eigpair
 from ._deadline import Deadline, OutOfTime, dense_eigh_seconds
 from ._errors import SolverError
 from ._face_eigensolver import FACE_KRYLOV_MIN, FaceEigensolver  # noqa: F401 (used via _linalg)
+from ._inputs import matrix_norm1
 from ._operators import general_inverse, guarded, spd_inverse, stoppable
 from .factorize import SingularMatrix, factorize
 
@@ -51,8 +52,7 @@ def sparse_path(A, B) -> bool:
 
 def pair_residuals(A, B, vals, vecs) -> np.ndarray:
     """‖A v − λ B v‖₁ / ((‖A‖₁ + |λ|‖B‖₁)·‖v‖₁) of each eigenpair (λ, v) (columns of vecs)."""
-    norm_A = float(abs(A).sum(axis=0).max())
-    norm_B = float(abs(B).sum(axis=0).max())
+    norm_A, norm_B = matrix_norm1(A), matrix_norm1(B)
     R = A @ vecs - (B @ vecs) * vals
     scale = (norm_A + np.abs(vals) * norm_B) * np.abs(vecs).sum(axis=0)
     return np.abs(R).sum(axis=0) / np.maximum(scale, np.finfo(float).tiny)
@@ -64,11 +64,6 @@ def _may_refactor(factor, deadline: Deadline | None) -> bool:
     seconds = factor.prediction.seconds if factor.prediction is not None else 0.0
     return deadline is None or deadline.fits_seconds(seconds, grace=True)
 
-
-def _better_pairs(A, B, first, second):
-    """Of two shift-invert results (vals, vecs), the one whose worst pair has the smaller
-    residual (a factorisation with smaller pivot perturbations is not always the better one)."""
-    return min(first, second, key=lambda r: float(pair_residuals(A, B, *r).max()))
 
 
 def real_eigenvalues(vals, radius=None) -> np.ndarray:
@@ -278,12 +273,14 @@ def eigpairs_near(A, B, sigma: float, *, symmetric: bool = True, k: int = 3,
                     inv = guarded(factor.operator(), deadline, label, grace=True)
                     vals, vecs = spla.eigsh(A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv,
                                             v0=arpack_start(n))
-                    if (pair_residuals(A, B, vals, vecs).max() > PAIR_TOL
-                            and _may_refactor(factor, deadline)
+                    worst = float(pair_residuals(A, B, vals, vecs).max())
+                    if (worst > PAIR_TOL and _may_refactor(factor, deadline)
                             and factor.refactor_less_perturbed()):
-                        vals, vecs = _better_pairs(A, B, (vals, vecs), spla.eigsh(
-                            A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv,
-                            v0=arpack_start(n)))
+                        # less perturbation is not always better: keep the better pairs
+                        again = spla.eigsh(A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv,
+                                           v0=arpack_start(n))
+                        if float(pair_residuals(A, B, *again).max()) < worst:
+                            vals, vecs = again
                 else:
                     inv = general_inverse((A - shift * B).tocsc(), deadline, label)
                     vals, vecs = spla.eigs(A, k=kk, M=B, sigma=shift, which="LM", OPinv=inv,
