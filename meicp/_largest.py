@@ -189,6 +189,13 @@ def _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, ver
 # -- MEiCP(A, B) ---------------------------------------------------------------------------
 def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_nodes, deadline,
                    verbose):
+    faces_proof = best.extras.get("proven_bound") is not None   # enumerate's: every face enclosed
+    if (best.success and best.certified and math.isfinite(best.upper_bound)
+            and (branch or not faces_proof)):
+        # solve() proved it already (λ is the proven top eigenvalue, or every face enclosed):
+        # the same proof again would cost a second eigensolve and Cholesky
+        notes.append(f"solve()'s certificate {best.upper_bound:.12g}")
+        return best.upper_bound, best
     if deadline.expired():
         notes.append("no bound: the time limit had passed")
         return math.inf, best

@@ -265,6 +265,8 @@ def _solve(call: Call, x0: np.ndarray | None) -> Solution:
         extra = 0 < k < len(first)
         if extra and start_set.settled(problem, plan, best, tol):
             continue
+        if k >= len(first) and start_set.at_top(problem, plan, best, tol):
+            break                           # a random start cannot beat the top eigenvalue
         start = first[k] if k < len(first) else random_start(problem, rng)
         name = plan.name(k) if k < len(first) else f"random point of the cone {k - len(first) + 1}"
         cap = (call.maxiter if (not extra or call.maxiter is not None)

@@ -98,6 +98,14 @@ def settled(problem: MEiCP, plan: StartSet, best: Solution | None, tol: float) -
         return False
     if best is None or not best.success:
         return True
+    return at_top(problem, plan, best, tol)
+
+
+def at_top(problem: MEiCP, plan: StartSet, best: Solution | None, tol: float) -> bool:
+    """The best λ is a solution at the top eigenvalue of (A, B) to within tol: every solution's
+    λ is a Rayleigh quotient, so no start, random or not, can find a larger one."""
+    if plan.top is None or best is None or not best.success:
+        return False
     return bool(best.lam >= plan.top - certify_gap(problem, best.lam, tol))
 
 

@@ -173,6 +173,20 @@ def test_solve_certifies_when_the_top_eigenvector_is_in_the_cone():
     assert "every face enclosed" in small.message
 
 
+def test_a_proof_at_the_top_eigenvalue_is_made_once_and_ends_the_random_starts():
+    """NEP_lop163's λ is the top eigenvalue of (A, B): solve() proves it, largest() reuses that
+    proof (no second eigensolve), and no random start runs after it (none can beat it)."""
+    problem = peer.load("NEP_lop163").problem
+    sol = meicp.solve(problem, starts=4, seed=1)
+    assert sol.certified and len(sol.stats.starts) == 1
+    found = meicp.largest(problem, starts=4)
+    assert found.certified and found.upper_bound == sol.upper_bound
+    assert found.extras["bounds"] == [f"solve()'s certificate {sol.upper_bound:.12g}"]
+    # a random start still runs where the first start is not at the top
+    two = meicp.MEiCP(-np.array([[1.0, 2.0], [2.0, 1.0]]), np.eye(2))
+    assert len(meicp.solve(two, method="spg", starts=3, seed=1).stats.starts) > 1
+
+
 def test_largest_refuses_bad_input():
     with pytest.raises(meicp.MEiCPError, match="MEiCP"):
         meicp.largest(np.eye(3))
