@@ -323,6 +323,12 @@ def certify_gap(problem: MEiCP | QuadraticMEiCP, lam: float, tol: float) -> floa
     return tol * (norm_a / norm_b + abs(lam)) if norm_b > 0 else math.inf
 
 
+def reaches(problem: MEiCP | QuadraticMEiCP, lam: float, bound: float, tol: float) -> bool:
+    """λ reaches the proven ``bound`` to within certify_gap: certified the largest (with a
+    solution at λ)."""
+    return bool(lam >= bound - certify_gap(problem, lam, tol))
+
+
 #: solve() tries its cheap certificate (one Cholesky of λB − A) up to this many unknowns
 CERTIFY_MAX_N = 4000
 
@@ -343,3 +349,15 @@ def cheap_certificate(problem: MEiCP | QuadraticMEiCP, lam: float, top: float,
     if P is None:
         return None
     return proven_bound(P, max(top, lam), vector=vector, target=gap)
+
+
+def top_certificate(problem: MEiCP | QuadraticMEiCP, lam: float, top: float,
+                    vector: np.ndarray | None, tol: float,
+                    work: MEiCP | None = None) -> tuple[float, bool, str]:
+    """The cheap certificate as solve()'s answer takes it: (upper_bound, certified, the note for
+    its message); (inf, False, "") when λ is not the top eigenvalue or the proof fails."""
+    bound = cheap_certificate(problem, lam, top, vector, tol, work=work)
+    if bound is None:
+        return math.inf, False, ""
+    certified = reaches(problem, lam, bound, tol)
+    return bound, certified, "; certified: λ is the proven top eigenvalue of (A, B)" * certified

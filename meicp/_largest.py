@@ -177,7 +177,7 @@ def _largest(problem, time_limit, tol, starts, seed, dnn, branch, max_nodes, ver
     else:
         U, best = _linear_bounds(linear, best, tol, notes, dnn, branch, max_nodes, deadline,
                                  verbose)
-    certified = bool(best.success and best.lam >= U - certify_gap(linear, best.lam, tol))
+    certified = best.success and bounds.reaches(linear, best.lam, U, tol)
     gap = U - best.lam if best.success else math.nan
     message = (f"{best.message}; largest: upper bound {U:.12g} "
                f"({', '.join(notes) or 'none proven'}), "
@@ -214,7 +214,7 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
     notes.append(f"eigen {U:.12g}")
 
     def done(U):
-        return best.success and lam >= U - certify_gap(problem, lam, tol)
+        return best.success and bounds.reaches(problem, lam, U, tol)
     if done(U):
         return U, best
     # every face, each eigenvalue enclosed: a proof for any pencil, symmetric or not, while
@@ -408,7 +408,7 @@ def _quadratic_bounds(quadratic: QuadraticMEiCP, best: Solution, tol, notes, dnn
                                 math.inf, "quadratic bound"), math.inf, "quadratic bound", notes)
     notes.append(f"quadratic {U:.12g}")
     linear = quadratic.linearized()
-    if best.success and best.lam >= U - certify_gap(linear, best.lam, tol):
+    if best.success and bounds.reaches(linear, best.lam, U, tol):
         return U
     # every face of the quadratic, each enclosed through its companion pencil
     if branch and exhaustive_fits(linear) and not deadline.expired():
@@ -416,7 +416,7 @@ def _quadratic_bounds(quadratic: QuadraticMEiCP, best: Solution, tol, notes, dnn
                      math.inf, "exhaustive proof")
         notes.append(f"every face enclosed {Ue:.12g}")
         U = min(U, Ue)
-        if best.success and best.lam >= U - certify_gap(linear, best.lam, tol):
+        if best.success and bounds.reaches(linear, best.lam, U, tol):
             return U
     if deadline.expired():
         return U

@@ -32,7 +32,7 @@ from scipy.linalg import lapack
 
 from . import _compiled as compiled
 from ._accuracy import TRUST, Accuracy, judged_accuracy, noted
-from ._bounds import certify_gap, cheap_certificate
+from ._bounds import top_certificate
 from ._equilibrate import ROW_SPREAD
 from ._formulations import eig, spg
 from ._inputs import is_symmetric_to, symmetric_within
@@ -306,12 +306,8 @@ def spg_solution(call: Call, p: MEiCP, lam: float, x: np.ndarray, res: float, w:
         message += "; stopped at the time limit"
     upper_bound, certified = np.inf, False
     if np.isfinite(top) and success:
-        bound = cheap_certificate(p, float(lam), top, top_v, tol)
-        if bound is not None:
-            upper_bound = bound
-            certified = bool(lam >= bound - certify_gap(p, float(lam), tol))
-            if certified:
-                message += "; certified: λ is the proven top eigenvalue of (A, B)"
+        upper_bound, certified, said = top_certificate(p, float(lam), top, top_v, tol)
+        message += said
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
     acc = (lam_accuracy(p, float(lam), x, success) if accuracy is None or not success

@@ -40,7 +40,7 @@ from . import _lean as lean
 from . import _reduction as reduction
 from . import _start_set as start_set
 from ._accuracy import judged_accuracy
-from ._bounds import certify_gap, cheap_certificate
+from ._bounds import certify_gap, reaches, top_certificate
 from ._deadline import Deadline, OutOfTime
 from ._equilibrate import equilibrated
 from ._errors import InputError, in_family
@@ -313,18 +313,14 @@ def _final(call: Call, best: Solution, plan: StartSet,
     proven = best.extras.get("proven_bound")   # the method's own proof (every face enclosed)
     if proven is not None and np.isfinite(proven) and proven < upper_bound:
         upper_bound = float(proven)
-        certified = best.success and bool(best.lam >= proven
-                                          - certify_gap(call.problem, best.lam, tol))
+        certified = best.success and reaches(call.problem, best.lam, proven, tol)
         if certified:
             message += "; certified: no solution above λ"
     if plan.top is not None and best.success and not certified and not clock.expired():
-        bound = cheap_certificate(call.problem, best.lam, plan.top, plan.top_vector, tol,
-                                  work=call.work)
-        if bound is not None:
-            upper_bound = bound
-            certified = bool(best.lam >= bound - certify_gap(call.problem, best.lam, tol))
-            if certified:
-                message += "; certified: λ is the proven top eigenvalue of (A, B)"
+        bound, at_top, said = top_certificate(call.problem, best.lam, plan.top,
+                                              plan.top_vector, tol, work=call.work)
+        if bound < upper_bound:
+            upper_bound, certified, message = bound, at_top, message + said
     if call.why:
         message = f"auto chose {call.name!r}: {call.why}; {message}"
     if plan.note:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._bounds import certify_gap
+from ._bounds import certify_gap, reaches
 from ._deadline import Deadline, OutOfTime
 from ._linalg import largest_eigpair
 from ._problem import MEiCP, QuadraticMEiCP
@@ -106,7 +106,7 @@ def at_top(problem: MEiCP, plan: StartSet, best: Solution | None, tol: float) ->
     λ is a Rayleigh quotient, so no start, random or not, can find a larger one."""
     if plan.top is None or best is None or not best.success:
         return False
-    return bool(best.lam >= plan.top - certify_gap(problem, best.lam, tol))
+    return reaches(problem, best.lam, plan.top, tol)
 
 
 def promising(problem: MEiCP, lam: float, best: Solution | None) -> bool:
