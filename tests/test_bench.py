@@ -140,3 +140,17 @@ def test_the_small_suite_measures_a_subset_from_the_command_line(tmp_path, monke
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[1] == "12" and cells[-1] == "=" and all(c != "-" for c in cells[3:7])
     assert "of 1 problem sets within the goal" in text
+    # the run's rows, merged with an earlier run's: the later row of a set replaces the earlier
+    earlier = measure.rows_from_csv(tmp_path / "results.csv")
+    assert {r.instance for r in earlier} == {"mixed n=12"}
+    stale = [measure.Row("mixed n=12", "mixed", 12, 1, "solve", 1e-10, True, seconds=9.0),
+             measure.Row("symmetric n=7", "symmetric", 7, 1, "solve", 1e-10, True)]
+    from dataclasses import asdict
+
+    from meicp._rows import replace_csv
+    replace_csv([asdict(r) for r in stale], tmp_path / "old.csv", measure.COLUMNS)
+    rows = command.merged([tmp_path / "old.csv", tmp_path / "results.csv"])
+    solve_rows = {r.instance: r for r in rows if r.method == "solve"}
+    assert set(solve_rows) == {"mixed n=12", "symmetric n=7"}
+    assert solve_rows["mixed n=12"].seconds == next(
+        r.seconds for r in earlier if r.method == "solve") != 9.0

@@ -66,6 +66,28 @@ class Row:
     status: str = ""
 
 
+def rows_from_csv(path) -> list[Row]:
+    """The Rows of a results.csv (COLUMNS; the fields it lacks take their defaults)."""
+    import csv
+    from dataclasses import fields
+    kinds = {f.name: f.type for f in fields(Row)}
+
+    def value(name: str, text: str):
+        kind = str(kinds[name])
+        if kind == "bool | None":
+            return None if text == "" else text == "True"
+        if kind == "bool":
+            return text == "True"
+        if kind == "int":
+            return int(float(text))
+        if kind == "float":
+            return float(text) if text != "" else float("nan")
+        return text
+    with open(path, newline="") as fh:
+        return [Row(**{k: value(k, v) for k, v in d.items() if k in kinds})
+                for d in csv.DictReader(fh)]
+
+
 def nnz(p: MEiCP) -> int:
     return int(sum(M.nnz if sp.issparse(M) else np.count_nonzero(M) for M in (p.A, p.B)))
 
