@@ -338,9 +338,9 @@ def call_pointer(typingctx, address, args):
     return types.void(address, args), codegen
 
 
-#: the LAPACK routines :func:`sygvx`, :func:`sygvd_values`, :func:`cholesky` and
-#: :func:`lowest_eigenvalue` call, by position in the address array (:func:`lapack_addresses`)
-LAPACK = ("dsygvx", "dsygvd", "dpotrf", "dsyevr")
+#: the LAPACK routines :func:`sygvx`, :func:`sygvd_values` (and :func:`sygvd`),
+#: :func:`cholesky`, :func:`lowest_eigenvalue` and :func:`ggev` call, by position in the address array (:func:`lapack_addresses`)
+LAPACK = ("dsygvx", "dsygvd", "dpotrf", "dsyevr", "dggev")
 
 
 _ADDRESSES: list = []
@@ -1152,3 +1152,361 @@ def dense_checks(A, B, spread):
     weight = (a / top_a if top_a > 0 else np.zeros(n)) + b / top_b
     d = 1.0 / np.sqrt(weight)
     return identity, d.max() > spread * d.min()
+
+
+# -- exact enumeration of the faces (meicp._formulations.enumerate, step for step) ---------------
+#: meicp._proofs' constants, repeated here (a kernel reads no other module's globals: see the
+#: module docstring); tests/test_enclosure.py checks that they are the same numbers
+UNIT_ROUNDOFF, UNDERFLOW, SUM_SLACK = 2.0 ** -53, 2.0 ** -1000, 1.01
+
+
+@njit(cache=True, nogil=True)
+def _gamma(k):
+    """γ_k = k·u/(1 − k·u) (meicp._proofs.gamma)."""
+    return k * UNIT_ROUNDOFF / (1.0 - k * UNIT_ROUNDOFF)
+
+
+@njit(cache=True, nogil=True)
+def sygvd(lapack, A, B):
+    """Every eigenpair of (A, B), B positive definite, ascending: dsygvd as
+    scipy.linalg.eigh(A, B) calls it (jobz V, the lower triangles, the f2py wrapper's workspace
+    1 + 6n + 2n², 3 + 5n). (ok, values, vectors)."""
+    n = A.shape[0]
+    a, b = np.asfortranarray(A), np.asfortranarray(B)
+    lwork, liwork = 1 + 6 * n + 2 * n * n, 3 + 5 * n
+    ints = np.array([1, n, lwork, liwork, 0], np.int32)       # itype n lwork liwork info
+    jobz, uplo = _chars("V"), _chars("L")
+    w, work, iwork = np.empty(n), np.empty(lwork), np.empty(liwork, np.int32)
+    call_pointer(lapack[1], (
+        ints[0:].ctypes.data, jobz.ctypes.data, uplo.ctypes.data, ints[1:].ctypes.data,
+        a.ctypes.data, ints[1:].ctypes.data, b.ctypes.data, ints[1:].ctypes.data,
+        w.ctypes.data, work.ctypes.data, ints[2:].ctypes.data, iwork.ctypes.data,
+        ints[3:].ctypes.data, ints[4:].ctypes.data))
+    return ints[4] == 0, w, a
+
+
+@njit(cache=True, nogil=True)
+def ggev(lapack, A, B):
+    """Every eigenpair of the real pencil (A, B): dggev as scipy.linalg.eig(A, B) calls it (its
+    workspace query first), λ = α/β, a complex pair's vectors made from the two real columns,
+    each column over its 2-norm. (ok, values, vectors), complex."""
+    n = A.shape[0]
+    a, b = np.asfortranarray(A), np.asfortranarray(B)
+    ints = np.array([n, 1, -1, 0], np.int32)                  # n ldvl lwork info
+    jobvl, jobvr = _chars("N"), _chars("V")
+    ar, ai, beta = np.empty(n), np.empty(n), np.empty(n)
+    vl, vr = np.empty(1), np.empty((n, n)).T                  # Fortran n×n
+    query = np.empty(1)
+    for attempt in range(2):
+        work = query if attempt == 0 else np.empty(max(int(query[0]), 1))
+        ints[2] = -1 if attempt == 0 else work.shape[0]
+        call_pointer(lapack[4], (
+            jobvl.ctypes.data, jobvr.ctypes.data, ints[0:].ctypes.data, a.ctypes.data,
+            ints[0:].ctypes.data, b.ctypes.data, ints[0:].ctypes.data, ar.ctypes.data,
+            ai.ctypes.data, beta.ctypes.data, vl.ctypes.data, ints[1:].ctypes.data,
+            vr.ctypes.data, ints[0:].ctypes.data, work.ctypes.data, ints[2:].ctypes.data,
+            ints[3:].ctypes.data))
+        if ints[3] != 0:
+            return False, np.zeros(n, np.complex128), np.zeros((n, n), np.complex128)
+    vals = np.empty(n, np.complex128)
+    for k in range(n):
+        vals[k] = complex(ar[k] / beta[k], ai[k] / beta[k])
+    V = np.empty((n, n), np.complex128)
+    V[:, :] = vr
+    for k in range(n):            # scipy's _make_complex_eigvecs (and its LAPACK work-around)
+        if vals[k].imag > 0 or (k + 1 < n and vals[k + 1].imag < 0):
+            for i in range(n):
+                V[i, k] = complex(vr[i, k], vr[i, k + 1])
+                V[i, k + 1] = complex(vr[i, k], -vr[i, k + 1])
+    for k in range(n):
+        s = 0.0
+        for i in range(n):
+            s += abs(V[i, k]) ** 2
+        V[:, k] /= np.sqrt(s)
+    return True, vals, V
+
+
+@njit(cache=True, nogil=True)
+def enclose(A, B, vals, V):
+    """meicp._enclosure.enclose after its eigensolve, the same bounds with the same a-priori
+    constants (its module docstring: the proof holds for products and sums formed in any order):
+    the Gershgorin discs of D + (BV)⁻¹R for the proposal (vals, V), complex. Returns (ok, V with
+    each column over its entry of largest modulus, radius, component label, real, off_axis,
+    vector_radius)."""
+    m = A.shape[0]
+    radius = np.full(m, np.inf)
+    label = np.zeros(m, np.int64)
+    real, off_axis = np.zeros(m, np.bool_), np.zeros(m, np.bool_)
+    vector_radius = np.full((m, m), np.inf)
+    for k in range(m):
+        if not np.isfinite(vals[k]):
+            return False, V, radius, label, real, off_axis, vector_radius
+        for i in range(m):
+            if not np.isfinite(V[i, k]):
+                return False, V, radius, label, real, off_axis, vector_radius
+    V = V.copy()
+    for k in range(m):            # column over its first entry of largest modulus, that one 1
+        top, big = 0, -1.0
+        for i in range(m):
+            if abs(V[i, k]) > big:
+                top, big = i, abs(V[i, k])
+        pivot = V[top, k]
+        for i in range(m):
+            V[i, k] = V[i, k] / pivot
+        V[top, k] = 1.0
+    Ac, Bc = A.astype(np.complex128), B.astype(np.complex128)
+    absA, absB, absV, absD = np.abs(A), np.abs(B), np.abs(V), np.abs(vals)
+    g = _gamma(2 * m + 8)
+    BV = Bc @ V
+    R = Ac @ V - BV * vals
+    BVabs = absB @ absV
+    R_bound = (np.abs(R) + 2 * g * (absA @ absV + BVabs * absD)) * SUM_SLACK + UNDERFLOW
+    try:
+        Y = np.linalg.inv(BV)
+    except Exception:             # singular to working precision: nothing is proven
+        return False, V, radius, label, real, off_axis, vector_radius
+    if not np.all(np.isfinite(Y)):
+        return False, V, radius, label, real, off_axis, vector_radius
+    absY = np.abs(Y)
+    F = np.eye(m, dtype=np.complex128) - Y @ BV
+    F_bound = (np.abs(F) + 2 * g * (absY @ np.abs(BV)) + 2 * g * (absY @ BVabs)) * SUM_SLACK
+    phi = F_bound.sum(axis=1).max() * SUM_SLACK
+    if not phi < 0.5:
+        return False, V, radius, label, real, off_axis, vector_radius
+    c = phi / (1.0 - phi) * absY.sum(axis=1).max() * SUM_SLACK
+    radius = ((absY @ R_bound).sum(axis=1) + c * R_bound.sum()) * SUM_SLACK ** 2
+    if not np.all(np.isfinite(radius)):
+        return False, V, np.full(m, np.inf), label, real, off_axis, vector_radius
+    shrink = 1 - 4 * np.finfo(np.float64).eps
+    for i in range(m):            # connected unions of the discs: label propagation
+        label[i] = i
+    for _ in range(m):
+        changed = False
+        new = label.copy()
+        for i in range(m):
+            for j in range(m):
+                if abs(vals[i] - vals[j]) * shrink <= radius[i] + radius[j] and label[j] < new[i]:
+                    new[i] = label[j]
+        for i in range(m):
+            changed = changed or new[i] != label[i]
+        label = new
+        if not changed:
+            break
+    for k in range(m):
+        off_axis[k] = abs(vals[k].imag) > radius[k] * SUM_SLACK
+        alone = True
+        for j in range(m):
+            alone = alone and (j == k or label[j] != label[k])
+        real_vector = True
+        for i in range(m):
+            real_vector = real_vector and V[i, k].imag == 0
+        real[k] = alone and vals[k].imag == 0 and real_vector
+    for k in range(m):
+        if not real[k]:
+            continue
+        eps = np.zeros(m)
+        for j in range(m):
+            if j == k:
+                continue
+            gap = abs(vals[j] - vals[k]) * shrink - radius[k]
+            if not gap > 0:
+                real[k] = False
+                break
+            eps[j] = radius[j] / gap
+        if not real[k] or not eps.max() < 1.0:
+            real[k] = False
+            continue
+        vector_radius[:, k] = (absV @ eps) * SUM_SLACK ** 2
+    return True, V, radius, label, real, off_axis, vector_radius
+
+
+@njit(cache=True, nogil=True)
+def face_bound(A, B, J, pos_S, O, ok, vals, V, radius, label, real, off_axis, vector_radius):
+    """meicp._formulations.enumerate._face_bound: the largest λ a solution on the face J with
+    support at positions ``pos_S`` of J could have (proven; −inf: none; inf: not enclosed)."""
+    if not ok:
+        return np.inf
+    m = J.shape[0]
+    bound = -np.inf
+    for k in range(m):            # clusters that may hold real eigenvalues count with their top
+        if real[k]:
+            continue
+        top, meets = -np.inf, False
+        for j in range(m):
+            if label[j] == label[k]:
+                top = max(top, vals[j].real + radius[j])
+                meets = meets or not off_axis[j]
+        if meets:
+            bound = max(bound, top)
+    idx = np.flatnonzero(real)
+    if idx.size == 0:
+        return bound
+    Vr = np.empty((m, idx.size))
+    E = np.empty((m, idx.size))
+    for c in range(idx.size):
+        for i in range(m):
+            Vr[i, c] = V[i, idx[c]].real
+            E[i, c] = vector_radius[i, idx[c]]
+    lam, r = vals[idx].real.copy(), radius[idx].copy()
+    below, above = np.zeros(idx.size, np.bool_), np.zeros(idx.size, np.bool_)
+    if O.size:
+        AO, BO = np.empty((O.size, m)), np.empty((O.size, m))
+        for a in range(O.size):
+            for b in range(m):
+                AO[a, b], BO[a, b] = A[O[a], J[b]], B[O[a], J[b]]
+        W = (BO @ Vr) * lam - AO @ Vr
+        absV, absBO, absAO = np.abs(Vr), np.abs(BO), np.abs(AO)
+        g = _gamma(2 * m + 8)
+        Werr = (r * (absBO @ (absV + E)) + np.abs(lam) * (absBO @ E) + absAO @ E
+                + g * (np.abs(lam) * (absBO @ absV) + absAO @ absV)) * SUM_SLACK ** 2
+        for c in range(idx.size):
+            for a in range(O.size):
+                below[c] = below[c] or W[a, c] + Werr[a, c] < 0
+                above[c] = above[c] or W[a, c] - Werr[a, c] > 0
+    for c in range(idx.size):     # meicp._formulations.enumerate._excluded
+        pos, neg = False, False
+        for i in pos_S:
+            pos = pos or Vr[i, c] - E[i, c] > 0
+            neg = neg or Vr[i, c] + E[i, c] < 0
+        if pos_S.size:
+            out = (pos and neg) or (pos and below[c]) or (neg and not pos and above[c])
+        else:
+            out = below[c] and above[c]
+        if not out:
+            bound = max(bound, lam[c] + r[c])
+    return bound
+
+
+@njit(cache=True, nogil=True)
+def real_pairs(A, B, vals, V, ok, radius):
+    """meicp._enclosure.real_eigenpairs: the real eigenpairs to try, the exactly real ones with
+    their vectors, then those rounding split into λ ± iε within their bound (one per conjugate
+    pair) with the smallest right singular vector of A − λB. (λ, unit columns)."""
+    m = A.shape[0]
+    keep = np.zeros(m, np.bool_)
+    for k in range(m):
+        bound = 1e-9 * max(1.0, abs(vals[k]))
+        if ok and np.isfinite(radius[k]):
+            bound = max(bound, radius[k])
+        keep[k] = np.isfinite(vals[k]) and abs(vals[k].imag) <= bound
+    near = []
+    for k in range(m):
+        if keep[k] and vals[k].imag < 0:
+            paired = False            # its conjugate kept with Im > 0 stands for both
+            for j in range(m):
+                paired = paired or (keep[j] and vals[j].imag > 0
+                                    and vals[j] == np.conj(vals[k]))
+            if not paired:
+                near.append(k)
+        elif keep[k] and vals[k].imag > 0:
+            near.append(k)
+    near.sort()
+    exact = np.flatnonzero(keep & (vals.imag == 0))
+    lams = np.empty(exact.size + len(near))
+    X = np.empty((m, exact.size + len(near)))
+    count = 0
+    for k in exact:
+        lams[count] = vals[k].real
+        X[:, count] = V[:, k].real
+        count += 1
+    for k in near:
+        lam = vals[k].real
+        _, _, vh = np.linalg.svd(A - lam * B)
+        lams[count] = lam
+        X[:, count] = vh[-1]
+        count += 1
+    for c in range(count):
+        s = np.sqrt(np.dot(X[:, c], X[:, c]))
+        if s != 0:
+            X[:, c] /= s
+    return lams, X
+
+
+@njit(cache=True, nogil=True)
+def enumerate_faces(lapack, A, B, free, comp, masks, symmetric, prove, accept, norm_a, norm_b):
+    """meicp._formulations.enumerate._faces on the faces ``masks`` (bit i: comp[i] in the
+    support), in their order: (the largest proven face bound, −inf when ``prove`` is False, the
+    accepted λ, their x as columns of an n×k array, before meicp._problem.normalise)."""
+    n = A.shape[0]
+    nf, nc = free.shape[0], comp.shape[0]
+    bound = -np.inf
+    lams_out, xs_out = [], []
+    for mask in masks:
+        S = np.array([comp[i] for i in range(nc) if (mask >> i) & 1], np.int64)
+        O = np.array([comp[i] for i in range(nc) if not (mask >> i) & 1], np.int64)
+        J = np.sort(np.concatenate((free, S)))
+        m = J.shape[0]
+        if m == 0:
+            continue
+        pos_S = np.searchsorted(J, S)
+        AJ, BJ = face(A, B, J)
+        if symmetric:
+            solved, w, Z = sygvd(lapack, AJ, BJ)
+            if not solved:        # scipy raises; the Python path would stop: no proof here
+                return np.inf, np.empty(0), np.empty((n, 0)), False
+            vals = w.astype(np.complex128)
+            Vc = Z.astype(np.complex128)
+        else:
+            solved, vals, Vc = ggev(lapack, AJ, BJ)
+            if not solved:
+                vals = np.full(m, np.nan + 0j)
+                Vc = np.full((m, m), np.nan + 0j)
+        if not (prove or not symmetric):      # a symmetric face's pairs need no enclosure
+            ok, Vs, radius = False, Vc, np.full(m, np.inf)
+        else:
+            ok, Vs, radius, label, real, off_axis, vector_radius = enclose(AJ, BJ, vals, Vc)
+        if prove:
+            bound = max(bound, face_bound(A, B, J, pos_S, O, ok, vals, Vs, radius, label,
+                                          real, off_axis, vector_radius))
+        if symmetric:
+            cand_l, cand_V = w, Z.copy()
+        else:
+            cand_l, cand_V = real_pairs(AJ, BJ, vals, Vs, ok, radius)
+        k = cand_l.shape[0]
+        if k == 0:
+            continue
+        for c in range(k):        # unit columns
+            cand_V[:, c] /= np.sqrt(np.dot(cand_V[:, c], cand_V[:, c]))
+        if S.size == 0:           # x_C = 0: the sign of x is the sign of w_C, both candidates
+            both_l, both_V = np.empty(2 * k), np.empty((m, 2 * k))
+            both_l[:k], both_l[k:] = cand_l, cand_l
+            both_V[:, :k], both_V[:, k:] = cand_V, -cand_V
+            cand_l, cand_V = both_l, both_V
+        else:
+            keep = np.zeros(k, np.bool_)
+            for c in range(k):
+                s = 0.0
+                for i in pos_S:
+                    s += cand_V[i, c]
+                if s < 0:
+                    cand_V[:, c] = -cand_V[:, c]
+                low, big = np.inf, 0.0
+                for i in range(m):
+                    big = max(big, abs(cand_V[i, c]))
+                for i in pos_S:
+                    low = min(low, cand_V[i, c])
+                keep[c] = low > 1e-12 * big       # strictly in the face
+            if not keep.any():
+                continue
+            cand_l, cand_V = cand_l[keep], cand_V[:, keep]
+        k = cand_l.shape[0]
+        X = np.zeros((n, k))
+        for a in range(m):
+            X[J[a], :] = cand_V[a, :]
+        W = (B[:, J] @ cand_V) * cand_l - A[:, J] @ cand_V
+        for c in range(k):        # meicp._problem.residual_formula
+            s = norm_a + abs(cand_l[c]) * norm_b
+            res = 0.0
+            for i in free:
+                res = max(res, abs(W[i, c] / s) if s > 0 else 0.0)
+            for i in comp:
+                res = max(res, abs(min(X[i, c], W[i, c] / s if s > 0 else 0.0)))
+            if res <= accept:
+                lams_out.append(cand_l[c])
+                xs_out.append(X[:, c].copy())
+    lams = np.empty(len(lams_out))
+    xs = np.empty((n, len(lams_out)))
+    for c in range(len(lams_out)):
+        lams[c] = lams_out[c]
+        xs[:, c] = xs_out[c]
+    return bound, lams, xs, True

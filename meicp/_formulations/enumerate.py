@@ -11,13 +11,16 @@ then certified. See formulations/enumerate.md.
 """
 from __future__ import annotations
 
+import functools
 import itertools
 import time
+from types import ModuleType
 
 import numpy as np
 import scipy.linalg as sla
 from threadpoolctl import threadpool_limits
 
+from .. import _compiled as compiled
 from .._deadline import Deadline
 from .._enclosure import enclose, real_eigenpairs
 from .._errors import InputError
@@ -33,6 +36,10 @@ MAX_N = 1500
 MAX_FLOPS = 1e10
 #: `auto` sends problems up to these sizes here (exact, and at this size as fast as any method)
 AUTO_MAX_C, AUTO_MAX_N = 10, 60
+#: load the compiled kernels for a search of this many faces (~1 s of the Python loop)
+LOAD_FROM_FACES = 2048
+#: work of the compiled faces between two looks at a limited clock (~10 ms)
+CHUNK_FLOPS = 1e7
 
 
 def _small(problem: MEiCP, quadratic: bool) -> str | None:
@@ -89,7 +96,65 @@ def exhaustive(problem: MEiCP, accept: float = 1e-9, max_flops: float = MAX_FLOP
     return _unique(pairs), U
 
 
-def _faces(problem: MEiCP, accept: float, prove: bool, deadline=None):
+def _faces(problem: MEiCP, accept: float, prove: bool, deadline=None,
+           compiled_kernels: ModuleType | None | bool = True):
+    """(solutions, bound) of every face: through meicp._kernels.enumerate_faces when the
+    compiled kernels are loaded (``compiled_kernels`` True: whichever meicp._compiled gives,
+    loading them once 2^|C| reaches LOAD_FROM_FACES; None or False: the Python loop of
+    :func:`_python_faces`, the reference the kernel follows step for step)."""
+    K = _kernels(problem) if compiled_kernels is True else compiled_kernels or None
+    if K is not None:
+        got = _compiled_faces(K, problem, accept, prove, deadline)
+        if got is not None:
+            return got
+    return _python_faces(problem, accept, prove, deadline)
+
+
+def _kernels(problem: MEiCP) -> ModuleType | None:
+    """The compiled kernels when loaded, or when this search is long enough to pay for loading
+    them (meicp._compiled's rule: numba's import and cache load cost ~1-2 s)."""
+    K = compiled.kernels()
+    if K is None and 2 ** problem.comp_idx.size >= LOAD_FROM_FACES:
+        K = compiled.load(wait=False)
+    return K
+
+
+@functools.lru_cache(maxsize=None)
+def _face_masks(nc: int) -> np.ndarray:
+    """Every support as a bit mask over the positions in C (bit i: C[i] in S), in the order of
+    :func:`_python_faces`: by size, then lexicographically."""
+    return np.array([sum(1 << i for i in subset) for size in range(nc + 1)
+                     for subset in itertools.combinations(range(nc), size)], dtype=np.int64)
+
+
+def _compiled_faces(K: ModuleType, problem: MEiCP, accept: float, prove: bool, deadline):
+    """:func:`_python_faces` through the kernel, in chunks of about CHUNK_FLOPS between two
+    looks at the ``deadline``; None when LAPACK failed on a face (the Python path then raises
+    as it does)."""
+    A = np.ascontiguousarray(dense(problem.A))
+    B = np.ascontiguousarray(dense(problem.B))
+    F = problem.free_idx.astype(np.int64)
+    C = problem.comp_idx.astype(np.int64)
+    symmetric = bool(problem.is_symmetric and problem.B_is_spd)
+    masks = _face_masks(C.size)
+    limited = deadline is not None and deadline.limited
+    chunk = max(1, int(CHUNK_FLOPS / (10.0 * problem.n ** 3))) if limited else masks.size
+    out: list[tuple[float, np.ndarray]] = []
+    bound = -np.inf
+    for start in range(0, masks.size, chunk):
+        if deadline is not None and deadline.expired():
+            return out, np.inf
+        face_bound, lams, X, ok = K.enumerate_faces(
+            K.lapack_addresses(), A, B, F, C, masks[start:start + chunk], symmetric, prove,
+            float(accept), float(problem.norm_A), float(problem.norm_B))
+        if not ok:
+            return None
+        bound = max(bound, face_bound)
+        out += [(float(lam), normalise(problem, X[:, k])) for k, lam in enumerate(lams)]
+    return out, bound
+
+
+def _python_faces(problem: MEiCP, accept: float, prove: bool, deadline=None):
     A, B = dense(problem.A), dense(problem.B)
     n = problem.n
     F, C = problem.free_idx, problem.comp_idx
