@@ -180,6 +180,10 @@ def warm(K: ModuleType) -> None:
                     np.array([sb]), np.array([p.norm_A]), np.array([p.norm_B]), 1e-10, 1e-6, -1,
                     np.zeros((1, 3)), np.array([False]), True, 10, 1e-4, 50, True, 1e-13, 1e-14,
                     1e-15, 6, 16, 50, 2, 1e-12, 1e-6)
+        K.enumerate_faces(K.lapack_addresses(), Ad, Bd, p.free_idx.astype(np.int64),
+                          p.comp_idx.astype(np.int64), np.arange(2, dtype=np.int64),
+                          bool(B[0, 0] == 1.0), True, 1e-9, p.norm_A, p.norm_B,
+                          np.zeros(4, dtype=np.bool_), np.array([-np.inf]))
         from ._deadline import Deadline
         for q in (p, MEiCP(sp.csr_matrix(A), sp.csr_matrix(B), [0])):
             _state_kernels, _state["kernels"] = _state["kernels"], K

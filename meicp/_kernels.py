@@ -339,7 +339,8 @@ def call_pointer(typingctx, address, args):
 
 
 #: the LAPACK routines :func:`sygvx`, :func:`sygvd_values` (and :func:`sygvd`),
-#: :func:`cholesky`, :func:`lowest_eigenvalue` and :func:`ggev` call, by position in the address array (:func:`lapack_addresses`)
+#: :func:`cholesky`, :func:`lowest_eigenvalue` and :func:`ggev` call, by position in the
+#: address array (:func:`lapack_addresses`)
 LAPACK = ("dsygvx", "dsygvd", "dpotrf", "dsyevr", "dggev")
 
 
@@ -1230,7 +1231,8 @@ def ggev(lapack, A, B):
 def enclose(A, B, vals, V):
     """meicp._enclosure.enclose after its eigensolve, the same bounds with the same a-priori
     constants (its module docstring: the proof holds for products and sums formed in any order):
-    the Gershgorin discs of D + (BV)⁻¹R for the proposal (vals, V), complex. Returns (ok, V with
+    the Gershgorin discs of D + (BV)⁻¹R for the proposal (vals, V), both real (a symmetric
+    pencil's) or both complex. Returns (ok, V with
     each column over its entry of largest modulus, radius, component label, real, off_axis,
     vector_radius)."""
     m = A.shape[0]
@@ -1254,7 +1256,9 @@ def enclose(A, B, vals, V):
         for i in range(m):
             V[i, k] = V[i, k] / pivot
         V[top, k] = 1.0
-    Ac, Bc = A.astype(np.complex128), B.astype(np.complex128)
+    Ac, Bc = np.empty_like(V), np.empty_like(V)          # A, B in the proposal's type
+    Ac[:, :] = A
+    Bc[:, :] = B
     absA, absB, absV, absD = np.abs(A), np.abs(B), np.abs(V), np.abs(vals)
     g = _gamma(2 * m + 8)
     BV = Bc @ V
@@ -1268,7 +1272,7 @@ def enclose(A, B, vals, V):
     if not np.all(np.isfinite(Y)):
         return False, V, radius, label, real, off_axis, vector_radius
     absY = np.abs(Y)
-    F = np.eye(m, dtype=np.complex128) - Y @ BV
+    F = np.eye(m) - Y @ BV
     F_bound = (np.abs(F) + 2 * g * (absY @ np.abs(BV)) + 2 * g * (absY @ BVabs)) * SUM_SLACK
     phi = F_bound.sum(axis=1).max() * SUM_SLACK
     if not phi < 0.5:
@@ -1416,22 +1420,97 @@ def real_pairs(A, B, vals, V, ok, radius):
         X[:, count] = vh[-1]
         count += 1
     for c in range(count):
-        s = np.sqrt(np.dot(X[:, c], X[:, c]))
+        s = 0.0
+        for i in range(m):
+            s += X[i, c] * X[i, c]
         if s != 0:
-            X[:, c] /= s
+            X[:, c] /= np.sqrt(s)
     return lams, X
 
 
 @njit(cache=True, nogil=True)
-def enumerate_faces(lapack, A, B, free, comp, masks, symmetric, prove, accept, norm_a, norm_b):
-    """meicp._formulations.enumerate._faces on the faces ``masks`` (bit i: comp[i] in the
+def _proven(A, B, J, pos_S, O, vals, V, prove):
+    """The enclosure of a face's proposal (vals, V) and what the search needs of it: (its face
+    bound, −inf unless ``prove``; the top of every disc, inf when not enclosed; ok, V scaled,
+    the radii)."""
+    m = J.shape[0]
+    AJ, BJ = face(A, B, J)
+    ok, Vs, radius, label, real, off_axis, vector_radius = enclose(AJ, BJ, vals, V)
+    bound = -np.inf
+    if prove:
+        bound = face_bound(A, B, J, pos_S, O, ok, vals, Vs, radius, label, real, off_axis,
+                           vector_radius)
+    top = -np.inf
+    for k in range(m):
+        top = max(top, vals[k].real + radius[k]) if ok else np.inf
+    return bound, top, ok, Vs, radius
+
+
+@njit(cache=True, nogil=True)
+def _accepted(A, B, free, comp, J, pos_S, cand_l, cand_V, accept, norm_a, norm_b):
+    """The candidates of a face that solve the MEiCP to ``accept`` (meicp._formulations.
+    enumerate._python_faces from the unit columns on): (λ, x as columns of an n×k array)."""
+    n, m, k = A.shape[0], J.shape[0], cand_l.shape[0]
+    cand_V = cand_V.copy()
+    for c in range(k):            # unit columns
+        s = 0.0
+        for i in range(m):
+            s += cand_V[i, c] * cand_V[i, c]
+        cand_V[:, c] /= np.sqrt(s)
+    if pos_S.size == 0:           # x_C = 0: the sign of x is the sign of w_C, both candidates
+        both_l, both_V = np.empty(2 * k), np.empty((m, 2 * k))
+        both_l[:k], both_l[k:] = cand_l, cand_l
+        both_V[:, :k], both_V[:, k:] = cand_V, -cand_V
+        cand_l, cand_V = both_l, both_V
+    else:
+        keep = np.zeros(k, np.bool_)
+        for c in range(k):
+            s = 0.0
+            for i in pos_S:
+                s += cand_V[i, c]
+            if s < 0:
+                cand_V[:, c] = -cand_V[:, c]
+            low, big = np.inf, 0.0
+            for i in range(m):
+                big = max(big, abs(cand_V[i, c]))
+            for i in pos_S:
+                low = min(low, cand_V[i, c])
+            keep[c] = low > 1e-12 * big       # strictly in the face
+        cand_l, cand_V = cand_l[keep], np.ascontiguousarray(cand_V[:, keep])
+    k = cand_l.shape[0]
+    X = np.zeros((n, k))
+    for a in range(m):
+        X[J[a], :] = cand_V[a, :]
+    W = (np.ascontiguousarray(B[:, J]) @ cand_V) * cand_l - np.ascontiguousarray(A[:, J]) @ cand_V
+    good = np.zeros(k, np.bool_)
+    for c in range(k):            # meicp._problem.residual_formula
+        s = norm_a + abs(cand_l[c]) * norm_b
+        res = 0.0
+        for i in free:
+            res = max(res, abs(W[i, c] / s) if s > 0 else 0.0)
+        for i in comp:
+            res = max(res, abs(min(X[i, c], W[i, c] / s if s > 0 else 0.0)))
+        good[c] = res <= accept
+    return cand_l[good], np.ascontiguousarray(X[:, good])
+
+
+@njit(cache=True, nogil=True)
+def enumerate_faces(lapack, A, B, free, comp, masks, symmetric, prove, accept, norm_a, norm_b,
+                    covered, best):
+    """meicp._formulations.enumerate._python_faces on the faces ``masks`` (bit i: comp[i] in the
     support), in their order: (the largest proven face bound, −inf when ``prove`` is False, the
-    accepted λ, their x as columns of an n×k array, before meicp._problem.normalise)."""
-    n = A.shape[0]
-    nf, nc = free.shape[0], comp.shape[0]
+    accepted λ, their x as columns of an n×k array before meicp._problem.normalise, False when
+    LAPACK failed on a symmetric face). ``covered`` (one flag per mask, or empty: no pruning),
+    ``best`` (one number, the largest λ accepted so far): a symmetric face whose every disc
+    tops at most ``best`` marks its subfaces covered, and a covered face is skipped; the top
+    counts in the bound (formulations/enumerate.md, Pruning)."""
+    n, nc = A.shape[0], comp.shape[0]
+    prune = covered.shape[0] > 0 and symmetric
     bound = -np.inf
     lams_out, xs_out = [], []
     for mask in masks:
+        if prune and covered[mask]:
+            continue
         S = np.array([comp[i] for i in range(nc) if (mask >> i) & 1], np.int64)
         O = np.array([comp[i] for i in range(nc) if not (mask >> i) & 1], np.int64)
         J = np.sort(np.concatenate((free, S)))
@@ -1440,70 +1519,39 @@ def enumerate_faces(lapack, A, B, free, comp, masks, symmetric, prove, accept, n
             continue
         pos_S = np.searchsorted(J, S)
         AJ, BJ = face(A, B, J)
+        top = np.inf
         if symmetric:
             solved, w, Z = sygvd(lapack, AJ, BJ)
-            if not solved:        # scipy raises; the Python path would stop: no proof here
+            if not solved:        # scipy raises; the Python path does: no answer here
                 return np.inf, np.empty(0), np.empty((n, 0)), False
-            vals = w.astype(np.complex128)
-            Vc = Z.astype(np.complex128)
+            if prove or prune:
+                face_top, top, _, _, _ = _proven(A, B, J, pos_S, O, w, Z, prove)
+                bound = max(bound, face_top)
+            lams, X = _accepted(A, B, free, comp, J, pos_S, w, Z, accept, norm_a, norm_b)
         else:
             solved, vals, Vc = ggev(lapack, AJ, BJ)
-            if not solved:
+            if not solved:        # scipy raises; meicp._enclosure.enclose proves nothing then
                 vals = np.full(m, np.nan + 0j)
                 Vc = np.full((m, m), np.nan + 0j)
-        if not (prove or not symmetric):      # a symmetric face's pairs need no enclosure
-            ok, Vs, radius = False, Vc, np.full(m, np.inf)
-        else:
-            ok, Vs, radius, label, real, off_axis, vector_radius = enclose(AJ, BJ, vals, Vc)
-        if prove:
-            bound = max(bound, face_bound(A, B, J, pos_S, O, ok, vals, Vs, radius, label,
-                                          real, off_axis, vector_radius))
-        if symmetric:
-            cand_l, cand_V = w, Z.copy()
-        else:
+            face_top, _, ok, Vs, radius = _proven(A, B, J, pos_S, O, vals, Vc, prove)
+            bound = max(bound, face_top)
             cand_l, cand_V = real_pairs(AJ, BJ, vals, Vs, ok, radius)
-        k = cand_l.shape[0]
-        if k == 0:
-            continue
-        for c in range(k):        # unit columns
-            cand_V[:, c] /= np.sqrt(np.dot(cand_V[:, c], cand_V[:, c]))
-        if S.size == 0:           # x_C = 0: the sign of x is the sign of w_C, both candidates
-            both_l, both_V = np.empty(2 * k), np.empty((m, 2 * k))
-            both_l[:k], both_l[k:] = cand_l, cand_l
-            both_V[:, :k], both_V[:, k:] = cand_V, -cand_V
-            cand_l, cand_V = both_l, both_V
-        else:
-            keep = np.zeros(k, np.bool_)
-            for c in range(k):
-                s = 0.0
-                for i in pos_S:
-                    s += cand_V[i, c]
-                if s < 0:
-                    cand_V[:, c] = -cand_V[:, c]
-                low, big = np.inf, 0.0
-                for i in range(m):
-                    big = max(big, abs(cand_V[i, c]))
-                for i in pos_S:
-                    low = min(low, cand_V[i, c])
-                keep[c] = low > 1e-12 * big       # strictly in the face
-            if not keep.any():
+            if cand_l.shape[0] == 0:
                 continue
-            cand_l, cand_V = cand_l[keep], cand_V[:, keep]
-        k = cand_l.shape[0]
-        X = np.zeros((n, k))
-        for a in range(m):
-            X[J[a], :] = cand_V[a, :]
-        W = (B[:, J] @ cand_V) * cand_l - A[:, J] @ cand_V
-        for c in range(k):        # meicp._problem.residual_formula
-            s = norm_a + abs(cand_l[c]) * norm_b
-            res = 0.0
-            for i in free:
-                res = max(res, abs(W[i, c] / s) if s > 0 else 0.0)
-            for i in comp:
-                res = max(res, abs(min(X[i, c], W[i, c] / s if s > 0 else 0.0)))
-            if res <= accept:
-                lams_out.append(cand_l[c])
-                xs_out.append(X[:, c].copy())
+            lams, X = _accepted(A, B, free, comp, J, pos_S, cand_l, cand_V, accept, norm_a,
+                                norm_b)
+        for c in range(lams.shape[0]):
+            lams_out.append(lams[c])
+            xs_out.append(X[:, c].copy())
+            best[0] = max(best[0], lams[c])
+        if prune and top <= best[0]:      # interlacing: no subface's λ exceeds this top
+            bound = max(bound, top)
+            sub = mask
+            while True:
+                covered[sub] = True
+                if sub == 0:
+                    break
+                sub = (sub - 1) & mask
     lams = np.empty(len(lams_out))
     xs = np.empty((n, len(lams_out)))
     for c in range(len(lams_out)):

@@ -80,10 +80,13 @@ def all_solutions(problem: MEiCP, accept: float = 1e-9, max_flops: float = MAX_F
 
 
 def exhaustive(problem: MEiCP, accept: float = 1e-9, max_flops: float = MAX_FLOPS,
-               deadline=None):
+               deadline=None, prune: bool = False):
     """(solutions, U): every solution found face by face (as :func:`all_solutions`) and a
     proven U with no solution's λ above it (inf when a face could not be enclosed, or the
-    ``deadline`` stopped the search).
+    ``deadline`` stopped the search). ``prune``: for a symmetric pencil through the compiled
+    kernel, the subfaces of a face whose enclosure tops at most the best λ found are skipped
+    (interlacing: none of their solutions lies above that top, which counts in U); the
+    largest solution is still found, but not necessarily every smaller one.
 
     Every solution with support S is a real eigenpair of its face (A_JJ, B_JJ), J = F ∪ S,
     with x_S > 0 and w_{C∖S} >= 0. Each face's eigenvalues are enclosed rigorously
@@ -92,19 +95,22 @@ def exhaustive(problem: MEiCP, accept: float = 1e-9, max_flops: float = MAX_FLOP
     outside; every other one (a solution, or a cluster whose eigenvectors are not enclosed)
     counts with the top of its enclosure."""
     check(problem, max_flops)
-    pairs, U = _faces(problem, accept, prove=True, deadline=deadline)
+    pairs, U = _faces(problem, accept, prove=True, deadline=deadline, prune=prune)
     return _unique(pairs), U
 
 
 def _faces(problem: MEiCP, accept: float, prove: bool, deadline=None,
-           compiled_kernels: ModuleType | None | bool = True):
+           compiled_kernels: ModuleType | None | bool = True, prune: bool = False):
     """(solutions, bound) of every face: through meicp._kernels.enumerate_faces when the
     compiled kernels are loaded (``compiled_kernels`` True: whichever meicp._compiled gives,
     loading them once 2^|C| reaches LOAD_FROM_FACES; None or False: the Python loop of
-    :func:`_python_faces`, the reference the kernel follows step for step)."""
+    :func:`_python_faces`, the reference the kernel follows step for step). ``prune`` (with
+    ``prove``, a symmetric pencil, the kernel): skip the subfaces of a face whose proven top is
+    at most the best λ found, by interlacing (formulations/enumerate.md, Pruning): the largest
+    solution and a proven bound, not every solution."""
     K = _kernels(problem) if compiled_kernels is True else compiled_kernels or None
     if K is not None:
-        got = _compiled_faces(K, problem, accept, prove, deadline)
+        got = _compiled_faces(K, problem, accept, prove, deadline, prune and prove)
         if got is not None:
             return got
     return _python_faces(problem, accept, prove, deadline)
@@ -127,16 +133,21 @@ def _face_masks(nc: int) -> np.ndarray:
                      for subset in itertools.combinations(range(nc), size)], dtype=np.int64)
 
 
-def _compiled_faces(K: ModuleType, problem: MEiCP, accept: float, prove: bool, deadline):
+def _compiled_faces(K: ModuleType, problem: MEiCP, accept: float, prove: bool, deadline,
+                    prune: bool = False):
     """:func:`_python_faces` through the kernel, in chunks of about CHUNK_FLOPS between two
     looks at the ``deadline``; None when LAPACK failed on a face (the Python path then raises
-    as it does)."""
+    as it does). ``prune``: the faces largest first, their subfaces skipped where interlacing
+    allows (:func:`_faces`)."""
     A = np.ascontiguousarray(dense(problem.A))
     B = np.ascontiguousarray(dense(problem.B))
     F = problem.free_idx.astype(np.int64)
     C = problem.comp_idx.astype(np.int64)
     symmetric = bool(problem.is_symmetric and problem.B_is_spd)
-    masks = _face_masks(C.size)
+    prune = prune and symmetric
+    masks = _face_masks(C.size)[::-1].copy() if prune else _face_masks(C.size)
+    covered = np.zeros(masks.size if prune else 0, dtype=np.bool_)
+    best = np.array([-np.inf])
     limited = deadline is not None and deadline.limited
     chunk = max(1, int(CHUNK_FLOPS / (10.0 * problem.n ** 3))) if limited else masks.size
     out: list[tuple[float, np.ndarray]] = []
@@ -146,7 +157,7 @@ def _compiled_faces(K: ModuleType, problem: MEiCP, accept: float, prove: bool, d
             return out, np.inf
         face_bound, lams, X, ok = K.enumerate_faces(
             K.lapack_addresses(), A, B, F, C, masks[start:start + chunk], symmetric, prove,
-            float(accept), float(problem.norm_A), float(problem.norm_B))
+            float(accept), float(problem.norm_A), float(problem.norm_B), covered, best)
         if not ok:
             return None
         bound = max(bound, face_bound)
@@ -326,7 +337,7 @@ def _unique(pairs):
           auto=(AutoRule(20, _small), AutoRule(70, _last_resort)))
 def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verbose=False):
     clock = Deadline.of(time_limit)
-    sols, bound = exhaustive(problem, deadline=clock)
+    sols, bound = exhaustive(problem, deadline=clock, prune=True)
     stopped = clock.expired()
     extras = dict(solutions=len(sols), proven_bound=bound)
     if not sols:
@@ -337,13 +348,14 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
                    "no solution on any face: this MEiCP has none", status="no_solution",
                    extras=extras)
     lam, x = sols[-1]
-    proof = f"; no solution above {bound:.12g} (every face enclosed)" if np.isfinite(bound) \
-        else ""
+    proof = (f"; no solution above {bound:.12g} (every face enclosed, or bounded through a "
+             "larger one by interlacing)") if np.isfinite(bound) else ""
     if stopped:
         return Raw(lam, x, 0, f"largest of {len(sols)} solutions on the faces visited before "
                    "the time limit", status="time_limit", extras=extras)
     return Raw(lam, x, 2 ** problem.comp_idx.size,
-               f"largest of {len(sols)} solutions over 2^{problem.comp_idx.size} faces{proof}",
+               f"largest of {len(sols)} solutions found over 2^{problem.comp_idx.size} faces"
+               f"{proof}",
                extras=extras)
 
 
