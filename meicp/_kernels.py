@@ -1,7 +1,7 @@
 """The lean path's loops, compiled by numba (installed with ``pip install "meicp[fast]"``).
 
 Imported only by meicp._compiled when compiled code pays (``import meicp`` never loads numba).
-Three things live here:
+Four things live here:
 
 - :func:`ascend`, the spectral projected gradient ascent of meicp._formulations.spg, step for
   step (the same formulas in the same order, the same BLAS calls for its products), for
@@ -16,13 +16,18 @@ Three things live here:
 - :func:`lam_accuracy`, meicp._accuracy.accuracy of the judged pair (λ's condition estimate
   and forward-error bound) on such a problem, the same steps; its eigensolve and Cholesky
   factor are LAPACK's too, so its numbers are the numpy code's to round-off.
+- :func:`enumerate_faces`, meicp._formulations.enumerate's search of the faces (its
+  ``_python_faces``, step for step): each face's eigenpairs by the LAPACK call scipy makes
+  (:func:`sygvd`, :func:`ggev`), their rigorous enclosure (:func:`enclose`, meicp._enclosure's
+  bounds with the same a-priori constants), the face bound and the candidates' checks.
 
 Compiled code is cached on disk (``cache=True``); a LAPACK routine's address is therefore passed
 in at run time (:func:`lapack_addresses`), never compiled in.
 
-Over 400 lines: one room, the compiled mirror of spg's solve, in one file because numba's cache
-is keyed by the file a function is in: a kernel calling another from a second file would keep
-running the old one after that file changed.
+Over 400 lines: one room, the compiled mirror of the small-problem solves (spg's, and the
+enumeration of the faces), in one file because numba's cache is keyed by the file a function is
+in: a kernel calling another from a second file would keep running the old one after that file
+changed.
 """
 from __future__ import annotations
 
