@@ -1162,17 +1162,19 @@ def dense_checks(A, B, spread):
 
 # -- exact enumeration of the faces (meicp._formulations.enumerate, step for step) ---------------
 #: meicp._proofs' constants, repeated here (a kernel reads no other module's globals: see the
-#: module docstring); tests/test_enclosure.py checks that they are the same numbers
+#: module docstring); tests/test_enumerate_kernel.py checks that they are the same numbers.
+#: These kernels divide as numpy does (error_model "numpy": x/0 is ±inf or nan, as an infinite
+#: eigenvalue α/β of a singular B is in scipy), not raising as Python does
 UNIT_ROUNDOFF, UNDERFLOW, SUM_SLACK = 2.0 ** -53, 2.0 ** -1000, 1.01
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _gamma(k):
     """γ_k = k·u/(1 − k·u) (meicp._proofs.gamma)."""
     return k * UNIT_ROUNDOFF / (1.0 - k * UNIT_ROUNDOFF)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def sygvd(lapack, A, B):
     """Every eigenpair of (A, B), B positive definite, ascending: dsygvd as
     scipy.linalg.eigh(A, B) calls it (jobz V, the lower triangles, the f2py wrapper's workspace
@@ -1191,7 +1193,7 @@ def sygvd(lapack, A, B):
     return ints[4] == 0, w, a
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def ggev(lapack, A, B):
     """Every eigenpair of the real pencil (A, B): dggev as scipy.linalg.eig(A, B) calls it (its
     workspace query first), λ = α/β, a complex pair's vectors made from the two real columns,
@@ -1232,7 +1234,7 @@ def ggev(lapack, A, B):
     return True, vals, V
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def enclose(A, B, vals, V):
     """meicp._enclosure.enclose after its eigensolve, the same bounds with the same a-priori
     constants (its module docstring: the proof holds for products and sums formed in any order):
@@ -1329,7 +1331,7 @@ def enclose(A, B, vals, V):
     return True, V, radius, label, real, off_axis, vector_radius
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def face_bound(A, B, J, pos_S, O, ok, vals, V, radius, label, real, off_axis, vector_radius):
     """meicp._formulations.enumerate._face_bound: the largest λ a solution on the face J with
     support at positions ``pos_S`` of J could have (proven; −inf: none; inf: not enclosed)."""
@@ -1386,7 +1388,7 @@ def face_bound(A, B, J, pos_S, O, ok, vals, V, radius, label, real, off_axis, ve
     return bound
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def real_pairs(A, B, vals, V, ok, radius):
     """meicp._enclosure.real_eigenpairs: the real eigenpairs to try, the exactly real ones with
     their vectors, then those rounding split into λ ± iε within their bound (one per conjugate
@@ -1433,7 +1435,7 @@ def real_pairs(A, B, vals, V, ok, radius):
     return lams, X
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _proven(A, B, J, pos_S, O, vals, V, prove):
     """The enclosure of a face's proposal (vals, V) and what the search needs of it: (its face
     bound, −inf unless ``prove``; the top of every disc, inf when not enclosed; ok, V scaled,
@@ -1451,7 +1453,7 @@ def _proven(A, B, J, pos_S, O, vals, V, prove):
     return bound, top, ok, Vs, radius
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _accepted(A, B, free, comp, J, pos_S, cand_l, cand_V, accept, norm_a, norm_b):
     """The candidates of a face that solve the MEiCP to ``accept`` (meicp._formulations.
     enumerate._python_faces from the unit columns on): (λ, x as columns of an n×k array)."""
@@ -1499,7 +1501,7 @@ def _accepted(A, B, free, comp, J, pos_S, cand_l, cand_V, accept, norm_a, norm_b
     return cand_l[good], np.ascontiguousarray(X[:, good])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def enumerate_faces(lapack, A, B, free, comp, masks, symmetric, prove, accept, norm_a, norm_b,
                     covered, best):
     """meicp._formulations.enumerate._python_faces on the faces ``masks`` (bit i: comp[i] in the

@@ -354,8 +354,7 @@ def run(problem: MEiCP, *, tol, x0=None, maxiter=None, time_limit=None, seed=Non
         return Raw(lam, x, 0, f"largest of {len(sols)} solutions on the faces visited before "
                    "the time limit", status="time_limit", extras=extras)
     return Raw(lam, x, 2 ** problem.comp_idx.size,
-               f"largest of {len(sols)} solutions found over 2^{problem.comp_idx.size} faces"
-               f"{proof}",
+               f"the largest solution over 2^{problem.comp_idx.size} faces{proof}",
                extras=extras)
 
 
