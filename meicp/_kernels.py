@@ -594,7 +594,7 @@ def active_set(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a,
             xc = normalise(xc, comp)
             cand_res[c] = residual(A, B, identity, free, comp, e, sa, sb, lam_c, xc)
             cand_lam[c], cand_x[c] = lam_c, xc
-        pick = 0
+        pick = int(np.argmin(cand_res))  # the nearest exact pair, else the smallest residual
         for c in range(total):
             if cand_res[c] <= exact:
                 pick = c

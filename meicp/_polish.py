@@ -138,8 +138,11 @@ def _active_set(problem, lam0, x, support, scale, max_rounds, seen, deadline=Non
             cands.append((residual(problem, lam_c, x_c), lam_c, x_c))
         if not cands:
             break
+        # the nearest exact pair, else the pair nearest to one (the smallest residual): in a
+        # cluster tighter than the iterate's λ error (NEP_bfw782b's top eigenvalues agree to
+        # 1e-8) the nearest λ is an arbitrary member, and its support update wandered
         exact = [c for c in cands if c[0] <= EXACT]
-        res, lam_new, x_new = exact[0] if exact else cands[0]
+        res, lam_new, x_new = exact[0] if exact else min(cands, key=lambda c: c[0])
         if res < best_res:
             best_res, best = res, (res, lam_new, x_new,
                                    dict(polish_rounds=rounds, support=int(support.size)))
