@@ -594,7 +594,12 @@ def active_set(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a,
             xc = normalise(xc, comp)
             cand_res[c] = residual(A, B, identity, free, comp, e, sa, sb, lam_c, xc)
             cand_lam[c], cand_x[c] = lam_c, xc
-        pick = int(np.argmin(cand_res))  # the nearest exact pair, else the smallest residual
+        # the nearest exact pair, else the smallest residual in the nearest one's cluster
+        # (meicp._polish._closest)
+        pick, near_tol = 0, 1e-8 * (norm_a / norm_b + abs(cand_lam[0]))
+        for c in range(total):
+            if abs(cand_lam[c] - cand_lam[0]) <= near_tol and cand_res[c] < cand_res[pick]:
+                pick = c
         for c in range(total):
             if cand_res[c] <= exact:
                 pick = c

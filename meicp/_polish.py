@@ -30,6 +30,8 @@ from ._problem import MEiCP, normalise, residual
 EXACT = 1e-13
 #: relative size of a sign violation that changes the support
 SIGN_TOL = 1e-14
+#: eigenvalues within this of the nearest one (relative to ‖A‖₁/‖B‖₁ + |λ|) are its cluster
+CLUSTER = 1e-8
 
 
 def polish(problem: MEiCP, lam: float, x, *, max_rounds: int = 10, max_faces: int = 16,
@@ -138,11 +140,8 @@ def _active_set(problem, lam0, x, support, scale, max_rounds, seen, deadline=Non
             cands.append((residual(problem, lam_c, x_c), lam_c, x_c))
         if not cands:
             break
-        # the nearest exact pair, else the pair nearest to one (the smallest residual): in a
-        # cluster tighter than the iterate's λ error (NEP_bfw782b's top eigenvalues agree to
-        # 1e-8) the nearest λ is an arbitrary member, and its support update wandered
         exact = [c for c in cands if c[0] <= EXACT]
-        res, lam_new, x_new = exact[0] if exact else min(cands, key=lambda c: c[0])
+        res, lam_new, x_new = exact[0] if exact else _closest(cands, problem)
         if res < best_res:
             best_res, best = res, (res, lam_new, x_new,
                                    dict(polish_rounds=rounds, support=int(support.size)))
@@ -166,6 +165,19 @@ def _active_set(problem, lam0, x, support, scale, max_rounds, seen, deadline=Non
     return best
 
 
+def _closest(cands, problem):
+    """Of the candidates (residual, λ, x), first the nearest λ, the one nearest to a solution
+    (the smallest residual) among those in the first one's cluster (within CLUSTER·(‖A‖₁/‖B‖₁ +
+    |λ|), as :func:`_cluster_projection` takes it). In a cluster tighter than the iterate's λ
+    error (NEP_bfw782b's top eigenvalues agree to 1e-8) the nearest λ is an arbitrary member:
+    the support read off it wandered (6 faces without an exact pair, where the smallest residual
+    took 3). Outside the cluster the nearest stays: a smaller residual at another λ led the
+    support off to another solution (RANDQEICP_0.10_100)."""
+    lam1 = cands[0][1]
+    tol = CLUSTER * (problem.norm_A / problem.norm_B + abs(lam1))
+    return min((c for c in cands if abs(c[1] - lam1) <= tol), key=lambda c: c[0])
+
+
 def _cluster_projection(pairs, BJ, xJ, problem):
     """For a multiple (or tightly clustered) eigenvalue nearest λ, the B-orthogonal projection of
     x onto its eigenspace: a basis returned by LAPACK need not contain the nonnegative vector
@@ -173,7 +185,7 @@ def _cluster_projection(pairs, BJ, xJ, problem):
     if len(pairs) < 2:
         return []
     lam1 = pairs[0][0]
-    tol = 1e-8 * (problem.norm_A / problem.norm_B + abs(lam1))
+    tol = CLUSTER * (problem.norm_A / problem.norm_B + abs(lam1))
     cluster = [v for lam_c, v in pairs if abs(lam_c - lam1) <= tol]
     if len(cluster) < 2:
         return []
