@@ -164,6 +164,30 @@ def test_polish_repairs_a_wrong_support():
     assert tried >= 40 and repaired >= 0.9 * tried
 
 
+def test_polish_ends_a_tight_cluster_exact_from_a_coarse_pair():
+    """NEP_bfw782b's top eigenvalues agree to 1e-8, tighter than the coarse pair's λ error: the
+    support is updated from the face pair nearest to a solution within the nearest one's cluster
+    (meicp._polish._closest), and the coarse polish's budget ends exact (by the nearest λ alone
+    it ended at 3e-5 after its 6 faces, and needed a refinement and 4 more)."""
+    from meicp._stages import COARSE_FACES
+    p = peer.load("NEP_bfw782b").problem
+    coarse = meicp.solve(p, method="spg", tol=1e-6, polish=False)
+    assert 1e-10 < coarse.residual <= 1e-6
+    lam, x, info = polish(p, coarse.lam, coarse.x, max_faces=COARSE_FACES)
+    assert meicp.residual(p, lam, x) <= 1e-13
+    assert info["polish_rounds"] <= 3
+    assert lam >= coarse.lam
+
+
+def test_the_closest_face_pair_is_taken_within_the_nearest_ones_cluster_only():
+    from meicp._polish import CLUSTER, _closest
+    p = MEiCP(np.diag([1.0, 2.0]), np.eye(2))           # ‖A‖₁/‖B‖₁ + |λ| ≈ 3
+    x = np.ones(2)
+    near, twin, far = (1e-3, 1.0, x), (1e-5, 1.0 + 0.5 * CLUSTER, x), (1e-9, 1.5, x)
+    assert _closest([near, twin, far], p) is twin       # the cluster's smallest residual
+    assert _closest([near, far], p) is near             # not another λ's
+
+
 def test_spg_needs_symmetric_spd_and_says_what_to_use_instead():
     p = MEiCP(np.array([[1.0, 2.0], [0.0, 1.0]]), np.eye(2))
     with pytest.raises(MEiCPError, match="ipopt"):
