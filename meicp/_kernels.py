@@ -11,8 +11,9 @@ Three things live here:
 - :func:`spg_solve`, a whole solve of a small dense problem by spg as meicp._solve runs it: the
   default start set, each start's run, the face polish of meicp._polish and the judgement of
   meicp._problem, decision for decision. Its eigensolves are the LAPACK calls scipy makes
-  (dsygvx, dsygvd through scipy's cython_lapack, the same arguments and workspace), so the
-  numbers are those of the numpy code; the sums of its loops are formed in order.
+  (dsygvx, dsygvd through scipy's cython_lapack, the same arguments and workspace; for B = I
+  the dsyevx and dsyevd they call after a reduction that is exact there), so the numbers are
+  those of the numpy code; the sums of its loops are formed in order.
 - :func:`lam_accuracy`, meicp._accuracy.accuracy of the judged pair (λ's condition estimate
   and forward-error bound) on such a problem, the same steps; its eigensolve and Cholesky
   factor are LAPACK's too, so its numbers are the numpy code's to round-off.
@@ -338,9 +339,10 @@ def call_pointer(typingctx, address, args):
     return types.void(address, args), codegen
 
 
-#: the LAPACK routines :func:`sygvx`, :func:`sygvd_values`, :func:`cholesky` and
-#: :func:`lowest_eigenvalue` call, by position in the address array (:func:`lapack_addresses`)
-LAPACK = ("dsygvx", "dsygvd", "dpotrf", "dsyevr")
+#: the LAPACK routines :func:`sygvx`, :func:`sygvd_values`, :func:`cholesky`,
+#: :func:`lowest_eigenvalue`, :func:`syevx` and :func:`syevd_values` call, by position in the
+#: address array (:func:`lapack_addresses`)
+LAPACK = ("dsygvx", "dsygvd", "dpotrf", "dsyevr", "dsyevx", "dsyevd")
 
 
 _ADDRESSES: list = []
@@ -392,6 +394,64 @@ def sygvx(lapack, A, B, il, iu):
         if ints[5] != 0:
             return False, w[:0], z[:, :0]
     return True, w[:ints[4]].copy(), z[:, :ints[4]]
+
+
+@njit(cache=True, nogil=True)
+def syevx(lapack, A, il, iu):
+    """:func:`sygvx` of the pencil (A, I): dsyevx, the routine dsygvx calls after its Cholesky
+    factorisation of B and its reduction (both exact for B = I: multiplications by one and
+    subtractions of zero), so the same bits without that work (a third of the call at n = 50)."""
+    n = A.shape[0]
+    a = np.asfortranarray(A)
+    k = iu - il + 1
+    ints = np.array([n, il, iu, 0, 0, -1], np.int32)           # n il iu m info lwork
+    reals = np.array([0.0, 1.0, 0.0])                           # vl vu abstol
+    jobz, rng, uplo = _chars("V"), _chars("I"), _chars("L")
+    w = np.empty(n)
+    z = np.empty((k, n)).T                                      # Fortran n×k
+    iwork, ifail = np.empty(5 * n, np.int32), np.empty(n, np.int32)
+    query = np.empty(1)
+    for attempt in range(2):
+        work = query if attempt == 0 else np.empty(int(query[0]))
+        ints[5] = -1 if attempt == 0 else work.shape[0]
+        call_pointer(lapack[4], (
+            jobz.ctypes.data, rng.ctypes.data, uplo.ctypes.data, ints[0:].ctypes.data,
+            a.ctypes.data, ints[0:].ctypes.data, reals[0:].ctypes.data, reals[1:].ctypes.data,
+            ints[1:].ctypes.data, ints[2:].ctypes.data, reals[2:].ctypes.data,
+            ints[3:].ctypes.data, w.ctypes.data, z.ctypes.data, ints[0:].ctypes.data,
+            work.ctypes.data, ints[5:].ctypes.data, iwork.ctypes.data, ifail.ctypes.data,
+            ints[4:].ctypes.data))
+        if ints[4] != 0:
+            return False, w[:0], z[:, :0]
+    return True, w[:ints[3]].copy(), z[:, :ints[3]]
+
+
+@njit(cache=True, nogil=True)
+def syevd_values(lapack, A):
+    """:func:`sygvd_values` of the pencil (A, I): dsyevd with the workspace dsygvd hands it
+    (2n + 1), after a reduction that is exact for B = I, so the same bits without it."""
+    n = A.shape[0]
+    a = np.asfortranarray(A)
+    ints = np.array([n, 2 * n + 1, 1, 0], np.int32)             # n lwork liwork info
+    jobz, uplo = _chars("N"), _chars("L")
+    w, work, iwork = np.empty(n), np.empty(2 * n + 1), np.empty(1, np.int32)
+    call_pointer(lapack[5], (
+        jobz.ctypes.data, uplo.ctypes.data, ints[0:].ctypes.data, a.ctypes.data,
+        ints[0:].ctypes.data, w.ctypes.data, work.ctypes.data, ints[1:].ctypes.data,
+        iwork.ctypes.data, ints[2:].ctypes.data, ints[3:].ctypes.data))
+    return ints[3] == 0, w
+
+
+@njit(cache=True, nogil=True)
+def eigen_values(lapack, A, B, identity):
+    """Every eigenvalue of (A, B) (B = I when ``identity``), ascending. (ok, values)."""
+    return syevd_values(lapack, A) if identity else sygvd_values(lapack, A, B)
+
+
+@njit(cache=True, nogil=True)
+def eigen_pairs(lapack, A, B, identity, il, iu):
+    """Eigenpairs il..iu of (A, B) (B = I when ``identity``). (ok, values, vectors)."""
+    return syevx(lapack, A, il, iu) if identity else sygvx(lapack, A, B, il, iu)
 
 
 @njit(cache=True, nogil=True)
@@ -468,14 +528,14 @@ def face(A, B, J):
 
 
 @njit(cache=True, nogil=True)
-def pairs_near(lapack, AJ, BJ, sigma, k):
+def pairs_near(lapack, AJ, BJ, identity, sigma, k):
     """meicp._linalg.eigpairs_near, dense and symmetric: the (up to) k eigenpairs nearest σ,
-    nearest first, unit vectors. (ok, values, vectors as columns)."""
-    ok, every = sygvd_values(lapack, AJ, BJ)
+    nearest first, unit vectors (B = I when ``identity``). (ok, values, vectors as columns)."""
+    ok, every = eigen_values(lapack, AJ, BJ, identity)
     if not ok:
         return False, every[:0], np.empty((AJ.shape[0], 0))
     near = np.sort(np.argsort(np.abs(every - sigma))[:k])
-    ok, vals, vecs = sygvx(lapack, AJ, BJ, near[0] + 1, near[-1] + 1)
+    ok, vals, vecs = eigen_pairs(lapack, AJ, BJ, identity, near[0] + 1, near[-1] + 1)
     if not ok:
         return False, vals, np.empty((AJ.shape[0], 0))
     order = np.argsort(np.abs(vals - sigma))[:k]
@@ -483,10 +543,11 @@ def pairs_near(lapack, AJ, BJ, sigma, k):
 
 
 @njit(cache=True, nogil=True)
-def top_pair(lapack, A, B):
-    """λ_max(A, B) and its unit eigenvector (meicp._linalg.largest_eigpair, dense)."""
+def top_pair(lapack, A, B, identity):
+    """λ_max(A, B) and its unit eigenvector (meicp._linalg.largest_eigpair, dense; B = I when
+    ``identity``)."""
     n = A.shape[0]
-    ok, vals, vecs = sygvx(lapack, A, B, n, n)
+    ok, vals, vecs = eigen_pairs(lapack, A, B, identity, n, n)
     if not ok:
         return False, np.nan, np.zeros(n)
     v = vecs[:, 0].copy()
@@ -568,7 +629,7 @@ def active_set(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a,
         if J.shape[0] == 0:
             break
         AJ, BJ = face(A, B, J)
-        ok, near_vals, near = pairs_near(lapack, AJ, BJ, lam0, 6)
+        ok, near_vals, near = pairs_near(lapack, AJ, BJ, identity, lam0, 6)
         if not ok:
             break
         count = near_vals.shape[0]
@@ -685,7 +746,7 @@ def spg_run(lapack, A, B, identity, free, comp, norm_a, norm_b, x0, has_x0, tol,
         if np.any(x != 0.0):
             how = 0
     if how < 0 and start_eigen:
-        _, _, v = top_pair(lapack, A, B)
+        _, _, v = top_pair(lapack, A, B, identity)
         plus, minus = projected(v, comp), projected(-v, comp)
         if np.any(plus != 0.0) and np.any(minus != 0.0):
             how = 1
@@ -735,7 +796,7 @@ def spg_solve(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, 
     if has_x0:
         starts[0] = x0
     elif start_set:
-        ok, top, top_v = top_pair(lapack, A, B)
+        ok, top, top_v = top_pair(lapack, A, B, identity)
         if not ok:
             info[8] = 1.0                                    # LAPACK failed: not here
             return 0.0, top_v, np.inf, top_v, np.zeros((0, 2)), info, top_v

@@ -159,6 +159,26 @@ def test_the_kernels_checks_are_the_ordinary_ones():
         assert K.dense_checks(M, M, 10.0)[0] == _compiled.is_identity(M)
 
 
+def test_the_kernels_eigensolves_of_an_identity_B_are_the_pencils_bits():
+    """B = I: the kernels skip dsygvx's and dsygvd's Cholesky factorisation and reduction
+    (exact for I) and call dsyevx and dsyevd themselves, with the same bits as scipy's
+    eigh(A, I) and eigvalsh(A, I), which the ordinary path calls."""
+    import scipy.linalg as sla
+    K = _compiled.load()
+    rng = np.random.default_rng(12)
+    for k in range(60):
+        n = int(rng.integers(1, 90))
+        S = rng.standard_normal((n, n)) * (10.0 ** rng.integers(-3, 3) if k % 2 else 1.0)
+        A, eye = np.ascontiguousarray(S + S.T), np.eye(n)
+        il = int(rng.integers(0, n))
+        iu = min(n - 1, il + int(rng.integers(0, 6)))
+        ok, vals, vecs = K.eigen_pairs(K.lapack_addresses(), A, eye, True, il + 1, iu + 1)
+        ref_vals, ref_vecs = sla.eigh(A, eye, subset_by_index=[il, iu])
+        assert ok and np.array_equal(vals, ref_vals) and np.array_equal(vecs, ref_vecs)
+        ok, every = K.eigen_values(K.lapack_addresses(), A, eye, True)
+        assert ok and np.array_equal(every, sla.eigvalsh(A, eye))
+
+
 def test_the_batchs_spd_check_is_the_ordinary_one():
     from meicp._linalg import is_spd
     rng = np.random.default_rng(10)
