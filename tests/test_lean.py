@@ -297,3 +297,22 @@ def test_the_kernels_accuracy_of_a_sparse_problem_is_pythons():
             assert bool(got[4]) == want.trusted
             for value, expected in ((got[1], want.condition), (got[2], want.bound)):
                 assert value == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_problem_solved_again_skips_the_row_measure_and_keeps_its_answer(monkeypatch):
+    """meicp._equilibrate keeps a problem's row-measure spread at e = 1 with its other checks:
+    a second solve() of the same problem does not measure again (balanced rows), and one whose
+    rows are far apart is equilibrated again to the same answer."""
+    import meicp._equilibrate as eq
+    rng = np.random.default_rng(14)
+    balanced = instances.symmetric(rng, 30, 7)
+    d = 2.0 ** rng.integers(-12, 12, 30)
+    spread = meicp.MEiCP(d[:, None] * balanced.A * d, d[:, None] * balanced.B * d, balanced.free)
+    first = [meicp.solve(p) for p in (balanced, spread)]
+    calls = []
+    real = eq._measure
+    monkeypatch.setattr(eq, "_measure", lambda *a: calls.append(1) or real(*a))
+    again = meicp.solve(balanced)
+    assert calls == [] and again.lam == first[0].lam and np.array_equal(again.x, first[0].x)
+    again = meicp.solve(spread)
+    assert calls and again.lam == first[1].lam and np.array_equal(again.x, first[1].x)
