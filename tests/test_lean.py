@@ -159,6 +159,26 @@ def test_the_kernels_checks_are_the_ordinary_ones():
         assert K.dense_checks(M, M, 10.0)[0] == _compiled.is_identity(M)
 
 
+def test_the_kernels_eigensolves_of_an_identity_B_are_the_pencils_bits():
+    """B = I: the kernels skip dsygvx's and dsygvd's Cholesky factorisation and reduction
+    (exact for I) and call dsyevx and dsyevd themselves, with the same bits as scipy's
+    eigh(A, I) and eigvalsh(A, I), which the ordinary path calls."""
+    import scipy.linalg as sla
+    K = _compiled.load()
+    rng = np.random.default_rng(12)
+    for k in range(60):
+        n = int(rng.integers(1, 90))
+        S = rng.standard_normal((n, n)) * (10.0 ** rng.integers(-3, 3) if k % 2 else 1.0)
+        A, eye = np.ascontiguousarray(S + S.T), np.eye(n)
+        il = int(rng.integers(0, n))
+        iu = min(n - 1, il + int(rng.integers(0, 6)))
+        ok, vals, vecs = K.eigen_pairs(K.lapack_addresses(), A, eye, True, il + 1, iu + 1)
+        ref_vals, ref_vecs = sla.eigh(A, eye, subset_by_index=[il, iu])
+        assert ok and np.array_equal(vals, ref_vals) and np.array_equal(vecs, ref_vecs)
+        ok, every = K.eigen_values(K.lapack_addresses(), A, eye, True)
+        assert ok and np.array_equal(every, sla.eigvalsh(A, eye))
+
+
 def test_the_batchs_spd_check_is_the_ordinary_one():
     from meicp._linalg import is_spd
     rng = np.random.default_rng(10)
@@ -277,3 +297,22 @@ def test_the_kernels_accuracy_of_a_sparse_problem_is_pythons():
             assert bool(got[4]) == want.trusted
             for value, expected in ((got[1], want.condition), (got[2], want.bound)):
                 assert value == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_problem_solved_again_skips_the_row_measure_and_keeps_its_answer(monkeypatch):
+    """meicp._equilibrate keeps a problem's row-measure spread at e = 1 with its other checks:
+    a second solve() of the same problem does not measure again (balanced rows), and one whose
+    rows are far apart is equilibrated again to the same answer."""
+    import meicp._equilibrate as eq
+    rng = np.random.default_rng(14)
+    balanced = instances.symmetric(rng, 30, 7)
+    d = 2.0 ** rng.integers(-12, 12, 30)
+    spread = meicp.MEiCP(d[:, None] * balanced.A * d, d[:, None] * balanced.B * d, balanced.free)
+    first = [meicp.solve(p) for p in (balanced, spread)]
+    calls = []
+    real = eq._measure
+    monkeypatch.setattr(eq, "_measure", lambda *a: calls.append(1) or real(*a))
+    again = meicp.solve(balanced)
+    assert calls == [] and again.lam == first[0].lam and np.array_equal(again.x, first[0].x)
+    again = meicp.solve(spread)
+    assert calls and again.lam == first[1].lam and np.array_equal(again.x, first[1].x)
