@@ -23,12 +23,12 @@ from collections.abc import Iterator
 import numpy as np
 import scipy.linalg as sla
 
+from .. import registry
 from .._deadline import Deadline
 from .._errors import InputError
 from .._linalg import DENSE_MAX, dense
 from .._problem import MEiCP, QuadraticMEiCP, residual
 from .._solution import Stats
-from .. import registry
 from ..registry import AutoRule, Raw, register
 from . import spg
 
@@ -37,11 +37,11 @@ PRIORITY = 55
 #: Newton steps per start
 STEPS = 40
 #: real eigenvectors of the pencil tried as starts, at most
-EIG_STARTS = 8
+EIG_STARTS = 6
 #: an eigenvalue is real when |Im λ| <= REAL·|λ| (and finite)
 REAL = 1e-8
 #: Armijo constant and the smallest step of the line search
-ARMIJO, MIN_STEP = 1e-4, 1e-10
+ARMIJO, MIN_STEP = 1e-4, 1e-6
 #: Newton stops once ‖Φ‖ is below this (the polish takes the pair to round-off)
 SMALL = 1e-14
 
@@ -80,7 +80,7 @@ def newton(A: np.ndarray, B: np.ndarray, F: np.ndarray, C: np.ndarray, x: np.nda
     n, nf, nc = A.shape[0], F.size, C.size
     x = x / np.linalg.norm(x)
     P, w = _phi(A, B, F, C, x, lam)
-    psi = P @ P
+    psi = float(P @ P)
     rows = nf + np.arange(nc)
     J = np.empty((n + 1, n + 1))
     for k in range(steps):
@@ -103,9 +103,9 @@ def newton(A: np.ndarray, B: np.ndarray, F: np.ndarray, C: np.ndarray, x: np.nda
             return lam, x, k
         t = 1.0
         while True:
-            xn, ln = x + t * d[:n], lam + t * d[n]
+            xn, ln = x + t * d[:n], float(lam + t * d[n])
             Pn, wn = _phi(A, B, F, C, xn, ln)
-            psin = Pn @ Pn
+            psin = float(Pn @ Pn)
             if psin <= (1.0 - ARMIJO * t) * psi or t < MIN_STEP:
                 break
             t *= 0.5
