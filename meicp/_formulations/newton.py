@@ -7,9 +7,9 @@ Unknowns (x, λ), n + 1 equations (formulations/newton.md):
 with w = λBx − Ax on A/‖A‖₁, B/‖B‖₁ (a scale-free λ). φ = 0 exactly when 0 ≤ x_i ⟂ w_i ≥ 0, so
 the zeros are the solutions. Each step is one dense LU of size n + 1 (an element of the
 generalized Jacobian), with an Armijo line search on ½‖Φ‖². Starts, in order, each run until
-its pair passes tol: x0 when given; the projected top eigenvector of the symmetric parts; the
-spg solution of the symmetric relative ((A + Aᵀ)/2, (B + Bᵀ)/2) when its B is positive
-definite; then the real eigenvectors of the pencil (A, B), largest λ first, each sign projected
+its pair passes tol: x0 when given; the spg solution of the symmetric relative ((A + Aᵀ)/2,
+(B + Bᵀ)/2) when its B is positive definite; the projected top eigenvector of the symmetric
+parts; then the real eigenvectors of the pencil (A, B), largest λ first, each sign projected
 onto the cone. The answer is local: a solution, not proven the largest.
 
 When no start reaches tol the run falls back to the method that ``auto`` ranks next for the
@@ -17,6 +17,7 @@ problem (by the registry's rules, after this one's), and its message says so.
 """
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Iterator
 
@@ -59,11 +60,11 @@ def _check(problem) -> None:
 
 
 def _dense_nonsymmetric(problem: MEiCP, quadratic: bool) -> str | None:
-    if quadratic or problem.comp_idx.size == 0 or problem.n > DENSE_MAX:
+    if quadratic or problem.is_sparse or problem.comp_idx.size == 0 or problem.n > DENSE_MAX:
         return None
     if problem.is_symmetric and problem.B_is_spd:
         return None
-    return (f"nonsymmetric or B not positive definite, n = {problem.n} <= {DENSE_MAX}: "
+    return (f"dense, nonsymmetric or B not positive definite, n = {problem.n} <= {DENSE_MAX}: "
             "semismooth Newton (a local solution)")
 
 
@@ -125,22 +126,23 @@ def _starts(problem: MEiCP, A: np.ndarray, B: np.ndarray, tol: float
             ) -> Iterator[tuple[str, float, np.ndarray]]:
     """(name, λ, x) of each default start, made only when asked for (the cheap ones first)."""
     As, Bs = (A + A.T) / 2, (B + B.T) / 2
-    spd = True
     try:
-        vals, vecs = sla.eigh(As, Bs, check_finite=False)
-    except (np.linalg.LinAlgError, ValueError):          # Bs not positive definite
+        sla.cholesky(Bs, check_finite=False)
+        spd = True
+    except np.linalg.LinAlgError:
         spd = False
+    if spd:
+        raw = spg.run(MEiCP(As, Bs, problem.free), tol=tol)
+        if np.all(np.isfinite(raw.x)) and np.isfinite(raw.lam):
+            yield "spg solution of the symmetric relative", float(raw.lam), raw.x
+        vals, vecs = sla.eigh(As, Bs, check_finite=False)
+    else:
         vals, vecs = np.linalg.eigh(As)
     for sign in (1.0, -1.0):
         x = _projected(problem, sign * vecs[:, -1])
         if x is not None:
             yield "projected top eigenvector of the symmetric parts", float(vals[-1]), x
             break
-    if spd:
-        sym = MEiCP(As, Bs, problem.free)
-        raw = spg.run(sym, tol=tol)
-        if np.isfinite(raw.lam):
-            yield "spg solution of the symmetric relative", float(raw.lam), raw.x
     ev, V = sla.eig(A, B, check_finite=False)
     real = np.flatnonzero(np.isfinite(ev) & (np.abs(ev.imag) <= REAL * np.abs(ev)))
     for j in real[np.argsort(-ev.real[real])][:EIG_STARTS]:
@@ -197,9 +199,9 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
     A, B = A0 / a, B0 / b
     F, C = problem.free_idx, problem.comp_idx
     starts = _starts(problem, A0, B0, tol)
-    if x0 is not None:
-        x1 = problem.start_on_cone(x0)
-        starts = iter([("x0", float(problem.rayleigh(x1)), x1), *starts])
+    x1 = None if x0 is None else _projected(problem, x0)
+    if x1 is not None:                        # x0 first (projected on the cone), then the rest
+        starts = itertools.chain([("x0", float(problem.rayleigh(x1)), x1)], starts)
     best: tuple[float, float, np.ndarray] | None = None
     nit, notes = 0, []
     for k, (name, lam, x) in enumerate(starts):
