@@ -7,9 +7,10 @@ Unknowns (x, λ), n + 1 equations (formulations/newton.md):
 with w = λBx − Ax on A/‖A‖₁, B/‖B‖₁ (a scale-free λ). φ = 0 exactly when 0 ≤ x_i ⟂ w_i ≥ 0, so
 the zeros are the solutions. Each step is one dense LU of size n + 1 (an element of the
 generalized Jacobian), with an Armijo line search on ½‖Φ‖². Starts, in order, each run until
-its pair passes tol: x0 when given; the spg solution of the symmetric relative ((A + Aᵀ)/2,
-(B + Bᵀ)/2) when its B is positive definite; the projected top eigenvector of the symmetric
-parts; then the real eigenvectors of the pencil (A, B), largest λ first, each sign projected
+its pair passes tol: x0 when given; the projected top eigenvector of the symmetric parts
+((A + Aᵀ)/2, (B + Bᵀ)/2: one eigh), then the spg solution of that symmetric relative when its B
+is positive definite (in the other order for a symmetric problem, whose spg solution is one of
+its own); then the real eigenvectors of the pencil (A, B), largest λ first, each sign projected
 onto the cone. The answer is local: a solution, not proven the largest.
 
 When no start reaches tol the run falls back to the method that ``auto`` ranks next for the
@@ -131,18 +132,22 @@ def _starts(problem: MEiCP, A: np.ndarray, B: np.ndarray, tol: float
         spd = True
     except np.linalg.LinAlgError:
         spd = False
+    vals, vecs = sla.eigh(As, Bs, check_finite=False) if spd else np.linalg.eigh(As)
+    top = None
+    for sign in (1.0, -1.0):
+        top = _projected(problem, sign * vecs[:, -1])
+        if top is not None:
+            break
+    # a symmetric problem's spg solution is one of its own: first; else the cheap start first
+    symmetric = problem.is_symmetric
+    if top is not None and not symmetric:
+        yield "projected top eigenvector of the symmetric parts", float(vals[-1]), top
     if spd:
         raw = spg.run(MEiCP(As, Bs, problem.free), tol=tol)
         if np.all(np.isfinite(raw.x)) and np.isfinite(raw.lam):
             yield "spg solution of the symmetric relative", float(raw.lam), raw.x
-        vals, vecs = sla.eigh(As, Bs, check_finite=False)
-    else:
-        vals, vecs = np.linalg.eigh(As)
-    for sign in (1.0, -1.0):
-        x = _projected(problem, sign * vecs[:, -1])
-        if x is not None:
-            yield "projected top eigenvector of the symmetric parts", float(vals[-1]), x
-            break
+    if top is not None and symmetric:
+        yield "projected top eigenvector of the symmetric parts", float(vals[-1]), top
     ev, V = sla.eig(A, B, check_finite=False)
     real = np.flatnonzero(np.isfinite(ev) & (np.abs(ev.imag) <= REAL * np.abs(ev)))
     for j in real[np.argsort(-ev.real[real])][:EIG_STARTS]:
