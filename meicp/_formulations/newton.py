@@ -42,8 +42,10 @@ STEPS = 40
 EIG_STARTS = 6
 #: an eigenvalue is real when |Im λ| <= REAL·|λ| (and finite)
 REAL = 1e-8
-#: Armijo constant and the smallest step of the line search
-ARMIJO, MIN_STEP = 1e-4, 1e-6
+#: Armijo constant, and the smallest step of the line search: a start that needs a smaller one
+#: stops (on the suite's family, n = 20..100, 40 problems: 34 solved with a quarter of the
+#: merit evaluations of 1e-6, which solved 35; formulations/newton.md)
+ARMIJO, MIN_STEP = 1e-4, 2.0 ** -8
 #: Newton stops once ‖Φ‖ is below this (the polish takes the pair to round-off)
 SMALL = 1e-14
 
