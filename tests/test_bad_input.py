@@ -29,7 +29,7 @@ CASES = {
     "every dof fixed": (lambda: Boundary(2, fixed=[0, 1, 2, 3]), "every dof is fixed"),
     "duplicate points": (lambda: bonds([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]], 2.0), "coincide"),
     "radius gives no bonds": (lambda: bonds([[0.0, 0.0], [5.0, 0.0]], 1.0), "gives no bonds"),
-    "unknown method": (lambda: meicp.solve(SYM, method="newton"), "unknown method 'newton'"),
+    "unknown method": (lambda: meicp.solve(SYM, method="lemke"), "unknown method 'lemke'"),
     "unknown scene": (lambda: scenes.build("moon"), "unknown scene 'moon'"),
     "unknown scene parameter": (lambda: scenes.build("lattice", size=3), "no parameter size"),
     "x0 of the wrong length": (lambda: meicp.solve(SYM, x0=np.ones(2)), "x0 must have length"),

@@ -181,7 +181,7 @@ def test_enumerate_refuses_large_complementarity_sets():
 
 
 @pytest.mark.parametrize("kwargs, words", [
-    (dict(method="newton"), "unknown method"),
+    (dict(method="lemke"), "unknown method"),
     (dict(tol=-1.0), "tol must be"),
     (dict(starts=0), "starts must be"),
     (dict(maxiter=0), "maxiter"),
