@@ -6,12 +6,13 @@ Unknowns (x, λ), n + 1 equations (formulations/newton.md):
 
 with w = λBx − Ax on A/‖A‖₁, B/‖B‖₁ (a scale-free λ). φ = 0 exactly when 0 ≤ x_i ⟂ w_i ≥ 0, so
 the zeros are the solutions. Each step is one dense LU of size n + 1 (an element of the
-generalized Jacobian), with an Armijo line search on ½‖Φ‖². Starts, in order, each run until
-its pair passes tol: x0 when given; the projected top eigenvector of the symmetric parts
-((A + Aᵀ)/2, (B + Bᵀ)/2: one eigh), then the spg solution of that symmetric relative when its B
-is positive definite (in the other order for a symmetric problem, whose spg solution is one of
-its own); then the real eigenvectors of the pencil (A, B), largest λ first, each sign projected
-onto the cone. The answer is local: a solution, not proven the largest.
+generalized Jacobian), with an Armijo line search on ½‖Φ‖². Starts, in order, each run (at
+most max(40, n/4) steps) until its pair passes tol: x0 when given; the projected top
+eigenvector of the symmetric parts ((A + Aᵀ)/2, (B + Bᵀ)/2: one eigh), then the spg solution of
+that symmetric relative when its B is positive definite (in the other order for a symmetric
+problem, whose spg solution is one of its own); then the real eigenvectors of the pencil
+(A, B), largest λ first, each sign projected onto the cone. The answer is local: a solution,
+not proven the largest.
 
 When no start reaches tol the run falls back to the method that ``auto`` ranks next for the
 problem (by the registry's rules, after this one's), and its message says so.
@@ -36,8 +37,9 @@ from . import spg
 
 #: the auto rule's priority: after spg (50: symmetric A, B SPD), before ipopt's last rule (60)
 PRIORITY = 55
-#: Newton steps per start
-STEPS = 40
+#: Newton steps per start: at least STEPS, and n·STEPS_PER_N (the steps a start takes grow with
+#: n: 48–67 at n = 400 on the small suite's family, where 40 left both problems to the fallback)
+STEPS, STEPS_PER_N = 40, 0.25
 #: real eigenvectors of the pencil tried as starts, at most
 EIG_STARTS = 6
 #: an eigenvalue is real when |Im λ| <= REAL·|λ| (and finite)
@@ -200,7 +202,7 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
         raise InputError(f"fallback must be True or False, got {fallback!r}.")
     clock = Deadline.of(time_limit)
     t0 = time.perf_counter()
-    steps = STEPS if maxiter is None else int(maxiter)
+    steps = max(STEPS, int(STEPS_PER_N * problem.n)) if maxiter is None else int(maxiter)
     A0, B0 = dense(problem.A), dense(problem.B)
     a, b = float(np.abs(A0).sum(axis=0).max()) or 1.0, float(np.abs(B0).sum(axis=0).max()) or 1.0
     A, B = A0 / a, B0 / b
