@@ -118,7 +118,8 @@ def schur_complement(A: np.ndarray, B: np.ndarray, C: np.ndarray, U: float):
 
 
 def prove_copositive(P: Pencil, U: float, *, deadline: Deadline | float | None = None,
-                     max_depth: int = MAX_DEPTH, max_parts: int = MAX_PARTS) -> Copositivity:
+                     max_depth: int = MAX_DEPTH, max_parts: int = MAX_PARTS,
+                     cuts: np.ndarray | None = None) -> Copositivity:
     """Prove that no λ exceeds U (module docstring): U·B_s − A_s copositive on the cone of the
     pencil P, by DNN certificates on cone parts cut where the relaxation fails.
 
@@ -132,6 +133,9 @@ def prove_copositive(P: Pencil, U: float, *, deadline: Deadline | float | None =
         Seconds or a shared clock; SCS gets what is left, and no part starts after it.
     max_depth, max_parts : int
         At most this many cuts on one part, and parts visited in all.
+    cuts : ndarray, optional
+        (|C|, k): prove copositivity only on the part {y_C >= 0, cutsᵀy_C >= 0} of the cone (the
+        cuts a caller has already made, meicp._zero_set); the columns are taken exactly as given.
 
     Returns
     -------
@@ -160,7 +164,10 @@ def prove_copositive(P: Pencil, U: float, *, deadline: Deadline | float | None =
     scale = float(np.max(np.abs(np.diagonal(S)))) or 1.0
     search = _Search(P, U, S / scale, scale, lift, clock, max_depth, max_parts, out)
     try:
-        leaves = search.part(np.zeros((C.size, 0)), _symmetries(search.S))
+        if cuts is None:
+            leaves = search.part(np.zeros((C.size, 0)), _symmetries(search.S))
+        else:       # the mirror symmetries would have to map the caller's cuts to themselves
+            leaves = search.part(np.asarray(cuts, dtype=np.float64).reshape(C.size, -1), [])
     except OutOfTime as exc:       # a part's proof does not fit: nothing proven
         leaves, out.reason = None, str(exc)
     if leaves is not None:

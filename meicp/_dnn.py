@@ -51,8 +51,8 @@ def require(deadline: Deadline | None, seconds: float, what: str, stage: str, n:
 
 
 def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
-              target: float | None = None,
-              deadline: Deadline | None = None) -> tuple[float, dict]:
+              target: float | None = None, deadline: Deadline | None = None,
+              give_up: bool = False) -> tuple[float, dict]:
     """The DNN relaxation max ⟨A_s, X⟩ s.t. ⟨B_s, X⟩ = 1, X ⪰ 0, X_CC ≥ 0 (SCS, posed in X), its
     dual multiplier N ≥ 0 of X_CC ≥ 0 turned into a proven bound. With a solution (λ, x) at hand
     (x in the problem's coordinates), N is first made complementary to it (N_SS = 0 and
@@ -63,7 +63,11 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
     at the first whose bound is within ``target`` of λ (SCS: ``time_limit`` seconds in all).
     With ``deadline`` the set-up (meicp._deadline.dnn_setup_seconds), every dense eigensolve and
     every factorisation of a proof start only when they fit: OutOfTime when none has proven a
-    bound yet, else the bound proven so far."""
+    bound yet, else the bound proven so far. With ``give_up`` it stops as soon as an SCS value
+    lies more than NOT_TIGHT·eps·max(1, |value|) above λ (the relaxation is not tight there:
+    no multiplier certifies λ, and the caller branches, meicp._zero_set); ``info`` then says so.
+    ``info["maximiser_diagonal"]``: the diagonal of the relaxation's maximiser X (pencil
+    coordinates), where it puts the mass the cone's faces do not."""
     n, C = P.n, P.comp_idx
     if n > COARSE_MAX_N or C.size < 2:
         return math.inf, dict(dnn="skipped")
@@ -94,6 +98,7 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
             info.update(dnn_value=value, dnn_seconds=time.perf_counter() - t, dnn_tolerance=eps,
                         multiplier=N)
             if X is not None:       # X's top eigenvector: a start near the relaxation's maximiser
+                info["maximiser_diagonal"] = np.diagonal(X).copy()
                 require(deadline, *dense_eigh_seconds(n), "DNN maximiser's eigenvector", n)
                 info["start"] = P.to_problem(sla.eigh(X, subset_by_index=[n - 1, n - 1])[1][:, 0])
             if lam is not None and y is not None:
@@ -108,6 +113,11 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
                 best = min(best, proven_bound(P, top_eigenvalue(A, B, N, C, deadline), N,
                                               kind="dnn", deadline=deadline))
             if lam is not None and target is not None and best <= lam + target:
+                break
+            if give_up and lam is not None and value - lam > NOT_TIGHT * eps * max(1.0,
+                                                                                  abs(value)):
+                info["dnn"] = f"SCS to {eps:g}: not tight, {value - lam:.3g} above λ"
+                info["not_tight"] = True
                 break
     except OutOfTime:
         if not np.isfinite(best):
@@ -128,6 +138,10 @@ def dnn_bound(P: Pencil, lam=None, x=None, multiplier=None, time_limit=None,
 #: enough for the repair (RANDQEICP_0.10_50 certified in a sixth of its time at 1e-5;
 #: docs/guide/largest.md)
 TOLERANCES = (1e-3, 1e-5, 1e-7, 1e-8, 1e-9)
+#: an SCS value this many times its tolerance (relative) above λ: the relaxation is not tight
+#: (RANDEICP_-10_10_200: 2.4e-4 above λ at 1e-5, the same to 5e-7 at 1e-7 … 1e-9; a tight face
+#: of it 2e-5 above at 1e-4, so a factor 10 keeps the two apart)
+NOT_TIGHT = 10.0
 COARSE_TOLERANCES = (1e-3, 1e-4)
 
 

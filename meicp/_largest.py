@@ -51,6 +51,7 @@ from . import _bounds as bounds
 from . import _dnn as dnn_bounds
 from . import _proofs as proofs
 from . import _reduction as reduction
+from . import _zero_set as zero_set
 from ._bounds import certify_gap
 from ._deadline import Deadline, OutOfTime
 from ._errors import InputError, MEiCPError, SolverError
@@ -224,20 +225,22 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
     # the smaller SDP first (formulations/largest.md §4 measures both)
     nc, nf = problem.comp_idx.size, problem.free_idx.size
     ways = []
+    root: dict = {}         # the full DNN's info: its maximiser ranks the zero set's indices
+    branching = dnn and zero_set.applies(problem) and P.n <= dnn_bounds.DNN_MAX_N
     if dnn and P.n <= dnn_bounds.COARSE_MAX_N and nc >= 2:
         ways.append("full")
     if dnn and best.success and 2 <= nc <= dnn_bounds.DNN_MAX_C:
         ways.insert(0 if nf >= nc else len(ways), "schur")
     for way in ways:
-        if deadline.expired():
+        if deadline.expired() or root.get("not_tight"):     # the same relaxation: not tight
             break
         if way == "full":
-            Ud, info, best = in_time(lambda: guarded(
-                lambda: _full_dnn(problem, P, best, tol, deadline),
+            Ud, root, best = in_time(lambda: guarded(
+                lambda: _full_dnn(problem, P, best, tol, deadline, branching),
                 (math.inf, dict(dnn="failed inside"), best), "DNN bound"),
                 (math.inf, dict(dnn="not started"), best), "DNN bound", notes)
             lam = best.lam if best.success else -math.inf
-            notes.append(f"DNN {Ud:.12g} ({info.get('dnn')})")
+            notes.append(f"DNN {Ud:.12g} ({root.get('dnn')})")
         else:
             Ud, info = in_time(lambda: guarded(lambda: dnn_bounds.schur_dnn_bound(
                 P, lam, best.x, certify_gap(problem, lam, tol), deadline=deadline),
@@ -258,6 +261,15 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
         unproven = f", {stats['unproven']} exclusions unproven" if stats["unproven"] else ""
         notes.append(f"branch and bound {Ub:.12g} ({stats['faces']} faces{early}{unproven})")
         U = min(U, Ub)
+    # the relaxation not tight at λ: branch on the solution's zero set (meicp._zero_set)
+    if (branching and root.get("not_tight") and best.success and not done(U)
+            and not deadline.expired()):
+        Uz, found = guarded(lambda: zero_set.zero_set_bound(
+            problem, P, lam, best.x, certify_gap(problem, lam, tol), U,
+            root.get("maximiser_diagonal"), deadline), (U, None), "zero-set branching")
+        if found is not None:
+            notes.append(zero_set.describe(Uz, found))
+            U = min(U, Uz)
     return U, best
 
 
@@ -289,12 +301,14 @@ def _exhaustive(problem: MEiCP, best: Solution, tol, deadline):
     return U, best
 
 
-def _full_dnn(problem, P, best, tol, deadline):
-    """The DNN bound over the whole cone; the relaxation's maximiser also serves as a start."""
+def _full_dnn(problem, P, best, tol, deadline, give_up=False):
+    """The DNN bound over the whole cone; the relaxation's maximiser also serves as a start.
+    ``give_up``: stop once it is seen not to be tight (a branching stage follows)."""
     lam = best.lam if best.success else -math.inf
     at_hand = (lam, best.x) if best.success else (None, None)
     Ud, info = dnn_bounds.dnn_bound(P, *at_hand, target=certify_gap(problem, lam, tol)
-                                    if best.success else None, deadline=deadline)
+                                    if best.success else None, deadline=deadline,
+                                    give_up=give_up)
     start = info.get("start")
     if start is not None and problem.is_symmetric and Ud > lam + certify_gap(problem, lam, tol):
         # the relaxation's maximiser as a start (both signs): when it is rank one, its
