@@ -39,8 +39,12 @@ log = logging.getLogger("meicp")
 
 #: the face is tried after this many indices zeroed, then after twice as many each time
 FIRST = 8
-#: cuts of its own a part may add (prove_copositive's depth, the zero-set cut included)
-PART_DEPTH = 3
+#: a part's proof (prove_copositive) may add this many cuts of its own and make this many SDP
+#: solves; when it fails the part is split on a further index, at most MAX_SPLITS times over
+#: (RANDEICP_-10_10_200: one part of eight took 14 solves, 190 s, and still failed at depth 3)
+PART_CUTS = 1
+PART_SOLVES = 6
+MAX_SPLITS = 3
 #: an entry of the solution counts as zero below this share of its largest
 ZERO = 1e-12
 
@@ -51,13 +55,13 @@ def applies(problem: MEiCP) -> bool:
     return bool(problem.is_symmetric and problem.comp_idx.size >= 2)
 
 
-def branchable(P: Pencil, y: np.ndarray) -> np.ndarray:
-    """The cone indices i with y_i = 0 (to ZERO) whose row of B is diagonal and whose row of A
-    vanishes on the free dofs: there x_i > 0 implies the cut (U·B − A)_i·x < 0 on y_C alone."""
+def branchable(P: Pencil) -> np.ndarray:
+    """The cone indices i whose row of B is diagonal and whose row of A vanishes on the free
+    dofs: there x_i > 0 implies the cut (U·B − A)_i·x < 0 on x_C alone."""
     A, B = dense(P.A), dense(P.B)
     C = P.comp_idx
     F = np.setdiff1d(np.arange(P.n), C)
-    zero = C[y[C] <= ZERO * np.abs(y).max()]
+    zero = C
     off = B[zero].copy()
     off[np.arange(zero.size), zero] = 0.0
     ok = ~np.any(off != 0, axis=1)
@@ -106,83 +110,143 @@ def zero_set_bound(problem: MEiCP, P: Pencil, lam: float, x: np.ndarray, target:
     Returns
     -------
     (float, dict)
-        The bound (at most U_root) and what was done: ``zeroed``, ``parts_proven``, ``solves``,
-        ``faces`` (indices zeroed, bound), ``seconds``, ``complete``.
+        The bound (at most U_root) and what was done: ``zeroed``, ``parts``, ``parts_proven``,
+        ``solves``, ``faces`` (indices zeroed, bound), ``seconds``, ``complete``.
     """
     t0 = time.perf_counter()
-    A, B = dense(P.A), dense(P.B)
-    y = P.to_pencil(x)
-    U = lam + 0.5 * target
-    candidates = branchable(P, y)
-    info: dict = dict(zeroed=0, parts_proven=0, solves=0, faces=[], complete=False)
-    if candidates.size == 0 or not np.isfinite(U_root):
-        info["seconds"] = time.perf_counter() - t0
-        return U_root, info
-    if ranking is None:
-        ranking = -(lam * (B @ y) - A @ y)
-    order = list(candidates[np.argsort(-ranking[candidates], kind="stable")])
-    zeroed: list[int] = []
-    part_bounds: list[float] = []       # part j: on the face of zeroed[:j], the cut at zeroed[j]
-    face_bounds = [U_root]              # face_bounds[k]: proven on the face of zeroed[:k]...
-    face_sizes = [0]                    # ... for k in face_sizes
-
-    def around(k: int) -> float:
-        """The best bound proven on a face containing the face of zeroed[:k]."""
-        return min(b for s, b in zip(face_sizes, face_bounds, strict=True) if s <= k)
-
-    def bound() -> float:
-        parts = [b if b <= U else around(j) for j, b in enumerate(part_bounds)]
-        return max([around(len(zeroed)), *parts]) if zeroed else U_root
-
-    size = min(FIRST, len(order))
+    search = _Branching(P, lam, x, target, U_root, ranking, deadline)
     try:
-        while not deadline.expired():
-            # the parts of the indices newly zeroed, each on the face of those before it
-            while len(zeroed) < size and not deadline.expired():
-                i = int(order.pop(0))
-                keep = np.setdiff1d(np.arange(P.n), zeroed)
-                F = face_pencil(P, np.asarray(zeroed, dtype=np.int64))
-                a = cut(A, B, U, i, keep)[F.comp_idx]
-                result = copositive.prove_copositive(F, U, deadline=deadline,
-                                                     max_depth=PART_DEPTH, cuts=a[:, None])
-                info["solves"] += result.solves
-                part_bounds.append(U if result.proven else math.inf)
-                info["parts_proven"] += int(result.proven)
-                zeroed.append(i)
-                log.info("largest: zero-set part %d (index %d): %s", len(zeroed), i,
-                         result.describe())
-            info["zeroed"] = len(zeroed)
-            if deadline.expired():
-                break
-            # the face of every index zeroed: its DNN bound, complementary to (λ, y)
-            zero = np.asarray(zeroed, dtype=np.int64)
-            F = face_pencil(P, zero)
-            keep = np.setdiff1d(np.arange(P.n), zero)
-            Uf, face = dnn.dnn_bound(F, lam, F.to_problem(y[keep]), target=target,
-                                     deadline=deadline, give_up=True)
-            face_bounds.append(Uf)
-            face_sizes.append(len(zeroed))
-            info["faces"].append((len(zeroed), Uf))
-            log.info("largest: zero-set face of %d indices: DNN %.12g (%s)", len(zeroed), Uf,
-                     face.get("dnn"))
-            if bound() <= lam + target or not order:
-                break
-            weights = face.get("maximiser_diagonal")
-            if weights is not None:         # re-ranked by the face's own relaxation
-                full = np.full(P.n, -np.inf)
-                full[keep] = weights
-                order.sort(key=lambda j: -full[j])
-            size = min(2 * size, len(zeroed) + len(order))
+        search.run()
     except OutOfTime as exc:
         log.info("largest: zero-set branching stopped: %s", exc)
-    U_out = min(bound(), U_root)
-    info.update(complete=U_out <= lam + target, seconds=time.perf_counter() - t0)
+    U_out = min(search.bound(), U_root)
+    info = dict(zeroed=len(search.zeroed), parts=len(search.parts),
+                parts_proven=sum(part.proven for part in search.parts), solves=search.solves,
+                faces=search.faces[1:], complete=U_out <= lam + target,
+                seconds=time.perf_counter() - t0)
     return U_out, info
+
+
+class _Part:
+    """The solutions above U with y_Z = 0 and y_k > 0 for k in K (meicp._zero_set's parts):
+    ``proven`` once H = U·B − A is proven copositive on that face and its cuts; ``base``: the
+    face of zeroed[:base] contains it (its bound stands when the part is not proven)."""
+
+    def __init__(self, Z: list[int], K: list[int], base: int, splits: int = 0):
+        self.Z, self.K, self.base, self.splits = Z, K, base, splits
+        self.proven = False
+
+
+class _Branching:
+    """The faces of the indices zeroed in turn, their parts, and the parts split again when
+    their own proof fails (on a further index j: y_j = 0, or y_j > 0 with its cut)."""
+
+    def __init__(self, P, lam, x, target, U_root, ranking, deadline):
+        self.P, self.lam, self.target, self.deadline = P, lam, target, deadline
+        self.A, self.B = dense(P.A), dense(P.B)
+        self.y = P.to_pencil(x)
+        self.U = lam + 0.5 * target
+        if ranking is None:
+            ranking = -(lam * (self.B @ self.y) - self.A @ self.y)
+        usable = branchable(P)
+        usable = usable[np.argsort(-ranking[usable], kind="stable")]
+        zero = self.y[usable] <= ZERO * np.abs(self.y).max()
+        self.order = [int(i) for i in usable[zero]]     # the zero set of the solution
+        self.support = [int(i) for i in usable[~zero]]  # parts are split on these too
+        self.zeroed: list[int] = []
+        self.parts: list[_Part] = []
+        self.faces: list[tuple[int, float]] = [(0, U_root)]    # (indices zeroed, proven bound)
+        self.solves = 0
+
+    def around(self, k: int) -> float:
+        """The best bound proven on a face containing the face of zeroed[:k]."""
+        return min(b for size, b in self.faces if size <= k)
+
+    def bound(self) -> float:
+        leaves = [self.around(len(self.zeroed))]
+        leaves += [self.U if part.proven else self.around(part.base) for part in self.parts]
+        return max(leaves)
+
+    def run(self) -> None:
+        if not self.order or not np.isfinite(self.faces[0][1]):
+            return
+        size = min(FIRST, len(self.order))
+        while not self.deadline.expired():
+            self.zeroed, rest = self.order[:size], self.order[size:]
+            if self.face() <= self.lam + self.target or not rest:
+                break
+            size = min(2 * size, len(self.order))
+        # the parts: each index zeroed, on the face of those before it, then the splits
+        self.parts = [_Part(self.zeroed[:j], [i], j) for j, i in enumerate(self.zeroed)]
+        queue = list(self.parts)
+        while queue and not self.deadline.expired():
+            part = queue.pop(0)
+            if self.prove(part) or part.splits >= MAX_SPLITS:
+                continue
+            further = self.zeroed[part.base + 1:] + self.order[len(self.zeroed):] + self.support
+            j = next((i for i in further if i not in part.Z and i not in part.K), None)
+            if j is None:
+                continue
+            children = [_Part(part.Z + [j], part.K, part.base, part.splits + 1),
+                        _Part(part.Z, part.K + [j], part.base, part.splits + 1)]
+            self.parts.remove(part)
+            self.parts += children
+            queue = children + queue
+            log.info("largest: zero-set part split on index %d", j)
+
+    def face(self) -> float:
+        """The DNN bound of the face of every index zeroed (complementary to the solution);
+        re-ranks the indices not zeroed by the face relaxation's maximiser."""
+        zero = np.asarray(self.zeroed, dtype=np.int64)
+        F = face_pencil(self.P, zero)
+        keep = np.setdiff1d(np.arange(self.P.n), zero)
+        Uf, info = dnn.dnn_bound(F, self.lam, F.to_problem(self.y[keep]), target=self.target,
+                                 deadline=self.deadline, give_up=True)
+        self.faces.append((len(self.zeroed), Uf))
+        log.info("largest: zero-set face of %d indices: DNN %.12g (%s)", len(self.zeroed), Uf,
+                 info.get("dnn"))
+        weights = info.get("maximiser_diagonal")
+        if weights is not None:
+            full = np.full(self.P.n, -np.inf)
+            full[keep] = weights
+            head, tail = self.order[:len(self.zeroed)], self.order[len(self.zeroed):]
+            self.order = head + sorted(tail, key=lambda j: -full[j])
+        return Uf
+
+    def prove(self, part: _Part) -> bool:
+        """H copositive on the part (prove_copositive with its cuts, a few of its own)."""
+        n, C = self.P.n, self.P.comp_idx
+        Z = list(part.Z)
+        while True:
+            keep = np.setdiff1d(np.arange(n), Z)
+            cuts = [cut(self.A, self.B, self.U, k, keep) for k in part.K]
+            # a cut with no positive entry: y ≥ 0 and aᵀy ≥ 0 force y_j = 0 where a_j < 0
+            local_C = np.searchsorted(keep, np.setdiff1d(C, Z))
+            forced = {int(keep[j]) for a in cuts if np.all(a[local_C] <= 0)
+                      for j in local_C[a[local_C] < 0]}
+            if not forced:
+                break
+            if forced & set(part.K) or C.size == n and set(C) <= set(Z) | forced:
+                part.proven = True          # no solution there: y_k > 0 is required, or y = 0
+                log.info("largest: zero-set part (%d zeroed, cut at %s): empty", len(part.Z),
+                         part.K)
+                return True
+            Z += sorted(forced)
+        F = face_pencil(self.P, np.asarray(Z, dtype=np.int64))
+        L = np.column_stack([a[F.comp_idx] for a in cuts])
+        result = copositive.prove_copositive(F, self.U, deadline=self.deadline,
+                                             max_depth=L.shape[1] + PART_CUTS,
+                                             max_parts=PART_SOLVES, cuts=L)
+        self.solves += result.solves
+        part.proven = result.proven
+        log.info("largest: zero-set part (%d zeroed, cut at %s): %s", len(part.Z), part.K,
+                 result.describe())
+        return result.proven
 
 
 def describe(U: float, info: dict) -> str:
     """The note largest() reports."""
     faces = ", ".join(f"{k} zeroed: {b:.12g}" for k, b in info["faces"]) or "none tried"
-    return (f"zero-set branching {U:.12g} ({info['zeroed']} indices, {info['parts_proven']} "
-            f"parts proven in {info['solves']} SDP solves, faces {faces}, "
-            f"{info.get('seconds', 0.0):.1f} s)")
+    return (f"zero-set branching {U:.12g} ({info['zeroed']} indices zeroed, face DNN {faces}; "
+            f"{info['parts_proven']} of {info['parts']} parts proven in {info['solves']} SDP "
+            f"solves, {info.get('seconds', 0.0):.1f} s)")
