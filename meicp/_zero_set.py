@@ -181,7 +181,7 @@ class _Branching:
         queue = list(self.parts)
         while queue and not self.deadline.expired():
             part = queue.pop(0)
-            if self.prove(part) or part.splits >= MAX_SPLITS:
+            if self.prove(part) or part.splits >= MAX_SPLITS or self.deadline.expired():
                 continue
             further = self.zeroed[part.base + 1:] + self.order[len(self.zeroed):] + self.support
             j = next((i for i in further if i not in part.Z and i not in part.K), None)

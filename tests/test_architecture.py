@@ -28,7 +28,7 @@ FLOORS = {
     "meicp.registry": 3, "meicp._compiled": 3, "meicp._polish": 3, "meicp.assembly": 3,
     "meicp.peer": 3,
     "meicp.instances": 3, "meicp._bounds": 3, "meicp._dnn": 3, "meicp._reduction": 3,
-    "meicp._copositive": 3,
+    "meicp._copositive": 3, "meicp._zero_set": 3,
     "meicp._formulations": 4, "meicp._start_set": 4,
     "meicp._solve": 5, "meicp._stages": 5, "meicp._lean": 5, "meicp._batch": 5,
     "meicp.scenes": 6, "meicp._largest": 6, "meicp._verdict": 6,
