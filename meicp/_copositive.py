@@ -119,7 +119,7 @@ def schur_complement(A: np.ndarray, B: np.ndarray, C: np.ndarray, U: float):
 
 def prove_copositive(P: Pencil, U: float, *, deadline: Deadline | float | None = None,
                      max_depth: int = MAX_DEPTH, max_parts: int = MAX_PARTS,
-                     cuts: np.ndarray | None = None) -> Copositivity:
+                     cuts: np.ndarray | None = None, repair: bool = False) -> Copositivity:
     """Prove that no λ exceeds U (module docstring): U·B_s − A_s copositive on the cone of the
     pencil P, by DNN certificates on cone parts cut where the relaxation fails.
 
@@ -136,6 +136,9 @@ def prove_copositive(P: Pencil, U: float, *, deadline: Deadline | float | None =
     cuts : ndarray, optional
         (|C|, k): prove copositivity only on the part {y_C >= 0, cutsᵀy_C >= 0} of the cone (the
         cuts a caller has already made, meicp._zero_set); the columns are taken exactly as given.
+    repair : bool
+        A part whose SCS certificate falls short (t ≤ 0) has its N repaired first (W, D kept:
+        :func:`repaired_nonnegative`) before it is cut.
 
     Returns
     -------
@@ -163,6 +166,7 @@ def prove_copositive(P: Pencil, U: float, *, deadline: Deadline | float | None =
     S, lift = found
     scale = float(np.max(np.abs(np.diagonal(S)))) or 1.0
     search = _Search(P, U, S / scale, scale, lift, clock, max_depth, max_parts, out)
+    search.repair = repair
     try:
         if cuts is None:
             leaves = search.part(np.zeros((C.size, 0)), _symmetries(search.S))
@@ -186,6 +190,7 @@ class _Search:
     def __init__(self, P, U, S, scale, lift, clock, max_depth, max_parts, out):
         self.P, self.U, self.S, self.scale, self.lift = P, U, S, scale, lift
         self.clock, self.max_depth, self.max_parts, self.out = clock, max_depth, max_parts, out
+        self.repair = False
 
     def stop(self, reason: str) -> None:
         self.out.reason = self.out.reason or reason
@@ -207,6 +212,10 @@ class _Search:
             self.stop("SCS returned no certificate")
             return None
         N, W, D, t, X = cert
+        if t <= 0 and self.repair:
+            found = repaired_nonnegative(self.S, N, W, D, L, self.clock)
+            if found is not None:
+                N, t = found
         leaf = (L, N * self.scale, W * self.scale, D * self.scale)
         if t > 0 and _proves(self.P, self.U, *leaf[1:], L, self.clock):
             out.margins.append(t)
@@ -420,6 +429,41 @@ def _certificate(S: np.ndarray, L: np.ndarray, clock: Deadline, out: Copositivit
         if t > 0 or t < -eps * np.linalg.norm(S) or clock.expired():
             break
     return best
+
+
+#: the repair of a part's N (:func:`repaired_nonnegative`): at most REPAIR_STEPS eigensolves, the
+#: margin asked relative to max|S|, the stall rule of meicp._dnn.repaired
+REPAIR_STEPS = 150
+REPAIR_MARGIN = 1e-7
+REPAIR_WINDOW = 25
+REPAIR_STALL = 0.7
+
+
+def repaired_nonnegative(S: np.ndarray, N: np.ndarray, W, D, L: np.ndarray,
+                         clock: Deadline | None = None):
+    """(N', t) with N' ≥ 0 and t = λ_min(S − G') > 0 for G' = N' + W·Lᵀ + L·Wᵀ + L·D·Lᵀ (W, D
+    kept from SCS), found from N by alternating projections between {N ≥ 0} and {N : S − G ⪰
+    margin} (one eigendecomposition a step); None when the negative part stalls, the steps run
+    out or a step does not fit ``clock``. Only a candidate: the proof follows (:func:`_proves`)."""
+    G0, _ = multiplier(np.zeros_like(N), W, D, L)
+    M = S - G0
+    M = (M + M.T) * 0.5
+    margin = REPAIR_MARGIN * float(np.abs(S).max())
+    step_seconds = 2.0 * dense_eigh_seconds(S.shape[0])[0]
+    negative: list[float] = []
+    for step in range(REPAIR_STEPS):
+        if clock is not None and clock.limited and not clock.fits_seconds(
+                step_seconds * clock.speed):
+            return None
+        values, vectors = np.linalg.eigh(M - N)
+        if values[0] >= 0.5 * margin:
+            return N, float(values[0])
+        negative.append(-float(values[0]))
+        if step >= REPAIR_WINDOW and negative[-1] > REPAIR_STALL * negative[-1 - REPAIR_WINDOW]:
+            return None
+        N = np.maximum(M - (vectors * np.maximum(values, margin)) @ vectors.T, 0.0)
+        N = (N + N.T) * 0.5
+    return None
 
 
 def _proves(P: Pencil, U: float, N, W, D, L: np.ndarray, clock: Deadline | None = None) -> bool:

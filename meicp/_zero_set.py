@@ -141,7 +141,8 @@ class _Branching:
     """The faces of the indices zeroed in turn, their parts, and the parts split again when
     their own proof fails (on a further index j: y_j = 0, or y_j > 0 with its cut)."""
 
-    def __init__(self, P, lam, x, target, U_root, ranking, deadline):
+    def __init__(self, P: Pencil, lam: float, x: np.ndarray, target: float, U_root: float,
+                 ranking: np.ndarray | None, deadline: Deadline) -> None:
         self.P, self.lam, self.target, self.deadline = P, lam, target, deadline
         self.A, self.B = dense(P.A), dense(P.B)
         self.y = P.to_pencil(x)
@@ -236,7 +237,7 @@ class _Branching:
         L = np.column_stack([a[F.comp_idx] for a in cuts])
         result = copositive.prove_copositive(F, self.U, deadline=self.deadline,
                                              max_depth=L.shape[1] + PART_CUTS,
-                                             max_parts=PART_SOLVES, cuts=L)
+                                             max_parts=PART_SOLVES, cuts=L, repair=True)
         self.solves += result.solves
         part.proven = result.proven
         log.info("largest: zero-set part (%d zeroed, cut at %s): %s", len(part.Z), part.K,
