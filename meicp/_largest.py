@@ -24,7 +24,9 @@ How (formulations/largest.md, measured there):
    Sherali, Ribeiro), a face's relative interior dropped only when it is proven to hold no top
    eigenvector (meicp._proofs);
 6. quadratic problems: the bound of bounds.quadratic_bound, and when M_s and −K_s are positive
-   definite the bounds of the 2n reduction (meicp._reduction) for the positive λ.
+   definite the bounds of the 2n reduction (meicp._reduction) for the positive λ;
+7. symmetric problems whose DNN relaxation is seen not to be tight (n <= DNN_MAX_N): the cone
+   split on the best solution's zero set, each part proven (meicp._zero_set).
 Nonsymmetric problems get the bounds of their symmetric parts, branch and bound included (valid:
 λ = xᵀA_s x / xᵀB_s x at every solution), and step 3, which certifies them.
 
@@ -226,7 +228,8 @@ def _linear_bounds(problem: MEiCP, best: Solution, tol, notes, dnn, branch, max_
     nc, nf = problem.comp_idx.size, problem.free_idx.size
     ways = []
     root: dict = {}         # the full DNN's info: its maximiser ranks the zero set's indices
-    branching = dnn and zero_set.applies(problem) and P.n <= dnn_bounds.DNN_MAX_N
+    branching = bool(dnn and zero_set.applies(problem) and P.n <= dnn_bounds.DNN_MAX_N
+                     and best.success and zero_set.can_branch(P, best.x))
     if dnn and P.n <= dnn_bounds.COARSE_MAX_N and nc >= 2:
         ways.append("full")
     if dnn and best.success and 2 <= nc <= dnn_bounds.DNN_MAX_C:

@@ -55,6 +55,13 @@ def applies(problem: MEiCP) -> bool:
     return bool(problem.is_symmetric and problem.comp_idx.size >= 2)
 
 
+def can_branch(P: Pencil, x: np.ndarray) -> bool:
+    """Whether some index of the solution's zero set can be branched on (:func:`branchable`)."""
+    y = P.to_pencil(x)
+    usable = branchable(P)
+    return bool(np.any(y[usable] <= ZERO * np.abs(y).max()))
+
+
 def branchable(P: Pencil) -> np.ndarray:
     """The cone indices i whose row of B is diagonal and whose row of A vanishes on the free
     dofs: there x_i > 0 implies the cut (U·B − A)_i·x < 0 on x_C alone."""
