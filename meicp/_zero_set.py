@@ -38,7 +38,9 @@ from ._proofs import UNDERFLOW, UNIT_ROUNDOFF
 log = logging.getLogger("meicp")
 
 #: the face is tried after this many indices zeroed, then after twice as many each time
-FIRST = 8
+#: (RANDEICP_-10_10_200: the face of its first 2 is tight, certified by SCS to 1e-7 and the
+#: repair; that of the first 1 lies 0.0046 above λ)
+FIRST = 2
 #: a part's proof (prove_copositive) may add this many cuts of its own and make this many SDP
 #: solves; when it fails the part is split on a further index, at most MAX_SPLITS times over
 #: (RANDEICP_-10_10_200: one part of eight took 14 solves, 190 s, and still failed at depth 3)
