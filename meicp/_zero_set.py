@@ -5,7 +5,7 @@
 Where the DNN relaxation lies above the largest λ (RANDEICP_-10_10_200: λ + 0.045 at every SCS
 accuracy, formulations/largest.md §4), its value on a face x_Z = 0 drops to λ once enough of the
 indices Z outside the support of the best solution (λ, x) are zeroed. The cone is split along
-the indices i₁, i₂, … of Z (formulations/largest.md §5b): every solution (μ, v) with μ > U either
+the indices i₁, i₂, … of Z (formulations/largest.md §4b): every solution (μ, v) with μ > U either
 has v_{i₁} = … = v_{i_k} = 0, and lies on the face, or a first j with v_{i_j} > 0. Then w_{i_j} = 0
 and, B's row i_j being diagonal and positive, (H·v)_{i_j} = (U − μ)·B_{i_j i_j}·v_{i_j} < 0 with
 H = U·B − A, while vᵀHv = (U − μ)·vᵀBv < 0. So no solution above U starts there once H is proven
@@ -182,12 +182,13 @@ class _Branching:
             return
         size = min(FIRST, len(self.order))
         while not self.deadline.expired():
+            # the parts, each index zeroed on the face of those before it, exist (not proven)
+            # from the moment the index is zeroed: a face's bound alone covers only the face
             self.zeroed, rest = self.order[:size], self.order[size:]
+            self.parts = [_Part(self.zeroed[:j], [i], j) for j, i in enumerate(self.zeroed)]
             if self.face() <= self.lam + self.target or not rest:
                 break
             size = min(2 * size, len(self.order))
-        # the parts: each index zeroed, on the face of those before it, then the splits
-        self.parts = [_Part(self.zeroed[:j], [i], j) for j, i in enumerate(self.zeroed)]
         queue = list(self.parts)
         while queue and not self.deadline.expired():
             part = queue.pop(0)

@@ -77,3 +77,24 @@ def test_cut_holds_every_solution_with_the_index_positive_exactly():
     B2[0, 1] = B2[1, 0] = 0.1
     q = meicp.MEiCP((R + R.T) / 2, B2)
     assert set(zero_set.branchable(bounds.pencil(q))) == set(range(2, n))
+
+
+def test_a_face_bound_alone_never_stands_for_the_parts_not_yet_proven(monkeypatch):
+    # the first face is not tight (a bound below the root's but above λ), the next one runs out
+    # of time: the parts of the indices zeroed are not proven, so the bound stays the root's
+    from meicp import _dnn as dnn
+    from meicp._deadline import Deadline, OutOfTime
+    p = perturbed_horn(8)
+    sol = meicp.solve(p, method="enumerate")
+    P = bounds.pencil(p)
+    calls = []
+
+    def fake(F, lam, x, **kw):
+        calls.append(F.n)
+        if len(calls) == 1:
+            return lam + 0.01, {}
+        raise OutOfTime("face DNN (a test)", 1.0, F.n, Deadline.of(1.0))
+    monkeypatch.setattr(dnn, "dnn_bound", fake)
+    U_root = sol.lam + 0.2
+    U, info = zero_set.zero_set_bound(p, P, sol.lam, sol.x, 1e-9, U_root, None, Deadline.of(None))
+    assert len(calls) == 2 and U == U_root and not info["complete"]
