@@ -26,6 +26,7 @@ import math
 import time
 
 import numpy as np
+import scipy.sparse as sp
 
 from . import _copositive as copositive
 from . import _dnn as dnn
@@ -52,9 +53,12 @@ ZERO = 1e-12
 
 
 def applies(problem: MEiCP) -> bool:
-    """Whether the branching can run: a symmetric problem (w = λBx − Ax then has the symmetric
-    parts' rows) with at least two cone dofs."""
-    return bool(problem.is_symmetric and problem.comp_idx.size >= 2)
+    """Whether the branching can run: A and B exactly symmetric (w = λBx − Ax then has the
+    symmetric parts' rows, which the cut is made of) and at least two cone dofs."""
+    def exact(M) -> bool:
+        return bool((M != M.T).nnz == 0) if sp.issparse(M) else bool(np.array_equal(M, M.T))
+    return bool(problem.comp_idx.size >= 2 and problem.is_symmetric and exact(problem.A)
+                and exact(problem.B))
 
 
 def can_branch(P: Pencil, x: np.ndarray) -> bool:

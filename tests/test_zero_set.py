@@ -98,3 +98,11 @@ def test_a_face_bound_alone_never_stands_for_the_parts_not_yet_proven(monkeypatc
     U_root = sol.lam + 0.2
     U, info = zero_set.zero_set_bound(p, P, sol.lam, sol.x, 1e-9, U_root, None, Deadline.of(None))
     assert len(calls) == 2 and U == U_root and not info["complete"]
+
+
+def test_only_an_exactly_symmetric_problem_is_branched():
+    p = perturbed_horn(8)
+    assert zero_set.applies(p)
+    A = p.A.copy()
+    A[0, 1] += 1e-15 * abs(A[0, 1])          # symmetric to 1e-12, not exactly: the cut uses A
+    assert not zero_set.applies(meicp.MEiCP(A, p.B))
