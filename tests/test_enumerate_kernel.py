@@ -84,6 +84,9 @@ def test_the_kernel_equals_the_python_loop_on_the_enumerate_tests(K):
     for _ in range(6):
         S = rng.standard_normal((5, 5))
         problems.append(meicp.MEiCP(rng.standard_normal((5, 5)), S @ S.T / 5 + np.eye(5)))
+    # a singular B (a visco-elastic linearization's): infinite eigenvalues α/β, β = 0
+    problems.append(meicp.MEiCP(rng.standard_normal((4, 4)), np.diag([1.0, 2.0, 0.0, 0.0]),
+                                free=[True, False, False, False]))
     for p in problems:
         for prove in (True, False):
             same_search(p, K, prove)
