@@ -37,8 +37,11 @@ DENSE_MAX = 800
 PAIR_TOL = 1e-13
 #: At most this many eigenvalues above a shift are computed to pick the largest.
 MAX_ABOVE = 24
-#: Sparse pencils this small still go to shift-invert when this sparse (density nnz/n²)
-SPARSE_MIN, SPARSE_DENSITY = 150, 0.05
+#: Sparse pencils above SPARSE_MIN go to shift-invert when this sparse (density nnz/n²). At
+#: n = 163–200 dense LAPACK was 1.3–5.6× faster per solve (NEP_lop163, NEP_rdb200, the five
+#: RANDQEICP_*_100: their start eigensolve 3.6 ms against 8.8 ms by shift-invert); at n = 400 it
+#: was 0.45–2.2× (RANDQEICP_*_200 slower), hence the step at 250 (docs/benchmarks/small.md)
+SPARSE_MIN, SPARSE_DENSITY = 250, 0.05
 
 
 def sparse_path(A, B) -> bool:
