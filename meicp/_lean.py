@@ -180,14 +180,19 @@ def _prime_compiled(K: Any, problem: MEiCP) -> bool:
 
 
 # -- λ's accuracy ---------------------------------------------------------------------------
-def lam_accuracy(p: MEiCP, lam: float, x: np.ndarray, success: bool) -> Accuracy:
+def lam_accuracy(p: MEiCP, lam: float, x: np.ndarray, success: bool,
+                 name: str | None = None) -> Accuracy:
     """meicp._accuracy.judged_accuracy of a judged pair: computed by the compiled kernel
     (meicp._kernels.lam_accuracy, lam_accuracy_sparse: the same steps) on a symmetric definite
-    problem, dense or in canonical CSR, when the kernels are loaded (in Python it took ~0.5 ms
-    of a 1 ms solve at n = 50, 45 % of one at n = 100 in CSR), else by Python."""
+    problem of the sizes the lean path takes (dense up to SMALL_N, CSR up to SPARSE_MIN), dense
+    or in canonical CSR, when the kernels are loaded (in Python it took ~0.5 ms of a 1 ms solve
+    at n = 50, 45 % of one at n = 100 in CSR), else by Python. ``name``: the problem's name in
+    the note (default p's; solve() passes the user's for a rescaled p)."""
     K = compiled.kernels()
-    if not success or K is None or not (p.is_symmetric and p.B_is_spd):
-        return judged_accuracy(p, lam, x, success, p.name)
+    name = p.name if name is None else name
+    small = p.n <= (SPARSE_MIN if p.is_sparse else SMALL_N)   # the kernels take a dense copy
+    if not success or K is None or not small or not (p.is_symmetric and p.B_is_spd):
+        return judged_accuracy(p, lam, x, success, name)
     A, B, identity, free_mask, _, comp, _ = dense_form(p)
     if not p.is_sparse:
         got = K.lam_accuracy(K.lapack_addresses(), A, B, identity, free_mask, comp, p.norm_A,
@@ -198,8 +203,8 @@ def lam_accuracy(p: MEiCP, lam: float, x: np.ndarray, success: bool) -> Accuracy
                                     compiled.as_kernel_matrix(p.B), A, B, free_mask, comp,
                                     p.norm_A, p.norm_B, lam, x, TRUST)
     else:
-        return judged_accuracy(p, lam, x, success, p.name)
-    return noted(as_accuracy(got), lam, p.name)
+        return judged_accuracy(p, lam, x, success, name)
+    return noted(as_accuracy(got), lam, name)
 
 
 def _canonical_csr(M: Any) -> bool:

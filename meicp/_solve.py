@@ -39,7 +39,6 @@ from . import (
 from . import _lean as lean
 from . import _reduction as reduction
 from . import _start_set as start_set
-from ._accuracy import judged_accuracy
 from ._bounds import certify_gap, reaches, top_certificate
 from ._deadline import Deadline, OutOfTime
 from ._equilibrate import equilibrated
@@ -325,8 +324,9 @@ def _final(call: Call, best: Solution, plan: StartSet,
         message = f"auto chose {call.name!r}: {call.why}; {message}"
     if plan.note:
         message += f"; {plan.note}"
-    acc = judged_accuracy(call.work, best.lam, call.work_x(best.x), best.success,
-                          call.problem.name)
+    # by the compiled kernel when it is loaded (the same steps; ~30 % of a solve at n = 5)
+    acc = lean.lam_accuracy(call.work, best.lam, call.work_x(best.x), best.success,
+                            call.problem.name)
     message += acc.note
     message += starts_note(found, tol, nit_total)
     return replace(best, status=status, message=message, nit=nit_total,
