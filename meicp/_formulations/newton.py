@@ -9,8 +9,7 @@ the zeros are the solutions. Each step is one dense LU of size n + 1 (an element
 generalized Jacobian), with an Armijo line search on ½‖Φ‖². Starts, in order, each run (at
 most max(40, n/4) steps) until its pair passes tol: x0 when given; the projected top
 eigenvector of the symmetric parts ((A + Aᵀ)/2, (B + Bᵀ)/2: one eigh), then the spg solution of
-that symmetric relative when its B is positive definite (in the other order for a symmetric
-problem, whose spg solution is one of its own); then the real eigenvectors of the pencil
+that symmetric relative when its B is positive definite; then the real eigenvectors of the pencil
 (A, B), largest λ first, each sign projected onto the cone. The answer is local: a solution,
 not proven the largest.
 
@@ -59,6 +58,10 @@ def _check(problem) -> None:
     if problem.comp_idx.size == 0:
         raise InputError("method 'newton' needs complementarity dofs (C nonempty); with every "
                          "dof free the problem is an eigenproblem.")
+    if problem.is_symmetric and problem.B_is_spd:
+        raise InputError("method 'newton' finds a local solution of a nonsymmetric problem (or "
+                         "one with B not positive definite); a symmetric one with B positive "
+                         "definite has methods that ascend to its largest λ.")
     if problem.n > DENSE_MAX:
         raise InputError(f"method 'newton' factorises dense matrices of size n + 1, up to "
                          f"n = {DENSE_MAX}; this problem has n = {problem.n}.")
@@ -142,16 +145,12 @@ def _starts(problem: MEiCP, A: np.ndarray, B: np.ndarray, tol: float
         top = _projected(problem, sign * vecs[:, -1])
         if top is not None:
             break
-    # a symmetric problem's spg solution is one of its own: first; else the cheap start first
-    symmetric = problem.is_symmetric
-    if top is not None and not symmetric:
+    if top is not None:
         yield "projected top eigenvector of the symmetric parts", float(vals[-1]), top
     if spd:
         raw = spg.run(MEiCP(As, Bs, problem.free), tol=tol)
         if np.all(np.isfinite(raw.x)) and np.isfinite(raw.lam):
             yield "spg solution of the symmetric relative", float(raw.lam), raw.x
-    if top is not None and symmetric:
-        yield "projected top eigenvector of the symmetric parts", float(vals[-1]), top
     ev, V = sla.eig(A, B, check_finite=False)
     real = np.flatnonzero(np.isfinite(ev) & (np.abs(ev.imag) <= REAL * np.abs(ev)))
     for j in real[np.argsort(-ev.real[real])][:EIG_STARTS]:
@@ -181,8 +180,8 @@ def _fallback(problem: MEiCP, notes: list[str], nit: int, **common) -> Raw:
 
 
 @register("newton", check=_check,
-          domain="linear MEiCP, dense up to n = 800 (any A; B's symmetric part positive "
-                 "definite for the spg start)",
+          domain="linear MEiCP, nonsymmetric or B not positive definite, dense up to "
+                 "n = 800",
           cost="one dense LU of size n + 1 per step, ~5–30 steps per start; at most one dense "
                "eig of (A, B) for further starts",
           accuracy="a local solution: Newton to ~1e-14, then face polish to ~1e-15",
