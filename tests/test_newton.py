@@ -77,13 +77,9 @@ def test_falls_back_when_newton_does_not_reach_tol():
 
 def test_bad_input_is_refused_before_any_work():
     rng = np.random.default_rng(1)
-    with pytest.raises(InputError, match="complementarity dofs"):
-        meicp.solve(MEiCP(np.diag([1.0, 2.0]), np.eye(2), free=[0, 1]), method="newton")
     with pytest.raises(InputError, match="up to n = 800"):
         upper = sp.eye_array(900, format="csr") + sp.eye_array(900, k=1, format="csr")
         meicp.solve(MEiCP(upper, sp.eye_array(900, format="csr")), method="newton")
-    with pytest.raises(InputError, match="ascend to its largest λ.*'spg'"):
-        meicp.solve(symmetric(rng, 6, 0), method="newton")
     with pytest.raises(InputError, match="fallback must be True or False"):
         meicp.solve(nonsymmetric(rng, 6, 0), method="newton", fallback="yes")
     with pytest.raises(InputError, match="no option"):

@@ -55,13 +55,6 @@ def _check(problem) -> None:
     if isinstance(problem, QuadraticMEiCP):
         raise InputError("method 'newton' takes a linear MEiCP; give the quadratic problem's "
                          "linearization (QuadraticMEiCP.linearized()).")
-    if problem.comp_idx.size == 0:
-        raise InputError("method 'newton' needs complementarity dofs (C nonempty); with every "
-                         "dof free the problem is an eigenproblem.")
-    if problem.is_symmetric and problem.B_is_spd:
-        raise InputError("method 'newton' finds a local solution of a nonsymmetric problem (or "
-                         "one with B not positive definite); a symmetric one with B positive "
-                         "definite has methods that ascend to its largest λ.")
     if problem.n > DENSE_MAX:
         raise InputError(f"method 'newton' factorises dense matrices of size n + 1, up to "
                          f"n = {DENSE_MAX}; this problem has n = {problem.n}.")
@@ -180,8 +173,8 @@ def _fallback(problem: MEiCP, notes: list[str], nit: int, **common) -> Raw:
 
 
 @register("newton", check=_check,
-          domain="linear MEiCP, nonsymmetric or B not positive definite, dense up to "
-                 "n = 800",
+          domain="linear MEiCP, dense up to n = 800 (auto: nonsymmetric or B not positive "
+                 "definite)",
           cost="one dense LU of size n + 1 per step, ~5–30 steps per start; at most one dense "
                "eig of (A, B) for further starts",
           accuracy="a local solution: Newton to ~1e-14, then face polish to ~1e-15",
@@ -208,7 +201,13 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
     F, C = problem.free_idx, problem.comp_idx
     starts = _starts(problem, A0, B0, tol)
     x1 = None if x0 is None else _projected(problem, x0)
-    if x1 is not None:                        # x0 first (projected on the cone), then the rest
+    if problem.is_symmetric and problem.B_is_spd:
+        # spg ascends from x0 to a max-type solution (with enough starts, to the largest λ):
+        # Newton starts from where it ends
+        raw = spg.run(problem, tol=tol, x0=x1)
+        if np.all(np.isfinite(raw.x)) and np.isfinite(raw.lam):
+            starts = itertools.chain([("spg ascent", float(raw.lam), raw.x)], starts)
+    elif x1 is not None:                      # x0 first (projected on the cone), then the rest
         starts = itertools.chain([("x0", float(problem.rayleigh(x1)), x1)], starts)
     best: tuple[float, float, np.ndarray] | None = None
     nit, notes = 0, []
