@@ -9,8 +9,7 @@ the zeros are the solutions. Each step is one dense LU of size n + 1 (an element
 generalized Jacobian), with an Armijo line search on ½‖Φ‖². Starts, in order, each run (at
 most max(40, n/4) steps) until its pair passes tol: x0 when given; the projected top
 eigenvector of the symmetric parts ((A + Aᵀ)/2, (B + Bᵀ)/2: one eigh), then the spg solution of
-that symmetric relative when its B is positive definite (in the other order for a symmetric
-problem, whose spg solution is one of its own); then the real eigenvectors of the pencil
+that symmetric relative when its B is positive definite; then the real eigenvectors of the pencil
 (A, B), largest λ first, each sign projected onto the cone. The answer is local: a solution,
 not proven the largest.
 
@@ -56,9 +55,6 @@ def _check(problem) -> None:
     if isinstance(problem, QuadraticMEiCP):
         raise InputError("method 'newton' takes a linear MEiCP; give the quadratic problem's "
                          "linearization (QuadraticMEiCP.linearized()).")
-    if problem.comp_idx.size == 0:
-        raise InputError("method 'newton' needs complementarity dofs (C nonempty); with every "
-                         "dof free the problem is an eigenproblem.")
     if problem.n > DENSE_MAX:
         raise InputError(f"method 'newton' factorises dense matrices of size n + 1, up to "
                          f"n = {DENSE_MAX}; this problem has n = {problem.n}.")
@@ -142,16 +138,12 @@ def _starts(problem: MEiCP, A: np.ndarray, B: np.ndarray, tol: float
         top = _projected(problem, sign * vecs[:, -1])
         if top is not None:
             break
-    # a symmetric problem's spg solution is one of its own: first; else the cheap start first
-    symmetric = problem.is_symmetric
-    if top is not None and not symmetric:
+    if top is not None:
         yield "projected top eigenvector of the symmetric parts", float(vals[-1]), top
     if spd:
         raw = spg.run(MEiCP(As, Bs, problem.free), tol=tol)
         if np.all(np.isfinite(raw.x)) and np.isfinite(raw.lam):
             yield "spg solution of the symmetric relative", float(raw.lam), raw.x
-    if top is not None and symmetric:
-        yield "projected top eigenvector of the symmetric parts", float(vals[-1]), top
     ev, V = sla.eig(A, B, check_finite=False)
     real = np.flatnonzero(np.isfinite(ev) & (np.abs(ev.imag) <= REAL * np.abs(ev)))
     for j in real[np.argsort(-ev.real[real])][:EIG_STARTS]:
@@ -181,8 +173,8 @@ def _fallback(problem: MEiCP, notes: list[str], nit: int, **common) -> Raw:
 
 
 @register("newton", check=_check,
-          domain="linear MEiCP, dense up to n = 800 (any A; B's symmetric part positive "
-                 "definite for the spg start)",
+          domain="linear MEiCP, dense up to n = 800 (auto: nonsymmetric or B not positive "
+                 "definite)",
           cost="one dense LU of size n + 1 per step, ~5–30 steps per start; at most one dense "
                "eig of (A, B) for further starts",
           accuracy="a local solution: Newton to ~1e-14, then face polish to ~1e-15",
@@ -209,7 +201,13 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
     F, C = problem.free_idx, problem.comp_idx
     starts = _starts(problem, A0, B0, tol)
     x1 = None if x0 is None else _projected(problem, x0)
-    if x1 is not None:                        # x0 first (projected on the cone), then the rest
+    if problem.is_symmetric and problem.B_is_spd:
+        # spg ascends from x0 to a max-type solution (with enough starts, to the largest λ):
+        # Newton starts from where it ends
+        raw = spg.run(problem, tol=tol, x0=x1)
+        if np.all(np.isfinite(raw.x)) and np.isfinite(raw.lam):
+            starts = itertools.chain([("spg ascent", float(raw.lam), raw.x)], starts)
+    elif x1 is not None:                      # x0 first (projected on the cone), then the rest
         starts = itertools.chain([("x0", float(problem.rayleigh(x1)), x1)], starts)
     best: tuple[float, float, np.ndarray] | None = None
     nit, notes = 0, []
