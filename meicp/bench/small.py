@@ -1,7 +1,7 @@
 """Suite "small" of `meicp bench` on a subset of its problem sets (the full suite takes about an
 hour on a loaded 2-core machine): the chosen random families at the chosen sizes and the named
 public instances, measured by the suite's own functions (meicp.bench.suites.small), its table
-printed and written to DIR/small.md (its rows to DIR/results.csv).
+printed and written to DIR/small.md (its rows to DIR/results.csv, the figure to DIR/small.png).
 
     python -m meicp.bench.small [--families F ...] [--sizes N ...] [--names NAME ...]
         [--throughput COUNT] [--repeats R] [--out DIR]
@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .._rows import replace_csv
 from .measure import COLUMNS, rows_from_csv
-from .suites.small import FAMILIES, REPEATS, THROUGHPUT, small_table, subset, throughput
+from .suites.small import FAMILIES, REPEATS, THROUGHPUT, plots, small_table, subset, throughput
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -49,6 +49,7 @@ def main(argv: list[str] | None = None) -> None:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "small.md").write_text(text + "\n")
         replace_csv([asdict(r) for r in measured], args.out / "results.csv", COLUMNS)
+        plots(args.out, measured, [], {})          # small.png: seconds against n, log-log
 
 
 def merged(paths: list[Path]) -> list:
