@@ -46,6 +46,7 @@ import scipy.sparse as sp
 
 from ._bounds import Pencil, proves_psd
 from ._deadline import Deadline, OutOfTime, cholesky_seconds, dense_eigh_seconds
+from ._dnn import REPAIR_STALL, REPAIR_WINDOW
 from ._linalg import dense
 from ._proofs import DENSE_MAX, SUM_SLACK, gamma
 
@@ -432,11 +433,10 @@ def _certificate(S: np.ndarray, L: np.ndarray, clock: Deadline, out: Copositivit
 
 
 #: the repair of a part's N (:func:`repaired_nonnegative`): at most REPAIR_STEPS eigensolves, the
-#: margin asked relative to max|S|, the stall rule of meicp._dnn.repaired
+#: margin asked relative to max|S|, and the stall rule of meicp._dnn.repaired (REPAIR_WINDOW,
+#: REPAIR_STALL, imported from there)
 REPAIR_STEPS = 150
 REPAIR_MARGIN = 1e-7
-REPAIR_WINDOW = 25
-REPAIR_STALL = 0.7
 
 
 def repaired_nonnegative(S: np.ndarray, N: np.ndarray, W, D, L: np.ndarray,

@@ -606,6 +606,11 @@ def cluster_projection(vals, V, count, BJ, identity, xJ, scale):
     return True, total / size, x
 
 
+#: meicp._polish.CLUSTER, copied (numba's cache is keyed by this file, so a constant read from
+#: another would not recompile the kernels when it changed; a test holds the two equal)
+CLUSTER = 1e-8
+
+
 @njit(cache=True, nogil=True)
 def active_set(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a, norm_b, lam0, x,
                support, scale, max_rounds, seen, n_seen, exact, sign_tol):
@@ -662,7 +667,7 @@ def active_set(lapack, A, B, identity, free_mask, free, comp, e, sa, sb, norm_a,
             cand_lam[c], cand_x[c] = lam_c, xc
         # the nearest exact pair, else the smallest residual in the nearest one's cluster
         # (meicp._polish._closest)
-        pick, near_tol = 0, 1e-8 * (norm_a / norm_b + abs(cand_lam[0]))
+        pick, near_tol = 0, CLUSTER * (norm_a / norm_b + abs(cand_lam[0]))
         for c in range(total):
             if abs(cand_lam[c] - cand_lam[0]) <= near_tol and cand_res[c] < cand_res[pick]:
                 pick = c

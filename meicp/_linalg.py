@@ -68,7 +68,6 @@ def _may_refactor(factor, deadline: Deadline | None) -> bool:
     return deadline is None or deadline.fits_seconds(seconds, grace=True)
 
 
-
 def real_eigenvalues(vals, radius=None) -> np.ndarray:
     """Mask of the eigenvalues to take as real: finite, with |Im λ| <= 1e-9·max(1, |λ|) or,
     given ``radius`` (each eigenvalue's own error bound, e.g. meicp._enclosure's disc radius),

@@ -186,6 +186,8 @@ def test_the_closest_face_pair_is_taken_within_the_nearest_ones_cluster_only():
     near, twin, far = (1e-3, 1.0, x), (1e-5, 1.0 + 0.5 * CLUSTER, x), (1e-9, 1.5, x)
     assert _closest([near, twin, far], p) is twin       # the cluster's smallest residual
     assert _closest([near, far], p) is near             # not another λ's
+    from meicp import _kernels
+    assert _kernels.CLUSTER == CLUSTER                  # the compiled active set's copy
 
 
 def test_spg_needs_symmetric_spd_and_says_what_to_use_instead():

@@ -196,7 +196,7 @@ def run(problem, *, tol, x0=None, maxiter=None, time_limit=None, seed=None, verb
     t0 = time.perf_counter()
     steps = max(STEPS, int(STEPS_PER_N * problem.n)) if maxiter is None else int(maxiter)
     A0, B0 = dense(problem.A), dense(problem.B)
-    a, b = float(np.abs(A0).sum(axis=0).max()) or 1.0, float(np.abs(B0).sum(axis=0).max()) or 1.0
+    a, b = problem.norm_A or 1.0, problem.norm_B or 1.0     # ‖A‖₁, ‖B‖₁, the problem's own
     A, B = A0 / a, B0 / b
     F, C = problem.free_idx, problem.comp_idx
     starts = _starts(problem, A0, B0, tol)
